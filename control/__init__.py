@@ -1,0 +1,1 @@
+"""PSM kinematics, command safety, the arm/camera interfaces and (later) the controller."""

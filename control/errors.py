@@ -1,0 +1,23 @@
+"""Typed errors; every error HOUSTON raises on purpose derives from `HoustonError`."""
+
+from __future__ import annotations
+
+
+class HoustonError(Exception):
+    """Root of all HOUSTON errors."""
+
+
+class ConfigError(HoustonError):
+    """A configuration value or file is invalid; the message names the field."""
+
+
+class CommandRejected(HoustonError):
+    """A robot command was refused by the safety checks; `reason` says why."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+class IKError(HoustonError):
+    """Inverse kinematics found no acceptable solution."""

@@ -1,0 +1,1 @@
+"""Needle perception from stereo RGB (segmentation, triangulation, RANSAC circle)."""

@@ -1,0 +1,1 @@
+"""The bus, the console, the trial runner and the `houston` command line."""

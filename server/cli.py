@@ -1,0 +1,135 @@
+"""The `houston` command line: one entry point, one subcommand per job."""
+
+from __future__ import annotations
+
+import logging
+import sys
+from pathlib import Path
+from typing import Annotated, Literal
+
+import numpy as np
+import tyro
+
+from houston.control.errors import HoustonError
+from houston.control.urdf import psm_urdf
+from houston.sim.cable_error import CableErrorConfig
+from houston.sim.config import load_bench_config
+from houston.sim.scripted import HandoverOutcome, scripted_grid, scripted_handover
+from houston.sim.world import SimOptions, SimWorld
+
+ArmName = Literal["PSM1", "PSM2"]
+
+
+def _world(bench: Path | None, cable_scale: float = 1.0) -> SimWorld:
+    if not (np.isfinite(cable_scale) and cable_scale >= 0):
+        raise HoustonError(f"--cable-scale must be a non-negative number, got {cable_scale}")
+    options = SimOptions(cable=CableErrorConfig().scaled(cable_scale))
+    return SimWorld(load_bench_config(bench), options)
+
+
+def demo(
+    config: int = 0,
+    giver: ArmName = "PSM1",
+    needle: int = 1,
+    seed: int = 0,
+    bench: Path | None = None,
+) -> None:
+    """Run one open-loop scripted handover in the simulator (headless) and print what happened."""
+    world = _world(bench)
+    outcome = scripted_handover(
+        world, config, giver, needle, seed, on_event=lambda t, text: print(f"[{t:6.2f} s] {text}")
+    )
+    print(
+        f"{'SUCCESS' if outcome.success else 'FAILURE'}: {outcome.reason} "
+        f"({outcome.sim_time_s:.2f} simulated s in {outcome.wall_time_s:.2f} wall s)"
+    )
+
+
+def format_grid(outcomes: list[HandoverOutcome]) -> list[str]:
+    """Per-configuration table and overall success rate of a grid run."""
+    givers = sorted({o.giver for o in outcomes})
+    header = f"{'id':>3} {'configuration':24s} " + " ".join(f"{g + '->':>10s}" for g in givers)
+    lines = [header]
+    by_key = {(o.config_id, o.giver): o for o in outcomes}
+    for cid in sorted({o.config_id for o in outcomes}):
+        label = next(o.label for o in outcomes if o.config_id == cid)
+        cells = []
+        for g in givers:
+            o = by_key.get((cid, g))
+            cells.append(f"{'-' if o is None else ('ok' if o.success else 'MISS'):>10s}")
+        lines.append(f"{cid:>3} {label:24s} " + " ".join(cells))
+    n_ok = sum(o.success for o in outcomes)
+    sim_s = sum(o.sim_time_s for o in outcomes)
+    lines.append(
+        f"open-loop success: {n_ok}/{len(outcomes)} = {n_ok / max(len(outcomes), 1):.1%} "
+        f"({sim_s:.0f} simulated s)"
+    )
+    return lines
+
+
+def grid(
+    needle: int = 1,
+    seed: int = 0,
+    cable_scale: float = 1.0,
+    bench: Path | None = None,
+) -> None:
+    """Open-loop scripted handover in all 28 configurations, both directions; prints success."""
+    world = _world(bench, cable_scale)
+    for line in format_grid(scripted_grid(world, needle_id=needle, seed=seed)):
+        print(line)
+
+
+def bench(
+    target: Annotated[Literal["sim"], tyro.conf.arg(help="what to benchmark")],
+    /,
+    repeats: int = 3,
+    bench_file: Path | None = None,
+) -> None:
+    """Print performance figures (`houston bench sim`)."""
+    from houston.server.bench_sim import bench_sim
+
+    world = _world(bench_file)
+    for line in bench_sim(world, repeats=repeats).lines(world):
+        print(line)
+
+
+def snapshot(
+    out: Path,
+    camera: Literal["stereo_left", "stereo_right", "overhead"] = "stereo_left",
+    config: int = 0,
+    giver: ArmName = "PSM1",
+    needle: int = 1,
+    present: bool = True,
+    bench: Path | None = None,
+) -> None:
+    """Render one camera of the bench to a PNG, after the giver presents the needle."""
+    from houston.sim.snapshot import render_snapshot
+
+    world = _world(bench)
+    render_snapshot(world, out, camera, config, giver, needle, present)
+    print(f"wrote {out}")
+
+
+def urdf(out: Path) -> None:
+    """Write the PSM URDF generated from the DH table."""
+    out.write_text(psm_urdf())
+    print(f"wrote {out}")
+
+
+COMMANDS = {"demo": demo, "grid": grid, "bench": bench, "snapshot": snapshot, "urdf": urdf}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the `houston` console script."""
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    code = 0
+    try:
+        tyro.extras.subcommand_cli_from_dict(COMMANDS, args=argv, prog="houston")
+    except HoustonError as exc:
+        print(f"houston: error: {exc}", file=sys.stderr)
+        code = 2
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

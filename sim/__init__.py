@@ -1,0 +1,1 @@
+"""The pybullet bench: two PSMs, needles, cameras, cable-driven error, physical grasping."""

@@ -1,0 +1,112 @@
+"""Cable-driven positioning error: where the tool really is versus what the encoders report.
+
+Per joint, true = encoder + bias(configuration) + backlash(direction of motion); the reported
+(measured) joints are the encoder values plus noise. Cameras see the true pose.
+
+Magnitudes (defaults): bias up to 0.025 rad on the outer yaw/pitch, 3 mm on insertion,
+2.9 deg on roll and 3.4 deg on the wrist joints, backlash bands half as wide, encoder noise of
+0.01-0.06 deg. At the tool tip that is a median error of 2.5 mm and 3.1 deg (90th percentile
+3.7 mm, 4.4 deg) over the bench workspace: the "few millimetres and degrees" reported for the
+dVRK. Why these: they were scaled until the open-loop scripted handover
+(`houston grid`), which grasps where the encoders say the needle is, succeeded 52% of the
+time over 168 trials (the paper: 50% open-loop success on the real robot); with the error
+off it succeeds in every configuration.
+The bias field is fixed per robot (`robot_seed`): the same configuration has the same bias on
+every trial, as on a real arm; backlash state and noise come from the trial seed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from houston.control.errors import ConfigError
+
+# Joint-space length scales of the bias field: radians for revolute joints, metres for insertion.
+_JOINT_SCALE = np.array([1.0, 1.0, 0.05, 1.0, 1.0, 1.0])
+
+
+def _six(name: str, value: tuple[float, ...]) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (6,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise ConfigError(f"cable_error.{name}: expected 6 non-negative numbers, got {value!r}")
+    return arr
+
+
+@dataclass(frozen=True)
+class CableErrorConfig:
+    """Magnitudes of the cable-driven error per joint (rad, or m for insertion)."""
+
+    bias_amplitude: tuple[float, ...] = (0.025, 0.025, 0.003, 0.05, 0.06, 0.06)
+    backlash_width: tuple[float, ...] = (0.0125, 0.0125, 0.0015, 0.025, 0.03, 0.03)
+    encoder_noise_std: tuple[float, ...] = (2e-4, 2e-4, 2e-5, 1e-3, 1e-3, 1e-3)
+    bias_terms: int = 3
+    bias_length_scale: float = 0.6
+    robot_seed: int = 7
+    enabled: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("bias_amplitude", "backlash_width", "encoder_noise_std"):
+            _six(name, getattr(self, name))
+        if self.bias_terms < 1:
+            raise ConfigError("cable_error.bias_terms: must be >= 1")
+        if not self.bias_length_scale > 0:
+            raise ConfigError("cable_error.bias_length_scale: must be positive")
+
+    def scaled(self, factor: float) -> CableErrorConfig:
+        """The same model with bias, backlash and noise multiplied by `factor`."""
+        return CableErrorConfig(
+            tuple(float(v) * factor for v in self.bias_amplitude),
+            tuple(float(v) * factor for v in self.backlash_width),
+            tuple(float(v) * factor for v in self.encoder_noise_std),
+            self.bias_terms,
+            self.bias_length_scale,
+            self.robot_seed,
+            self.enabled and factor > 0,
+        )
+
+
+class CableErrorModel:
+    """Stateful error of one arm; call `true_joints` every time step with the encoder joints."""
+
+    def __init__(self, config: CableErrorConfig, arm_index: int, trial_seed: int) -> None:
+        self.config = config
+        robot_rng = np.random.default_rng([config.robot_seed, arm_index])
+        k = config.bias_terms
+        self._amplitude = _six("bias_amplitude", config.bias_amplitude)
+        self._width = _six("backlash_width", config.backlash_width)
+        self._noise = _six("encoder_noise_std", config.encoder_noise_std)
+        self._freq = robot_rng.normal(size=(6, k, 6)) / (config.bias_length_scale * _JOINT_SCALE)
+        self._phase = robot_rng.uniform(0, 2 * np.pi, size=(6, k))
+        self._weight = robot_rng.uniform(-1, 1, size=(6, k + 1))
+        self._weight /= np.abs(self._weight).sum(axis=1, keepdims=True)
+        self._rng = np.random.default_rng([trial_seed, arm_index, 1])
+        self._play: np.ndarray | None = None
+
+    def bias(self, q_enc: np.ndarray) -> np.ndarray:
+        """Configuration-dependent offset (6,) at encoder joints q_enc; |bias| <= amplitude."""
+        if not self.config.enabled:
+            return np.zeros(6)
+        waves = np.sin(np.einsum("jkd,d->jk", self._freq, q_enc) + self._phase)
+        return self._amplitude * (self._weight[:, 0] + np.sum(self._weight[:, 1:] * waves, axis=1))
+
+    def reset(self, q_enc: np.ndarray) -> None:
+        """Start a trial at q_enc with the backlash resting at a random place in its band."""
+        offset = self._rng.uniform(-0.5, 0.5, size=6) * self._width if self.config.enabled else 0.0
+        self._play = np.asarray(q_enc, dtype=float) + offset
+
+    def true_joints(self, q_enc: np.ndarray) -> np.ndarray:
+        """Where the joints really are (6,) after the motor moved to q_enc."""
+        q_enc = np.asarray(q_enc, dtype=float)
+        if self._play is None:
+            self.reset(q_enc)
+        assert self._play is not None
+        half = self._width / 2 if self.config.enabled else np.zeros(6)
+        self._play = np.clip(self._play, q_enc - half, q_enc + half)
+        return self._play + self.bias(q_enc)
+
+    def measured(self, q_enc: np.ndarray) -> np.ndarray:
+        """What the encoders report (6,): q_enc plus noise."""
+        noise = self._rng.normal(size=6) * self._noise if self.config.enabled else 0.0
+        return np.asarray(q_enc, dtype=float) + noise

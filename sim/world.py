@@ -1,0 +1,372 @@
+"""The simulated bench: two PSMs, a needle, a table and the cameras in one pybullet world.
+
+Arms are kinematic (their joints follow the motors through the cable-error model); the needle
+is rigidly attached to every jaw that grasped it and is a free rigid body, falling under gravity,
+when none holds it. Time is simulated: nothing moves between calls to `step`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from houston.sim.quiet import c_output_silenced
+
+with c_output_silenced():
+    import pybullet
+    from pybullet_utils.bullet_client import BulletClient
+
+import itertools
+
+from houston.control.dh import LND_JAW
+from houston.control.errors import ConfigError
+from houston.control.interfaces import Roi
+from houston.control.psm import PsmKinematics
+from houston.control.safety import CommandLimits
+from houston.control.transforms import R_to_quat_xyzw, inv_T, make_T, quat_xyzw_to_R
+from houston.control.urdf import JAW_JOINTS, psm_urdf_path
+from houston.sim.cable_error import CableErrorConfig, CableErrorModel
+from houston.sim.camera import CameraModel, camera_from_config, stereo_pair_from_config
+from houston.sim.config import ARM_NAMES, BenchConfig, load_bench_config
+from houston.sim.configurations import StartConfiguration, T_jaw_needle
+from houston.sim.grasp import GraspRule, caught_points, grasp_offset
+from houston.sim.motion import JointMotion
+from houston.sim.needle import NeedleSpec, needle_by_id
+from houston.sim.scene_style import SceneStyle, table_texture
+
+log = logging.getLogger(__name__)
+
+TABLE_THICKNESS_M = 0.01
+NEEDLE_CENTRELINE_POINTS = 240
+NEEDLE_COLLISION_SEGMENTS = 12
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    """Simulator settings beyond the bench geometry."""
+
+    cable: CableErrorConfig = field(default_factory=CableErrorConfig)
+    grasp: GraspRule = field(default_factory=GraspRule)
+    limits: CommandLimits = field(default_factory=CommandLimits)
+    grip_depth_m: float = 0.006
+
+
+@dataclass(frozen=True)
+class RenderResult:
+    """One rendered view: RGB (H, W, 3) uint8, z-depth (H, W) float32 m, needle mask (H, W) bool."""
+
+    rgb: np.ndarray
+    depth_m: np.ndarray
+    needle_mask: np.ndarray
+    roi: Roi
+
+
+class _ArmState:
+    """Motors, jaw, cable error and pybullet body of one arm."""
+
+    def __init__(self, index: int, mount_T: np.ndarray, home: np.ndarray, uid: int, world: SimWorld) -> None:
+        self.index = index
+        self.T_world_base = mount_T
+        self.home = home
+        self.uid = uid
+        self.motion = JointMotion(home, world.kinematics.velocity_limit)
+        self.jaw = JointMotion(np.array([LND_JAW.open_rad]), np.array([LND_JAW.velocity_limit]))
+        self.cable = CableErrorModel(world.options.cable, index, 0)
+        self.q_true = home.copy()
+        self.jaw_peak = LND_JAW.open_rad
+        self.joint_index: dict[str, int] = {}
+        for j in range(world.p.getNumJoints(uid)):
+            self.joint_index[world.p.getJointInfo(uid, j)[1].decode()] = j
+
+
+class SimWorld:
+    """The bench in pybullet (headless). Use `reset` to start a trial."""
+
+    def __init__(self, bench: BenchConfig | None = None, options: SimOptions | None = None) -> None:
+        self.bench = bench or load_bench_config()
+        self.options = options or SimOptions()
+        self.kinematics = PsmKinematics()
+        with c_output_silenced():
+            self.p = BulletClient(connection_mode=pybullet.DIRECT)
+        self.p.setGravity(0, 0, -self.bench.world.gravity_m_s2)
+        self.p.setTimeStep(self.bench.world.physics_dt_s)
+        self.dt_s = self.bench.world.physics_dt_s
+        self.time_s = 0.0
+        self.style = SceneStyle()
+        self._table = self._make_table()
+        self._texture_cache: dict[int | None, int] = {}
+        urdf = str(psm_urdf_path())
+        self.arms: dict[str, _ArmState] = {}
+        for i, name in enumerate(ARM_NAMES):
+            mount = self.bench.arm(name)
+            T = mount.T_world_base
+            uid = self.p.loadURDF(
+                urdf, T[:3, 3].tolist(), R_to_quat_xyzw(T[:3, :3]).tolist(), useFixedBase=True
+            )
+            for link in range(-1, self.p.getNumJoints(uid)):
+                self.p.setCollisionFilterGroupMask(uid, link, 0, 0)
+            self.arms[name] = _ArmState(i, T, np.array(mount.home_jp), uid, self)
+        left, right = stereo_pair_from_config(self.bench.stereo)
+        overhead = camera_from_config(self.bench.overhead)
+        self.cameras: dict[str, CameraModel] = {c.name: c for c in (left, right, overhead)}
+        self.needle: NeedleSpec = needle_by_id(1)
+        self._needle_uid: int | None = None
+        self._needle_com: np.ndarray = np.eye(4)
+        self._centreline = self.needle.centreline(NEEDLE_CENTRELINE_POINTS)
+        self._distractors: list[int] = []
+        self.holders: dict[str, np.ndarray] = {}
+        self.configuration: StartConfiguration | None = None
+        self.seed = 0
+
+    # ------------------------------------------------------------------ scene building
+    def _make_table(self) -> int:
+        sx, sy = self.bench.world.table_size_m
+        half = [sx / 2, sy / 2, TABLE_THICKNESS_M / 2]
+        col = self.p.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
+        vis = self.p.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=[1, 1, 1, 1])
+        return self.p.createMultiBody(0, col, vis, [0, 0, -TABLE_THICKNESS_M / 2])
+
+    def _apply_style(self, style: SceneStyle) -> None:
+        self.style = style
+        key = hash((style.texture_seed, style.table_rgb, style.texture_contrast))
+        if key not in self._texture_cache:
+            path = Path(tempfile.gettempdir()) / f"houston-texture-{key & 0xFFFFFFFF:08x}.png"
+            cv2.imwrite(str(path), cv2.cvtColor(table_texture(style), cv2.COLOR_RGB2BGR))
+            self._texture_cache[key] = self.p.loadTexture(str(path))
+        self.p.changeVisualShape(self._table, -1, textureUniqueId=self._texture_cache[key])
+        for uid in self._distractors:
+            self.p.removeBody(uid)
+        self._distractors = []
+        rng = np.random.default_rng(style.distractor_seed)
+        for _ in range(style.distractors):
+            self._distractors.append(self._make_distractor(rng))
+
+    def _make_distractor(self, rng: np.random.Generator) -> int:
+        size = rng.uniform(0.004, 0.02)
+        grey = rng.random() < 0.4
+        rgba = [*([rng.uniform(0.4, 0.8)] * 3 if grey else rng.uniform(0, 1, 3)), 1.0]
+        kind = rng.integers(3)
+        if kind == 0:
+            vis = self.p.createVisualShape(
+                pybullet.GEOM_BOX, halfExtents=[size, size * 0.6, size * 0.4], rgbaColor=rgba
+            )
+        elif kind == 1:
+            vis = self.p.createVisualShape(
+                pybullet.GEOM_CYLINDER, radius=size * 0.5, length=size * 1.5, rgbaColor=rgba
+            )
+        else:
+            vis = self.p.createVisualShape(pybullet.GEOM_SPHERE, radius=size * 0.6, rgbaColor=rgba)
+        radius, angle = rng.uniform(0.05, 0.15), rng.uniform(0, 2 * np.pi)
+        pos = [radius * np.cos(angle), radius * np.sin(angle), size * 0.5]
+        quat = R_to_quat_xyzw(make_T()[:3, :3] if kind == 2 else _random_rotation(rng)).tolist()
+        return self.p.createMultiBody(0, -1, vis, pos, quat)
+
+    def _make_needle(self, needle: NeedleSpec) -> None:
+        if self._needle_uid is not None:
+            self.p.removeBody(self._needle_uid)
+        self.needle = needle
+        self._centreline = needle.centreline(NEEDLE_CENTRELINE_POINTS)
+        key = hashlib.sha256(repr(needle).encode()).hexdigest()[:12]
+        obj = Path(tempfile.gettempdir()) / f"houston-needle-{key}.obj"
+        if not obj.exists():
+            tmp = obj.with_suffix(".tmp.obj")
+            needle.mesh().export(str(tmp))
+            tmp.replace(obj)
+        com = self._centreline.mean(axis=0)
+        self._needle_com = make_T(p=com)
+        ends = needle.centreline(NEEDLE_COLLISION_SEGMENTS + 1)
+        positions, orientations, lengths = [], [], []
+        for a, b in itertools.pairwise(ends):
+            d = b - a
+            z = d / np.linalg.norm(d)
+            x = np.cross(z, [0.0, 0.0, 1.0])
+            R = np.column_stack([x / np.linalg.norm(x), np.cross(z, x / np.linalg.norm(x)), z])
+            positions.append(((a + b) / 2 - com).tolist())
+            orientations.append(R_to_quat_xyzw(R).tolist())
+            lengths.append(float(np.linalg.norm(d)))
+        r = needle.wire_diameter_m / 2
+        col = self.p.createCollisionShapeArray(
+            [pybullet.GEOM_CAPSULE] * len(lengths),
+            radii=[r] * len(lengths),
+            lengths=lengths,
+            collisionFramePositions=positions,
+            collisionFrameOrientations=orientations,
+        )
+        look = needle.look
+        vis = self.p.createVisualShape(
+            pybullet.GEOM_MESH,
+            fileName=str(obj),
+            rgbaColor=list(look.rgba),
+            specularColor=[look.specular] * 3,
+            visualFramePosition=(-com).tolist(),
+        )
+        self._needle_uid = self.p.createMultiBody(needle.mass_kg, col, vis, [0, 0, 0.5])
+        self.p.changeDynamics(self._needle_uid, -1, lateralFriction=0.6, restitution=0.05)
+
+    # ------------------------------------------------------------------ trials
+    def reset(
+        self,
+        config_id: int,
+        needle_id: int = 1,
+        seed: int = 0,
+        giver: str = "PSM1",
+        style: SceneStyle | None = None,
+    ) -> None:
+        """Start a trial: arms at home, the giver holding the needle in configuration
+        `config_id` (0..27), cable-error state and noise drawn from `seed`."""
+        configuration = StartConfiguration.from_id(config_id)
+        needle = needle_by_id(needle_id)
+        if giver not in ARM_NAMES:
+            raise ConfigError(f"giver: unknown arm {giver!r}; expected one of {ARM_NAMES}")
+        self.configuration = configuration
+        self.seed = seed
+        self.time_s = 0.0
+        if needle != self.needle or self._needle_uid is None:
+            self._make_needle(needle)
+        self._apply_style(style or SceneStyle())
+        for name, arm in self.arms.items():
+            arm.cable = CableErrorModel(self.options.cable, arm.index, seed)
+            arm.motion.reset(arm.home)
+            arm.cable.reset(arm.home)
+            arm.q_true = arm.cable.true_joints(arm.home)
+            holding = name == giver
+            angle = self.options.grasp.contact_angle_rad if holding else LND_JAW.open_rad
+            arm.jaw.reset(np.array([angle]))
+            arm.jaw_peak = angle
+        self.holders = {giver: T_jaw_needle(configuration, needle, self.options.grip_depth_m)}
+        self._sync_needle_body()
+
+    def T_world_tool_true(self, arm_name: str) -> np.ndarray:
+        """Where the control point of an arm really is (4, 4), ground truth."""
+        arm = self.arms[arm_name]
+        return arm.T_world_base @ self.kinematics.forward(arm.q_true)
+
+    def T_world_needle(self) -> np.ndarray:
+        """True pose of the needle frame (4, 4), ground truth."""
+        if self.holders:
+            name, T_jaw_n = next(iter(self.holders.items()))
+            return self.T_world_tool_true(name) @ T_jaw_n
+        pos, quat = self.p.getBasePositionAndOrientation(self._needle_uid)
+        T_world_com = make_T(quat_xyzw_to_R(np.array(quat)), np.array(pos))
+        return T_world_com @ inv_T(self._needle_com)
+
+    def needle_points_world(self) -> np.ndarray:
+        """True centreline points of the needle (N, 3) in the world, ground truth."""
+        T = self.T_world_needle()
+        return self._centreline @ T[:3, :3].T + T[:3, 3]
+
+    def _sync_needle_body(self) -> None:
+        self._set_needle_body(self.T_world_needle())
+
+    def _set_needle_body(self, T_world_needle: np.ndarray) -> None:
+        T_world_com = T_world_needle @ self._needle_com
+        self.p.resetBasePositionAndOrientation(
+            self._needle_uid,
+            T_world_com[:3, 3].tolist(),
+            R_to_quat_xyzw(T_world_com[:3, :3]).tolist(),
+        )
+        self.p.resetBaseVelocity(self._needle_uid, [0, 0, 0], [0, 0, 0])
+
+    # ------------------------------------------------------------------ time
+    def step(self, n: int = 1) -> None:
+        """Advance simulated time by n physics steps."""
+        for _ in range(n):
+            for name, arm in self.arms.items():
+                arm.motion.step(self.dt_s)
+                arm.q_true = arm.cable.true_joints(arm.motion.q)
+                previous = float(arm.jaw.q[0])
+                arm.jaw.step(self.dt_s)
+                self._update_grasp(name, arm, previous)
+            if not self.holders:
+                self.p.stepSimulation()
+            self.time_s += self.dt_s
+
+    def _update_grasp(self, name: str, arm: _ArmState, previous: float) -> None:
+        rule = self.options.grasp
+        angle = float(arm.jaw.q[0])
+        if angle > previous:
+            arm.jaw_peak = angle
+        if name in self.holders:
+            if angle > rule.release_angle_rad:
+                T_world_needle = self.T_world_needle()
+                del self.holders[name]
+                if not self.holders:
+                    self._set_needle_body(T_world_needle)
+            elif angle < rule.contact_angle_rad:
+                arm.jaw.q[0] = rule.contact_angle_rad  # the wire blocks the jaws
+            return
+        if previous >= rule.contact_angle_rad > angle:
+            T_world_tool = self.T_world_tool_true(name)
+            T_tool_world = inv_T(T_world_tool)
+            pts = self.needle_points_world() @ T_tool_world[:3, :3].T + T_tool_world[:3, 3]
+            caught = caught_points(pts, arm.jaw_peak, self.needle.wire_diameter_m / 2, rule)
+            offset = grasp_offset(pts, caught, rule)
+            if offset is None:
+                return
+            T_world_needle = self.T_world_needle()
+            if not self.holders:
+                T_world_needle = T_world_tool @ make_T(p=offset) @ T_tool_world @ T_world_needle
+            self.holders[name] = T_tool_world @ T_world_needle
+            arm.jaw.q[0] = rule.contact_angle_rad
+            self._sync_needle_body()
+            log.debug("%s grasped the needle (%d points between the jaws)", name, int(caught.sum()))
+
+    def run_until(self, done: object, timeout_s: float) -> bool:
+        """Step until `done()` is true (True) or `timeout_s` of simulated time passed (False)."""
+        end = self.time_s + timeout_s
+        while not done():  # type: ignore[operator]
+            if self.time_s >= end:
+                return False
+            self.step()
+        return True
+
+    # ------------------------------------------------------------------ rendering
+    def _sync_bodies(self) -> None:
+        for arm in self.arms.values():
+            for j, name in enumerate(n.name for n in self.kinematics.dh):
+                self.p.resetJointState(arm.uid, arm.joint_index[name], float(arm.q_true[j]))
+            half = float(arm.jaw.q[0]) / 2
+            for sign, jaw in zip((1.0, -1.0), JAW_JOINTS, strict=True):
+                self.p.resetJointState(arm.uid, arm.joint_index[jaw], sign * half)
+        if self.holders:
+            self._sync_needle_body()
+
+    def render(self, camera: str, roi: Roi | None = None) -> RenderResult:
+        """Render camera `camera` (or its window `roi`) as it truly is."""
+        model = self.cameras[camera]
+        roi = roi or model.full_roi
+        self._sync_bodies()
+        s = self.style
+        _, _, rgba, zbuf, seg = self.p.getCameraImage(
+            roi.width,
+            roi.height,
+            viewMatrix=model.view_matrix(),
+            projectionMatrix=model.projection_matrix(roi),
+            renderer=pybullet.ER_TINY_RENDERER,
+            lightDirection=list(s.light_direction),
+            lightColor=list(s.light_color),
+            lightDistance=s.light_distance_m,
+            lightAmbientCoeff=s.ambient,
+            lightDiffuseCoeff=s.diffuse,
+            lightSpecularCoeff=s.specular,
+            shadow=int(s.shadows),
+        )
+        rgba = np.asarray(rgba, dtype=np.uint8).reshape(roi.height, roi.width, 4)
+        depth = model.depth_from_zbuffer(np.asarray(zbuf, dtype=np.float64).reshape(roi.height, roi.width))
+        mask = np.asarray(seg).reshape(roi.height, roi.width) == self._needle_uid
+        return RenderResult(rgba[:, :, :3].copy(), depth, mask, roi)
+
+    def close(self) -> None:
+        """Disconnect from pybullet."""
+        self.p.disconnect()
+
+
+def _random_rotation(rng: np.random.Generator) -> np.ndarray:
+    q = rng.normal(size=4)
+    return quat_xyzw_to_R(q / np.linalg.norm(q))
