@@ -20,11 +20,16 @@ from houston.sim.world import SimOptions, SimWorld
 ArmName = Literal["PSM1", "PSM2"]
 
 
-def _world(bench: Path | None, cable_scale: float = 1.0) -> SimWorld:
+def _world(bench: Path | None, cable_scale: float = 1.0, camera_scale: float = 1.0) -> SimWorld:
     if not (np.isfinite(cable_scale) and cable_scale >= 0):
         raise HoustonError(f"--cable-scale must be a non-negative number, got {cable_scale}")
+    if not (np.isfinite(camera_scale) and 0 < camera_scale <= 4):
+        raise HoustonError(f"--camera-scale must be in (0, 4], got {camera_scale}")
     options = SimOptions(cable=CableErrorConfig().scaled(cable_scale))
-    return SimWorld(load_bench_config(bench), options)
+    bench_config = load_bench_config(bench)
+    if camera_scale != 1.0:
+        bench_config = bench_config.with_camera_scale(camera_scale)
+    return SimWorld(bench_config, options)
 
 
 def demo(
@@ -83,12 +88,16 @@ def bench(
     target: Annotated[Literal["sim"], tyro.conf.arg(help="what to benchmark")],
     /,
     repeats: int = 3,
+    camera_scale: float = 1.0,
     bench_file: Path | None = None,
 ) -> None:
-    """Print performance figures (`houston bench sim`)."""
+    """Print performance figures (`houston bench sim`); cameras at their configured
+    resolutions unless `--camera-scale` says otherwise."""
     from houston.server.bench_sim import bench_sim
 
-    world = _world(bench_file)
+    if repeats < 1:
+        raise HoustonError(f"--repeats must be >= 1, got {repeats}")
+    world = _world(bench_file, camera_scale=camera_scale)
     for line in bench_sim(world, repeats=repeats).lines(world):
         print(line)
 

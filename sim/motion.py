@@ -31,7 +31,7 @@ class JointMotion:
     @property
     def moving(self) -> bool:
         """Whether the goal is not yet reached."""
-        return bool(np.any(np.abs(self.goal - self.q) > 1e-9))
+        return bool(np.any(self.goal != self.q))
 
     def remaining_time_s(self) -> float:
         """Time (s) until the goal is reached at the velocity limits."""
@@ -41,5 +41,5 @@ class JointMotion:
         """Advance by dt_s seconds; returns the new positions."""
         delta = self.goal - self.q
         t_needed = float(np.max(np.abs(delta) / self.velocity_limit))
-        self.q = self.goal.copy() if t_needed <= dt_s else self.q + delta * (dt_s / t_needed)
+        self.q = self.goal.copy() if t_needed <= dt_s * (1 + 1e-6) else self.q + delta * (dt_s / t_needed)
         return self.q

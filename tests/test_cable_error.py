@@ -1,0 +1,84 @@
+"""Cable-driven error model: bounded bias, hysteresis, noise; fixed per robot, varies per trial."""
+
+import numpy as np
+import pytest
+
+from houston.control.errors import ConfigError
+from houston.control.psm import PsmKinematics
+from houston.sim.cable_error import CableErrorConfig, CableErrorModel
+
+Q = np.array([0.55, 0.05, 0.135, 0.3, -0.2, 0.1])
+
+
+def test_disabled_model_is_exact():
+    model = CableErrorModel(CableErrorConfig().scaled(0.0), 0, 0)
+    np.testing.assert_array_equal(model.true_joints(Q), Q)
+    np.testing.assert_array_equal(model.measured(Q), Q)
+
+
+def test_bias_is_bounded_and_fixed_per_robot():
+    cfg = CableErrorConfig()
+    a, b = CableErrorModel(cfg, 0, trial_seed=1), CableErrorModel(cfg, 0, trial_seed=2)
+    other_arm = CableErrorModel(cfg, 1, trial_seed=1)
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        q = Q + rng.normal(size=6) * 0.3
+        bias = a.bias(q)
+        assert np.all(np.abs(bias) <= np.array(cfg.bias_amplitude) + 1e-12)
+        np.testing.assert_array_equal(bias, b.bias(q))
+    assert not np.allclose(a.bias(Q), other_arm.bias(Q))
+
+
+def test_bias_depends_on_configuration():
+    model = CableErrorModel(CableErrorConfig(), 0, 0)
+    assert np.linalg.norm(model.bias(Q) - model.bias(Q + 0.5)) > 1e-3
+
+
+def test_backlash_makes_the_true_position_depend_on_the_approach_direction():
+    cfg = CableErrorConfig()
+    width = np.array(cfg.backlash_width)
+    model = CableErrorModel(cfg, 0, 0)
+    model.reset(Q - 0.1)
+    from_below = model.true_joints(Q)
+    model.reset(Q + 0.1)
+    from_above = model.true_joints(Q)
+    np.testing.assert_allclose(from_above - from_below, width, atol=1e-12)
+
+
+def test_small_reversal_inside_the_band_does_not_move_the_tool():
+    cfg = CableErrorConfig()
+    model = CableErrorModel(cfg, 0, 0)
+    model.reset(Q - 0.1)
+    model.true_joints(Q)
+    wiggle = Q.copy()
+    wiggle[0] -= cfg.backlash_width[0] / 4
+    before = model.true_joints(Q) - model.bias(Q)
+    after = model.true_joints(wiggle) - model.bias(wiggle)
+    assert after[0] == pytest.approx(before[0])
+
+
+def test_measured_noise_has_the_configured_spread():
+    cfg = CableErrorConfig()
+    model = CableErrorModel(cfg, 0, 3)
+    samples = np.array([model.measured(Q) for _ in range(4000)]) - Q
+    np.testing.assert_allclose(samples.std(axis=0), cfg.encoder_noise_std, rtol=0.1)
+
+
+def test_tool_tip_error_is_a_few_mm_and_degrees():
+    kin = PsmKinematics()
+    rng = np.random.default_rng(1)
+    pos, ang = [], []
+    for trial in range(100):
+        model = CableErrorModel(CableErrorConfig(), trial % 2, trial)
+        q = Q + rng.uniform(-1, 1, 6) * np.array([0.3, 0.3, 0.02, 1.5, 0.8, 0.8])
+        model.reset(q)
+        T0, T1 = kin.forward(q), kin.forward(model.true_joints(q))
+        pos.append(np.linalg.norm(T0[:3, 3] - T1[:3, 3]))
+        ang.append(np.arccos(np.clip((np.trace(T0[:3, :3].T @ T1[:3, :3]) - 1) / 2, -1, 1)))
+    assert 1e-3 < np.median(pos) < 5e-3
+    assert np.deg2rad(1) < np.median(ang) < np.deg2rad(6)
+
+
+def test_bad_config_names_the_field():
+    with pytest.raises(ConfigError, match=r"cable_error\.backlash_width"):
+        CableErrorConfig(backlash_width=(1.0, -1.0, 0, 0, 0, 0))

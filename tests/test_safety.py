@@ -1,0 +1,77 @@
+"""Command checks: non-finite, out-of-limit and too-large-step commands are refused."""
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from houston.control.errors import CommandRejected
+from houston.control.safety import CommandLimits, check_jaw_command, check_joint_command, check_pose_command
+
+LIMITS = CommandLimits()
+HOME = np.array([0.5, 0.0, 0.13, 0.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_joint_command_is_refused(bad):
+    q = HOME.copy()
+    q[4] = bad
+    with pytest.raises(CommandRejected, match="not finite in outer_wrist_pitch"):
+        check_joint_command(q, HOME, LIMITS, servo=False)
+
+
+def test_out_of_limits_is_refused_and_slightly_out_is_clipped():
+    q = HOME.copy()
+    q[2] = 0.3
+    with pytest.raises(CommandRejected, match=r"outer_insertion = 0\.3000 is outside"):
+        check_joint_command(q, HOME, LIMITS, servo=False)
+    q[2] = 0.24 + 5e-5
+    assert check_joint_command(q, HOME, LIMITS, servo=False)[2] == 0.24
+
+
+def test_servo_step_bound():
+    q = HOME.copy()
+    q[0] += 0.2
+    assert check_joint_command(q, HOME, LIMITS, servo=False)[0] == pytest.approx(0.7)
+    with pytest.raises(CommandRejected, match="outer_yaw would jump"):
+        check_joint_command(q, HOME, LIMITS, servo=True)
+
+
+@pytest.mark.parametrize("bad", [np.zeros(5), "abc", None, [[1, 2], [3, 4]]])
+def test_malformed_joint_command_is_refused(bad):
+    with pytest.raises(CommandRejected):
+        check_joint_command(bad, HOME, LIMITS, servo=False)
+
+
+@given(st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=6, max_size=6))
+def test_accepted_commands_are_always_within_limits(values):
+    try:
+        q = check_joint_command(np.array(values), HOME, LIMITS, servo=True)
+    except CommandRejected:
+        return
+    assert np.all(q >= LIMITS.lower) and np.all(q <= LIMITS.upper)
+    assert np.all(np.abs(q - HOME) <= LIMITS.servo_step_max + 1e-12)
+
+
+def test_pose_checks():
+    check_pose_command(np.eye(4))
+    T = np.eye(4)
+    T[0, 0] = 2.0
+    with pytest.raises(CommandRejected, match="proper rotation"):
+        check_pose_command(T)
+    T = np.eye(4)
+    T[1, 3] = np.nan
+    with pytest.raises(CommandRejected, match="not finite"):
+        check_pose_command(T)
+    with pytest.raises(CommandRejected, match="4x4"):
+        check_pose_command(np.eye(3))
+    mirror = np.diag([1.0, 1.0, -1.0, 1.0])
+    with pytest.raises(CommandRejected):
+        check_pose_command(mirror)
+
+
+def test_jaw_checks():
+    assert check_jaw_command(0.5, LIMITS) == 0.5
+    for bad in (np.nan, 3.0, "x"):
+        with pytest.raises(CommandRejected):
+            check_jaw_command(bad, LIMITS)

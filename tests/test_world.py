@@ -1,0 +1,122 @@
+"""The simulated bench: holding, dropping, double grasps, misses, cable error vs cameras."""
+
+import numpy as np
+import pytest
+
+from houston.control.dh import LND_JAW
+from houston.control.transforms import inv_T, make_T
+from houston.sim.arm import SimArm
+from houston.sim.cable_error import CableErrorConfig
+from houston.sim.configurations import StartConfiguration, T_jaw_needle
+from houston.sim.scorer import Scorer
+from houston.sim.scripted import receiver_grasp_pose
+from houston.sim.world import SimOptions, SimWorld
+
+EXACT = SimOptions(cable=CableErrorConfig().scaled(0.0))
+
+
+@pytest.fixture(scope="module")
+def exact_world():
+    w = SimWorld(options=EXACT)
+    yield w
+    w.close()
+
+
+@pytest.fixture(scope="module")
+def cable_world():
+    w = SimWorld()
+    yield w
+    w.close()
+
+
+def test_reset_puts_the_needle_in_the_givers_jaw(cable_world):
+    cable_world.reset(9, seed=4, giver="PSM2")
+    expected = cable_world.T_world_tool_true("PSM2") @ T_jaw_needle(
+        StartConfiguration.from_id(9), cable_world.needle, cable_world.options.grip_depth_m
+    )
+    np.testing.assert_allclose(cable_world.T_world_needle(), expected, atol=1e-12)
+    assert Scorer(cable_world).holders() == ("PSM2",)
+
+
+def test_released_needle_falls_onto_the_table(exact_world):
+    exact_world.reset(0)
+    SimArm(exact_world, "PSM1").jaw_move(LND_JAW.open_rad)
+    exact_world.run_until(lambda: False, 1.5)
+    scorer = Scorer(exact_world)
+    assert scorer.dropped()
+    z = exact_world.needle_points_world()[:, 2]
+    assert z.min() > -1e-3 and z.max() < 3e-3
+
+
+def grasp_with_receiver(world, lateral_offset_m=0.0):
+    """Send PSM2 to the true needle (ground truth, for the test) and close its jaws."""
+    receiver = SimArm(world, "PSM2")
+    T = receiver_grasp_pose(world.T_world_needle(), world, np.deg2rad(35))
+    T = T @ make_T(p=np.array([0.0, lateral_offset_m, 0.0]))
+    receiver.jaw_move(LND_JAW.open_rad)
+    assert receiver.move_cp(T @ make_T(p=np.array([0, 0, -0.01]))).accepted
+    receiver.wait()
+    assert receiver.move_cp(T).accepted
+    receiver.wait()
+    receiver.jaw_move(LND_JAW.closed_rad)
+    receiver.wait()
+    return receiver
+
+
+def test_both_arms_can_hold_and_the_needle_follows_the_last_holder(exact_world):
+    exact_world.reset(2)
+    receiver = grasp_with_receiver(exact_world)
+    scorer = Scorer(exact_world)
+    assert scorer.holders() == ("PSM1", "PSM2")
+    assert receiver.jaw_measured() == pytest.approx(exact_world.options.grasp.contact_angle_rad)
+    giver = SimArm(exact_world, "PSM1")
+    giver.jaw_move(LND_JAW.open_rad)
+    giver.wait()
+    assert scorer.holders() == ("PSM2",)
+    T_tool_needle = inv_T(exact_world.T_world_tool_true("PSM2")) @ exact_world.T_world_needle()
+    receiver.move_cp(receiver.setpoint_cp() @ make_T(p=np.array([0, 0, -0.02])))
+    receiver.wait()
+    np.testing.assert_allclose(
+        inv_T(exact_world.T_world_tool_true("PSM2")) @ exact_world.T_world_needle(), T_tool_needle, atol=1e-9
+    )
+
+
+def test_jaws_closing_beside_the_wire_miss(exact_world):
+    exact_world.reset(2)
+    grasp_with_receiver(exact_world, lateral_offset_m=0.006)
+    assert Scorer(exact_world).holders() == ("PSM1",)
+    SimArm(exact_world, "PSM1").jaw_move(LND_JAW.open_rad)
+    exact_world.run_until(lambda: False, 0.5)
+    assert Scorer(exact_world).dropped()
+
+
+def test_encoders_and_cameras_disagree_by_the_cable_error(cable_world, exact_world):
+    for world, low, high in ((cable_world, 3e-4, 1e-2), (exact_world, -1, 1e-5)):
+        world.reset(5, seed=11)
+        arm = SimArm(world, "PSM2")
+        error = np.linalg.norm(arm.measured_cp()[:3, 3] - world.T_world_tool_true("PSM2")[:3, 3])
+        assert low < error < high
+
+
+def test_hysteresis_shows_in_the_true_pose(cable_world):
+    cable_world.reset(0, seed=1)
+    arm = SimArm(cable_world, "PSM2")
+    home = arm.setpoint_jp()
+    poses = []
+    for offset in (0.05, -0.05):
+        arm.move_jp(home + offset)
+        arm.wait()
+        arm.move_jp(home)
+        arm.wait()
+        poses.append(cable_world.T_world_tool_true("PSM2")[:3, 3])
+    assert np.linalg.norm(poses[0] - poses[1]) > 2e-4
+
+
+def test_simulated_time_advances_faster_than_real_time(exact_world):
+    import time
+
+    exact_world.reset(0)
+    t0, wall = exact_world.time_s, time.perf_counter()
+    exact_world.run_until(lambda: False, 2.0)
+    assert exact_world.time_s - t0 == pytest.approx(2.0, abs=2 * exact_world.dt_s)
+    assert time.perf_counter() - wall < 2.0
