@@ -48,6 +48,10 @@ def demo(
         f"{'SUCCESS' if outcome.success else 'FAILURE'}: {outcome.reason} "
         f"({outcome.sim_time_s:.2f} simulated s in {outcome.wall_time_s:.2f} wall s)"
     )
+    print(
+        "open loop: the receiver grasps where the giver's encoders put the needle, with no visual "
+        "correction, so cable-driven error makes about half of these miss (see `houston grid`)"
+    )
 
 
 def format_grid(outcomes: list[HandoverOutcome]) -> list[str]:

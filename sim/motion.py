@@ -41,5 +41,5 @@ class JointMotion:
         """Advance by dt_s seconds; returns the new positions."""
         delta = self.goal - self.q
         t_needed = float(np.max(np.abs(delta) / self.velocity_limit))
-        self.q = self.goal.copy() if t_needed <= dt_s * (1 + 1e-6) else self.q + delta * (dt_s / t_needed)
+        self.q = self.goal.copy() if t_needed <= dt_s * (1 + 1e-9) else self.q + delta * (dt_s / t_needed)
         return self.q

@@ -242,6 +242,11 @@ class SimWorld:
         self.holders = {giver: T_jaw_needle(configuration, needle, self.options.grip_depth_m)}
         self._sync_needle_body()
 
+    @property
+    def distractor_ids(self) -> tuple[int, ...]:
+        """pybullet ids of the distractor objects in the scene."""
+        return tuple(self._distractors)
+
     def T_world_tool_true(self, arm_name: str) -> np.ndarray:
         """Where the control point of an arm really is (4, 4), ground truth."""
         arm = self.arms[arm_name]

@@ -13,7 +13,7 @@ def test_demo_prints_what_happened(capsys):
     assert main(["demo", "--config", "4", "--seed", "2"]) == 0
     out = capsys.readouterr().out
     assert "presents the needle" in out
-    assert out.strip().splitlines()[-1].split(":")[0] in ("SUCCESS", "FAILURE")
+    assert any(line.split(":")[0] in ("SUCCESS", "FAILURE") for line in out.splitlines())
 
 
 @pytest.mark.parametrize(

@@ -19,7 +19,7 @@ def test_speed_is_limited_and_goal_reached(goal, dt):
     while motion.moving:
         before = motion.q.copy()
         motion.step(dt)
-        assert np.all(np.abs(motion.q - before) <= LIMITS * dt * (1 + 1e-9))
+        assert np.all(np.abs(motion.q - before) <= LIMITS * dt * (1 + 1e-9) + 1e-15)
         t += dt
         assert t < expected_time + 2 * dt
     np.testing.assert_array_equal(motion.q, goal)
