@@ -105,3 +105,15 @@ def check_jaw_command(angle_rad: object, limits: CommandLimits) -> float:
             f"[{limits.jaw_lower_rad:.4f}, {limits.jaw_upper_rad:.4f}]"
         )
     return float(np.clip(angle, limits.jaw_lower_rad, limits.jaw_upper_rad))
+
+
+def check_in_workspace(p_world: np.ndarray, lower_m: np.ndarray, upper_m: np.ndarray) -> None:
+    """Raise CommandRejected if a tool position (3,) lies outside the workspace box (m)."""
+    p = np.asarray(p_world, dtype=float)
+    if np.any(p < lower_m) or np.any(p > upper_m):
+        lo = ", ".join(f"{v:.3f}" for v in lower_m)
+        hi = ", ".join(f"{v:.3f}" for v in upper_m)
+        raise CommandRejected(
+            f"target tool position ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m is outside the workspace "
+            f"box ({lo}) .. ({hi})"
+        )

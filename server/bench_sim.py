@@ -7,7 +7,7 @@ import time
 from dataclasses import dataclass
 
 from houston.sim.arm import SimArm
-from houston.sim.scripted import scripted_handover
+from houston.sim.scripted import Rig, scripted_handover
 from houston.sim.world import SimWorld
 
 
@@ -61,6 +61,6 @@ def bench_sim(world: SimWorld, repeats: int = 3, steps: int = 2000) -> SimBenchR
     falling = steps / (time.perf_counter() - t0)
     reset_ms = _median_ms(lambda: world.reset(3, seed=1), repeats)
     t0 = time.perf_counter()
-    outcome = scripted_handover(world, 0, seed=2)
+    outcome = scripted_handover(Rig.in_process(world), 0, seed=2)
     wall = time.perf_counter() - t0
     return SimBenchResult(render_ms, held, falling, reset_ms, outcome.sim_time_s / wall, outcome.sim_time_s)

@@ -14,7 +14,7 @@ from houston.control.errors import HoustonError
 from houston.control.urdf import psm_urdf
 from houston.sim.cable_error import CableErrorConfig
 from houston.sim.config import load_bench_config
-from houston.sim.scripted import HandoverOutcome, scripted_grid, scripted_handover
+from houston.sim.scripted import HandoverOutcome, Rig, scripted_grid, scripted_handover
 from houston.sim.world import SimOptions, SimWorld
 
 ArmName = Literal["PSM1", "PSM2"]
@@ -42,7 +42,12 @@ def demo(
     """Run one open-loop scripted handover in the simulator (headless) and print what happened."""
     world = _world(bench)
     outcome = scripted_handover(
-        world, config, giver, needle, seed, on_event=lambda t, text: print(f"[{t:6.2f} s] {text}")
+        Rig.in_process(world),
+        config,
+        giver,
+        needle,
+        seed,
+        on_event=lambda t, text: print(f"[{t:6.2f} s] {text}"),
     )
     print(
         f"{'SUCCESS' if outcome.success else 'FAILURE'}: {outcome.reason} "
@@ -84,7 +89,7 @@ def grid(
 ) -> None:
     """Open-loop scripted handover in all 28 configurations, both directions; prints success."""
     world = _world(bench, cable_scale)
-    for line in format_grid(scripted_grid(world, needle_id=needle, seed=seed)):
+    for line in format_grid(scripted_grid(Rig.in_process(world), needle_id=needle, seed=seed)):
         print(line)
 
 

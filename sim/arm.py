@@ -9,7 +9,12 @@ import numpy as np
 
 from houston.control.errors import CommandRejected, IKError
 from houston.control.interfaces import CommandResult, OperatingState
-from houston.control.safety import check_jaw_command, check_joint_command, check_pose_command
+from houston.control.safety import (
+    check_in_workspace,
+    check_jaw_command,
+    check_joint_command,
+    check_pose_command,
+)
 from houston.control.transforms import inv_T
 from houston.sim.world import SimWorld
 
@@ -62,6 +67,11 @@ class SimArm:
     def _joint(self, command: str, q: object, servo: bool) -> CommandResult:
         try:
             q_ok = check_joint_command(q, self.setpoint_jp(), self.world.options.limits, servo=servo)
+            world = self.world.bench.world
+            T_world_tool = self._state.T_world_base @ self.world.kinematics.forward(q_ok)
+            check_in_workspace(
+                T_world_tool[:3, 3], np.array(world.workspace_min_m), np.array(world.workspace_max_m)
+            )
         except CommandRejected as exc:
             return self._refuse(command, exc.reason)
         self._state.motion.set_goal(q_ok)
@@ -70,6 +80,8 @@ class SimArm:
     def _cartesian(self, command: str, T_world_tool: object, servo: bool) -> CommandResult:
         try:
             T = check_pose_command(T_world_tool)
+            world = self.world.bench.world
+            check_in_workspace(T[:3, 3], np.array(world.workspace_min_m), np.array(world.workspace_max_m))
         except CommandRejected as exc:
             return self._refuse(command, exc.reason)
         try:

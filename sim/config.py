@@ -37,9 +37,12 @@ def _positive(where: str, value: float) -> None:
 
 @dataclass(frozen=True)
 class WorldConfig:
-    """Table and physics: workspace centre (m, world), table size (m), time step (s)."""
+    """Table and physics: workspace centre and the box tool tips must stay in (m, world), table
+    size (m), time step (s)."""
 
     workspace_center_m: tuple[float, float, float] = (0.0, 0.0, 0.045)
+    workspace_min_m: tuple[float, float, float] = (-0.15, -0.15, 0.0)
+    workspace_max_m: tuple[float, float, float] = (0.15, 0.15, 0.16)
     table_size_m: tuple[float, float] = (0.5, 0.5)
     physics_dt_s: float = 1 / 240
     gravity_m_s2: float = 9.81
@@ -49,6 +52,10 @@ class WorldConfig:
             self, "workspace_center_m", _vec("world.workspace_center_m", self.workspace_center_m, 3)
         )
         object.__setattr__(self, "table_size_m", _vec("world.table_size_m", self.table_size_m, 2))
+        for name in ("workspace_min_m", "workspace_max_m"):
+            object.__setattr__(self, name, _vec(f"world.{name}", getattr(self, name), 3))
+        if not all(lo < hi for lo, hi in zip(self.workspace_min_m, self.workspace_max_m, strict=True)):
+            raise ConfigError("world.workspace_min_m: must be below workspace_max_m on every axis")
         _positive("world.physics_dt_s", self.physics_dt_s)
         _positive("world.gravity_m_s2", self.gravity_m_s2)
         if min(self.table_size_m) <= 0:

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houston.sim.world import SimWorld
+from houston.sim.sim_control import GroundTruth, SimControl
 
 
 @dataclass(frozen=True)
@@ -17,29 +17,33 @@ class Verdict:
     reason: str
 
 
-class Scorer:
-    """Reads the simulator's ground truth."""
+def handover_verdict(truth: GroundTruth, receiver: str) -> Verdict:
+    """A handover to `receiver` succeeded if it alone holds the needle."""
+    if truth.holders == (receiver,):
+        return Verdict(True, "receiver holds the needle")
+    if not truth.holders:
+        return Verdict(False, "needle dropped: the receiver's jaws closed beside the wire")
+    return Verdict(False, f"needle held by {', '.join(truth.holders)}")
 
-    def __init__(self, world: SimWorld) -> None:
-        self._world = world
+
+class Scorer:
+    """Reads a simulator's ground truth."""
+
+    def __init__(self, sim: SimControl) -> None:
+        self._sim = sim
 
     def holders(self) -> tuple[str, ...]:
         """Arms whose jaws hold the needle, in the order they grasped it."""
-        return tuple(self._world.holders)
+        return self._sim.ground_truth().holders
 
     def T_world_needle(self) -> np.ndarray:
         """True pose of the needle (4, 4)."""
-        return self._world.T_world_needle()
+        return self._sim.ground_truth().T_world_needle
 
     def dropped(self) -> bool:
         """Whether no jaw holds the needle."""
-        return not self._world.holders
+        return not self._sim.ground_truth().holders
 
     def verdict(self, receiver: str) -> Verdict:
-        """A handover to `receiver` succeeded if it alone holds the needle."""
-        holders = self.holders()
-        if holders == (receiver,):
-            return Verdict(True, "receiver holds the needle")
-        if not holders:
-            return Verdict(False, "needle dropped: the receiver's jaws closed beside the wire")
-        return Verdict(False, f"needle held by {', '.join(holders)}")
+        """The verdict on a handover to `receiver`."""
+        return handover_verdict(self._sim.ground_truth(), receiver)

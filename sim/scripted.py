@@ -2,25 +2,29 @@
 
 The receiving arm grasps the needle where the giver's *encoder* pose and the known start
 configuration say it is, with no visual correction. Cable-driven error makes this miss about
-as often as open-loop grasping did on the paper's dVRK (half the time). The scorer (ground
-truth) then says who holds the needle.
+as often as open-loop grasping did on the paper's dVRK (half the time). Ground truth then says
+who holds the needle. It runs on any `Rig`: the in-process simulator or the bus.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from houston.control.dh import LND_JAW
 from houston.control.errors import HoustonError, IKError
+from houston.control.interfaces import Arm, CommandResult
+from houston.control.psm import PsmKinematics
 from houston.control.transforms import inv_T, make_T
 from houston.sim.arm import SimArm
-from houston.sim.config import ARM_NAMES
-from houston.sim.configurations import StartConfiguration, T_jaw_needle
-from houston.sim.scorer import Scorer
+from houston.sim.config import ARM_NAMES, BenchConfig
+from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M, StartConfiguration, T_jaw_needle
+from houston.sim.needle import NeedleSpec, needle_by_id
+from houston.sim.scorer import handover_verdict
+from houston.sim.sim_control import GroundTruth, InProcessSimControl, SimControl
 from houston.sim.world import SimWorld
 
 
@@ -31,12 +35,30 @@ class ScriptedHandoverConfig:
     box_size_m: tuple[float, float, float] = (0.06, 0.06, 0.08)
     receiver_grasp_angle_rad: float = np.deg2rad(35.0)
     approach_m: float = 0.01
+    grip_depth_m: float = DEFAULT_GRIP_DEPTH_M
     motion_timeout_s: float = 15.0
     lift_m: float = 0.01
+    settle_s: float = 0.3
 
     def __post_init__(self) -> None:
         if self.approach_m <= 0 or self.motion_timeout_s <= 0:
             raise ValueError("ScriptedHandoverConfig: approach_m and motion_timeout_s must be positive")
+
+
+@dataclass
+class Rig:
+    """Two arms, simulator services and the bench they stand on."""
+
+    arms: Mapping[str, Arm]
+    sim: SimControl
+    bench: BenchConfig
+    kinematics: PsmKinematics = field(default_factory=PsmKinematics)
+
+    @staticmethod
+    def in_process(world: SimWorld) -> Rig:
+        """The rig of an in-process SimWorld."""
+        arms = {name: SimArm(world, name) for name in world.arms}
+        return Rig(arms, InProcessSimControl(world), world.bench, world.kinematics)
 
 
 @dataclass(frozen=True)
@@ -59,59 +81,72 @@ def other_arm(name: str) -> str:
     return ARM_NAMES[1 - ARM_NAMES.index(name)]
 
 
-def presentation_target(world: SimWorld, giver: str) -> np.ndarray:
+def presentation_target(bench: BenchConfig, giver: str) -> np.ndarray:
     """Where the needle should be handed over: centre at the workspace centre, needle plane
     parallel to the table, tip pointing at the receiver's side. T_world_needle (4, 4)."""
     toward = np.array([1.0, 0.0, 0.0]) if giver == ARM_NAMES[0] else np.array([-1.0, 0.0, 0.0])
     z = np.array([0.0, 0.0, 1.0])
-    return make_T(
-        np.column_stack([toward, np.cross(z, toward), z]),
-        np.array(world.bench.world.workspace_center_m),
-    )
+    R = np.column_stack([toward, np.cross(z, toward), z])
+    return make_T(R, np.array(bench.world.workspace_center_m))
 
 
-def receiver_grasp_pose(T_world_needle: np.ndarray, world: SimWorld, angle_rad: float) -> np.ndarray:
+def receiver_grasp_pose(
+    T_world_needle: np.ndarray,
+    needle: NeedleSpec,
+    angle_rad: float,
+    grip_depth_m: float = DEFAULT_GRIP_DEPTH_M,
+) -> np.ndarray:
     """Jaw pose T_world_tool (4, 4) that grasps the wire at arc angle `angle_rad` from above:
     jaw x along the wire, jaws approaching as close to straight down as the wire allows."""
-    p = T_world_needle[:3, :3] @ world.needle.point(angle_rad) + T_world_needle[:3, 3]
-    t = T_world_needle[:3, :3] @ world.needle.tangent(angle_rad)
+    p = T_world_needle[:3, :3] @ needle.point(angle_rad) + T_world_needle[:3, 3]
+    t = T_world_needle[:3, :3] @ needle.tangent(angle_rad)
     down = np.array([0.0, 0.0, -1.0])
     z = down - (down @ t) * t
     z /= np.linalg.norm(z)
     R = np.column_stack([t, np.cross(z, t), z])
-    return make_T(R, p - z * world.options.grip_depth_m)
+    return make_T(R, p - z * grip_depth_m)
 
 
-def present(world: SimWorld, giver: SimArm, T_jaw_n: np.ndarray, cfg: ScriptedHandoverConfig) -> None:
+def present(rig: Rig, giver: str, T_jaw_n: np.ndarray, cfg: ScriptedHandoverConfig) -> None:
     """Move the giver so the kinematically computed needle pose lies flat at the workspace
     centre, trying the needle face up and face down and keeping the smaller rotational error."""
-    target = presentation_target(world, giver.name)
-    T_base_world = inv_T(giver.T_world_base)
+    arm = rig.arms[giver]
+    target = presentation_target(rig.bench, giver)
+    T_base_world = inv_T(arm.T_world_base)
     best = None
     for flip in (np.eye(4), make_T(np.diag([1.0, -1.0, -1.0]))):
         T_base_tool = T_base_world @ target @ flip @ inv_T(T_jaw_n)
         try:
-            res = world.kinematics.inverse_in_box(T_base_tool, np.array(cfg.box_size_m), giver.setpoint_jp())
+            res = rig.kinematics.inverse_in_box(T_base_tool, np.array(cfg.box_size_m), arm.setpoint_jp())
         except IKError:
             continue
         if best is None or res.rotation_error_rad < best.rotation_error_rad:
             best = res
     if best is None:
         raise IKError("no presentation pose for the giver")
-    giver.move_jp(best.q)
-    giver.wait(cfg.motion_timeout_s)
+    _check(arm.move_jp(best.q), "giver")
+    arm.wait(cfg.motion_timeout_s)
 
 
-def lateral_error_m(world: SimWorld, receiver: str, grasp_angle_rad: float) -> float:
+def lateral_error_m(truth: GroundTruth, receiver: str, needle: NeedleSpec, grasp_angle_rad: float) -> float:
     """Ground truth: distance (m) along the closing direction from the receiver's jaw mid-plane
     to the wire point it was sent to grasp."""
-    T = inv_T(world.T_world_tool_true(receiver)) @ world.T_world_needle()
-    p = T[:3, :3] @ world.needle.point(grasp_angle_rad) + T[:3, 3]
+    T = inv_T(truth.T_world_tool[receiver]) @ truth.T_world_needle
+    p = T[:3, :3] @ needle.point(grasp_angle_rad) + T[:3, 3]
     return float(abs(p[1]))
 
 
+class _Refused(HoustonError):
+    pass
+
+
+def _check(result: CommandResult, who: str) -> None:
+    if not result.accepted:
+        raise _Refused(f"{who} motion refused: {result.reason}")
+
+
 def scripted_handover(
-    world: SimWorld,
+    rig: Rig,
     config_id: int,
     giver_name: str = "PSM1",
     needle_id: int = 1,
@@ -119,24 +154,24 @@ def scripted_handover(
     cfg: ScriptedHandoverConfig | None = None,
     on_event: Callable[[float, str], None] | None = None,
 ) -> HandoverOutcome:
-    """Reset to a configuration and run one open-loop handover; the scorer decides success.
+    """Reset to a configuration and run one open-loop handover; ground truth decides success.
 
     `on_event(sim_time_s, text)` hears each phase as it starts.
     """
     cfg = cfg or ScriptedHandoverConfig()
+    wall = time.perf_counter()
+    configuration = StartConfiguration.from_id(config_id)
+    needle = needle_by_id(needle_id)
+    receiver_name = other_arm(giver_name)
+    rig.sim.reset(config_id, needle_id=needle_id, seed=seed, giver=giver_name)
+    giver, receiver = rig.arms[giver_name], rig.arms[receiver_name]
+    T_jaw_n = T_jaw_needle(configuration, needle, cfg.grip_depth_m)
+    error = float("nan")
+    t_start = rig.sim.ground_truth().sim_time_s
 
     def event(text: str) -> None:
         if on_event is not None:
-            on_event(world.time_s, text)
-
-    wall = time.perf_counter()
-    world.reset(config_id, needle_id=needle_id, seed=seed, giver=giver_name)
-    configuration = StartConfiguration.from_id(config_id)
-    receiver_name = other_arm(giver_name)
-    giver, receiver = SimArm(world, giver_name), SimArm(world, receiver_name)
-    scorer = Scorer(world)
-    T_jaw_n = T_jaw_needle(configuration, world.needle, world.options.grip_depth_m)
-    error = float("nan")
+            on_event(rig.sim.ground_truth().sim_time_s - t_start, text)
 
     def outcome(success: bool, reason: str) -> HandoverOutcome:
         return HandoverOutcome(
@@ -146,7 +181,7 @@ def scripted_handover(
             receiver_name,
             success,
             reason,
-            world.time_s,
+            rig.sim.ground_truth().sim_time_s - t_start,
             time.perf_counter() - wall,
             error * 1e3,
         )
@@ -156,40 +191,39 @@ def scripted_handover(
     )
     try:
         event(f"{giver_name} presents the needle flat at the workspace centre")
-        present(world, giver, T_jaw_n, cfg)
+        present(rig, giver_name, T_jaw_n, cfg)
         T_world_needle_kin = giver.measured_cp() @ T_jaw_n
-        T_grasp = receiver_grasp_pose(T_world_needle_kin, world, cfg.receiver_grasp_angle_rad)
+        T_grasp = receiver_grasp_pose(
+            T_world_needle_kin, needle, cfg.receiver_grasp_angle_rad, cfg.grip_depth_m
+        )
         T_pre = T_grasp @ make_T(p=np.array([0.0, 0.0, -cfg.approach_m]))
         event(f"{receiver_name} approaches the needle where {giver_name}'s encoders put it")
-        receiver.jaw_move(LND_JAW.open_rad)
-        for step in (
-            receiver.move_cp(T_pre),
-            receiver.wait(cfg.motion_timeout_s),
-            receiver.move_cp(T_grasp),
-        ):
-            if getattr(step, "accepted", True) is False:
-                return outcome(False, f"receiver motion refused: {step.reason}")  # type: ignore[union-attr]
+        _check(receiver.jaw_move(LND_JAW.open_rad), "receiver")
+        _check(receiver.move_cp(T_pre), "receiver")
         receiver.wait(cfg.motion_timeout_s)
-        error = lateral_error_m(world, receiver_name, cfg.receiver_grasp_angle_rad)
+        _check(receiver.move_cp(T_grasp), "receiver")
+        receiver.wait(cfg.motion_timeout_s)
+        error = lateral_error_m(rig.sim.ground_truth(), receiver_name, needle, cfg.receiver_grasp_angle_rad)
         event(f"{receiver_name} closes its jaws ({error * 1e3:.2f} mm from the wire, ground truth)")
-        receiver.jaw_move(LND_JAW.closed_rad)
+        _check(receiver.jaw_move(LND_JAW.closed_rad), "receiver")
         receiver.wait(cfg.motion_timeout_s)
         event(f"{giver_name} opens its jaws; {receiver_name} lifts")
-        giver.jaw_move(LND_JAW.open_rad)
+        _check(giver.jaw_move(LND_JAW.open_rad), "giver")
         giver.wait(cfg.motion_timeout_s)
-        T_lift = receiver.setpoint_cp() @ make_T(p=np.array([0.0, 0.0, -cfg.lift_m]))
-        receiver.move_cp(T_lift)
+        _check(
+            receiver.move_cp(receiver.measured_cp() @ make_T(p=np.array([0.0, 0.0, -cfg.lift_m]))), "receiver"
+        )
         receiver.wait(cfg.motion_timeout_s)
-        world.run_until(lambda: False, 0.3)
+        rig.sim.settle(cfg.settle_s)
     except HoustonError as exc:
         return outcome(False, str(exc))
-    verdict = scorer.verdict(receiver_name)
+    verdict = handover_verdict(rig.sim.ground_truth(), receiver_name)
     event(f"scorer: {'success' if verdict.success else 'failure'}: {verdict.reason}")
     return outcome(verdict.success, verdict.reason)
 
 
 def scripted_grid(
-    world: SimWorld,
+    rig: Rig,
     givers: tuple[str, ...] = ARM_NAMES,
     needle_id: int = 1,
     seed: int = 0,
@@ -197,7 +231,7 @@ def scripted_grid(
 ) -> list[HandoverOutcome]:
     """Run the scripted handover in every configuration and direction."""
     return [
-        scripted_handover(world, cid, giver, needle_id, seed + 1000 * gi + cid)
+        scripted_handover(rig, cid, giver, needle_id, seed + 1000 * gi + cid)
         for gi, giver in enumerate(givers)
         for cid in config_ids
     ]

@@ -7,9 +7,8 @@ from pathlib import Path
 import cv2
 
 from houston.control.errors import HoustonError
-from houston.sim.arm import SimArm
 from houston.sim.configurations import StartConfiguration, T_jaw_needle
-from houston.sim.scripted import ScriptedHandoverConfig
+from houston.sim.scripted import Rig, ScriptedHandoverConfig
 from houston.sim.scripted import present as present_needle
 from houston.sim.world import SimWorld
 
@@ -31,7 +30,7 @@ def render_snapshot(
         T_jaw_n = T_jaw_needle(
             StartConfiguration.from_id(config_id), world.needle, world.options.grip_depth_m
         )
-        present_needle(world, SimArm(world, giver), T_jaw_n, ScriptedHandoverConfig())
+        present_needle(Rig.in_process(world), giver, T_jaw_n, ScriptedHandoverConfig())
     rgb = world.render(camera).rgb
     if not cv2.imwrite(str(out), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)):
         raise HoustonError(f"cannot write image {out}")

@@ -34,7 +34,7 @@ from houston.control.urdf import JAW_JOINTS, psm_urdf_path
 from houston.sim.cable_error import CableErrorConfig, CableErrorModel
 from houston.sim.camera import CameraModel, camera_from_config, stereo_pair_from_config
 from houston.sim.config import ARM_NAMES, BenchConfig, load_bench_config
-from houston.sim.configurations import StartConfiguration, T_jaw_needle
+from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M, StartConfiguration, T_jaw_needle
 from houston.sim.grasp import GraspRule, caught_points, grasp_offset
 from houston.sim.motion import JointMotion
 from houston.sim.needle import NeedleSpec, needle_by_id
@@ -54,7 +54,7 @@ class SimOptions:
     cable: CableErrorConfig = field(default_factory=CableErrorConfig)
     grasp: GraspRule = field(default_factory=GraspRule)
     limits: CommandLimits = field(default_factory=CommandLimits)
-    grip_depth_m: float = 0.006
+    grip_depth_m: float = DEFAULT_GRIP_DEPTH_M
 
 
 @dataclass(frozen=True)
@@ -122,6 +122,7 @@ class SimWorld:
         self._distractors: list[int] = []
         self.holders: dict[str, np.ndarray] = {}
         self.configuration: StartConfiguration | None = None
+        self.needle_id = 1
         self.seed = 0
 
     # ------------------------------------------------------------------ scene building
@@ -225,6 +226,7 @@ class SimWorld:
         if giver not in ARM_NAMES:
             raise ConfigError(f"giver: unknown arm {giver!r}; expected one of {ARM_NAMES}")
         self.configuration = configuration
+        self.needle_id = needle_id
         self.seed = seed
         self.time_s = 0.0
         if needle != self.needle or self._needle_uid is None:

@@ -59,6 +59,9 @@ def test_move_cp_reaches_the_pose_and_unreachable_poses_are_refused(arm):
     far = target.copy()
     far[2, 3] += 1.0
     result = arm.move_cp(far)
+    assert not result.accepted and "outside the workspace" in result.reason
+    beyond_reach = make_T(np.diag([1.0, -1.0, -1.0]) @ target[:3, :3], np.array([-0.14, 0.14, 0.005]))
+    result = arm.move_cp(beyond_reach)
     assert not result.accepted and "unreachable" in result.reason
     nan = target.copy()
     nan[0, 3] = np.inf

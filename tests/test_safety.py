@@ -6,7 +6,13 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from houston.control.errors import CommandRejected
-from houston.control.safety import CommandLimits, check_jaw_command, check_joint_command, check_pose_command
+from houston.control.safety import (
+    CommandLimits,
+    check_in_workspace,
+    check_jaw_command,
+    check_joint_command,
+    check_pose_command,
+)
 
 LIMITS = CommandLimits()
 HOME = np.array([0.5, 0.0, 0.13, 0.0, 0.0, 0.0])
@@ -75,3 +81,10 @@ def test_jaw_checks():
     for bad in (np.nan, 3.0, "x"):
         with pytest.raises(CommandRejected):
             check_jaw_command(bad, LIMITS)
+
+
+def test_workspace_box():
+    lo, hi = np.array([-0.1, -0.1, 0.0]), np.array([0.1, 0.1, 0.2])
+    check_in_workspace(np.array([0.0, 0.05, 0.1]), lo, hi)
+    with pytest.raises(CommandRejected, match="outside the workspace"):
+        check_in_workspace(np.array([0.0, 0.05, -0.01]), lo, hi)

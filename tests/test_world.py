@@ -10,6 +10,7 @@ from houston.sim.cable_error import CableErrorConfig
 from houston.sim.configurations import StartConfiguration, T_jaw_needle
 from houston.sim.scorer import Scorer
 from houston.sim.scripted import receiver_grasp_pose
+from houston.sim.sim_control import InProcessSimControl
 from houston.sim.world import SimOptions, SimWorld
 
 EXACT = SimOptions(cable=CableErrorConfig().scaled(0.0))
@@ -35,14 +36,14 @@ def test_reset_puts_the_needle_in_the_givers_jaw(cable_world):
         StartConfiguration.from_id(9), cable_world.needle, cable_world.options.grip_depth_m
     )
     np.testing.assert_allclose(cable_world.T_world_needle(), expected, atol=1e-12)
-    assert Scorer(cable_world).holders() == ("PSM2",)
+    assert Scorer(InProcessSimControl(cable_world)).holders() == ("PSM2",)
 
 
 def test_released_needle_falls_onto_the_table(exact_world):
     exact_world.reset(0)
     SimArm(exact_world, "PSM1").jaw_move(LND_JAW.open_rad)
     exact_world.run_until(lambda: False, 1.5)
-    scorer = Scorer(exact_world)
+    scorer = Scorer(InProcessSimControl(exact_world))
     assert scorer.dropped()
     z = exact_world.needle_points_world()[:, 2]
     assert z.min() > -1e-3 and z.max() < 3e-3
@@ -51,7 +52,7 @@ def test_released_needle_falls_onto_the_table(exact_world):
 def grasp_with_receiver(world, lateral_offset_m=0.0):
     """Send PSM2 to the true needle (ground truth, for the test) and close its jaws."""
     receiver = SimArm(world, "PSM2")
-    T = receiver_grasp_pose(world.T_world_needle(), world, np.deg2rad(35))
+    T = receiver_grasp_pose(world.T_world_needle(), world.needle, np.deg2rad(35))
     T = T @ make_T(p=np.array([0.0, lateral_offset_m, 0.0]))
     receiver.jaw_move(LND_JAW.open_rad)
     assert receiver.move_cp(T @ make_T(p=np.array([0, 0, -0.01]))).accepted
@@ -66,7 +67,7 @@ def grasp_with_receiver(world, lateral_offset_m=0.0):
 def test_both_arms_can_hold_and_the_needle_follows_the_last_holder(exact_world):
     exact_world.reset(2)
     receiver = grasp_with_receiver(exact_world)
-    scorer = Scorer(exact_world)
+    scorer = Scorer(InProcessSimControl(exact_world))
     assert scorer.holders() == ("PSM1", "PSM2")
     assert receiver.jaw_measured() == pytest.approx(exact_world.options.grasp.contact_angle_rad)
     giver = SimArm(exact_world, "PSM1")
@@ -84,10 +85,10 @@ def test_both_arms_can_hold_and_the_needle_follows_the_last_holder(exact_world):
 def test_jaws_closing_beside_the_wire_miss(exact_world):
     exact_world.reset(2)
     grasp_with_receiver(exact_world, lateral_offset_m=0.006)
-    assert Scorer(exact_world).holders() == ("PSM1",)
+    assert Scorer(InProcessSimControl(exact_world)).holders() == ("PSM1",)
     SimArm(exact_world, "PSM1").jaw_move(LND_JAW.open_rad)
     exact_world.run_until(lambda: False, 0.5)
-    assert Scorer(exact_world).dropped()
+    assert Scorer(InProcessSimControl(exact_world)).dropped()
 
 
 def test_encoders_and_cameras_disagree_by_the_cable_error(cable_world, exact_world):
