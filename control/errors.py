@@ -21,3 +21,7 @@ class CommandRejected(HoustonError):
 
 class IKError(HoustonError):
     """Inverse kinematics found no acceptable solution."""
+
+
+class BusUnavailable(HoustonError):
+    """The bus peer (simulator node or robot) did not answer or sent no data."""

@@ -10,10 +10,13 @@ from typing import Annotated, Literal
 import numpy as np
 import tyro
 
-from houston.control.errors import HoustonError
+from houston.control.errors import BusUnavailable, HoustonError
 from houston.control.urdf import psm_urdf
+from houston.server.bus_keys import key_table_markdown
+from houston.server.bus_session import DEFAULT_ENDPOINT, client_bus, node_bus
 from houston.sim.cable_error import CableErrorConfig
 from houston.sim.config import load_bench_config
+from houston.sim.node import NodeConfig
 from houston.sim.scripted import HandoverOutcome, Rig, scripted_grid, scripted_handover
 from houston.sim.world import SimOptions, SimWorld
 
@@ -94,18 +97,27 @@ def grid(
 
 
 def bench(
-    target: Annotated[Literal["sim"], tyro.conf.arg(help="what to benchmark")],
+    target: Annotated[Literal["sim", "bus"], tyro.conf.arg(help="what to benchmark")],
     /,
     repeats: int = 3,
     camera_scale: float = 1.0,
+    duration_s: float = 10.0,
+    endpoint: str = "tcp/127.0.0.1:7450",
     bench_file: Path | None = None,
 ) -> None:
-    """Print performance figures (`houston bench sim`); cameras at their configured
-    resolutions unless `--camera-scale` says otherwise."""
+    """Print performance figures: `houston bench sim` (render, physics, reset, handover speed;
+    cameras at their configured resolutions unless `--camera-scale`) or `houston bench bus`
+    (camera streams at 30 Hz between two processes, CDR encode/decode times)."""
+    if repeats < 1 or duration_s <= 0:
+        raise HoustonError("--repeats must be >= 1 and --duration-s positive")
+    if target == "bus":
+        from houston.server.bench_bus import bench_bus
+
+        for line in bench_bus(endpoint, duration_s).lines():
+            print(line)
+        return
     from houston.server.bench_sim import bench_sim
 
-    if repeats < 1:
-        raise HoustonError(f"--repeats must be >= 1, got {repeats}")
     world = _world(bench_file, camera_scale=camera_scale)
     for line in bench_sim(world, repeats=repeats).lines(world):
         print(line)
@@ -128,13 +140,66 @@ def snapshot(
     print(f"wrote {out}")
 
 
+def sim(
+    listen: str = DEFAULT_ENDPOINT,
+    connect: tuple[str, ...] = (),
+    realtime_factor: float = 1.0,
+    camera_rate_hz: float = 10.0,
+    camera_scale: float = 1.0,
+    config: int = 0,
+    giver: ArmName = "PSM1",
+    needle: int = 1,
+    seed: int = 0,
+    bench: Path | None = None,
+) -> None:
+    """Run the simulator as a bus node (dVRK CRTK topics, ROS 2 CDR over zenoh) until Ctrl-C."""
+    from houston.sim.node import serve_forever
+
+    world = _world(bench, camera_scale=camera_scale)
+    world.reset(config, needle_id=needle, seed=seed, giver=giver)
+    serve_forever(
+        world, node_bus(listen, connect), NodeConfig(realtime_factor, camera_rate_hz=camera_rate_hz)
+    )
+
+
+def robot(
+    connect: str = DEFAULT_ENDPOINT,
+    prefix: str = "",
+    timeout_s: float = 5.0,
+    bench: Path | None = None,
+) -> None:
+    """Check a dVRK (through zenoh-bridge-ros2dds) or a simulator node on the bus: print each
+    arm's state and tool position, and which camera topics are flowing."""
+    from houston.server.robot_check import check_robot
+
+    lines, ok = check_robot(client_bus(connect, prefix=prefix), load_bench_config(bench), timeout_s)
+    for line in lines:
+        print(line)
+    if not ok:
+        raise BusUnavailable("no arm answered on the bus; see the README's 'Real robot' steps")
+
+
+def keys() -> None:
+    """Print the table of every bus key: name, ROS 2 type, direction, rate."""
+    print(key_table_markdown())
+
+
 def urdf(out: Path) -> None:
     """Write the PSM URDF generated from the DH table."""
     out.write_text(psm_urdf())
     print(f"wrote {out}")
 
 
-COMMANDS = {"demo": demo, "grid": grid, "bench": bench, "snapshot": snapshot, "urdf": urdf}
+COMMANDS = {
+    "demo": demo,
+    "grid": grid,
+    "sim": sim,
+    "robot": robot,
+    "keys": keys,
+    "bench": bench,
+    "snapshot": snapshot,
+    "urdf": urdf,
+}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -71,7 +71,7 @@ def joint_state_msg(names: tuple[str, ...], positions: np.ndarray, stamp: float,
 
 def positions_from_joint_state(msg: Any, expected: int) -> np.ndarray:
     """Positions (expected,) of a JointState; MessageContentError on the wrong count."""
-    position = np.asarray(msg.position, dtype=float)
+    position = np.array(msg.position, dtype=float)
     if position.shape != (expected,):
         raise MessageContentError(f"JointState has {position.size} positions, expected {expected}")
     return position
@@ -89,6 +89,28 @@ def image_msg(rgb: np.ndarray, stamp: float, frame_id: str) -> Any:
         step=3 * w,
         data=np.ascontiguousarray(rgb, dtype=np.uint8).reshape(-1),
     )
+
+
+def depth_image_msg(depth_m: np.ndarray, stamp: float, frame_id: str) -> Any:
+    """sensor_msgs/Image (32FC1, metres) of an (H, W) depth array."""
+    h, w = depth_m.shape
+    data = np.ascontiguousarray(depth_m, dtype="<f4").view(np.uint8).reshape(-1)
+    return msg_class("sensor_msgs/msg/Image")(
+        header=header(stamp, frame_id),
+        height=h,
+        width=w,
+        encoding="32FC1",
+        is_bigendian=0,
+        step=4 * w,
+        data=data,
+    )
+
+
+def depth_from_image(msg: Any) -> np.ndarray:
+    """(H, W) float32 depth (m) of a 32FC1 sensor_msgs/Image."""
+    if msg.encoding != "32FC1" or msg.step != 4 * msg.width or len(msg.data) != msg.step * msg.height:
+        raise MessageContentError(f"depth image must be 32FC1 of {msg.width}x{msg.height}")
+    return np.asarray(msg.data, dtype=np.uint8).view("<f4").reshape(msg.height, msg.width)
 
 
 def rgb_from_image(msg: Any) -> np.ndarray:

@@ -68,3 +68,20 @@ def test_console_script_runs():
     assert result.returncode == 0, result.stderr
     assert "scorer:" in result.stdout
     assert "pybullet build time" not in result.stdout + result.stderr
+
+
+def test_bench_bus_prints_figures(capsys):
+    from tests.conftest import free_port
+
+    assert main(["bench", "bus", "--duration-s", "1", "--endpoint", f"tcp/127.0.0.1:{free_port()}"]) == 0
+    out = capsys.readouterr().out
+    assert "latency stamp->decoded: median" in out
+    assert "overhead/image_raw" in out and "dropped" in out
+    assert "sensor_msgs/Image 1920x1080 rgb8" in out
+
+
+def test_keys_prints_the_table(capsys):
+    assert main(["keys"]) == 0
+    assert (
+        "| `{arm}/servo_jp` | sensor_msgs/msg/JointState | controller -> robot |" in capsys.readouterr().out
+    )

@@ -1,0 +1,102 @@
+"""The bus client against a simulator node in another process."""
+
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from houston.control.interfaces import Arm, Camera, OperatingState
+from houston.control.transforms import make_T
+from houston.server.bus_client import BusArm, BusCamera, BusConnection, BusSimControl
+from houston.server.bus_session import client_bus, open_session
+from houston.sim.config import load_bench_config
+from houston.sim.scripted import Rig, scripted_handover
+from houston.sim.world import SimWorld
+
+NODE_ARGS = ("--camera-scale", "0.2", "--realtime-factor", "4", "--camera-rate-hz", "20")
+BENCH = load_bench_config()
+
+
+@pytest.fixture
+def client():
+    sessions = []
+
+    def connect(node):
+        bus = client_bus(node.endpoint)
+        session = open_session(bus)
+        sessions.append(session)
+        connection = BusConnection(session, bus)
+        arms = {name: BusArm(connection, name, BENCH) for name in ("PSM1", "PSM2")}
+        assert all(arm.wait_connected(30) for arm in arms.values()), "node did not come up"
+        return connection, arms
+
+    yield connect
+    for session in sessions:
+        session.close()
+
+
+def wait_for(predicate, timeout_s):
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if predicate():
+            return time.monotonic()
+        time.sleep(0.01)
+    return None
+
+
+def test_client_moves_an_arm_and_sees_it_in_measured_cp_and_the_image(sim_node, client):
+    connection, arms = client(sim_node(*NODE_ARGS))
+    arm = arms["PSM2"]
+    assert isinstance(arm, Arm)
+    camera = BusCamera(connection, "stereo_left", BENCH)
+    assert isinstance(camera, Camera)
+    before = camera.read().rgb
+    assert camera.info.width == before.shape[1]
+    start = arm.measured_cp()
+    target = start @ make_T(p=np.array([0.0, 0.0, -0.02]))
+    assert arm.move_cp(target).accepted
+    assert arm.wait(10)
+    np.testing.assert_allclose(arm.measured_cp()[:3, 3], target[:3, 3], atol=5e-4)
+    after = camera.read().rgb
+    changed = np.any(before != after, axis=-1)
+    assert changed.sum() > 20
+
+
+def test_killed_node_is_noticed_and_a_restarted_one_picked_up(sim_node, client):
+    node = sim_node(*NODE_ARGS)
+    _, arms = client(node)
+    arm = arms["PSM1"]
+    node.signal(signal.SIGKILL)
+    killed = time.monotonic()
+    noticed = wait_for(lambda: arm.operating_state() is OperatingState.DISABLED, 3.0)
+    assert noticed is not None and noticed - killed < 1.5
+    assert not arm.move_jp(arm.setpoint_jp()).accepted
+    node.proc.wait(5)
+    node.start()
+    assert wait_for(lambda: arm.operating_state() is OperatingState.ENABLED, 30.0) is not None
+    assert arm.move_jp(arm.setpoint_jp()).accepted
+
+
+def test_hung_node_is_noticed_within_about_a_second(sim_node, client):
+    node = sim_node(*NODE_ARGS)
+    _, arms = client(node)
+    arm = arms["PSM2"]
+    node.signal(signal.SIGSTOP)
+    stopped = time.monotonic()
+    noticed = wait_for(lambda: arm.operating_state() is OperatingState.DISABLED, 4.0)
+    assert noticed is not None and noticed - stopped < 1.6
+    node.signal(signal.SIGCONT)
+    assert wait_for(lambda: arm.operating_state() is OperatingState.ENABLED, 10.0) is not None
+
+
+def test_same_handover_in_process_and_over_the_bus(sim_node, client):
+    connection, arms = client(sim_node(*NODE_ARGS))
+    bus_rig = Rig(arms, BusSimControl(connection, list(arms.values())), BENCH)
+    local_rig = Rig.in_process(SimWorld(BENCH))
+    for config_id, giver, seed in ((4, "PSM1", 2), (0, "PSM1", 0)):
+        remote = scripted_handover(bus_rig, config_id, giver, seed=seed)
+        local = scripted_handover(local_rig, config_id, giver, seed=seed)
+        assert remote.success == local.success, (remote, local)
+        assert remote.lateral_error_mm == pytest.approx(local.lateral_error_mm, abs=0.3)
+        assert remote.reason == local.reason

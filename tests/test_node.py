@@ -1,0 +1,160 @@
+"""The simulator node: garbage on every command key, velocity limits, services."""
+
+import itertools
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from houston.control.errors import ConfigError
+from houston.server import ros_convert as rc
+from houston.server.bus_client import BusArm, BusConnection, BusSimControl
+from houston.server.bus_keys import ARM_KEYS, Direction
+from houston.server.bus_session import client_bus, open_session
+from houston.server.cdr import decode, msg_class
+from houston.sim.config import load_bench_config
+
+NODE_ARGS = ("--camera-scale", "0.2", "--realtime-factor", "4")
+BENCH = load_bench_config()
+JOINTS = ("outer_yaw", "outer_pitch", "outer_insertion", "outer_roll", "outer_wrist_pitch", "outer_wrist_yaw")
+
+
+@pytest.fixture
+def bus(sim_node):
+    node = sim_node(*NODE_ARGS)
+    bus = client_bus(node.endpoint)
+    session = open_session(bus)
+    connection = BusConnection(session, bus)
+    arms = {name: BusArm(connection, name, BENCH) for name in ("PSM1", "PSM2")}
+    assert all(arm.wait_connected(30) for arm in arms.values())
+    yield node, connection, arms
+    session.close()
+
+
+def garbage_for(key_name: str, arm: BusArm) -> list:
+    """Payloads that must all be dropped by the node on command key `key_name`."""
+    home = arm.setpoint_jp()
+    nan = home.copy()
+    nan[1] = np.nan
+    out_of_limits = home.copy()
+    out_of_limits[2] = 0.5
+    jump = home.copy()
+    jump[0] += 0.4
+    payloads = [b"", b"\x00\x01\x00\x00", b"definitely not CDR", bytes(range(200))]
+    if key_name.endswith("state_command"):
+        StringStamped = msg_class("crtk_msgs/msg/StringStamped")
+        return [*payloads, StringStamped(header=rc.header(0.0), string="self-destruct")]
+    if key_name.endswith("_cp"):
+        outside = arm.measured_cp()
+        outside[2, 3] += 0.5
+        bad_quat = rc.pose_stamped_msg(arm.measured_cp(), 0.0, "world")
+        bad_quat.pose.orientation.w = 5.0
+        return [
+            *payloads,
+            rc.joint_state_msg(JOINTS, home, 0.0),  # wrong type
+            rc.pose_stamped_msg(outside, 0.0, "world"),
+            rc.pose_stamped_msg(arm.measured_cp(), 0.0, "mars"),
+            bad_quat,
+        ]
+    if "/jaw/" in key_name:
+        return [
+            *payloads,
+            rc.joint_state_msg(("jaw",), np.array([np.inf]), 0.0),
+            rc.joint_state_msg(("jaw",), np.array([9.0]), 0.0),
+        ]
+    bad = [*payloads, rc.pose_stamped_msg(np.eye(4), 0.0, "world")]
+    bad += [rc.joint_state_msg(JOINTS, q, 0.0) for q in (nan, out_of_limits)]
+    bad.append(rc.joint_state_msg(JOINTS[:3], home[:3], 0.0))
+    if key_name.endswith("servo_jp"):
+        bad.append(rc.joint_state_msg(JOINTS, jump, 0.0))
+    return bad
+
+
+def test_garbage_on_every_command_key_is_dropped_counted_and_harmless(bus):
+    _, connection, arms = bus
+    sim = BusSimControl(connection, list(arms.values()))
+    expected: dict[str, int] = {}
+    before = {name: arm.setpoint_jp() for name, arm in arms.items()}
+    for name, arm in arms.items():
+        for key in ARM_KEYS:
+            if key.direction is not Direction.TO_ROBOT:
+                continue
+            concrete = key.for_arm(name)
+            for payload in garbage_for(concrete, arm):
+                if isinstance(payload, bytes):
+                    connection.session.put(connection.bus.key(concrete), payload)
+                else:
+                    connection.publish(concrete, payload)
+                expected[concrete] = expected.get(concrete, 0) + 1
+    deadline = time.monotonic() + 10
+    counts = {}
+    while time.monotonic() < deadline:
+        counts = sim.diagnostics()
+        if all(counts.get(k, (0, 0))[1] >= n for k, n in expected.items()):
+            break
+        time.sleep(0.1)
+    for key, n in expected.items():
+        assert counts.get(key, (0, 0)) == (0, n), key
+    for name, arm in arms.items():
+        np.testing.assert_array_equal(arm.setpoint_jp(), before[name])
+        assert connection.fresh(f"{name}/measured_js")
+    target = arms["PSM1"].setpoint_jp()
+    target[0] += 0.02
+    assert arms["PSM1"].move_jp(target).accepted and arms["PSM1"].wait(10)
+
+
+def test_a_flood_of_servo_commands_cannot_beat_the_velocity_limit(bus):
+    _, connection, arms = bus
+    arm = arms["PSM2"]
+    home = arm.setpoint_jp()
+    samples = []
+    key = "PSM2/setpoint_js"
+    seq = connection.seq(key)
+    for i in range(150):
+        q = home.copy()
+        q[0] += 0.045 if i % 2 else -0.045
+        q[3] += 0.25 if i % 2 else -0.25
+        connection.publish("PSM2/servo_jp", rc.joint_state_msg(JOINTS, q, 0.0))
+        sample = connection.wait_sample(key, seq, 1.0)
+        if sample is not None:
+            seq = sample[2]
+            msg = decode(sample[0], "sensor_msgs/msg/JointState")
+            samples.append((rc.stamp_s(msg.header), np.asarray(msg.position)))
+        time.sleep(0.002)
+    limit = np.array([1.0, 1.0, 0.1, 3.0, 3.0, 3.0])
+    moved = False
+    for (t0, q0), (t1, q1) in itertools.pairwise(samples):
+        if t1 > t0:
+            speed = np.abs(q1 - q0) / (t1 - t0)
+            assert np.all(speed <= limit * 1.01 + 1e-6), (speed, t1 - t0)
+            moved |= bool(np.any(speed > 0.1 * limit))
+    assert moved
+
+
+def test_reset_and_ground_truth_services(bus):
+    _, connection, arms = bus
+    sim = BusSimControl(connection, list(arms.values()))
+    sim.reset(12, needle_id=2, seed=4, giver="PSM2")
+    truth = sim.ground_truth()
+    assert truth.holders == ("PSM2",) and truth.config_id == 12 and truth.needle_id == 2
+    with pytest.raises(ConfigError, match="configuration id 99 is unknown"):
+        sim.reset(99)
+    with pytest.raises(ConfigError, match="giver"):
+        sim.reset(1, giver="ECM")
+    t0 = sim.sim_time_s()
+    sim.settle(0.5)
+    assert sim.sim_time_s() >= t0 + 0.5
+
+
+def test_robot_check_reports_both_arms(bus):
+    node, _, _ = bus
+    result = subprocess.run(
+        [sys.executable, "-m", "houston.server.cli", "robot", "--connect", node.endpoint],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert result.returncode == 0, result.stderr
+    assert "PSM1: ENABLED" in result.stdout and "PSM2: ENABLED" in result.stdout
