@@ -38,3 +38,10 @@ def test_shipped_bridge_config_matches_the_key_table():
 def test_markdown_table_lists_every_entry():
     table = key_table_markdown()
     assert "`{arm}/measured_cp`" in table and "`sim/reset`" in table
+
+
+def test_docs_carry_the_current_table():
+    from pathlib import Path
+
+    docs = Path(__file__).resolve().parents[1] / "docs" / "bus.md"
+    assert key_table_markdown() in docs.read_text()
