@@ -229,8 +229,7 @@ class SimWorld:
         self.needle_id = needle_id
         self.seed = seed
         self.time_s = 0.0
-        if needle != self.needle or self._needle_uid is None:
-            self._make_needle(needle)
+        self.set_needle(needle)
         self._apply_style(style or SceneStyle())
         for name, arm in self.arms.items():
             arm.cable = CableErrorModel(self.options.cable, arm.index, seed)
@@ -248,6 +247,25 @@ class SimWorld:
     def distractor_ids(self) -> tuple[int, ...]:
         """pybullet ids of the distractor objects in the scene."""
         return tuple(self._distractors)
+
+    def set_needle(self, needle: NeedleSpec) -> None:
+        """Use another needle (for perception data); it is free until `place_needle`."""
+        if needle != self.needle or self._needle_uid is None:
+            self._make_needle(needle)
+
+    def place_needle(self, T_world_needle: np.ndarray) -> None:
+        """Put the needle at a pose, held by no jaw (ground-truth manipulation for data
+        generation; it falls once time advances)."""
+        self.holders = {}
+        self._set_needle_body(T_world_needle)
+
+    def teleport_arm(self, arm_name: str, q_enc: np.ndarray) -> None:
+        """Put an arm's motors at q_enc at once, the needle following its jaw if held (for data
+        generation and tests; commands go through SimArm)."""
+        arm = self.arms[arm_name]
+        arm.motion.reset(np.asarray(q_enc, dtype=float))
+        arm.cable.reset(arm.motion.q)
+        arm.q_true = arm.cable.true_joints(arm.motion.q)
 
     def T_world_tool_true(self, arm_name: str) -> np.ndarray:
         """Where the control point of an arm really is (4, 4), ground truth."""
@@ -346,7 +364,10 @@ class SimWorld:
 
     def render(self, camera: str, roi: Roi | None = None) -> RenderResult:
         """Render camera `camera` (or its window `roi`) as it truly is."""
-        model = self.cameras[camera]
+        return self.render_model(self.cameras[camera], roi)
+
+    def render_model(self, model: CameraModel, roi: Roi | None = None) -> RenderResult:
+        """Render through any camera model (e.g. a displaced camera, for perception data)."""
         roi = roi or model.full_roi
         self._sync_bodies()
         s = self.style

@@ -1,0 +1,238 @@
+"""`houston train segmentation`: pre-train on floating needles, fine-tune on in-gripper ones.
+
+Writes a checkpoint after every epoch, then the final weights and a JSON manifest beside them
+saying how they were made (data, epochs, seed, held-out IoU). `no_sim=True` is the paper's
+No-Sim-Data ablation: the in-gripper set alone, for as many steps as pre-training plus
+fine-tuning take.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import subprocess
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+from tqdm import tqdm
+
+from houston.control.errors import ConfigError
+from houston.perception.dataset import Sample, load_dataset
+from houston.perception.segnet import SegNet, to_tensor
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Epochs, batch, crop size (px), learning rates, held-out fraction, seed, threads."""
+
+    pretrain_epochs: int = 4
+    finetune_epochs: int = 20
+    batch_size: int = 16
+    crop_px: int = 128
+    pretrain_lr: float = 3e-3
+    finetune_lr: float = 1e-3
+    val_fraction: float = 0.1
+    width: int = 8
+    seed: int = 0
+    threads: int = 2
+    no_sim: bool = False
+
+    def __post_init__(self) -> None:
+        if self.pretrain_epochs < 0 or self.finetune_epochs < 0 or self.batch_size < 1:
+            raise ConfigError("train: epochs must be >= 0 and batch_size >= 1")
+        if not 0 < self.val_fraction < 0.5:
+            raise ConfigError("train: val_fraction must be in (0, 0.5)")
+        if self.crop_px % 4:
+            raise ConfigError("train: crop_px must be a multiple of 4")
+
+
+def _images(samples: list[Sample]) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    rgb, masks = [], []
+    for s in samples:
+        rgb += [s.left, s.right]
+        masks += [s.left_mask, s.right_mask]
+    return rgb, masks
+
+
+def _crop(
+    rgb: np.ndarray, mask: np.ndarray, size: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    h, w = mask.shape
+    ys, xs = np.nonzero(mask)
+    if len(ys) and rng.random() < 0.8:
+        k = rng.integers(len(ys))
+        cy, cx = (
+            ys[k] + rng.integers(-size // 3, size // 3 + 1),
+            xs[k] + rng.integers(-size // 3, size // 3 + 1),
+        )
+    else:
+        cy, cx = rng.integers(h), rng.integers(w)
+    y0 = int(np.clip(cy - size // 2, 0, h - size))
+    x0 = int(np.clip(cx - size // 2, 0, w - size))
+    img, m = rgb[y0 : y0 + size, x0 : x0 + size], mask[y0 : y0 + size, x0 : x0 + size]
+    if rng.random() < 0.5:
+        img, m = img[:, ::-1], m[:, ::-1]
+    return img, m
+
+
+def _batch(rgb, masks, cfg: TrainConfig, rng: np.random.Generator) -> tuple[torch.Tensor, torch.Tensor]:
+    idx = rng.integers(len(rgb), size=cfg.batch_size)
+    crops = [_crop(rgb[i], masks[i], cfg.crop_px, rng) for i in idx]
+    x = torch.from_numpy(np.stack([c[0] for c in crops])).permute(0, 3, 1, 2).float().div(255.0)
+    gain = torch.from_numpy(rng.uniform(0.7, 1.3, (cfg.batch_size, 1, 1, 1))).float()
+    bias = torch.from_numpy(rng.uniform(-0.1, 0.1, (cfg.batch_size, 1, 1, 1))).float()
+    x = (x * gain + bias).clamp(0, 1)
+    y = torch.from_numpy(np.stack([c[1] for c in crops]).astype(np.float32)).unsqueeze(1)
+    return x, y
+
+
+def _loss(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    bce = nn.functional.binary_cross_entropy_with_logits(logits, target, pos_weight=torch.tensor(5.0))
+    p = torch.sigmoid(logits)
+    dice = 1 - (2 * (p * target).sum() + 1) / (p.sum() + target.sum() + 1)
+    return bce + dice
+
+
+def iou(net: SegNet, samples: list[Sample], threshold: float = 0.5) -> float:
+    """Intersection over union of the needle masks over a set of samples (both images)."""
+    net.eval()
+    inter = union = 0
+    with torch.inference_mode():
+        for rgb, mask in zip(*_images(samples), strict=True):
+            h, w = mask.shape
+            pred = torch.sigmoid(net(to_tensor(rgb[: h - h % 4, : w - w % 4]))[0, 0]).numpy() > threshold
+            m = mask[: h - h % 4, : w - w % 4]
+            inter += int((pred & m).sum())
+            union += int((pred | m).sum())
+    return inter / max(union, 1)
+
+
+def _split(samples: list[Sample], fraction: float, seed: int) -> tuple[list[Sample], list[Sample]]:
+    order = np.random.default_rng(seed).permutation(len(samples))
+    n_val = max(1, round(fraction * len(samples)))
+    return [samples[i] for i in order[n_val:]], [samples[i] for i in order[:n_val]]
+
+
+def _run_epochs(
+    net, rgb, masks, epochs, steps, lr, cfg, rng, checkpoints: Path, tag: str, progress: bool
+) -> None:
+    opt = torch.optim.Adam(net.parameters(), lr=lr)
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, max(1, epochs * steps))
+    for epoch in range(epochs):
+        net.train()
+        bar = tqdm(range(steps), desc=f"{tag} epoch {epoch + 1}/{epochs}", disable=not progress, unit="batch")
+        for _ in bar:
+            x, y = _batch(rgb, masks, cfg, rng)
+            loss = _loss(net(x), y)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            sched.step()
+            bar.set_postfix(loss=f"{loss.item():.3f}")
+        torch.save(
+            {"model": net.state_dict(), "width": cfg.width}, checkpoints / f"{tag}_epoch{epoch + 1:02d}.pt"
+        )
+
+
+def _git_commit() -> str:
+    try:
+        return subprocess.run(
+            ["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool = True) -> dict:
+    """Train and write `out` (.pt) with `out` (.json) beside it; returns the manifest."""
+    torch.manual_seed(cfg.seed)
+    torch.set_num_threads(cfg.threads)
+    rng = np.random.default_rng(cfg.seed)
+    gripper_train, gripper_val = _split(load_dataset(Path(data) / "in_gripper"), cfg.val_fraction, cfg.seed)
+    checkpoints = Path(out).with_suffix("").parent / (Path(out).stem + "_checkpoints")
+    checkpoints.mkdir(parents=True, exist_ok=True)
+    net = SegNet(cfg.width)
+    g_rgb, g_masks = _images(gripper_train)
+    steps_finetune = max(1, len(g_rgb) // cfg.batch_size)
+    t0 = time.time()
+    manifest: dict = {
+        "config": asdict(cfg),
+        "in_gripper_train": len(gripper_train),
+        "in_gripper_val": len(gripper_val),
+    }
+    if cfg.no_sim:
+        floating_steps = 0
+        if cfg.pretrain_epochs:
+            n_floating = len(load_dataset(Path(data) / "floating"))
+            floating_steps = cfg.pretrain_epochs * max(1, 2 * n_floating // cfg.batch_size)
+        epochs = (
+            cfg.finetune_epochs + max(1, floating_steps // steps_finetune)
+            if floating_steps
+            else cfg.finetune_epochs
+        )
+        _run_epochs(
+            net,
+            g_rgb,
+            g_masks,
+            epochs,
+            steps_finetune,
+            cfg.pretrain_lr,
+            cfg,
+            rng,
+            checkpoints,
+            "nosim",
+            progress,
+        )
+        manifest["floating_train"] = 0
+    else:
+        floating_train, floating_val = _split(
+            load_dataset(Path(data) / "floating"), cfg.val_fraction, cfg.seed
+        )
+        f_rgb, f_masks = _images(floating_train)
+        steps = max(1, len(f_rgb) // cfg.batch_size)
+        _run_epochs(
+            net,
+            f_rgb,
+            f_masks,
+            cfg.pretrain_epochs,
+            steps,
+            cfg.pretrain_lr,
+            cfg,
+            rng,
+            checkpoints,
+            "pretrain",
+            progress,
+        )
+        manifest["floating_train"] = len(floating_train)
+        manifest["iou_floating_val_after_pretrain"] = round(iou(net, floating_val), 4)
+        _run_epochs(
+            net,
+            g_rgb,
+            g_masks,
+            cfg.finetune_epochs,
+            steps_finetune,
+            cfg.finetune_lr,
+            cfg,
+            rng,
+            checkpoints,
+            "finetune",
+            progress,
+        )
+        manifest["iou_floating_val"] = round(iou(net, floating_val), 4)
+    manifest["iou_in_gripper_val"] = round(iou(net, gripper_val), 4)
+    manifest.update(
+        train_seconds=round(time.time() - t0, 1),
+        machine=f"{platform.machine()}, torch {torch.__version__}, {cfg.threads} CPU threads",
+        git_commit=_git_commit(),
+        data=str(data),
+        command=f"houston train segmentation --data {data} --out {out}" + (" --no-sim" if cfg.no_sim else ""),
+        parameters=sum(p.numel() for p in net.parameters()),
+    )
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    torch.save({"model": net.state_dict(), "width": cfg.width}, out)
+    Path(out).with_suffix(".json").write_text(json.dumps(manifest, indent=2) + "\n")
+    return manifest
