@@ -17,9 +17,10 @@ import numpy as np
 from tqdm import tqdm
 
 from houston.control.errors import ConfigError
-from houston.control.interfaces import CameraInfo, Roi
+from houston.control.interfaces import Roi
 from houston.control.transforms import inv_T, look_at_R, make_T, quat_xyzw_to_R
 from houston.perception.dataset import DatasetWriter, info_to_json
+from houston.perception.windows import stereo_windows, window_info
 from houston.sim.camera import CameraModel
 from houston.sim.config import ARM_NAMES
 from houston.sim.needle import NeedleLook, NeedleSpec
@@ -46,34 +47,11 @@ class DatagenConfig:
             raise ConfigError("datagen: window must be within 32x32 .. 1280x720 px")
 
 
-def window_info(model: CameraModel, roi: Roi) -> CameraInfo:
-    """Calibration of a window of a camera (principal point shifted by the window's corner)."""
-    info = model.info
-    K, P = info.K.copy(), info.P.copy()
-    K[0, 2] -= roi.u0
-    K[1, 2] -= roi.v0
-    P[0, 2] -= roi.u0
-    P[1, 2] -= roi.v0
-    return CameraInfo(roi.width, roi.height, K, P, info.frame_id)
-
-
-def stereo_windows(
-    left: CameraModel,
-    right: CameraModel,
-    point_world: np.ndarray,
-    width: int,
-    height: int,
-    jitter_px: np.ndarray,
+def _windows(
+    left: CameraModel, right: CameraModel, point_world: np.ndarray, cfg: DatagenConfig, offset_px: np.ndarray
 ) -> tuple[Roi, Roi]:
-    """Left and right windows (same rows) showing `point_world`, offset by `jitter_px` (2,)."""
-    (u, v), z = left.project(point_world[None])[0][0], left.project(point_world[None])[1][0]
-    disparity = (
-        left.fx * (right.T_world_camera[:3, 3] - left.T_world_camera[:3, 3]) @ left.T_world_camera[:3, 0] / z
-    )
-    u0 = int(np.clip(round(u - width / 2 + jitter_px[0]), 0, left.width - width))
-    v0 = int(np.clip(round(v - height / 2 + jitter_px[1]), 0, left.height - height))
-    u0_r = int(np.clip(round(u0 - disparity), 0, right.width - width))
-    return Roi(u0, v0, width, height), Roi(u0_r, v0, width, height)
+    point_left = (inv_T(left.T_world_camera) @ np.append(point_world, 1.0))[:3]
+    return stereo_windows(left.info, right.info, point_left, cfg.window_width, cfg.window_height, offset_px)
 
 
 def _random_needle(rng: np.random.Generator) -> NeedleSpec:
@@ -112,8 +90,8 @@ def _entry(kind: str, left: CameraModel, right: CameraModel, rois: tuple[Roi, Ro
     needle = world.needle
     return {
         "kind": kind,
-        "left_info": info_to_json(window_info(left, rois[0])),
-        "right_info": info_to_json(window_info(right, rois[1])),
+        "left_info": info_to_json(window_info(left.info, rois[0])),
+        "right_info": info_to_json(window_info(right.info, rois[1])),
         "T_left_needle": T_left_needle.tolist(),
         "radius_m": needle.radius_m,
         "wire_diameter_m": needle.wire_diameter_m,
@@ -135,7 +113,7 @@ def floating_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenConfi
     left, right = _displaced_stereo(world, rng)
     centroid = world.needle_points_world().mean(axis=0)
     jitter = rng.uniform(-0.25, 0.25, 2) * np.array([cfg.window_width, cfg.window_height])
-    rois = stereo_windows(left, right, centroid, cfg.window_width, cfg.window_height, jitter)
+    rois = _windows(left, right, centroid, cfg, jitter)
     a, b = world.render_model(left, rois[0]), world.render_model(right, rois[1])
     return a.rgb, b.rgb, a.needle_mask, b.needle_mask, _entry("floating", left, right, rois, world)
 
@@ -154,7 +132,7 @@ def in_gripper_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenCon
     tool = world.T_world_tool_true(giver)[:3, 3]
     focus = 0.5 * (tool + world.needle_points_world().mean(axis=0))
     jitter = rng.uniform(-0.15, 0.15, 2) * np.array([cfg.window_width, cfg.window_height])
-    rois = stereo_windows(left, right, focus, cfg.window_width, cfg.window_height, jitter)
+    rois = _windows(left, right, focus, cfg, jitter)
     a, b = world.render_model(left, rois[0]), world.render_model(right, rois[1])
     entry = _entry("in_gripper", left, right, rois, world)
     entry["gripper_left"] = (inv_T(left.T_world_camera) @ np.append(tool, 1.0))[:3].tolist()

@@ -116,6 +116,7 @@ def fit_circle(points: np.ndarray, radius_m: float, cfg: RansacConfig | None = N
     if cfg.refine and inliers.sum() >= 5:
         c2, n2 = _refine(points[inliers], center, normal, radius_m)
         inliers2 = circle_distances(points, c2, n2, radius_m) < cfg.inlier_radius_m
-        if inliers2.sum() >= inliers.sum():
+        # The least-squares circle may trade a stray point at the band's edge for a far better fit.
+        if inliers2.sum() >= 0.9 * inliers.sum():
             center, normal, inliers = c2, n2, inliers2
     return CircleFit(center, normal, float(radius_m), inliers)

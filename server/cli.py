@@ -97,19 +97,33 @@ def grid(
 
 
 def bench(
-    target: Annotated[Literal["sim", "bus"], tyro.conf.arg(help="what to benchmark")],
+    target: Annotated[Literal["sim", "bus", "perception"], tyro.conf.arg(help="what to benchmark")],
     /,
     repeats: int = 3,
     camera_scale: float = 1.0,
     duration_s: float = 10.0,
     endpoint: str = "tcp/127.0.0.1:7450",
+    scenes: int = 40,
+    seed: int = 0,
+    weights: Path | None = None,
     bench_file: Path | None = None,
 ) -> None:
     """Print performance figures: `houston bench sim` (render, physics, reset, handover speed;
-    cameras at their configured resolutions unless `--camera-scale`) or `houston bench bus`
-    (camera streams at 30 Hz between two processes, CDR encode/decode times)."""
-    if repeats < 1 or duration_s <= 0:
-        raise HoustonError("--repeats must be >= 1 and --duration-s positive")
+    cameras at their configured resolutions unless `--camera-scale`), `houston bench bus`
+    (camera streams at 30 Hz between two processes, CDR encode/decode times) or
+    `houston bench perception` (stereo RGB estimator and depth baseline on fresh renders)."""
+    if repeats < 1 or duration_s <= 0 or scenes < 1:
+        raise HoustonError("--repeats and --scenes must be >= 1 and --duration-s positive")
+    if target == "perception":
+        from houston.perception.estimator import StereoNeedleEstimator
+        from houston.perception.segnet import Segmenter
+        from houston.server.bench_perception import bench_perception
+
+        world = _world(bench_file)
+        result = bench_perception(world, StereoNeedleEstimator(Segmenter(weights, threads=2)), scenes, seed)
+        for line in result.lines():
+            print(line)
+        return
     if target == "bus":
         from houston.server.bench_bus import bench_bus
 
@@ -179,6 +193,68 @@ def robot(
         raise BusUnavailable("no arm answered on the bus; see the README's 'Real robot' steps")
 
 
+def datagen(
+    out: Path,
+    floating: int = 2000,
+    in_gripper: int = 200,
+    seed: int = 0,
+    bench: Path | None = None,
+) -> None:
+    """Render the segmentation data sets (floating and in-gripper needles) into OUT; resumes."""
+    from houston.perception.datagen import DatagenConfig, generate
+
+    sizes = generate(out, DatagenConfig(floating=floating, in_gripper=in_gripper, seed=seed), _world(bench))
+    print(", ".join(f"{kind}: {n} pairs" for kind, n in sizes.items()) + f" in {out}")
+
+
+def train(
+    what: Annotated[Literal["segmentation"], tyro.conf.arg(help="what to train")],
+    /,
+    data: Path,
+    out: Path,
+    pretrain_epochs: int = 4,
+    finetune_epochs: int = 20,
+    seed: int = 0,
+    no_sim: bool = False,
+) -> None:
+    """Train the segmentation network (pre-train on floating, fine-tune on in-gripper needles;
+    `--no-sim` for the No-Sim-Data ablation); writes OUT and OUT's .json manifest."""
+    from houston.perception.train_seg import TrainConfig, train_segmentation
+
+    config = TrainConfig(
+        pretrain_epochs=pretrain_epochs, finetune_epochs=finetune_epochs, seed=seed, no_sim=no_sim
+    )
+    manifest = train_segmentation(data, out, config)
+    print(f"wrote {out}: held-out in-gripper IoU {manifest['iou_in_gripper_val']:.3f}")
+
+
+def estimate(
+    left: Path,
+    right: Path,
+    left_info: Path,
+    right_info: Path,
+    radius: float,
+    gripper: str | None = None,
+    weights: Path | None = None,
+    json: bool = False,
+) -> None:
+    """Estimate the needle from a rectified stereo pair and ROS camera_info YAML files; prints
+    centre, normal and tip in the left camera's optical frame (m)."""
+    import json as json_module
+
+    from houston.perception.estimate_files import estimate_files, parse_point
+
+    point = parse_point(gripper) if gripper is not None else None
+    state = estimate_files(left, right, left_info, right_info, radius, point, weights)
+    if json:
+        print(json_module.dumps(state.to_json()))
+    elif state.found:
+        print(f"needle found: centre {state.center} m, normal {state.normal}, tip {state.tip}")
+        print(f"{state.inliers} inliers of {state.points} points, confidence {state.confidence:.2f}")
+    else:
+        print(f"no needle: {state.reason}")
+
+
 def keys() -> None:
     """Print the table of every bus key: name, ROS 2 type, direction, rate."""
     print(key_table_markdown())
@@ -196,6 +272,9 @@ COMMANDS = {
     "sim": sim,
     "robot": robot,
     "keys": keys,
+    "datagen": datagen,
+    "train": train,
+    "estimate": estimate,
     "bench": bench,
     "snapshot": snapshot,
     "urdf": urdf,

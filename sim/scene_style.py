@@ -14,8 +14,8 @@ from houston.control.errors import ConfigError
 class SceneStyle:
     """Lighting (direction toward the light, colour, coefficients 0..1), table look and distractors.
 
-    The defaults are the bench: a light grey drape under a diffuse overhead light, against which
-    the steel needle has low contrast.
+    The defaults are the bench: a light grey drape (fine fabric grain, which stereo matching
+    needs) under a diffuse overhead light, against which the steel needle has low contrast.
     """
 
     light_direction: tuple[float, float, float] = (0.3, -0.5, 1.0)
@@ -26,8 +26,8 @@ class SceneStyle:
     specular: float = 0.6
     shadows: bool = False
     table_rgb: tuple[float, float, float] = (0.56, 0.57, 0.6)
-    texture_seed: int | None = None
-    texture_contrast: float = 0.15
+    texture_seed: int | None = 1
+    texture_contrast: float = 0.08
     distractors: int = 0
     distractor_seed: int = 0
 
@@ -65,7 +65,7 @@ def random_style(rng: np.random.Generator, max_distractors: int = 6) -> SceneSty
     )
 
 
-def table_texture(style: SceneStyle, size_px: int = 256) -> np.ndarray:
+def table_texture(style: SceneStyle, size_px: int = 512) -> np.ndarray:
     """(size, size, 3) uint8 texture of the table: table_rgb with smooth mostly-grey noise
     (plain when `texture_seed` is None)."""
     base = np.broadcast_to(np.asarray(style.table_rgb), (size_px, size_px, 3))
@@ -73,7 +73,7 @@ def table_texture(style: SceneStyle, size_px: int = 256) -> np.ndarray:
         return (base * 255).astype(np.uint8)
     rng = np.random.default_rng(style.texture_seed)
     noise = np.zeros((size_px, size_px, 3), dtype=np.float32)
-    for cells, weight in ((4, 0.5), (16, 0.3), (64, 0.2)):
+    for cells, weight in ((4, 0.35), (16, 0.25), (64, 0.2), (size_px, 0.2)):
         grey = rng.normal(size=(cells, cells, 1)) * 0.8
         tint = rng.normal(size=(cells, cells, 3)) * 0.2
         layer = (grey + tint).astype(np.float32)

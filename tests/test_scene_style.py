@@ -14,8 +14,12 @@ def test_random_styles_are_seeded_and_valid():
     b = random_style(np.random.default_rng(1))
     c = random_style(np.random.default_rng(2))
     assert a == b and a != c
-    assert table_texture(a).shape == (256, 256, 3)
-    assert table_texture(a).std() > table_texture(SceneStyle()).std()
+    assert table_texture(a).shape == (512, 512, 3)
+    def spread(style):
+        return table_texture(style).reshape(-1, 3).std(axis=0).max()
+
+    assert spread(SceneStyle(texture_seed=None)) == 0
+    assert spread(SceneStyle()) > 1  # the bench drape has a fabric grain
 
 
 def test_bad_style_names_the_field():

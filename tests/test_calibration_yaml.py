@@ -1,0 +1,35 @@
+"""ROS camera_info YAML round trip and clear errors."""
+
+import numpy as np
+import pytest
+
+from houston.perception.calibration_yaml import read_camera_info, write_camera_info
+from houston.perception.triangulate import CalibrationError
+from houston.sim.camera import stereo_pair_from_config
+from houston.sim.config import load_bench_config
+
+
+def test_round_trip(tmp_path):
+    _, right = stereo_pair_from_config(load_bench_config().stereo)
+    write_camera_info(right.info, tmp_path / "right.yaml")
+    info = read_camera_info(tmp_path / "right.yaml")
+    np.testing.assert_allclose(info.P, right.info.P)
+    assert (info.width, info.height) == (1280, 720)
+    assert info.baseline_m == pytest.approx(0.063)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("image_width: 10\n", "image_height"),
+        ("image_width: 10\nimage_height: 5\ncamera_matrix: {data: [1, 2]}\n", "camera_matrix must hold 9"),
+        ("[1, 2", "not valid YAML"),
+    ],
+)
+def test_bad_files_name_the_problem(tmp_path, text, message):
+    path = tmp_path / "c.yaml"
+    path.write_text(text)
+    with pytest.raises(CalibrationError, match=message):
+        read_camera_info(path)
+    with pytest.raises(CalibrationError, match="cannot read"):
+        read_camera_info(tmp_path / "missing.yaml")

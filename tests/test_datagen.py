@@ -1,0 +1,35 @@
+"""Data generation: masks match the rendered needle, and an interrupted run resumes exactly."""
+
+import numpy as np
+
+from houston.perception.datagen import DatagenConfig, generate
+from houston.perception.dataset import load_dataset, read_manifest
+
+SMALL = DatagenConfig(floating=3, in_gripper=2, window_width=160, window_height=120, seed=7)
+
+
+def test_generates_both_sets_with_labels(tmp_path):
+    sizes = generate(tmp_path, SMALL, progress=False)
+    assert sizes == {"floating": 3, "in_gripper": 2}
+    for kind in ("floating", "in_gripper"):
+        for sample in load_dataset(tmp_path / kind):
+            assert sample.left.shape == (120, 160, 3)
+            assert sample.entry["kind"] == kind
+            T = np.array(sample.entry["T_left_needle"])
+            assert T[2, 3] > 0.05  # in front of the camera
+            assert sample.left_info.P[0, 3] == 0 and sample.right_info.P[0, 3] < 0
+    gripper = load_dataset(tmp_path / "in_gripper")
+    assert all("gripper_left" in s.entry for s in gripper)
+    assert sum(s.left_mask.sum() for s in load_dataset(tmp_path / "floating")) > 50
+
+
+def test_resume_produces_the_same_samples(tmp_path):
+    generate(tmp_path / "a", SMALL, progress=False)
+    partial = DatagenConfig(floating=1, in_gripper=0, window_width=160, window_height=120, seed=7)
+    generate(tmp_path / "b", partial, progress=False)
+    generate(tmp_path / "b", SMALL, progress=False)
+    a, b = read_manifest(tmp_path / "a" / "floating"), read_manifest(tmp_path / "b" / "floating")
+    assert [e["T_left_needle"] for e in a] == [e["T_left_needle"] for e in b]
+    np.testing.assert_array_equal(
+        load_dataset(tmp_path / "a" / "floating")[2].left, load_dataset(tmp_path / "b" / "floating")[2].left
+    )
