@@ -10,7 +10,8 @@ right. Every sample is drawn from (seed, set, id) alone, so an interrupted run r
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import json
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -145,6 +146,9 @@ def generate(
 ) -> dict[str, int]:
     """Write (or complete) both sets under out/floating and out/in_gripper; returns set sizes."""
     world = world or SimWorld()
+    Path(out).mkdir(parents=True, exist_ok=True)
+    made_by = {"command": "houston datagen", "config": asdict(cfg)}
+    (Path(out) / "datagen.json").write_text(json.dumps(made_by, indent=2) + "\n")
     makers = {"floating": (floating_sample, cfg.floating), "in_gripper": (in_gripper_sample, cfg.in_gripper)}
     sizes = {}
     for k, (kind, (make, count)) in enumerate(makers.items()):

@@ -113,7 +113,10 @@ class StereoNeedleEstimator:
     ) -> NeedleState:
         """State in the left optical frame; `gripper` (3,) in that frame picks the tip."""
         t0 = time.perf_counter()
-        mask_l, mask_r = self.segment(left_rgb), self.segment(right_rgb)
+        pair = getattr(self.segment, "pair", None)
+        mask_l, mask_r = (
+            pair(left_rgb, right_rgb) if pair else (self.segment(left_rgb), self.segment(right_rgb))
+        )
         t1 = time.perf_counter()
         cloud = stereo_cloud(mask_l, mask_r, left, right, self.config)
         t2 = time.perf_counter()

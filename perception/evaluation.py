@@ -30,9 +30,13 @@ def needle_errors(state: NeedleState, T_frame_needle: np.ndarray, radius_m: floa
     return NeedleErrors(float(center), normal, tip)
 
 
-def summarize(errors: list[NeedleErrors], attempts: int) -> dict[str, float]:
-    """Detection rate and median / p90 of each error."""
-    out = {"detection_rate": len(errors) / max(attempts, 1)}
+def summarize(errors: list[NeedleErrors], attempts: int, correct_mm: float = 5.0) -> dict[str, float]:
+    """Detection rate, rate of detections whose centre is within `correct_mm`, and the median
+    and p90 of each error."""
+    out = {
+        "detection_rate": len(errors) / max(attempts, 1),
+        "correct_rate": sum(e.center_mm < correct_mm for e in errors) / max(attempts, 1),
+    }
     for name in ("center_mm", "normal_deg", "tip_mm"):
         values = np.array([getattr(e, name) for e in errors], dtype=float)
         values = values[np.isfinite(values)]

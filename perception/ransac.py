@@ -78,20 +78,20 @@ def _refine(points: np.ndarray, center: np.ndarray, normal: np.ndarray, radius_m
     """Gauss-Newton on (centre, normal) minimising squared circle distances of `points`."""
     c, n = center.copy(), normal.copy()
     for _ in range(steps):
-        base = circle_distances(points, c, n, radius_m)
-        eps = 1e-6
-        J = np.zeros((len(points), 5))
         t1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
         t1 /= np.linalg.norm(t1)
         t2 = np.cross(n, t1)
-        for k in range(3):
-            dc = np.zeros(3)
-            dc[k] = eps
-            J[:, k] = (circle_distances(points, c + dc, n, radius_m) - base) / eps
-        for k, t in enumerate((t1, t2)):
-            n2 = n + eps * t
-            J[:, 3 + k] = (circle_distances(points, c, n2 / np.linalg.norm(n2), radius_m) - base) / eps
-        step, *_ = np.linalg.lstsq(J, -base, rcond=None)
+        w = points - c
+        h = w @ n
+        q = w - h[:, None] * n
+        rho = np.maximum(np.linalg.norm(q, axis=1), 1e-12)
+        q_hat = q / rho[:, None]
+        d = np.maximum(np.sqrt(h**2 + (rho - radius_m) ** 2), 1e-12)
+        # d(d)/d(centre) and d(d)/d(normal tilt along t1, t2), analytically.
+        J_c = -(h[:, None] * n + (rho - radius_m)[:, None] * q_hat) / d[:, None]
+        J_n = [h * ((w @ t) - (rho - radius_m) * (q_hat @ t)) / d for t in (t1, t2)]
+        J = np.column_stack([J_c, *J_n])
+        step, *_ = np.linalg.lstsq(J, -d, rcond=None)
         c = c + step[:3]
         n = n + step[3] * t1 + step[4] * t2
         n /= np.linalg.norm(n)

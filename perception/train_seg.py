@@ -229,6 +229,9 @@ def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool =
         machine=f"{platform.machine()}, torch {torch.__version__}, {cfg.threads} CPU threads",
         git_commit=_git_commit(),
         data=str(data),
+        data_made_by=json.loads(made_by.read_text())
+        if (made_by := Path(data) / "datagen.json").exists()
+        else None,
         command=f"houston train segmentation --data {data} --out {out}" + (" --no-sim" if cfg.no_sim else ""),
         parameters=sum(p.numel() for p in net.parameters()),
     )

@@ -39,12 +39,13 @@ class PerceptionBenchResult:
         """The report table."""
         out = [
             f"{self.scenes} scenes, window {self.window[0]}x{self.window[1]} around the kinematic gripper",
-            f"{'method':14s} {'detected':>9s} {'centre mm':>17s} {'normal deg':>17s} {'tip mm':>17s}",
-            f"{'':14s} {'':>9s}" + f" {'median':>8s} {'p90':>8s}" * 3,
+            f"{'method':24s} {'detected':>9s} {'<5 mm':>6s}"
+            + "".join(f" {h:>17s}" for h in ("centre mm", "normal deg", "tip mm")),
+            f"{'':24s} {'':>9s} {'':>6s}" + f" {'median':>8s} {'p90':>8s}" * 3,
         ]
         for name, s in self.methods.items():
             out.append(
-                f"{name:14s} {s['detection_rate']:>8.0%} "
+                f"{name:24s} {s['detection_rate']:>8.0%} {s['correct_rate']:>6.0%} "
                 f"{s['center_mm_median']:>8.2f} {s['center_mm_p90']:>8.2f} "
                 f"{s['normal_deg_median']:>8.2f} {s['normal_deg_p90']:>8.2f} "
                 f"{s['tip_mm_median']:>8.2f} {s['tip_mm_p90']:>8.2f}"
@@ -68,17 +69,19 @@ def _scene(world: SimWorld, rng: np.random.Generator) -> str:
 
 def bench_perception(
     world: SimWorld,
-    estimator: StereoNeedleEstimator,
+    estimators: dict[str, StereoNeedleEstimator],
     scenes: int = 40,
     seed: int = 0,
     window: tuple[int, int] = (256, 192),
     progress: bool = True,
 ) -> PerceptionBenchResult:
-    """Run both estimators on `scenes` fresh bench renders."""
+    """Run the stereo RGB estimators (timing the first) and the depth baseline on `scenes` fresh
+    bench renders."""
     rng = np.random.default_rng(seed)
     left, right = world.cameras["stereo_left"], world.cameras["stereo_right"]
     T_left_world = inv_T(left.T_world_camera)
-    errors: dict[str, list] = {"stereo RGB": [], "depth-based": []}
+    errors: dict[str, list] = {name: [] for name in estimators} | {"depth-based": []}
+    estimator = next(iter(estimators.values()))
     timings: list[dict[str, float]] = []
     for _ in tqdm(range(scenes), desc="bench perception", disable=not progress, unit="scene"):
         giver = _scene(world, rng)
@@ -90,10 +93,11 @@ def bench_perception(
         T_left_needle = T_left_world @ world.T_world_needle()
         radius = world.needle.radius_m
         rgb_l, rgb_r = world.render_model(left, roi_l).rgb, world.render_model(right, roi_r).rgb
-        state = estimator.estimate(rgb_l, rgb_r, info_l, info_r, radius, gripper=T_left_tool[:3, 3])
+        for name, each in estimators.items():
+            state = each.estimate(rgb_l, rgb_r, info_l, info_r, radius, gripper=T_left_tool[:3, 3])
+            if state.found:
+                errors[name].append(needle_errors(state, T_left_needle, radius))
         timings.append(estimator.last_timings_ms)
-        if state.found:
-            errors["stereo RGB"].append(needle_errors(state, T_left_needle, radius))
         depth = stereo_depth(world, roi_l)
         baseline = depth_needle_state(depth, info_l, T_left_tool, rcm_left, radius)
         if baseline.found:

@@ -7,6 +7,7 @@ its data stops): arms then report DISABLED; zenoh reconnects by itself when the 
 
 from __future__ import annotations
 
+import struct
 import threading
 import time
 from collections.abc import Callable
@@ -44,6 +45,12 @@ from houston.sim.config import BenchConfig
 from houston.sim.sim_control import GroundTruth
 
 _Sample = tuple[bytes, float, int]  # payload, monotonic receive time, sequence number
+
+
+def header_stamp_s(payload: bytes) -> float:
+    """Stamp (s) of a CDR message whose first field is a std_msgs/Header."""
+    sec, nanosec = struct.unpack_from("<iI", payload, 4)
+    return sec + nanosec * 1e-9
 
 
 class BusConnection:
@@ -388,21 +395,33 @@ class BusSimControl:
         self._conn = connection
         self._arms = arms or []
         self._timeout_s = timeout_s
+        self._reset_window_s = 2.0
         connection.subscribe(CLOCK.name)
 
     def reset(self, config_id: int, needle_id: int = 1, seed: int = 0, giver: str = "PSM1") -> None:
         SimReset = msg_class("houston_msgs/msg/SimReset")
         request = SimReset(config_id=config_id, needle_id=needle_id, seed=seed, giver=giver)
+        keys = [key for arm in self._arms for key in arm.state_keys()]
+        before = {k: header_stamp_s(s[0]) if (s := self._conn.latest(k)) else float("-inf") for k in keys}
         reply = self._conn.query("sim/reset", request, "houston_msgs/msg/SimReply", self._timeout_s)
         if not reply.ok:
             raise ConfigError(reply.reason)
-        for arm in self._arms:
-            keys = arm.state_keys()
-            seqs = [self._conn.seq(k) for k in keys]
-            self._conn.forget(*keys)
-            for key, seq in zip(keys, seqs, strict=True):
-                if self._conn.wait_sample(key, seq, self._timeout_s) is None:
+        # Samples published before the reset may still be in flight. They are stamped no earlier
+        # than the last one seen before it, and the new trial's clock restarts near zero.
+        newest = float(reply.sim_time_s) + self._reset_window_s
+        for key in keys:
+            seq = self._conn.seq(key)
+            self._conn.forget(key)
+            end = time.monotonic() + self._timeout_s
+            while True:
+                sample = self._conn.wait_sample(key, seq, max(0.0, end - time.monotonic()))
+                if sample is None:
                     raise BusUnavailable(f"no {key} after reset")
+                stamp = header_stamp_s(sample[0])
+                if stamp < before[key] or stamp <= newest:
+                    break
+                seq = sample[2]
+                self._conn.forget(key)
 
     def step(self, duration_s: float) -> float:
         """Advance simulated time by duration_s (s); returns the sim time after."""

@@ -116,11 +116,16 @@ def bench(
         raise HoustonError("--repeats and --scenes must be >= 1 and --duration-s positive")
     if target == "perception":
         from houston.perception.estimator import StereoNeedleEstimator
-        from houston.perception.segnet import Segmenter
+        from houston.perception.segnet import NO_SIM_WEIGHTS, Segmenter, shipped_weights
         from houston.server.bench_perception import bench_perception
 
         world = _world(bench_file)
-        result = bench_perception(world, StereoNeedleEstimator(Segmenter(weights, threads=2)), scenes, seed)
+        estimators = {"stereo RGB": StereoNeedleEstimator(Segmenter(weights, threads=2))}
+        if weights is None:
+            estimators["stereo RGB, No-Sim-Data"] = StereoNeedleEstimator(
+                Segmenter(shipped_weights(NO_SIM_WEIGHTS))
+            )
+        result = bench_perception(world, estimators, scenes, seed)
         for line in result.lines():
             print(line)
         return

@@ -36,6 +36,7 @@ from houston.server.bus_keys import (
 from houston.server.bus_session import BusConfig
 from houston.server.cdr import decode, encode, msg_class
 from houston.sim.arm import SimArm
+from houston.sim.stereo_depth import stereo_depth
 from houston.sim.world import SimWorld
 
 log = logging.getLogger(__name__)
@@ -259,7 +260,8 @@ class SimNode:
             info = self.world.cameras[camera].info
             self._put(f"{prefix}/image_raw", rc.image_msg(frame.rgb, t, info.frame_id))
             if wants_depth:
-                self._put("stereo/depth", rc.depth_image_msg(frame.depth_m, t, info.frame_id))
+                # The camera's own depth is block matching on the pair, as a ZED computes it.
+                self._put("stereo/depth", rc.depth_image_msg(stereo_depth(self.world), t, info.frame_id))
 
     # ------------------------------------------------------------------ time
     def _reanchor(self) -> None:

@@ -85,3 +85,80 @@ def test_keys_prints_the_table(capsys):
     assert (
         "| `{arm}/servo_jp` | sensor_msgs/msg/JointState | controller -> robot |" in capsys.readouterr().out
     )
+
+
+@pytest.fixture(scope="module")
+def pair_on_disk(tmp_path_factory):
+    """A rendered bench window pair with its calibrations, written as a user's files."""
+    import cv2
+    import numpy as np
+
+    from houston.perception.calibration_yaml import write_camera_info
+    from houston.perception.datagen import DatagenConfig, in_gripper_sample
+    from houston.perception.dataset import info_from_json
+    from houston.sim.world import SimWorld
+
+    root = tmp_path_factory.mktemp("pair")
+    world = SimWorld()
+    left, right, _, _, entry = in_gripper_sample(world, np.random.default_rng([5, 1]), DatagenConfig())
+    world.close()
+    cv2.imwrite(str(root / "L.png"), cv2.cvtColor(left, cv2.COLOR_RGB2BGR))
+    cv2.imwrite(str(root / "R.png"), cv2.cvtColor(right, cv2.COLOR_RGB2BGR))
+    write_camera_info(info_from_json(entry["left_info"], "left"), root / "left.yaml")
+    write_camera_info(info_from_json(entry["right_info"], "right"), root / "right.yaml")
+    return root, entry
+
+
+def estimate_args(root, *extra):
+    return [
+        "estimate",
+        "--left",
+        str(root / "L.png"),
+        "--right",
+        str(root / "R.png"),
+        "--left-info",
+        str(root / "left.yaml"),
+        "--right-info",
+        str(root / "right.yaml"),
+        *extra,
+    ]
+
+
+def test_estimate_on_a_rendered_pair(pair_on_disk, capsys):
+    import json
+
+    import numpy as np
+
+    root, entry = pair_on_disk
+    gripper = ",".join(str(v) for v in entry["gripper_left"])
+    assert main(estimate_args(root, "--radius", str(entry["radius_m"]), "--gripper", gripper, "--json")) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["found"] is True
+    T = np.array(entry["T_left_needle"])
+    assert np.linalg.norm(np.array(result["center"]) - T[:3, 3]) < 0.004
+    assert result["inliers"] >= 20 and 0 < result["confidence"] <= 1
+
+
+def test_estimate_bad_input_exits_2(pair_on_disk, tmp_path, capsys):
+    import cv2
+    import numpy as np
+
+    root, _ = pair_on_disk
+    assert main(estimate_args(root, "--radius", "0.0125", "--left-info", str(root / "right.yaml"))) == 2
+    assert "baseline" in capsys.readouterr().err
+    cv2.imwrite(str(tmp_path / "small.png"), np.zeros((10, 10, 3), np.uint8))
+    assert main(estimate_args(root, "--radius", "0.0125", "--right", str(tmp_path / "small.png"))) == 2
+    assert "must match" in capsys.readouterr().err
+    assert main(estimate_args(root, "--radius", "0.0125", "--left", str(tmp_path / "none.png"))) == 2
+    assert "cannot read image" in capsys.readouterr().err
+    cv2.imwrite(str(tmp_path / "blank.png"), np.full((240, 320, 3), 128, np.uint8))
+    blank = ["--left", str(tmp_path / "blank.png"), "--right", str(tmp_path / "blank.png")]
+    assert main(estimate_args(root, "--radius", "0.0125", "--json", *blank)) == 0
+    assert '"found": false' in capsys.readouterr().out
+
+
+def test_bench_perception_prints_the_table(capsys):
+    assert main(["bench", "perception", "--scenes", "2"]) == 0
+    out = capsys.readouterr().out
+    for key in ("stereo RGB", "No-Sim-Data", "depth-based", "time per window pair", "time per 1280x720 pair"):
+        assert key in out

@@ -15,6 +15,7 @@ def test_random_styles_are_seeded_and_valid():
     c = random_style(np.random.default_rng(2))
     assert a == b and a != c
     assert table_texture(a).shape == (512, 512, 3)
+
     def spread(style):
         return table_texture(style).reshape(-1, 3).std(axis=0).max()
 
