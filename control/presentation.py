@@ -1,0 +1,180 @@
+"""Phase 1 of the paper, active needle presentation: acquisition, then Algorithm 1 twice.
+
+1. Acquisition: home pose, then rotations of the gripper about world z and x until RANSAC sees
+   at least `min_inliers` points on the needle.
+2. Presentation: servo c_n toward the left stereo camera, rotating about c_n x (p_cam - c_p).
+3. Handover positioning: tolerance-box IK putting c_p at the workspace centre, c_t toward the
+   other gripper and c_n orthogonal to the table (trying the needle face up and face down and
+   keeping the smaller rotational error), then the servo on the remaining rotation.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from houston.control.errors import IKError
+from houston.control.interfaces import Arm
+from houston.control.needle_observer import NeedleObserver, needle_frame
+from houston.control.psm import PsmKinematics
+from houston.control.servo import FixedPointServo, ServoConfig, ServoResult, ServoStep
+from houston.control.transforms import inv_T, make_T, rot_x, rot_z, so3_exp, so3_log
+from houston.perception.needle_state import NeedleState
+
+Event = Callable[[str, dict], None]
+
+
+@dataclass(frozen=True)
+class PresentationConfig:
+    """The paper's parameters: n_thresh, acquisition rotations, servo N_max / tolerance (rad),
+    the IK tolerance box (m) and the largest rotation one servo update may ask for (rad)."""
+
+    min_inliers: int = 20
+    acquisition_step_rad: float = np.deg2rad(30.0)
+    acquisition_rotations: int = 8
+    servo: ServoConfig = field(
+        default_factory=lambda: ServoConfig(max_iterations=6, tolerance=np.deg2rad(3.0))
+    )
+    box_size_m: tuple[float, float, float] = (0.06, 0.06, 0.08)
+    max_update_rad: float = np.deg2rad(35.0)
+    motion_timeout_s: float = 10.0
+
+
+def _rotate_tool(arm: Arm, R_world: np.ndarray, pivot_world: np.ndarray, timeout_s: float) -> bool:
+    """Rotate the tool by R_world about a world point; wait; whether it was accepted."""
+    T = arm.measured_cp()
+    T_new = make_T(R_world, pivot_world - R_world @ pivot_world) @ T
+    result = arm.move_cp(T_new)
+    if result.accepted:
+        arm.wait(timeout_s)
+    return result.accepted
+
+
+def _seen(state: NeedleState, cfg: PresentationConfig) -> bool:
+    return state.found and state.inliers >= cfg.min_inliers and state.tip is not None
+
+
+def acquire(
+    arm: Arm,
+    home_jp: np.ndarray,
+    observer: NeedleObserver,
+    cfg: PresentationConfig,
+    on_event: Event | None = None,
+) -> NeedleState:
+    """Home, then rotate about world z and x until the needle is seen; the last estimate."""
+    emit = on_event or (lambda *_: None)
+    arm.move_jp(home_jp)
+    arm.wait(cfg.motion_timeout_s)
+    state = observer.observe(arm)
+    emit("acquire", {"iteration": 0, "inliers": state.inliers})
+    for k in range(cfg.acquisition_rotations):
+        if _seen(state, cfg):
+            break
+        R = (rot_z if k % 2 == 0 else rot_x)(cfg.acquisition_step_rad)
+        _rotate_tool(arm, R, arm.measured_cp()[:3, 3], cfg.motion_timeout_s)
+        state = observer.observe(arm)
+        emit("acquire", {"iteration": k + 1, "axis": "zx"[k % 2], "inliers": state.inliers})
+    return state
+
+
+def _clipped(rotvec: np.ndarray, limit: float) -> np.ndarray:
+    angle = float(np.linalg.norm(rotvec))
+    return rotvec if angle <= limit else rotvec * (limit / angle)
+
+
+def present_to_camera(
+    arm: Arm,
+    observer: NeedleObserver,
+    camera_position_world: np.ndarray,
+    cfg: PresentationConfig,
+    on_event: Event | None = None,
+) -> ServoResult:
+    """Algorithm 1 aligning c_n toward the camera."""
+    emit = on_event or (lambda *_: None)
+
+    def estimate() -> NeedleState | None:
+        state = observer.observe(arm)
+        return state if _seen(state, cfg) else None
+
+    def distance(state: NeedleState) -> tuple[np.ndarray, np.ndarray]:
+        assert state.normal is not None and state.center is not None
+        toward = camera_position_world - state.center
+        toward /= np.linalg.norm(toward)
+        axis = np.cross(state.normal, toward)
+        angle = np.arctan2(np.linalg.norm(axis), state.normal @ toward)
+        rotvec = axis / max(np.linalg.norm(axis), 1e-12) * angle
+        return _clipped(rotvec, cfg.max_update_rad), state.center
+
+    def apply(update: tuple[np.ndarray, np.ndarray]) -> bool:
+        rotvec, pivot = update
+        return _rotate_tool(arm, so3_exp(rotvec), pivot, cfg.motion_timeout_s)
+
+    def step(s: ServoStep) -> None:
+        emit("present", {"iteration": s.iteration, "update_size": s.update_size, "seen": s.seen})
+
+    servo = FixedPointServo(estimate, distance, lambda u: float(np.linalg.norm(u[0])), apply, cfg.servo)
+    return servo.run(step)
+
+
+def handover_target(center_world: np.ndarray, toward_world: np.ndarray) -> np.ndarray:
+    """T_world_needle for the handover: centre at `center_world`, needle plane parallel to the
+    table (normal +z), tip pointing horizontally along `toward_world`."""
+    x = np.array([toward_world[0], toward_world[1], 0.0])
+    x /= np.linalg.norm(x)
+    z = np.array([0.0, 0.0, 1.0])
+    return make_T(np.column_stack([x, np.cross(z, x), z]), np.asarray(center_world, float))
+
+
+def position_for_handover(
+    arm: Arm,
+    other: Arm,
+    observer: NeedleObserver,
+    kinematics: PsmKinematics,
+    center_world: np.ndarray,
+    cfg: PresentationConfig,
+    on_event: Event | None = None,
+) -> ServoResult:
+    """IK to the handover pose from the current estimate, then Algorithm 1 on the remainder."""
+    emit = on_event or (lambda *_: None)
+    state = observer.observe(arm)
+    if not _seen(state, cfg):
+        return ServoResult(False, (), "needle not seen before positioning")
+    target = handover_target(center_world, other.measured_cp()[:3, 3] - center_world)
+    T_tool_needle = inv_T(arm.measured_cp()) @ needle_frame(state)
+    T_base_world = inv_T(arm.T_world_base)
+    best = None
+    for flip in (np.eye(4), make_T(np.diag([1.0, -1.0, -1.0]))):  # curvature toward / away
+        T_base_tool = T_base_world @ target @ flip @ inv_T(T_tool_needle)
+        try:
+            res = kinematics.inverse_in_box(T_base_tool, np.array(cfg.box_size_m), arm.setpoint_jp())
+        except IKError:
+            continue
+        if best is None or res.rotation_error_rad < best[0].rotation_error_rad:
+            best = (res, flip)
+    if best is None:
+        return ServoResult(False, (), "no IK solution for the handover pose")
+    emit("position", {"iteration": 0, "rotation_error_rad": best[0].rotation_error_rad})
+    arm.move_jp(best[0].q)
+    arm.wait(cfg.motion_timeout_s)
+    goal = target @ best[1]
+
+    def estimate() -> NeedleState | None:
+        s = observer.observe(arm)
+        return s if _seen(s, cfg) else None
+
+    def distance(s: NeedleState) -> tuple[np.ndarray, np.ndarray]:
+        T = needle_frame(s)
+        rotvec = so3_log(goal[:3, :3] @ T[:3, :3].T)
+        return _clipped(rotvec, cfg.max_update_rad), T[:3, 3]
+
+    def apply(update: tuple[np.ndarray, np.ndarray]) -> bool:
+        return _rotate_tool(arm, so3_exp(update[0]), update[1], cfg.motion_timeout_s)
+
+    def step(s: ServoStep) -> None:
+        emit("position", {"iteration": s.iteration + 1, "update_size": s.update_size, "seen": s.seen})
+
+    return FixedPointServo(estimate, distance, lambda u: float(np.linalg.norm(u[0])), apply, cfg.servo).run(
+        step
+    )

@@ -1,0 +1,91 @@
+"""Algorithm 1 of the paper: a fixed-point visual servo, reusable for any estimate and target.
+
+Each iteration estimates the state, computes the update toward the target with the distance
+metric, applies it to the arm, and stops once the update is below the tolerance or after
+`max_iterations`. The pieces are plain callables, so the same loop serves presentation toward
+the camera and handover positioning.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Generic, TypeVar
+
+from houston.control.errors import ConfigError
+
+State = TypeVar("State")
+Update = TypeVar("Update")
+
+
+@dataclass(frozen=True)
+class ServoConfig:
+    """N_max iterations and the tolerance on the update size (same unit as `size`)."""
+
+    max_iterations: int = 8
+    tolerance: float = 0.03
+
+    def __post_init__(self) -> None:
+        if self.max_iterations < 1:
+            raise ConfigError(f"servo.max_iterations: must be >= 1, got {self.max_iterations}")
+        if not self.tolerance > 0:
+            raise ConfigError(f"servo.tolerance: must be positive, got {self.tolerance}")
+
+
+@dataclass(frozen=True)
+class ServoStep:
+    """One iteration: whether the state was seen, the update size, and whether it was applied."""
+
+    iteration: int
+    seen: bool
+    update_size: float
+    applied: bool
+
+
+@dataclass(frozen=True)
+class ServoResult:
+    """Whether the servo converged (update below tolerance), and its iterations."""
+
+    converged: bool
+    steps: tuple[ServoStep, ...]
+    reason: str = ""
+
+    @property
+    def iterations(self) -> int:
+        return len(self.steps)
+
+
+@dataclass
+class FixedPointServo(Generic[State, Update]):
+    """estimate() -> state or None; distance(state) -> update; size(update) -> float;
+    apply(update) -> whether the arm accepted it."""
+
+    estimate: Callable[[], State | None]
+    distance: Callable[[State], Update]
+    size: Callable[[Update], float]
+    apply: Callable[[Update], bool]
+    config: ServoConfig
+
+    def run(self, on_step: Callable[[ServoStep], None] | None = None) -> ServoResult:
+        """Iterate until converged, refused, or out of iterations."""
+        steps: list[ServoStep] = []
+
+        def record(step: ServoStep) -> None:
+            steps.append(step)
+            if on_step is not None:
+                on_step(step)
+
+        for i in range(self.config.max_iterations):
+            state = self.estimate()
+            if state is None:
+                record(ServoStep(i, False, float("nan"), False))
+                continue
+            update = self.distance(state)
+            magnitude = float(self.size(update))
+            applied = self.apply(update)
+            record(ServoStep(i, True, magnitude, applied))
+            if not applied:
+                return ServoResult(False, tuple(steps), "the arm refused the update")
+            if magnitude < self.config.tolerance:
+                return ServoResult(True, tuple(steps))
+        return ServoResult(False, tuple(steps), f"no convergence in {self.config.max_iterations} iterations")

@@ -1,0 +1,64 @@
+"""The fixed-point servo: converges, terminates, and stops on refusal."""
+
+import numpy as np
+import pytest
+
+from houston.control.errors import ConfigError
+from houston.control.servo import FixedPointServo, ServoConfig
+
+
+def linear_plant(target, gain, noise=0.0, seed=0):
+    rng = np.random.default_rng(seed)
+    state = {"x": np.array([1.0, -2.0])}
+
+    def estimate():
+        return state["x"] + rng.normal(size=2) * noise
+
+    def apply(update):
+        state["x"] = state["x"] + update
+        return True
+
+    return state, FixedPointServo(
+        estimate=estimate,
+        distance=lambda x: gain * (target - x),
+        size=lambda u: float(np.linalg.norm(u)),
+        apply=apply,
+        config=ServoConfig(max_iterations=50, tolerance=1e-3),
+    )
+
+
+def test_converges_to_the_target():
+    state, servo = linear_plant(np.array([0.2, 0.3]), gain=0.7)
+    result = servo.run()
+    assert result.converged
+    np.testing.assert_allclose(state["x"], [0.2, 0.3], atol=2e-3)
+    sizes = [s.update_size for s in result.steps]
+    assert sizes == sorted(sizes, reverse=True)
+
+
+def test_terminates_after_max_iterations_when_it_cannot_converge():
+    _, servo = linear_plant(np.zeros(2), gain=1.0, noise=0.1)
+    servo.config = ServoConfig(max_iterations=5, tolerance=1e-6)
+    result = servo.run()
+    assert not result.converged and result.iterations == 5 and "5 iterations" in result.reason
+
+
+def test_stops_when_the_arm_refuses_and_counts_unseen_states():
+    calls = []
+    servo = FixedPointServo(
+        estimate=lambda: None if len(calls) < 2 and not calls.append(1) else 1.0,
+        distance=lambda x: x,
+        size=abs,
+        apply=lambda u: False,
+        config=ServoConfig(max_iterations=10, tolerance=0.1),
+    )
+    events = []
+    result = servo.run(on_step=events.append)
+    assert not result.converged and "refused" in result.reason
+    assert [s.seen for s in result.steps] == [False, False, True]
+    assert events == list(result.steps)
+
+
+def test_bad_config():
+    with pytest.raises(ConfigError):
+        ServoConfig(max_iterations=0)
