@@ -16,6 +16,7 @@ import numpy as np
 
 from houston.control.dh import LND_JAW
 from houston.control.errors import HoustonError, IKError
+from houston.control.grasp_geometry import arc_point, top_down_grasp
 from houston.control.interfaces import Arm, CommandResult
 from houston.control.psm import PsmKinematics
 from houston.control.transforms import inv_T, make_T
@@ -96,15 +97,9 @@ def receiver_grasp_pose(
     angle_rad: float,
     grip_depth_m: float = DEFAULT_GRIP_DEPTH_M,
 ) -> np.ndarray:
-    """Jaw pose T_world_tool (4, 4) that grasps the wire at arc angle `angle_rad` from above:
-    jaw x along the wire, jaws approaching as close to straight down as the wire allows."""
-    p = T_world_needle[:3, :3] @ needle.point(angle_rad) + T_world_needle[:3, 3]
-    t = T_world_needle[:3, :3] @ needle.tangent(angle_rad)
-    down = np.array([0.0, 0.0, -1.0])
-    z = down - (down @ t) * t
-    z /= np.linalg.norm(z)
-    R = np.column_stack([t, np.cross(z, t), z])
-    return make_T(R, p - z * grip_depth_m)
+    """Jaw pose T_world_tool (4, 4) that grasps the wire at arc angle `angle_rad` from above."""
+    point, tangent = arc_point(T_world_needle, needle.radius_m, angle_rad)
+    return top_down_grasp(point, tangent, grip_depth_m)
 
 
 def present(rig: Rig, giver: str, T_jaw_n: np.ndarray, cfg: ScriptedHandoverConfig) -> None:

@@ -1,0 +1,205 @@
+"""The handover loop: present -> position -> grasp -> giver opens -> check -> roles swap.
+
+Everything the controller knows comes from the arm and camera interfaces; whether the receiver
+holds the needle is decided from perception. The grasp correction is pluggable: the identity
+is the paper's Open Loop baseline (geometry + IK, no correction); the learned x/y policies plug
+in the same way.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from houston.control.dh import LND_JAW
+from houston.control.grasp_geometry import arc_point, counter_clockwise_frame, top_down_grasp
+from houston.control.interfaces import Arm
+from houston.control.needle_observer import NeedleObserver, needle_frame
+from houston.control.presentation import PresentationConfig, acquire, position_for_handover, present_to_camera
+from houston.control.psm import PsmKinematics
+from houston.control.transforms import make_T
+
+
+@dataclass(frozen=True)
+class HandoverEvent:
+    """One event for the console and the recorder."""
+
+    phase: str
+    arm: str
+    iteration: int = 0
+    update_size: float = float("nan")
+    inliers: int = 0
+    text: str = ""
+
+
+@dataclass(frozen=True)
+class HandoverConfig:
+    """Where on the arc the receiver grasps (rad from the tip), approach height (m), grip depth
+    (m), how close (m) the needle must be to the receiver's jaws to count as held, N_max."""
+
+    presentation: PresentationConfig = field(default_factory=PresentationConfig)
+    grasp_angle_rad: float = np.deg2rad(35.0)
+    approach_m: float = 0.01
+    grip_depth_m: float = 0.006
+    lift_m: float = 0.01
+    hold_distance_m: float = 0.004
+    n_max: int = 50
+
+
+@dataclass(frozen=True)
+class HandoverResult:
+    """Outcome of one handover as the controller perceives it."""
+
+    giver: str
+    receiver: str
+    success: bool
+    phase: str
+    reason: str = ""
+
+
+class GraspCorrection(Protocol):
+    """Refines the receiver's grasp position from images before it closes (or does nothing)."""
+
+    def correct(self, receiver: Arm) -> None: ...
+
+
+class OpenLoop:
+    """No correction: the paper's Open Loop baseline."""
+
+    def correct(self, receiver: Arm) -> None:
+        return None
+
+
+class HandoverController:
+    """Runs handovers between two arms from stereo perception."""
+
+    def __init__(
+        self,
+        arms: Mapping[str, Arm],
+        home_jp: Mapping[str, np.ndarray],
+        observer: NeedleObserver,
+        kinematics: PsmKinematics,
+        center_world: np.ndarray,
+        camera_position_world: np.ndarray,
+        correction: GraspCorrection | None = None,
+        config: HandoverConfig | None = None,
+        on_event: Callable[[HandoverEvent], None] | None = None,
+    ) -> None:
+        self.arms = arms
+        self.home_jp = home_jp
+        self.observer = observer
+        self.kinematics = kinematics
+        self.center_world = np.asarray(center_world, float)
+        self.camera_position_world = np.asarray(camera_position_world, float)
+        self.correction = correction or OpenLoop()
+        self.config = config or HandoverConfig()
+        self._on_event = on_event
+
+    def _emit(self, phase: str, arm: str, **fields: object) -> None:
+        if self._on_event is not None:
+            self._on_event(HandoverEvent(phase, arm, **fields))  # type: ignore[arg-type]
+
+    def _hook(self, arm: str) -> Callable[[str, dict], None]:
+        def hook(phase: str, data: dict) -> None:
+            self._emit(
+                phase,
+                arm,
+                iteration=int(data.get("iteration", 0)),
+                update_size=float(data.get("update_size", float("nan"))),
+                inliers=int(data.get("inliers", 0)),
+            )
+
+        return hook
+
+    def _wait(self, arm: Arm) -> None:
+        arm.wait(self.config.presentation.motion_timeout_s)
+
+    def handover(self, giver_name: str) -> HandoverResult:
+        """One handover from `giver_name` to the other arm."""
+        cfg = self.config
+        receiver_name = next(n for n in self.arms if n != giver_name)
+        giver, receiver = self.arms[giver_name], self.arms[receiver_name]
+
+        def fail(phase: str, reason: str) -> HandoverResult:
+            self._emit("failed", giver_name, text=f"{phase}: {reason}")
+            return HandoverResult(giver_name, receiver_name, False, phase, reason)
+
+        receiver.jaw_move(LND_JAW.open_rad)
+        receiver.move_jp(self.home_jp[receiver_name])
+        self._wait(receiver)
+        state = acquire(
+            giver, self.home_jp[giver_name], self.observer, cfg.presentation, self._hook(giver_name)
+        )
+        if not state.found or state.inliers < cfg.presentation.min_inliers:
+            return fail("acquire", state.reason or "too few inliers")
+        present_to_camera(
+            giver, self.observer, self.camera_position_world, cfg.presentation, self._hook(giver_name)
+        )
+        result = position_for_handover(
+            giver,
+            receiver,
+            self.observer,
+            self.kinematics,
+            self.center_world,
+            cfg.presentation,
+            self._hook(giver_name),
+        )
+        if not result.steps and result.reason:
+            return fail("position", result.reason)
+        state = self.observer.observe(giver)
+        if not state.found or state.tip is None:
+            return fail("position", state.reason or "needle lost after positioning")
+        T_needle = counter_clockwise_frame(state, needle_frame(state))
+        point, tangent = arc_point(T_needle, self.observer.radius_m, cfg.grasp_angle_rad)
+        T_grasp = top_down_grasp(point, tangent, cfg.grip_depth_m)
+        T_pre = T_grasp @ make_T(p=np.array([0.0, 0.0, -cfg.approach_m]))
+        self._emit("grasp", receiver_name, text="approach")
+        for T in (T_pre,):
+            command = receiver.move_cp(T)
+            if not command.accepted:
+                return fail("grasp", f"receiver refused the approach: {command.reason}")
+            self._wait(receiver)
+        self.correction.correct(receiver)
+        command = receiver.move_cp(receiver.measured_cp() @ make_T(p=np.array([0.0, 0.0, cfg.approach_m])))
+        if not command.accepted:
+            return fail("grasp", f"receiver refused the descent: {command.reason}")
+        self._wait(receiver)
+        receiver.jaw_move(LND_JAW.closed_rad)
+        self._wait(receiver)
+        self._emit("release", giver_name)
+        giver.jaw_move(LND_JAW.open_rad)
+        self._wait(giver)
+        receiver.move_cp(receiver.measured_cp() @ make_T(p=np.array([0.0, 0.0, -cfg.lift_m])))
+        self._wait(receiver)
+        giver.move_jp(self.home_jp[giver_name])
+        self._wait(giver)
+        held = self.receiver_holds(receiver)
+        self._emit("check", receiver_name, text="holds the needle" if held else "needle not in its jaws")
+        if not held:
+            return fail("check", "perception does not see the needle in the receiver's jaws")
+        return HandoverResult(giver_name, receiver_name, True, "done")
+
+    def receiver_holds(self, receiver: Arm) -> bool:
+        """Perception: a needle is seen whose wire passes through the receiver's jaws."""
+        state = self.observer.observe(receiver)
+        if not state.found or not len(state.cloud):
+            return False
+        T = receiver.measured_cp()
+        jaw_point = T[:3, 3] + T[:3, 2] * self.config.grip_depth_m
+        inliers = state.cloud[state.inlier_mask]
+        return bool(np.min(np.linalg.norm(inliers - jaw_point, axis=1)) < self.config.hold_distance_m + 0.004)
+
+    def run(self, first_giver: str, n_max: int | None = None) -> list[HandoverResult]:
+        """Hand the needle back and forth until a failure or N_max handovers."""
+        results: list[HandoverResult] = []
+        giver = first_giver
+        for _ in range(n_max or self.config.n_max):
+            result = self.handover(giver)
+            results.append(result)
+            if not result.success:
+                break
+            giver = result.receiver
+        return results
