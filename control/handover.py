@@ -167,6 +167,7 @@ class HandoverController:
         if not command.accepted:
             return fail("grasp", f"receiver refused the descent: {command.reason}")
         self._wait(receiver)
+        self._emit("close", receiver_name)
         receiver.jaw_move(LND_JAW.closed_rad)
         self._wait(receiver)
         self._emit("release", giver_name)

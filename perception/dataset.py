@@ -20,8 +20,6 @@ being written: its line is either absent or truncated, and truncated lines are s
 
 from __future__ import annotations
 
-import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -31,6 +29,7 @@ import numpy as np
 
 from houston.control.errors import HoustonError
 from houston.control.interfaces import CameraInfo
+from houston.control.records import JsonlManifest, read_jsonl, write_png
 
 MANIFEST = "manifest.jsonl"
 FOLDERS = ("left", "right", "left_mask", "right_mask")
@@ -73,25 +72,8 @@ class Sample:
 
 def read_manifest(root: Path) -> list[dict[str, Any]]:
     """Complete entries of a dataset, in order; a truncated last line is skipped."""
-    path = Path(root) / MANIFEST
-    if not path.exists():
-        return []
-    entries = []
-    for line in path.read_text().splitlines():
-        try:
-            entry = json.loads(line)
-        except json.JSONDecodeError:
-            continue
-        if all((Path(root) / entry.get(f, "")).is_file() for f in FOLDERS):
-            entries.append(entry)
-    return entries
-
-
-def _png(path: Path, image: np.ndarray) -> None:
-    tmp = path.with_suffix(".tmp.png")
-    if not cv2.imwrite(str(tmp), image):
-        raise DatasetError(f"cannot write {path}")
-    os.replace(tmp, path)
+    root = Path(root)
+    return [e for e in read_jsonl(root / MANIFEST) if all((root / e.get(f, "")).is_file() for f in FOLDERS)]
 
 
 class DatasetWriter:
@@ -101,16 +83,7 @@ class DatasetWriter:
         self.root = Path(root)
         for folder in FOLDERS:
             (self.root / folder).mkdir(parents=True, exist_ok=True)
-        self._repair_manifest()
-
-    def _repair_manifest(self) -> None:
-        path = self.root / MANIFEST
-        if not path.exists():
-            return
-        text = path.read_bytes()
-        if text and not text.endswith(b"\n"):
-            # A writer was killed mid-line: drop the partial line, keep every earlier one.
-            path.write_bytes(text[: text.rfind(b"\n") + 1])
+        self._manifest = JsonlManifest(self.root / MANIFEST)
 
     def done_ids(self) -> set[int]:
         """Ids already stored completely."""
@@ -135,12 +108,9 @@ class DatasetWriter:
         }
         record = dict(entry, id=sample_id)
         for folder, image in images.items():
-            _png(self.root / folder / name, image)
+            write_png(self.root / folder / name, image)
             record[folder] = f"{folder}/{name}"
-        with open(self.root / MANIFEST, "a") as f:
-            f.write(json.dumps(record) + "\n")
-            f.flush()
-            os.fsync(f.fileno())
+        self._manifest.append(record)
 
 
 def load_sample(root: Path, entry: dict[str, Any]) -> Sample:

@@ -213,7 +213,7 @@ def datagen(
 
 
 def train(
-    what: Annotated[Literal["segmentation"], tyro.conf.arg(help="what to train")],
+    what: Annotated[Literal["segmentation", "grasp"], tyro.conf.arg(help="what to train")],
     /,
     data: Path,
     out: Path,
@@ -222,8 +222,15 @@ def train(
     seed: int = 0,
     no_sim: bool = False,
 ) -> None:
-    """Train the segmentation network (pre-train on floating, fine-tune on in-gripper needles;
-    `--no-sim` for the No-Sim-Data ablation); writes OUT and OUT's .json manifest."""
+    """Train the segmentation network (`segmentation`: pre-train on floating, fine-tune on
+    in-gripper needles, `--no-sim` for the No-Sim-Data ablation; OUT is the weights file) or
+    the grasp-policy ensembles (`grasp`: OUT is the folder for grasp_{arm}_{axis}.pt)."""
+    if what == "grasp":
+        from houston.control.train_grasp import GraspTrainConfig, train_grasp
+
+        for name, m in train_grasp(data, out, GraspTrainConfig(seed=seed)).items():
+            print(f"{name}: {m['train_samples']} demonstrations, held-out accuracy {m['val_accuracy']:.3f}")
+        return
     from houston.perception.train_seg import TrainConfig, train_segmentation
 
     config = TrainConfig(
@@ -231,6 +238,51 @@ def train(
     )
     manifest = train_segmentation(data, out, config)
     print(f"wrote {out}: held-out in-gripper IoU {manifest['iou_in_gripper_val']:.3f}")
+
+
+def collect(out: Path, demos: int = 100, seed: int = 0, bench: Path | None = None) -> None:
+    """Collect grasp demonstrations in the simulator (automatic offsets from a correct grasp
+    position) for both arms into OUT; resumes."""
+    from houston.sim.collect_demos import collect_demonstrations
+
+    counts = collect_demonstrations(_world(bench), out, demos_per_arm=demos, seed=seed)
+    print(", ".join(f"{arm}: {n} labelled crops" for arm, n in sorted(counts.items())) + f" in {out}")
+
+
+def handover(
+    config: int = 0,
+    from_: Annotated[Literal["left", "right"], tyro.conf.arg(name="from")] = "left",
+    needle: int = 1,
+    method: Literal["houston", "open_loop"] = "open_loop",
+    seed: int = 0,
+    repeat: int = 1,
+    json: bool = False,
+    bench: Path | None = None,
+) -> None:
+    """Run handovers headless in the simulator from perception and print the scored outcome.
+    `--method houston` adds the learned x/y grasp correction (work in progress: it does not
+    yet beat open_loop)."""
+    import json as json_module
+
+    from houston.server.handover_run import run_trial
+
+    if repeat < 1:
+        raise HoustonError(f"--repeat must be >= 1, got {repeat}")
+    giver = "PSM1" if from_ == "left" else "PSM2"
+    outcome = run_trial(_world(bench), config, giver, method, needle, seed, repeat)
+    if json:
+        print(json_module.dumps(outcome.to_json()))
+        return
+    for line in outcome.events:
+        print(line)
+    verdict = (
+        "SUCCESS" if outcome.success else f"FAILURE (mode {outcome.failure_mode}, in {outcome.failure_phase})"
+    )
+    print(
+        f"{verdict}: {outcome.handovers} handover(s), "
+        f"{outcome.sim_s_per_handover:.1f} simulated s per handover, "
+        f"perceived success {outcome.perceived_success}"
+    )
 
 
 def estimate(
@@ -279,6 +331,8 @@ COMMANDS = {
     "keys": keys,
     "datagen": datagen,
     "train": train,
+    "collect": collect,
+    "handover": handover,
     "estimate": estimate,
     "bench": bench,
     "snapshot": snapshot,

@@ -1,0 +1,91 @@
+"""Grasp demonstrations: append-only crash-safe dataset, operator arrows, automatic offsets."""
+
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from houston.control.demos import DemoDataset, OperatorLabeller, auto_offsets, axis_vector
+from houston.control.errors import ConfigError
+from houston.sim.arm import SimArm
+from houston.sim.sim_camera import SimCamera
+from houston.sim.world import SimWorld
+
+
+def crop(i):
+    return np.full((14, 20, 3), i % 255, dtype=np.uint8)
+
+
+def test_append_load_and_undo(tmp_path):
+    data = DemoDataset(tmp_path)
+    data.append("PSM1", "x", crop(1), 1, "auto", offset_mm=-1.0)
+    data.append("PSM1", "y", crop(2), -1, "operator")
+    data.append("PSM2", "x", crop(3), -1, "auto")
+    crops, labels = DemoDataset(tmp_path).load("PSM1", "x")
+    assert len(crops) == 1 and labels.tolist() == [1] and crops[0].shape == (14, 20, 3)
+    assert data.undo_last()["arm"] == "PSM2"
+    assert [e["id"] for e in DemoDataset(tmp_path).entries()] == [0, 1]
+    with pytest.raises(ConfigError):
+        data.append("PSM1", "z", crop(4), 1, "auto")
+
+
+def test_a_writer_killed_mid_sample_loses_only_that_sample(tmp_path):
+    script = textwrap.dedent(
+        f"""
+        import numpy as np
+        from houston.control.demos import DemoDataset
+        d = DemoDataset({str(tmp_path)!r})
+        i = 0
+        while True:
+            d.append("PSM1", "x", np.zeros((400, 400, 3), np.uint8), 1, "auto")
+            print(i, flush=True)
+            i += 1
+        """
+    )
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    last = [int(proc.stdout.readline()) for _ in range(6)][-1]
+    proc.kill()
+    proc.wait()
+    data = DemoDataset(tmp_path)
+    ids = [e["id"] for e in data.entries()]
+    assert ids == list(range(len(ids))) and len(ids) >= last + 1
+    data.append("PSM1", "y", crop(0), -1, "operator")
+    assert len(DemoDataset(tmp_path).entries()) == len(ids) + 1
+
+
+@pytest.fixture(scope="module")
+def sim():
+    world = SimWorld()
+    world.reset(3, seed=1)
+    yield world
+    world.close()
+
+
+def test_operator_arrow_moves_the_arm_and_records_the_label(sim, tmp_path):
+    arm = SimArm(sim, "PSM2")
+    cameras = {n: SimCamera(sim, n) for n in ("stereo_left", "overhead")}
+    labeller = OperatorLabeller(DemoDataset(tmp_path), arm, cameras)
+    before = arm.measured_cp()[:3, 3]
+    labeller.press("x", -1)
+    moved = arm.measured_cp()[:3, 3] - before
+    assert moved[0] == pytest.approx(-0.001, abs=2e-4)
+    entry = labeller.dataset.entries()[-1]
+    assert (entry["axis"], entry["label"], entry["source"]) == ("x", -1, "operator")
+    assert labeller.undo()["id"] == entry["id"] and not labeller.dataset.entries()
+
+
+def test_auto_offsets_label_the_direction_that_undoes_the_true_offset(sim, tmp_path):
+    arm = SimArm(sim, "PSM2")
+    cameras = {n: SimCamera(sim, n) for n in ("stereo_left", "overhead")}
+    start = sim.T_world_tool_true("PSM2")[:3, 3].copy()
+
+    def true_offset(axis):
+        return float((sim.T_world_tool_true("PSM2")[:3, 3] - start) @ axis_vector(axis))
+
+    stored = auto_offsets(DemoDataset(tmp_path), arm, cameras, true_offset, offsets_mm=(-2.0, 2.0))
+    entries = DemoDataset(tmp_path).entries()
+    assert stored == len(entries) >= 2
+    for e in entries:
+        assert e["label"] == -np.sign(e["offset_mm"])

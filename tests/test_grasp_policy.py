@@ -1,0 +1,66 @@
+"""The grasp correction: the beta-decay rule, convergence of the stepping loop, ensembles."""
+
+import json
+
+import numpy as np
+import pytest
+
+from houston.control.grasp_net import Ensemble, GraspNet, shipped_policy
+from houston.control.grasp_policy import GraspPolicyConfig, LearnedCorrection, decayed_steps
+from houston.sim.arm import SimArm
+from houston.sim.cable_error import CableErrorConfig
+from houston.sim.sim_camera import SimCamera
+from houston.sim.world import SimOptions, SimWorld
+
+
+def test_step_halves_whenever_the_vote_flips():
+    cfg = GraspPolicyConfig(initial_step_m=0.002, beta=0.5, min_step_m=0.0002)
+    steps = decayed_steps([1, 1, -1, 1, 1, -1], cfg)
+    assert steps == pytest.approx([0.002, 0.002, 0.001, 0.0005, 0.0005, 0.00025])
+
+
+class Oracle:
+    """A stand-in ensemble that votes toward a target along one axis (from ground truth)."""
+
+    def __init__(self, world, arm, target, axis):
+        self.world, self.arm, self.target, self.k = world, arm, target, "xy".index(axis)
+
+    def direction(self, crop):
+        return 1 if self.target[self.k] > self.world.T_world_tool_true(self.arm)[self.k, 3] else -1
+
+
+def test_stepping_with_beta_decay_converges_below_the_stop_threshold():
+    world = SimWorld(options=SimOptions(cable=CableErrorConfig().scaled(0.0)))
+    world.reset(0)
+    arm = SimArm(world, "PSM2")
+    target = world.T_world_tool_true("PSM2")[:3, 3] + np.array([0.0031, -0.0024, 0.0])
+    policies = {("PSM2", a): Oracle(world, "PSM2", target, a) for a in "xy"}
+    steps = []
+    cameras = {n: SimCamera(world, n) for n in ("stereo_left", "overhead")}
+    LearnedCorrection(policies, cameras, on_step=lambda axis, i, s: steps.append((axis, s))).correct(arm)
+    error = world.T_world_tool_true("PSM2")[:3, 3] - target
+    assert np.all(np.abs(error[:2]) < 0.0005)
+    assert {a for a, _ in steps} == {"x", "y"}
+    assert min(abs(s) for _, s in steps) >= GraspPolicyConfig().min_step_m
+
+
+def test_ensemble_round_trip_and_majority_vote(tmp_path):
+    nets = [GraspNet(4) for _ in range(5)]
+    ensemble = Ensemble(nets)
+    crop = np.zeros((140, 200, 3), np.uint8)
+    votes = ensemble.votes(crop)
+    assert set(votes.tolist()) <= {-1, 1} and ensemble.direction(crop) == (1 if votes.sum() > 0 else -1)
+    ensemble.save(tmp_path / "e.pt", {"note": "test"})
+    again = Ensemble.load(tmp_path / "e.pt")
+    np.testing.assert_array_equal(again.votes(crop), votes)
+    assert json.loads((tmp_path / "e.json").read_text())["note"] == "test"
+
+
+@pytest.mark.parametrize("arm", ["PSM1", "PSM2"])
+@pytest.mark.parametrize("axis", ["x", "y"])
+def test_shipped_policies_load_with_their_manifests(arm, axis):
+    path = shipped_policy(arm, axis)
+    assert len(Ensemble.load(path).nets) == 5
+    manifest = json.loads(path.with_suffix(".json").read_text())
+    assert manifest["command"].startswith("houston train grasp")
+    assert manifest["val_accuracy"] > 0.6

@@ -1,0 +1,40 @@
+"""Headless handover trials, scored from ground truth, and the `houston handover` command."""
+
+import json
+
+import pytest
+
+from houston.control.errors import ConfigError
+from houston.server.cli import main
+from houston.server.handover_run import METHODS, run_trial
+from houston.sim.world import SimWorld
+
+
+@pytest.fixture(scope="module")
+def world():
+    w = SimWorld()
+    yield w
+    w.close()
+
+
+@pytest.mark.parametrize("method", sorted(METHODS))
+def test_every_method_runs_a_scored_trial(world, method):
+    outcome = run_trial(world, 3, "PSM1", method, seed=3)
+    assert outcome.method == method and outcome.config_id == 3
+    assert outcome.success == (tuple(world.holders) == ("PSM2",))
+    if not outcome.success:
+        assert outcome.failure_mode in ("P", "X", "Y")
+    assert outcome.sim_s_per_handover > 0
+    assert any("close" in line for line in outcome.events) or outcome.failure_mode == "P"
+
+
+def test_unknown_method_is_refused(world):
+    with pytest.raises(ConfigError, match="unknown method"):
+        run_trial(world, 0, "PSM1", "magic")
+
+
+def test_handover_command_prints_json(capsys):
+    assert main(["handover", "--config", "21", "--from", "right", "--method", "open_loop", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert result["giver"] == "PSM2" and result["method"] == "open_loop"
+    assert set(result) >= {"success", "failure_mode", "handovers", "sim_s_per_handover"}
