@@ -325,13 +325,23 @@ class BusArm:
                 return False
             try:
                 if self._done():
-                    return True
+                    return self._settle_caches(end)
             except BusUnavailable:
                 pass
             sample = self._conn.wait_sample(key, seq, max(0.0, end - time.monotonic()))
             if sample is None:
                 return False
             seq = sample[2]
+
+    def _settle_caches(self, end: float) -> bool:
+        # Subscribers' callbacks run on several threads, so another key's cached sample may still
+        # predate the tick that reported the motion done: wait for one newer sample of each.
+        keys = self.state_keys()
+        seqs = [self._conn.seq(k) for k in keys]
+        for key, seq in zip(keys, seqs, strict=True):
+            if self._conn.wait_sample(key, seq, max(0.0, end - time.monotonic())) is None:
+                return False
+        return True
 
 
 class BusCamera:

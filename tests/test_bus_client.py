@@ -99,5 +99,5 @@ def test_same_handover_in_process_and_over_the_bus(sim_node, client):
         local = scripted_handover(local_rig, config_id, giver, seed=seed)
         assert remote.success == local.success, (remote, local)
         # Encoder noise is drawn per published sample, so the two paths read different noise.
-        assert remote.lateral_error_mm == pytest.approx(local.lateral_error_mm, abs=0.5)
+        assert remote.lateral_error_mm == pytest.approx(local.lateral_error_mm, abs=0.3)
         assert remote.reason == local.reason
