@@ -40,7 +40,7 @@ from houston.server.bus_keys import (
     SIM_ALIVE_TOKEN,
 )
 from houston.server.bus_session import BusConfig
-from houston.server.cdr import decode, encode, msg_class
+from houston.server.cdr import BusDecodeError, decode, encode, msg_class
 from houston.sim.config import BenchConfig
 from houston.sim.sim_control import GroundTruth
 
@@ -200,7 +200,11 @@ class BusArm:
         sample = self._conn.latest(self._key(suffix))
         if sample is None:
             raise BusUnavailable(f"no {self._key(suffix)} received yet")
-        return decode(sample[0], typename)
+        try:
+            return decode(sample[0], typename)
+        except BusDecodeError as exc:
+            # A garbled sample (seen after a peer resumed from a hang) is a transient fault.
+            raise BusUnavailable(f"malformed {self._key(suffix)}: {exc}") from None
 
     @property
     def T_world_base(self) -> np.ndarray:
@@ -209,10 +213,13 @@ class BusArm:
     def operating_state(self) -> OperatingState:
         if not self._conn.fresh(self._key("measured_js")):
             return OperatingState.DISABLED
-        try:
-            state = self._msg("operating_state", OPERATING_STATE).state
-        except BusUnavailable:
+        sample = self._conn.latest(self._key("operating_state"))
+        if sample is None:
             return OperatingState.ENABLED
+        try:
+            state = decode(sample[0], OPERATING_STATE).state
+        except BusDecodeError:
+            return OperatingState.FAULT
         return OperatingState(state) if state in OperatingState.__members__ else OperatingState.FAULT
 
     def wait_connected(self, timeout_s: float = 5.0) -> bool:

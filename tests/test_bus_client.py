@@ -6,6 +6,7 @@ import time
 import numpy as np
 import pytest
 
+from houston.control.errors import BusUnavailable
 from houston.control.interfaces import Arm, Camera, OperatingState
 from houston.control.transforms import make_T
 from houston.server.bus_client import BusArm, BusCamera, BusConnection, BusSimControl
@@ -101,3 +102,30 @@ def test_same_handover_in_process_and_over_the_bus(sim_node, client):
         # Encoder noise is drawn per published sample, so the two paths read different noise.
         assert remote.lateral_error_mm == pytest.approx(local.lateral_error_mm, abs=0.3)
         assert remote.reason == local.reason
+
+
+def test_garbled_state_is_a_fault_not_a_crash():
+    from houston.server import ros_convert as rc
+    from houston.server.bus_session import node_bus
+    from houston.server.cdr import encode
+    from tests.conftest import free_port
+
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    robot = open_session(node_bus(endpoint))
+    bus = client_bus(endpoint)
+    session = open_session(bus)
+    try:
+        connection = BusConnection(session, bus, expect_sim_token=False)
+        arm = BusArm(connection, "PSM1", BENCH)
+        time.sleep(0.5)
+        joints = encode(rc.joint_state_msg(tuple("abcdef"), np.zeros(6), 0.0))
+        assert wait_for(
+            lambda: robot.put("PSM1/measured_js", joints) or connection.fresh("PSM1/measured_js"), 5
+        )
+        robot.put("PSM1/operating_state", b"\x00\x01\x00\x00" + bytes(12))
+        assert wait_for(lambda: arm.operating_state() is OperatingState.FAULT, 5) is not None
+        with pytest.raises(BusUnavailable, match="no PSM1/setpoint_js"):
+            arm.setpoint_jp()
+    finally:
+        session.close()
+        robot.close()
