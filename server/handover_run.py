@@ -14,12 +14,9 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from houston.control.errors import ConfigError
-from houston.control.handover import GraspCorrection, HandoverController, HandoverEvent, OpenLoop
-from houston.control.needle_observer import NeedleObserver
-from houston.perception.estimator import StereoNeedleEstimator
-from houston.perception.segnet import Segmenter
-from houston.sim.arm import SimArm
+from houston.control.handover import GraspCorrection, HandoverEvent, OpenLoop
 from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M
+from houston.sim.controller_rig import sim_cameras, sim_handover_controller, sim_observer
 from houston.sim.sim_camera import SimCamera
 from houston.sim.world import SimWorld
 
@@ -76,13 +73,8 @@ def run_trial(
     if method not in METHODS:
         raise ConfigError(f"unknown method {method!r}; expected one of {sorted(METHODS)}")
     world.reset(config_id, needle_id=needle_id, seed=seed, giver=giver)
-    cameras = {name: SimCamera(world, name) for name in world.cameras}
-    observer = NeedleObserver(
-        cameras["stereo_left"],
-        cameras["stereo_right"],
-        StereoNeedleEstimator(Segmenter()),
-        world.needle.radius_m,
-    )
+    cameras = sim_cameras(world)
+    observer = sim_observer(world, cameras)
     offsets: list[np.ndarray] = []
     log: list[str] = []
 
@@ -91,16 +83,7 @@ def run_trial(
         if e.phase == "close":
             offsets.append(jaw_offset_from_wire(world, e.arm))
 
-    controller = HandoverController(
-        {name: SimArm(world, name) for name in world.arms},
-        {name: world.arms[name].home for name in world.arms},
-        observer,
-        world.kinematics,
-        np.array(world.bench.world.workspace_center_m),
-        world.cameras["stereo_left"].T_world_camera[:3, 3],
-        METHODS[method](cameras),
-        on_event=on_event,
-    )
+    controller = sim_handover_controller(world, observer, METHODS[method](cameras), on_event)
     done, current, mode, phase, perceived = 0, giver, None, None, True
     for _ in range(repeat):
         n_offsets = len(offsets)

@@ -20,11 +20,10 @@ from houston.control.dh import LND_JAW
 from houston.control.needle_observer import NeedleObserver
 from houston.control.presentation import PresentationConfig, acquire, position_for_handover, present_to_camera
 from houston.control.transforms import make_T
-from houston.perception.estimator import StereoNeedleEstimator
-from houston.perception.segnet import Segmenter
 from houston.sim.arm import SimArm
 from houston.sim.config import ARM_NAMES
 from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M
+from houston.sim.controller_rig import sim_observer
 from houston.sim.scripted import Rig, other_arm, receiver_grasp_pose
 from houston.sim.sim_camera import SimCamera
 from houston.sim.world import SimWorld
@@ -67,12 +66,7 @@ def collect_demonstrations(
     cameras = {name: SimCamera(world, name) for name in ("stereo_left", "overhead")}
     done = {(e["arm"], e["demo"]) for e in dataset.entries() if "demo" in e}
     rig = Rig.in_process(world)
-    observer = NeedleObserver(
-        cameras["stereo_left"],
-        SimCamera(world, "stereo_right"),
-        StereoNeedleEstimator(Segmenter()),
-        world.needle.radius_m,
-    )
+    observer = sim_observer(world)
     for a, receiver_name in enumerate(ARM_NAMES):
         giver_name = other_arm(receiver_name)
         todo = [k for k in range(demos_per_arm) if (receiver_name, k) not in done]

@@ -1,36 +1,16 @@
 """The handover loop from perception (Open Loop grasp), judged against ground truth."""
 
-import numpy as np
 import pytest
 
-from houston.control.handover import HandoverController
-from houston.control.needle_observer import NeedleObserver
-from houston.perception.estimator import StereoNeedleEstimator
-from houston.perception.segnet import Segmenter
-from houston.sim.arm import SimArm
-from houston.sim.sim_camera import SimCamera
+from houston.sim.controller_rig import sim_handover_controller, sim_observer
 from houston.sim.world import SimWorld
 
 
 @pytest.fixture(scope="module")
 def bench():
     world = SimWorld()
-    observer = NeedleObserver(
-        SimCamera(world, "stereo_left"),
-        SimCamera(world, "stereo_right"),
-        StereoNeedleEstimator(Segmenter()),
-        0.0125,
-    )
     events = []
-    controller = HandoverController(
-        {name: SimArm(world, name) for name in world.arms},
-        {name: world.arms[name].home for name in world.arms},
-        observer,
-        world.kinematics,
-        np.array(world.bench.world.workspace_center_m),
-        world.cameras["stereo_left"].T_world_camera[:3, 3],
-        on_event=events.append,
-    )
+    controller = sim_handover_controller(world, sim_observer(world), on_event=events.append)
     yield world, controller, events
     world.close()
 

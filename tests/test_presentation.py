@@ -3,25 +3,17 @@
 import numpy as np
 import pytest
 
-from houston.control.needle_observer import NeedleObserver, needle_frame
+from houston.control.needle_observer import needle_frame
 from houston.control.presentation import PresentationConfig, acquire, position_for_handover, present_to_camera
-from houston.perception.estimator import StereoNeedleEstimator
-from houston.perception.segnet import Segmenter
 from houston.sim.arm import SimArm
-from houston.sim.sim_camera import SimCamera
+from houston.sim.controller_rig import sim_observer
 from houston.sim.world import SimWorld
 
 
 @pytest.fixture(scope="module")
 def rig():
     world = SimWorld()
-    observer = NeedleObserver(
-        SimCamera(world, "stereo_left"),
-        SimCamera(world, "stereo_right"),
-        StereoNeedleEstimator(Segmenter()),
-        0.0125,
-    )
-    yield world, observer
+    yield world, sim_observer(world)
     world.close()
 
 

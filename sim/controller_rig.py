@@ -1,0 +1,50 @@
+"""The controller wired to the in-process simulator: observer and handover controller."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from houston.control.handover import GraspCorrection, HandoverController, HandoverEvent
+from houston.control.needle_observer import NeedleObserver
+from houston.perception.estimator import StereoNeedleEstimator
+from houston.perception.segnet import Segmenter
+from houston.sim.arm import SimArm
+from houston.sim.sim_camera import SimCamera
+from houston.sim.world import SimWorld
+
+
+def sim_cameras(world: SimWorld) -> dict[str, SimCamera]:
+    """Every camera of the world behind the camera interface."""
+    return {name: SimCamera(world, name) for name in world.cameras}
+
+
+def sim_observer(world: SimWorld, cameras: dict[str, SimCamera] | None = None) -> NeedleObserver:
+    """The needle observer on the world's stereo pair with the shipped segmentation weights."""
+    cameras = cameras or sim_cameras(world)
+    return NeedleObserver(
+        cameras["stereo_left"],
+        cameras["stereo_right"],
+        StereoNeedleEstimator(Segmenter()),
+        world.needle.radius_m,
+    )
+
+
+def sim_handover_controller(
+    world: SimWorld,
+    observer: NeedleObserver,
+    correction: GraspCorrection | None = None,
+    on_event: Callable[[HandoverEvent], None] | None = None,
+) -> HandoverController:
+    """A handover controller on the world's two arms (the controller sees only interfaces)."""
+    return HandoverController(
+        {name: SimArm(world, name) for name in world.arms},
+        {name: world.arms[name].home for name in world.arms},
+        observer,
+        world.kinematics,
+        np.array(world.bench.world.workspace_center_m),
+        world.cameras["stereo_left"].T_world_camera[:3, 3],
+        correction,
+        on_event=on_event,
+    )
