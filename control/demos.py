@@ -14,7 +14,6 @@ that the label undoes). A kill mid-write loses at most the sample being written.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -64,10 +63,7 @@ class DemoDataset:
         if not entries:
             return None
         last = entries[-1]
-        keep = [e for e in self._manifest.entries() if e["id"] != last["id"]]
-        tmp = self.root / (MANIFEST + ".tmp")
-        tmp.write_text("".join(json.dumps(e) + "\n" for e in keep))
-        tmp.replace(self.root / MANIFEST)
+        self._manifest.rewrite([e for e in self._manifest.entries() if e["id"] != last["id"]])
         return last
 
     def load(self, arm: str, axis: str) -> tuple[list[np.ndarray], np.ndarray]:

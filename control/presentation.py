@@ -18,7 +18,7 @@ import numpy as np
 from houston.control.errors import IKError
 from houston.control.interfaces import Arm
 from houston.control.needle_observer import NeedleObserver, needle_frame
-from houston.control.psm import PsmKinematics
+from houston.control.psm import BoxIkResult, PsmKinematics
 from houston.control.servo import FixedPointServo, ServoConfig, ServoResult, ServoStep
 from houston.control.transforms import inv_T, make_T, rot_x, rot_z, so3_exp, so3_log
 from houston.perception.needle_state import NeedleState
@@ -84,6 +84,40 @@ def _clipped(rotvec: np.ndarray, limit: float) -> np.ndarray:
     return rotvec if angle <= limit else rotvec * (limit / angle)
 
 
+Rotation = tuple[np.ndarray, np.ndarray]  # rotation vector (rad, world) and pivot (m, world)
+
+
+def _rotation_servo(
+    arm: Arm,
+    observer: NeedleObserver,
+    distance: Callable[[NeedleState], Rotation],
+    cfg: PresentationConfig,
+    phase: str,
+    emit: Event,
+    first_iteration: int = 0,
+) -> ServoResult:
+    """Algorithm 1 whose updates rotate the tool about a pivot, clipped to max_update_rad."""
+
+    def estimate() -> NeedleState | None:
+        state = observer.observe(arm)
+        return state if _seen(state, cfg) else None
+
+    def clipped(state: NeedleState) -> Rotation:
+        rotvec, pivot = distance(state)
+        return _clipped(rotvec, cfg.max_update_rad), pivot
+
+    def apply(update: Rotation) -> bool:
+        return _rotate_tool(arm, so3_exp(update[0]), update[1], cfg.motion_timeout_s)
+
+    def step(s: ServoStep) -> None:
+        emit(
+            phase, {"iteration": s.iteration + first_iteration, "update_size": s.update_size, "seen": s.seen}
+        )
+
+    servo = FixedPointServo(estimate, clipped, lambda u: float(np.linalg.norm(u[0])), apply, cfg.servo)
+    return servo.run(step)
+
+
 def present_to_camera(
     arm: Arm,
     observer: NeedleObserver,
@@ -92,30 +126,16 @@ def present_to_camera(
     on_event: Event | None = None,
 ) -> ServoResult:
     """Algorithm 1 aligning c_n toward the camera."""
-    emit = on_event or (lambda *_: None)
 
-    def estimate() -> NeedleState | None:
-        state = observer.observe(arm)
-        return state if _seen(state, cfg) else None
-
-    def distance(state: NeedleState) -> tuple[np.ndarray, np.ndarray]:
+    def distance(state: NeedleState) -> Rotation:
         assert state.normal is not None and state.center is not None
         toward = camera_position_world - state.center
         toward /= np.linalg.norm(toward)
         axis = np.cross(state.normal, toward)
         angle = np.arctan2(np.linalg.norm(axis), state.normal @ toward)
-        rotvec = axis / max(np.linalg.norm(axis), 1e-12) * angle
-        return _clipped(rotvec, cfg.max_update_rad), state.center
+        return axis / max(np.linalg.norm(axis), 1e-12) * angle, state.center
 
-    def apply(update: tuple[np.ndarray, np.ndarray]) -> bool:
-        rotvec, pivot = update
-        return _rotate_tool(arm, so3_exp(rotvec), pivot, cfg.motion_timeout_s)
-
-    def step(s: ServoStep) -> None:
-        emit("present", {"iteration": s.iteration, "update_size": s.update_size, "seen": s.seen})
-
-    servo = FixedPointServo(estimate, distance, lambda u: float(np.linalg.norm(u[0])), apply, cfg.servo)
-    return servo.run(step)
+    return _rotation_servo(arm, observer, distance, cfg, "present", on_event or (lambda *_: None))
 
 
 def handover_target(center_world: np.ndarray, toward_world: np.ndarray) -> np.ndarray:
@@ -125,6 +145,34 @@ def handover_target(center_world: np.ndarray, toward_world: np.ndarray) -> np.nd
     x /= np.linalg.norm(x)
     z = np.array([0.0, 0.0, 1.0])
     return make_T(np.column_stack([x, np.cross(z, x), z]), np.asarray(center_world, float))
+
+
+FACE_UP_DOWN = (np.eye(4), make_T(np.diag([1.0, -1.0, -1.0])))
+
+
+def flat_pose_ik(
+    kinematics: PsmKinematics,
+    arm: Arm,
+    T_world_needle_target: np.ndarray,
+    T_tool_needle: np.ndarray,
+    box_size_m: tuple[float, float, float],
+) -> tuple[BoxIkResult, np.ndarray]:
+    """Tolerance-box IK putting the needle at the target with its face up and face down
+    (curvature toward / away), keeping the smaller rotational error; (solution, flip used).
+    Raises IKError when neither is reachable."""
+    T_base_world = inv_T(arm.T_world_base)
+    best: tuple[BoxIkResult, np.ndarray] | None = None
+    for flip in FACE_UP_DOWN:
+        T_base_tool = T_base_world @ T_world_needle_target @ flip @ inv_T(T_tool_needle)
+        try:
+            res = kinematics.inverse_in_box(T_base_tool, np.array(box_size_m), arm.setpoint_jp())
+        except IKError:
+            continue
+        if best is None or res.rotation_error_rad < best[0].rotation_error_rad:
+            best = (res, flip)
+    if best is None:
+        raise IKError("no tolerance-box IK solution for the flat needle pose")
+    return best
 
 
 def position_for_handover(
@@ -143,38 +191,17 @@ def position_for_handover(
         return ServoResult(False, (), "needle not seen before positioning")
     target = handover_target(center_world, other.measured_cp()[:3, 3] - center_world)
     T_tool_needle = inv_T(arm.measured_cp()) @ needle_frame(state)
-    T_base_world = inv_T(arm.T_world_base)
-    best = None
-    for flip in (np.eye(4), make_T(np.diag([1.0, -1.0, -1.0]))):  # curvature toward / away
-        T_base_tool = T_base_world @ target @ flip @ inv_T(T_tool_needle)
-        try:
-            res = kinematics.inverse_in_box(T_base_tool, np.array(cfg.box_size_m), arm.setpoint_jp())
-        except IKError:
-            continue
-        if best is None or res.rotation_error_rad < best[0].rotation_error_rad:
-            best = (res, flip)
-    if best is None:
+    try:
+        best, flip = flat_pose_ik(kinematics, arm, target, T_tool_needle, cfg.box_size_m)
+    except IKError:
         return ServoResult(False, (), "no IK solution for the handover pose")
-    emit("position", {"iteration": 0, "rotation_error_rad": best[0].rotation_error_rad})
-    arm.move_jp(best[0].q)
+    emit("position", {"iteration": 0, "rotation_error_rad": best.rotation_error_rad})
+    arm.move_jp(best.q)
     arm.wait(cfg.motion_timeout_s)
-    goal = target @ best[1]
+    goal = target @ flip
 
-    def estimate() -> NeedleState | None:
-        s = observer.observe(arm)
-        return s if _seen(s, cfg) else None
-
-    def distance(s: NeedleState) -> tuple[np.ndarray, np.ndarray]:
+    def distance(s: NeedleState) -> Rotation:
         T = needle_frame(s)
-        rotvec = so3_log(goal[:3, :3] @ T[:3, :3].T)
-        return _clipped(rotvec, cfg.max_update_rad), T[:3, 3]
+        return so3_log(goal[:3, :3] @ T[:3, :3].T), T[:3, 3]
 
-    def apply(update: tuple[np.ndarray, np.ndarray]) -> bool:
-        return _rotate_tool(arm, so3_exp(update[0]), update[1], cfg.motion_timeout_s)
-
-    def step(s: ServoStep) -> None:
-        emit("position", {"iteration": s.iteration + 1, "update_size": s.update_size, "seen": s.seen})
-
-    return FixedPointServo(estimate, distance, lambda u: float(np.linalg.norm(u[0])), apply, cfg.servo).run(
-        step
-    )
+    return _rotation_servo(arm, observer, distance, cfg, "position", emit, first_iteration=1)

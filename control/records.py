@@ -57,6 +57,12 @@ class JsonlManifest:
         """Complete entries, in order."""
         return read_jsonl(self.path)
 
+    def rewrite(self, entries: list[dict[str, Any]]) -> None:
+        """Replace the manifest with `entries` atomically (temporary file, then rename)."""
+        tmp = self.path.with_suffix(".tmp")
+        tmp.write_text("".join(json.dumps(e) + "\n" for e in entries))
+        os.replace(tmp, self.path)
+
     def append(self, entry: dict[str, Any]) -> None:
         """Append one entry and force it to disk."""
         with open(self.path, "a") as f:

@@ -117,17 +117,18 @@ class StereoNeedleEstimator:
         mask_l, mask_r = (
             pair(left_rgb, right_rgb) if pair else (self.segment(left_rgb), self.segment(right_rgb))
         )
-        t1 = time.perf_counter()
-        cloud = stereo_cloud(mask_l, mask_r, left, right, self.config)
-        t2 = time.perf_counter()
-        state = state_from_cloud(cloud, radius_m, gripper, self.config, left.frame_id)
-        t3 = time.perf_counter()
+        t1 = t2 = t3 = time.perf_counter()
+        if not mask_l.any() or not mask_r.any():
+            state = NeedleState(False, "no needle pixels in the segmentation", frame_id=left.frame_id)
+        else:
+            cloud = stereo_cloud(mask_l, mask_r, left, right, self.config)
+            t2 = time.perf_counter()
+            state = state_from_cloud(cloud, radius_m, gripper, self.config, left.frame_id)
+            t3 = time.perf_counter()
         self.last_timings_ms = {
             "segmentation": (t1 - t0) * 1e3,
             "peaks+triangulation": (t2 - t1) * 1e3,
             "ransac": (t3 - t2) * 1e3,
             "total": (t3 - t0) * 1e3,
         }
-        if not mask_l.any() or not mask_r.any():
-            return NeedleState(False, "no needle pixels in the segmentation", frame_id=left.frame_id)
         return state

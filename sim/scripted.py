@@ -18,6 +18,7 @@ from houston.control.dh import LND_JAW
 from houston.control.errors import HoustonError, IKError
 from houston.control.grasp_geometry import arc_point, top_down_grasp
 from houston.control.interfaces import Arm, CommandResult
+from houston.control.presentation import flat_pose_ik, handover_target
 from houston.control.psm import PsmKinematics
 from houston.control.transforms import inv_T, make_T
 from houston.sim.arm import SimArm
@@ -86,9 +87,7 @@ def presentation_target(bench: BenchConfig, giver: str) -> np.ndarray:
     """Where the needle should be handed over: centre at the workspace centre, needle plane
     parallel to the table, tip pointing at the receiver's side. T_world_needle (4, 4)."""
     toward = np.array([1.0, 0.0, 0.0]) if giver == ARM_NAMES[0] else np.array([-1.0, 0.0, 0.0])
-    z = np.array([0.0, 0.0, 1.0])
-    R = np.column_stack([toward, np.cross(z, toward), z])
-    return make_T(R, np.array(bench.world.workspace_center_m))
+    return handover_target(np.array(bench.world.workspace_center_m), toward)
 
 
 def receiver_grasp_pose(
@@ -106,19 +105,12 @@ def present(rig: Rig, giver: str, T_jaw_n: np.ndarray, cfg: ScriptedHandoverConf
     """Move the giver so the kinematically computed needle pose lies flat at the workspace
     centre, trying the needle face up and face down and keeping the smaller rotational error."""
     arm = rig.arms[giver]
-    target = presentation_target(rig.bench, giver)
-    T_base_world = inv_T(arm.T_world_base)
-    best = None
-    for flip in (np.eye(4), make_T(np.diag([1.0, -1.0, -1.0]))):
-        T_base_tool = T_base_world @ target @ flip @ inv_T(T_jaw_n)
-        try:
-            res = rig.kinematics.inverse_in_box(T_base_tool, np.array(cfg.box_size_m), arm.setpoint_jp())
-        except IKError:
-            continue
-        if best is None or res.rotation_error_rad < best.rotation_error_rad:
-            best = res
-    if best is None:
-        raise IKError("no presentation pose for the giver")
+    try:
+        best, _ = flat_pose_ik(
+            rig.kinematics, arm, presentation_target(rig.bench, giver), T_jaw_n, cfg.box_size_m
+        )
+    except IKError:
+        raise IKError("no presentation pose for the giver") from None
     _check(arm.move_jp(best.q), "giver")
     arm.wait(cfg.motion_timeout_s)
 
