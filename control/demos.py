@@ -22,7 +22,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from houston.control.crops import AXES, CROPS, ego_crop
+from houston.control.crops import AXES, CROPS, crop_roi, ego_crop, jaw_point
 from houston.control.errors import ConfigError
 from houston.control.interfaces import Arm, Camera
 from houston.control.records import JsonlManifest, RecordError, write_png
@@ -66,17 +66,26 @@ class DemoDataset:
         self._manifest.rewrite([e for e in self._manifest.entries() if e["id"] != last["id"]])
         return last
 
+    def read_crop(self, entry: dict[str, Any]) -> np.ndarray:
+        """The (H, W, 3) RGB crop of a sample."""
+        image = cv2.imread(str(self.root / entry["crop"]), cv2.IMREAD_COLOR)
+        if image is None:
+            raise RecordError(f"cannot read {self.root / entry['crop']}")
+        return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+
     def load(self, arm: str, axis: str) -> tuple[list[np.ndarray], np.ndarray]:
         """Crops and labels (+1/-1) for one arm and axis."""
-        crops, labels = [], []
+        entries = [e for e in self.entries() if e["arm"] == arm and e["axis"] == axis]
+        return [self.read_crop(e) for e in entries], np.array([int(e["label"]) for e in entries])
+
+    def pairs(self, arm: str) -> list[tuple[dict[str, Any], dict[str, Any]]]:
+        """(x sample, y sample) of the same placement, for the Shared (x,y) baseline."""
+        by_placement: dict[tuple, dict[str, dict[str, Any]]] = {}
         for e in self.entries():
-            if e["arm"] == arm and e["axis"] == axis:
-                image = cv2.imread(str(self.root / e["crop"]), cv2.IMREAD_COLOR)
-                if image is None:
-                    raise RecordError(f"cannot read {self.root / e['crop']}")
-                crops.append(cv2.cvtColor(image, cv2.COLOR_BGR2RGB))
-                labels.append(int(e["label"]))
-        return crops, np.array(labels)
+            if e["arm"] == arm and "placement" in e:
+                key = (e.get("demo"), e.get("config_id"), e["placement"])
+                by_placement.setdefault(key, {})[e["axis"]] = e
+        return [(p["x"], p["y"]) for p in by_placement.values() if len(p) == 2]
 
 
 def axis_vector(axis: str) -> np.ndarray:
@@ -120,30 +129,75 @@ class OperatorLabeller:
         return self.dataset.undo_last()
 
 
+@dataclass(frozen=True)
+class OffsetConfig:
+    """Automatic-offset demonstrations: placements per demonstration; offsets (mm) drawn half
+    from +-max_offset_mm and half from +-near_offset_mm (where precision matters), with a height
+    wobble of +-height_mm; the crop is centred, as in the trials, on where the encoders put the
+    jaws, shifted by up to +-window_shift_mm so that neither the jaws' nor the wire's place in
+    the crop gives the label away, only the jaws relative to the wire; offsets under
+    min_offset_mm are not labelled."""
+
+    placements: int = 24
+    max_offset_mm: float = 6.0
+    near_offset_mm: float = 2.0
+    height_mm: float = 1.5
+    window_shift_mm: float = 4.0
+    min_offset_mm: float = 0.2
+
+    def __post_init__(self) -> None:
+        if self.placements < 1:
+            raise ConfigError(f"offsets.placements: must be >= 1, got {self.placements}")
+        if not 0 <= self.min_offset_mm < self.near_offset_mm <= self.max_offset_mm:
+            raise ConfigError("offsets: need 0 <= min_offset_mm < near_offset_mm <= max_offset_mm")
+
+
 def auto_offsets(
     dataset: DemoDataset,
     arm: Arm,
     cameras: dict[str, Camera],
-    true_offset: Callable[[str], float],
-    offsets_mm: tuple[float, ...] = (-4.0, -3.0, -2.0, -1.2, -0.6, 0.6, 1.2, 2.0, 3.0, 4.0),
+    true_offset: Callable[[], np.ndarray],
+    rng: np.random.Generator,
+    cfg: OffsetConfig | None = None,
     grip_depth_m: float = 0.006,
+    timeout_s: float = 5.0,
     **meta: Any,
 ) -> int:
-    """From a correct grasp position, step through offsets along x and y and label each crop by
-    the direction that undoes the offset. `true_offset(axis)` says how far (m) the jaws really
-    are from the correct position (ground truth in the simulator; zero by construction when an
-    operator placed the arm on a real robot). Returns the number of samples stored."""
+    """From a correct grasp position, visit random x/y offsets and label both crops of each
+    placement by the direction that undoes the offset along their axis. `true_offset()` says
+    where the jaws really are relative to the correct position (world, m, (3,)): ground truth in
+    the simulator, the commanded offset when an operator placed the arm on a real robot. The
+    arm returns to the correct position at the end. Returns the number of samples stored."""
+    cfg = cfg or OffsetConfig()
+    T_correct = arm.measured_cp()
     stored = 0
-    for axis in AXES:
-        spec = CROPS[axis]
-        for offset in offsets_mm:
-            translate(arm, offset * 1e-3 * axis_vector(axis))
-            actual = true_offset(axis)
-            if abs(actual) > 2e-4:
-                crop = ego_crop(cameras[spec.camera], arm, spec, grip_depth_m)
-                dataset.append(
-                    arm.name, axis, crop, -int(np.sign(actual)), "auto", offset_mm=actual * 1e3, **meta
-                )
-                stored += 1
-            translate(arm, -offset * 1e-3 * axis_vector(axis))
+    for placement in range(cfg.placements):
+        scale = cfg.max_offset_mm if placement % 2 == 0 else cfg.near_offset_mm
+        offset_mm = np.append(rng.uniform(-scale, scale, 2), rng.uniform(-cfg.height_mm, cfg.height_mm))
+        if not arm.move_cp(make_T(p=offset_mm * 1e-3) @ T_correct).accepted:
+            continue
+        arm.wait(timeout_s)
+        actual = np.asarray(true_offset(), float)
+        shift = np.append(rng.uniform(-cfg.window_shift_mm, cfg.window_shift_mm, 2), 0.0) * 1e-3
+        centre = jaw_point(arm, grip_depth_m) + shift
+        for axis in AXES:
+            along = float(actual @ axis_vector(axis))
+            if abs(along) * 1e3 < cfg.min_offset_mm:
+                continue
+            spec = CROPS[axis]
+            camera = cameras[spec.camera]
+            crop = camera.read(crop_roi(camera, centre, spec)).rgb
+            dataset.append(
+                arm.name,
+                axis,
+                crop,
+                -int(np.sign(along)),
+                "auto",
+                offset_mm=along * 1e3,
+                placement=placement,
+                **meta,
+            )
+            stored += 1
+    arm.move_cp(T_correct)
+    arm.wait(timeout_s)
     return stored

@@ -25,3 +25,7 @@ class IKError(HoustonError):
 
 class BusUnavailable(HoustonError):
     """The bus peer (simulator node or robot) did not answer or sent no data."""
+
+
+class Stopped(HoustonError):
+    """A stop request interrupted the work; the arms hold where they were."""

@@ -15,11 +15,13 @@ from typing import Protocol
 import numpy as np
 
 from houston.control.dh import LND_JAW
+from houston.control.errors import Stopped
 from houston.control.grasp_geometry import arc_point, counter_clockwise_frame, top_down_grasp
 from houston.control.interfaces import Arm
-from houston.control.needle_observer import NeedleObserver, needle_frame
+from houston.control.needle_observer import Observer, needle_frame
 from houston.control.presentation import PresentationConfig, acquire, position_for_handover, present_to_camera
 from houston.control.psm import PsmKinematics
+from houston.control.stop import StoppableArm, StopSignal
 from houston.control.transforms import make_T
 
 
@@ -61,13 +63,18 @@ class HandoverResult:
 
 
 class GraspCorrection(Protocol):
-    """Refines the receiver's grasp position from images before it closes (or does nothing)."""
+    """Refines the receiver's grasp position from images before it closes (or does nothing);
+    `on_step(axis, iteration, step_m)` is called before each corrective step."""
+
+    on_step: Callable[[str, int, float], None] | None
 
     def correct(self, receiver: Arm) -> None: ...
 
 
 class OpenLoop:
     """No correction: the paper's Open Loop baseline."""
+
+    on_step: Callable[[str, int, float], None] | None = None
 
     def correct(self, receiver: Arm) -> None:
         return None
@@ -80,17 +87,21 @@ class HandoverController:
         self,
         arms: Mapping[str, Arm],
         home_jp: Mapping[str, np.ndarray],
-        observer: NeedleObserver,
+        observer: Observer,
         kinematics: PsmKinematics,
         center_world: np.ndarray,
         camera_position_world: np.ndarray,
         correction: GraspCorrection | None = None,
         config: HandoverConfig | None = None,
         on_event: Callable[[HandoverEvent], None] | None = None,
+        hold_observer: Observer | None = None,
+        stop: StopSignal | None = None,
     ) -> None:
-        self.arms = arms
+        self.stop = stop or StopSignal()
+        self.arms: dict[str, Arm] = {name: StoppableArm(arm, self.stop) for name, arm in arms.items()}
         self.home_jp = home_jp
         self.observer = observer
+        self.hold_observer = hold_observer or observer
         self.kinematics = kinematics
         self.center_world = np.asarray(center_world, float)
         self.camera_position_world = np.asarray(camera_position_world, float)
@@ -117,10 +128,21 @@ class HandoverController:
     def _wait(self, arm: Arm) -> None:
         arm.wait(self.config.presentation.motion_timeout_s)
 
+    def request_stop(self) -> None:
+        """Halt motion at once (from any thread); the running handover ends as `stopped`."""
+        self.stop.request()
+
     def handover(self, giver_name: str) -> HandoverResult:
-        """One handover from `giver_name` to the other arm."""
-        cfg = self.config
+        """One handover from `giver_name` to the other arm (`stopped` if a stop is requested)."""
         receiver_name = next(n for n in self.arms if n != giver_name)
+        try:
+            return self._handover(giver_name, receiver_name)
+        except Stopped as exc:
+            self._emit("stopped", giver_name, text=str(exc))
+            return HandoverResult(giver_name, receiver_name, False, "stopped", str(exc))
+
+    def _handover(self, giver_name: str, receiver_name: str) -> HandoverResult:
+        cfg = self.config
         giver, receiver = self.arms[giver_name], self.arms[receiver_name]
 
         def fail(phase: str, reason: str) -> HandoverResult:
@@ -162,6 +184,9 @@ class HandoverController:
             if not command.accepted:
                 return fail("grasp", f"receiver refused the approach: {command.reason}")
             self._wait(receiver)
+        self.correction.on_step = lambda axis, i, step: self._emit(
+            "correct", receiver_name, iteration=i, update_size=step, text=axis
+        )
         self.correction.correct(receiver)
         command = receiver.move_cp(receiver.measured_cp() @ make_T(p=np.array([0.0, 0.0, cfg.approach_m])))
         if not command.accepted:
@@ -185,7 +210,7 @@ class HandoverController:
 
     def receiver_holds(self, receiver: Arm) -> bool:
         """Perception: a needle is seen whose wire passes through the receiver's jaws."""
-        state = self.observer.observe(receiver)
+        state = self.hold_observer.observe(receiver)
         if not state.found or not len(state.cloud):
             return False
         T = receiver.measured_cp()
@@ -198,6 +223,8 @@ class HandoverController:
         results: list[HandoverResult] = []
         giver = first_giver
         for _ in range(n_max or self.config.n_max):
+            if self.stop.requested:
+                break
             result = self.handover(giver)
             results.append(result)
             if not result.success:

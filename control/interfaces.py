@@ -163,3 +163,7 @@ class Arm(Protocol):
     def wait(self, timeout_s: float = 10.0) -> bool:
         """Block until the arm and jaw reach their goals; False on timeout (robot seconds)."""
         ...
+
+    def hold(self) -> CommandResult:
+        """Stop any motion of the arm and the jaw at once and hold where they are."""
+        ...

@@ -7,6 +7,7 @@ the paper; the estimate is returned in the world frame, with the holding jaw pic
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -15,6 +16,14 @@ from houston.control.transforms import inv_T
 from houston.perception.estimator import StereoNeedleEstimator
 from houston.perception.needle_state import NeedleState
 from houston.perception.windows import stereo_windows, window_info
+
+
+class Observer(Protocol):
+    """Anything that estimates the needle held by an arm, in the world frame."""
+
+    radius_m: float
+
+    def observe(self, holder: Arm) -> NeedleState: ...
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ import numpy as np
 
 from houston.control.errors import IKError
 from houston.control.interfaces import Arm
-from houston.control.needle_observer import NeedleObserver, needle_frame
+from houston.control.needle_observer import Observer, needle_frame
 from houston.control.psm import BoxIkResult, PsmKinematics
 from houston.control.servo import FixedPointServo, ServoConfig, ServoResult, ServoStep
 from houston.control.transforms import inv_T, make_T, rot_x, rot_z, so3_exp, so3_log
@@ -59,7 +59,7 @@ def _seen(state: NeedleState, cfg: PresentationConfig) -> bool:
 def acquire(
     arm: Arm,
     home_jp: np.ndarray,
-    observer: NeedleObserver,
+    observer: Observer,
     cfg: PresentationConfig,
     on_event: Event | None = None,
 ) -> NeedleState:
@@ -89,7 +89,7 @@ Rotation = tuple[np.ndarray, np.ndarray]  # rotation vector (rad, world) and piv
 
 def _rotation_servo(
     arm: Arm,
-    observer: NeedleObserver,
+    observer: Observer,
     distance: Callable[[NeedleState], Rotation],
     cfg: PresentationConfig,
     phase: str,
@@ -120,7 +120,7 @@ def _rotation_servo(
 
 def present_to_camera(
     arm: Arm,
-    observer: NeedleObserver,
+    observer: Observer,
     camera_position_world: np.ndarray,
     cfg: PresentationConfig,
     on_event: Event | None = None,
@@ -178,7 +178,7 @@ def flat_pose_ik(
 def position_for_handover(
     arm: Arm,
     other: Arm,
-    observer: NeedleObserver,
+    observer: Observer,
     kinematics: PsmKinematics,
     center_world: np.ndarray,
     cfg: PresentationConfig,

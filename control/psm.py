@@ -30,6 +30,11 @@ class IkConfig:
     max_step: float = 0.25
     restarts: int = 12
     seed: int = 0
+    # Tolerance-box IK, second pass: a weak pull toward the box centre, kept only if it costs
+    # at most `box_centering_slack_rad` of rotation, so the tip stays near the target instead
+    # of wandering to a box corner.
+    box_centering_weight: float = 0.3
+    box_centering_slack_rad: float = 0.01
 
     def __post_init__(self) -> None:
         if self.max_iterations < 1 or self.restarts < 0:
@@ -93,8 +98,10 @@ class PsmKinematics:
         q0: np.ndarray,
         box_lo: np.ndarray,
         box_hi: np.ndarray,
+        centering: float = 0.0,
     ) -> tuple[np.ndarray, float, float]:
-        """One DLS descent; returns q, position violation (m) and rotation error (rad)."""
+        """One DLS descent; returns q, position violation (m) and rotation error (rad). Inside
+        the box the tip is pulled toward its centre with weight `centering` (per metre)."""
         cfg = self.ik
         q = np.clip(q0, self.lower, self.upper)
         R_t = T_target[:3, :3]
@@ -106,12 +113,15 @@ class PsmKinematics:
             violation = offset - np.clip(offset, box_lo, box_hi)
             e_rot = so3_log(T[:3, :3] @ R_t.T)
             pos_err, rot_err = float(np.linalg.norm(violation)), float(np.linalg.norm(e_rot))
-            if pos_err < cfg.position_tolerance_m and rot_err < cfg.rotation_tolerance_rad:
+            inside = offset - violation
+            centred = centering * float(np.linalg.norm(inside)) < cfg.rotation_tolerance_rad
+            if pos_err < cfg.position_tolerance_m and rot_err < cfg.rotation_tolerance_rad and centred:
                 break
             J = self.jacobian(q)
             active = (np.abs(violation) > 0).astype(float)
-            A = np.vstack([cfg.position_weight * active[:, None] * J[:3], J[3:]])
-            e = np.concatenate([cfg.position_weight * violation, e_rot])
+            weight = np.where(active > 0, cfg.position_weight, centering)
+            A = np.vstack([weight[:, None] * J[:3], J[3:]])
+            e = np.concatenate([cfg.position_weight * violation + centering * inside, e_rot])
             dq = -np.linalg.solve(A.T @ A + cfg.damping * np.eye(6), A.T @ e)
             dq *= min(1.0, cfg.max_step / max(float(np.max(np.abs(dq))), 1e-12))
             q = np.clip(q + dq, self.lower, self.upper)
@@ -157,6 +167,12 @@ class PsmKinematics:
             q, pos_err, rot_err = self._solve(T_target, q0, -half, half)
             if pos_err > 10 * self.ik.position_tolerance_m:
                 continue
+            q2, pos_err2, rot_err2 = self._solve(T_target, q, -half, half, self.ik.box_centering_weight)
+            if (
+                pos_err2 <= 10 * self.ik.position_tolerance_m
+                and rot_err2 <= rot_err + self.ik.box_centering_slack_rad
+            ):
+                q, rot_err = q2, rot_err2
             if best is None or rot_err < best.rotation_error_rad - 1e-9:
                 best = BoxIkResult(q, rot_err, self.forward(q)[:3, 3] - T_target[:3, 3])
             if rot_err < self.ik.rotation_tolerance_rad:

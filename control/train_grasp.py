@@ -1,15 +1,19 @@
-"""`houston train grasp`: voting ensembles of five classifiers per arm and axis.
+"""`houston train grasp`: voting ensembles of five classifiers per arm and axis, and the Shared
+(x,y) baseline (one network on both crops) per arm.
 
-Each member trains on its own bootstrap sample of the demonstrations; the held-out split
-gives the ensemble's accuracy, written to the manifest beside the weights.
+Each member trains on its own bootstrap sample of the demonstrations. The held-out split is by
+demonstration (whole scenes), so the accuracy written to the manifest is on scenes the
+ensemble never saw.
 """
 
 from __future__ import annotations
 
 import platform
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -19,90 +23,137 @@ from tqdm import tqdm
 from houston.control.crops import AXES
 from houston.control.demos import DemoDataset
 from houston.control.errors import ConfigError
-from houston.control.grasp_net import Ensemble, GraspNet, crop_tensor
+from houston.control.grasp_net import NETS, Ensemble
 from houston.sim.config import ARM_NAMES
 
 
 @dataclass(frozen=True)
 class GraspTrainConfig:
-    """Members per ensemble, epochs, batch size, learning rate, held-out fraction, seed."""
+    """Members per ensemble, epochs, batch size, learning rate, held-out fraction of the
+    demonstrations, network width, seed, CPU threads, whether to train the Shared baseline."""
 
     members: int = 5
-    epochs: int = 8
+    epochs: int = 6
     batch_size: int = 32
     lr: float = 2e-3
     val_fraction: float = 0.15
     width: int = 16
     seed: int = 0
     threads: int = 2
+    shared: bool = True
 
     def __post_init__(self) -> None:
         if self.members < 1 or self.epochs < 1 or self.batch_size < 1:
             raise ConfigError("train grasp: members, epochs and batch_size must be >= 1")
+        if not 0 < self.val_fraction < 1:
+            raise ConfigError(f"train grasp: val_fraction must be in (0, 1), got {self.val_fraction}")
 
 
-def _augment(x: torch.Tensor, rng: np.random.Generator) -> torch.Tensor:
+def _uint8_tensor(crops: list[np.ndarray]) -> torch.Tensor:
+    return torch.from_numpy(np.stack(crops)).permute(0, 3, 1, 2).contiguous()
+
+
+def _batch(x: torch.Tensor, rng: np.random.Generator) -> torch.Tensor:
     gain = torch.from_numpy(rng.uniform(0.8, 1.2, (x.shape[0], 1, 1, 1))).float()
-    return (x * gain).clamp(0, 1)
+    return (x.float().div(255.0) * gain).clamp(0, 1)
 
 
-def train_member(crops: list[np.ndarray], labels: np.ndarray, cfg: GraspTrainConfig, seed: int) -> GraspNet:
-    """One classifier on a bootstrap sample."""
+def train_member(
+    kind: str, inputs: list[torch.Tensor], labels: np.ndarray, cfg: GraspTrainConfig, seed: int
+) -> nn.Module:
+    """One network of `kind` on a bootstrap sample: inputs are (N, 3, H, W) uint8 per crop,
+    labels (N, outputs) of +1/-1."""
     rng = np.random.default_rng(seed)
     torch.manual_seed(seed)
-    net = GraspNet(cfg.width)
+    net = NETS[kind](cfg.width)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr)
-    idx_all = rng.integers(len(crops), size=len(crops))
-    x_all = crop_tensor([crops[i] for i in idx_all])
-    y_all = torch.from_numpy((labels[idx_all] > 0).astype(np.float32))
+    idx = rng.integers(len(labels), size=len(labels))
+    targets = torch.from_numpy((labels > 0).astype(np.float32))
     net.train()
     for _ in range(cfg.epochs):
-        order = rng.permutation(len(idx_all))
+        order = idx[rng.permutation(len(idx))]
         for start in range(0, len(order), cfg.batch_size):
-            b = order[start : start + cfg.batch_size]
-            loss = nn.functional.binary_cross_entropy_with_logits(net(_augment(x_all[b], rng)), y_all[b])
+            b = torch.from_numpy(order[start : start + cfg.batch_size])
+            logits = net(*[_batch(x[b], rng) for x in inputs])
+            loss = nn.functional.binary_cross_entropy_with_logits(logits, targets[b])
             opt.zero_grad()
             loss.backward()
             opt.step()
     return net.eval()
 
 
-def accuracy(ensemble: Ensemble, crops: list[np.ndarray], labels: np.ndarray) -> float:
-    """Fraction of crops whose majority vote matches the label."""
+def accuracy(ensemble: Ensemble, crops: list[tuple[np.ndarray, ...]], labels: np.ndarray) -> float:
+    """Fraction of (sample, output) pairs whose majority vote matches the label (N, outputs)."""
     if not len(crops):
         return float("nan")
-    return float(np.mean([ensemble.direction(c) == y for c, y in zip(crops, labels, strict=True)]))
+    votes = np.array([ensemble.directions(*c) for c in crops])
+    return float(np.mean(votes == labels.reshape(votes.shape)))
+
+
+def split_by_demo(entries: list[dict[str, Any]], cfg: GraspTrainConfig, salt: int) -> np.ndarray:
+    """Boolean (N,) held-out mask: a val_fraction of the demonstrations, whole."""
+    groups = [(e.get("demo"), e.get("config_id")) if "demo" in e else ("id", e["id"]) for e in entries]
+    unique = sorted(set(groups), key=str)
+    order = np.random.default_rng([cfg.seed, salt]).permutation(len(unique))
+    held = {unique[i] for i in order[: max(1, round(cfg.val_fraction * len(unique)))]}
+    return np.array([g in held for g in groups])
+
+
+def _fit(
+    kind: str,
+    samples: list[tuple[np.ndarray, ...]],
+    labels: np.ndarray,
+    val: np.ndarray,
+    cfg: GraspTrainConfig,
+    salt: int,
+) -> tuple[Ensemble, dict[str, Any]]:
+    train = np.nonzero(~val)[0]
+    inputs = [_uint8_tensor([samples[i][c] for i in train]) for c in range(len(samples[0]))]
+    t0 = time.time()
+    members = [
+        train_member(kind, inputs, labels[train], cfg, seed=cfg.seed * 100 + salt * 10 + m)
+        for m in range(cfg.members)
+    ]
+    ensemble = Ensemble(members)
+    held = np.nonzero(val)[0]
+    stats = {
+        "kind": kind,
+        "train_samples": len(train),
+        "val_samples": len(held),
+        "val_accuracy": round(accuracy(ensemble, [samples[i] for i in held], labels[held]), 4),
+        "train_seconds": round(time.time() - t0, 1),
+    }
+    return ensemble, stats
 
 
 def train_grasp(data: Path, out_dir: Path, cfg: GraspTrainConfig, progress: bool = True) -> dict[str, dict]:
-    """Train and write out_dir/grasp_{arm}_{axis}.pt (+ .json) for both arms and axes."""
+    """Train and write out_dir/grasp_{arm}_{x,y}.pt (and grasp_{arm}_xy.pt for Shared), each with
+    a .json manifest, for both arms."""
     torch.set_num_threads(cfg.threads)
     dataset = DemoDataset(data)
+    jobs: list[tuple[str, str]] = [(arm, axis) for arm in ARM_NAMES for axis in AXES]
+    if cfg.shared:
+        jobs += [(arm, "xy") for arm in ARM_NAMES]
+    loaders: dict[str, Callable[[str], tuple[list[dict], list[tuple[np.ndarray, ...]], np.ndarray]]] = {
+        "x": lambda arm: _axis_samples(dataset, arm, "x"),
+        "y": lambda arm: _axis_samples(dataset, arm, "y"),
+        "xy": lambda arm: _pair_samples(dataset, arm),
+    }
     manifests: dict[str, dict] = {}
-    jobs = [(arm, axis) for arm in ARM_NAMES for axis in AXES]
     for j, (arm, axis) in enumerate(tqdm(jobs, desc="train grasp", disable=not progress, unit="ensemble")):
-        crops, labels = dataset.load(arm, axis)
-        if len(crops) < 10:
+        entries, samples, labels = loaders[axis](arm)
+        if len(samples) < 10:
             raise ConfigError(
-                f"only {len(crops)} demonstrations for {arm} {axis} in {data}; run `houston collect`"
+                f"only {len(samples)} demonstrations for {arm} {axis} in {data}; run `houston collect`"
             )
-        order = np.random.default_rng([cfg.seed, j]).permutation(len(crops))
-        n_val = max(1, round(cfg.val_fraction * len(crops)))
-        val, train = order[:n_val], order[n_val:]
-        t0 = time.time()
-        members = [
-            train_member([crops[i] for i in train], labels[train], cfg, seed=cfg.seed * 100 + j * 10 + m)
-            for m in range(cfg.members)
-        ]
-        ensemble = Ensemble(members)
+        ensemble, stats = _fit(
+            "shared" if axis == "xy" else "axis", samples, labels, split_by_demo(entries, cfg, j), cfg, j
+        )
         manifest = {
             "arm": arm,
             "axis": axis,
             "config": asdict(cfg),
-            "train_samples": len(train),
-            "val_samples": len(val),
-            "val_accuracy": round(accuracy(ensemble, [crops[i] for i in val], labels[val]), 4),
-            "train_seconds": round(time.time() - t0, 1),
+            **stats,
             "data": str(data),
             "command": f"houston train grasp --data {data} --out {out_dir}",
             "machine": f"{platform.machine()}, torch {torch.__version__}, {cfg.threads} CPU threads",
@@ -110,3 +161,16 @@ def train_grasp(data: Path, out_dir: Path, cfg: GraspTrainConfig, progress: bool
         ensemble.save(Path(out_dir) / f"grasp_{arm}_{axis}.pt", manifest)
         manifests[f"{arm}_{axis}"] = manifest
     return manifests
+
+
+def _axis_samples(dataset: DemoDataset, arm: str, axis: str) -> tuple[list[dict], list[tuple], np.ndarray]:
+    entries = [e for e in dataset.entries() if e["arm"] == arm and e["axis"] == axis]
+    samples = [(dataset.read_crop(e),) for e in entries]
+    return entries, samples, np.array([[int(e["label"])] for e in entries]).reshape(-1, 1)
+
+
+def _pair_samples(dataset: DemoDataset, arm: str) -> tuple[list[dict], list[tuple], np.ndarray]:
+    pairs = dataset.pairs(arm)
+    samples = [(dataset.read_crop(x), dataset.read_crop(y)) for x, y in pairs]
+    labels = np.array([[int(x["label"]), int(y["label"])] for x, y in pairs]).reshape(-1, 2)
+    return [x for x, _ in pairs], samples, labels

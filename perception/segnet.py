@@ -8,6 +8,7 @@ windows around the gripper. `Segmenter` loads shipped weights and turns RGB into
 from __future__ import annotations
 
 import json
+import pickle
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -90,7 +91,7 @@ class Segmenter:
         path = Path(weights) if weights is not None else shipped_weights()
         try:
             state = torch.load(path, map_location="cpu", weights_only=True)
-        except (OSError, RuntimeError, ValueError) as exc:
+        except (OSError, RuntimeError, ValueError, pickle.UnpicklingError) as exc:
             raise ConfigError(f"cannot load segmentation weights {path}: {exc}") from None
         if not isinstance(state, dict) or "model" not in state or "width" not in state:
             raise ConfigError(f"{path} is not a HOUSTON segmentation checkpoint")

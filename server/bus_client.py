@@ -321,6 +321,11 @@ class BusArm:
         StringStamped = msg_class("crtk_msgs/msg/StringStamped")
         self._conn.publish(self._key("state_command"), StringStamped(header=rc.header(0.0), string=command))
 
+    def hold(self) -> CommandResult:
+        """CRTK `hold`: the robot stops where it is."""
+        self.state_command("hold")
+        return CommandResult(True)
+
     def wait(self, timeout_s: float = 10.0) -> bool:
         """Block until the state shows the last command done: the setpoint at its goal and the
         arm not busy (wall seconds; False on timeout or if the arm went away)."""

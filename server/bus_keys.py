@@ -62,7 +62,7 @@ ARM_KEYS: tuple[BusKey, ...] = (
     BusKey("{arm}/move_cp", POSE_STAMPED, Direction.TO_ROBOT, None, "Cartesian trajectory"),
     BusKey("{arm}/jaw/servo_jp", JOINT_STATE, Direction.TO_ROBOT, None, "jaw step"),
     BusKey("{arm}/jaw/move_jp", JOINT_STATE, Direction.TO_ROBOT, None, "jaw trajectory"),
-    BusKey("{arm}/state_command", STRING_STAMPED, Direction.TO_ROBOT, None, "enable / disable / home"),
+    BusKey("{arm}/state_command", STRING_STAMPED, Direction.TO_ROBOT, None, "enable / disable / home / hold"),
 )
 
 # Camera name in HOUSTON -> topic prefix on the bus.

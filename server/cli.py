@@ -249,19 +249,23 @@ def collect(out: Path, demos: int = 100, seed: int = 0, bench: Path | None = Non
     print(", ".join(f"{arm}: {n} labelled crops" for arm, n in sorted(counts.items())) + f" in {out}")
 
 
+MethodName = Literal["houston", "open_loop", "shared_xy", "no_sim_data", "depth_based"]
+
+
 def handover(
     config: int = 0,
     from_: Annotated[Literal["left", "right"], tyro.conf.arg(name="from")] = "left",
     needle: int = 1,
-    method: Literal["houston", "open_loop"] = "open_loop",
+    method: MethodName = "houston",
     seed: int = 0,
     repeat: int = 1,
     json: bool = False,
     bench: Path | None = None,
 ) -> None:
     """Run handovers headless in the simulator from perception and print the scored outcome.
-    `--method houston` adds the learned x/y grasp correction (work in progress: it does not
-    yet beat open_loop)."""
+    Methods: houston (learned x/y grasp correction), open_loop, shared_xy (one network for both
+    axes), no_sim_data (segmentation trained without the floating set), depth_based
+    (presentation from stereo depth)."""
     import json as json_module
 
     from houston.server.handover_run import run_trial
@@ -323,6 +327,34 @@ def urdf(out: Path) -> None:
     print(f"wrote {out}")
 
 
+def evaluate(
+    suite: Annotated[Literal["single", "multi", "unseen", "all"], tyro.conf.arg(help="which experiments")],
+    /,
+    out: Path,
+    workers: int = 2,
+    methods: tuple[MethodName, ...] = ("houston", "open_loop", "shared_xy", "no_sim_data", "depth_based"),
+    trials: int = 1,
+    seed: int = 0,
+    record: Literal["failures", "all", "none"] = "failures",
+    configs: tuple[int, ...] | None = None,
+) -> None:
+    """Run the paper's experiments in simulation into OUT (resumable: run the same command again
+    after a kill) and write OUT/report.md, OUT/results.json and plots. Multi and unseen run the
+    first method (HOUSTON by default); `--trials` is K passes over the 28 configurations."""
+    import json as json_module
+
+    from houston.server.eval_report import write_report
+    from houston.server.eval_run import RUN, EvalConfig, run_eval
+
+    cfg = EvalConfig(suite, tuple(methods), trials, seed, workers, record, configs)
+    records = run_eval(cfg, out)
+    command = (
+        "houston eval " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["eval"] else f"houston eval {suite}"
+    )
+    report = write_report(out, records, json_module.loads((out / RUN).read_text()), command)
+    print(f"{len(records)} trials in {out}; report: {report}")
+
+
 COMMANDS = {
     "demo": demo,
     "grid": grid,
@@ -333,6 +365,7 @@ COMMANDS = {
     "train": train,
     "collect": collect,
     "handover": handover,
+    "eval": evaluate,
     "estimate": estimate,
     "bench": bench,
     "snapshot": snapshot,

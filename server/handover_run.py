@@ -13,23 +13,61 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from houston.control.depth_observer import DepthNeedleObserver
 from houston.control.errors import ConfigError
+from houston.control.grasp_policy import LearnedCorrection, SharedCorrection
 from houston.control.handover import GraspCorrection, HandoverEvent, OpenLoop
+from houston.control.interfaces import Camera
+from houston.control.needle_observer import NeedleObserver, Observer
+from houston.perception.segnet import NO_SIM_WEIGHTS, Segmenter, shipped_weights
+from houston.server.recording import TrialRecorder
 from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M
 from houston.sim.controller_rig import sim_cameras, sim_handover_controller, sim_observer
-from houston.sim.sim_camera import SimCamera
 from houston.sim.world import SimWorld
 
-
-def _learned(cameras: dict[str, SimCamera]) -> GraspCorrection:
-    from houston.control.grasp_policy import LearnedCorrection
-
-    return LearnedCorrection.shipped(cameras)  # type: ignore[arg-type]
+Cameras = dict[str, Camera]
 
 
-METHODS: dict[str, Callable[[dict[str, SimCamera]], GraspCorrection]] = {
-    "houston": _learned,
-    "open_loop": lambda cameras: OpenLoop(),
+def _rgb(world: SimWorld, cameras: Cameras) -> Observer:
+    return sim_observer(world, cameras)
+
+
+def _rgb_no_sim(world: SimWorld, cameras: Cameras) -> Observer:
+    return sim_observer(world, cameras, Segmenter(shipped_weights(NO_SIM_WEIGHTS)))
+
+
+def _depth(world: SimWorld, cameras: Cameras) -> Observer:
+    return DepthNeedleObserver(cameras["stereo_left"], cameras["stereo_right"], world.needle.radius_m)
+
+
+def _learned(cameras: Cameras) -> GraspCorrection:
+    return LearnedCorrection.shipped(cameras)
+
+
+def _shared(cameras: Cameras) -> GraspCorrection:
+    return SharedCorrection.shipped(cameras)
+
+
+@dataclass(frozen=True)
+class Method:
+    """A named method: how it sees the needle to present and position it, and how it corrects
+    the grasp. Whether the receiver holds the needle is always checked with stereo RGB."""
+
+    description: str
+    observer: Callable[[SimWorld, Cameras], Observer]
+    correction: Callable[[Cameras], GraspCorrection]
+
+
+METHODS: dict[str, Method] = {
+    "houston": Method("stereo RGB perception, learned pi_x then pi_y", _rgb, _learned),
+    "open_loop": Method(
+        "stereo RGB perception, geometry + IK, no correction", _rgb, lambda cameras: OpenLoop()
+    ),
+    "shared_xy": Method("stereo RGB perception, one network for both axes", _rgb, _shared),
+    "no_sim_data": Method(
+        "segmentation trained without the floating set, learned pi_x, pi_y", _rgb_no_sim, _learned
+    ),
+    "depth_based": Method("presentation from stereo depth, learned pi_x, pi_y", _depth, _learned),
 }
 
 
@@ -46,6 +84,7 @@ class TrialOutcome:
     failure_phase: str | None
     perceived_success: bool
     sim_s_per_handover: float
+    phase_s: dict[str, float] = field(default_factory=dict)
     events: list[str] = field(default_factory=list)
 
     def to_json(self) -> dict:
@@ -68,22 +107,37 @@ def run_trial(
     needle_id: int = 1,
     seed: int = 0,
     repeat: int = 1,
+    recorder: TrialRecorder | None = None,
 ) -> TrialOutcome:
     """Reset and run up to `repeat` handovers with a named method."""
     if method not in METHODS:
         raise ConfigError(f"unknown method {method!r}; expected one of {sorted(METHODS)}")
     world.reset(config_id, needle_id=needle_id, seed=seed, giver=giver)
-    cameras = sim_cameras(world)
-    observer = sim_observer(world, cameras)
+    cameras: dict[str, Camera] = dict(sim_cameras(world))
+    if recorder is not None:
+        cameras = recorder.wrap_cameras(cameras)
+    spec = METHODS[method]
+    observer = spec.observer(world, cameras)
+    hold_observer = observer if isinstance(observer, NeedleObserver) else sim_observer(world, cameras)
+    if recorder is not None:
+        observer, hold_observer = recorder.wrap_observer(observer), recorder.wrap_observer(hold_observer)
     offsets: list[np.ndarray] = []
     log: list[str] = []
+    phase_s: dict[str, float] = {}
+    last = ["start", 0.0]
 
     def on_event(e: HandoverEvent) -> None:
         log.append(f"{world.time_s:7.2f} s {e.arm} {e.phase} {e.text}".rstrip())
+        phase_s[str(last[0])] = round(phase_s.get(str(last[0]), 0.0) + world.time_s - float(last[1]), 3)
+        last[:] = [e.phase, world.time_s]
         if e.phase == "close":
             offsets.append(jaw_offset_from_wire(world, e.arm))
+        if recorder is not None:
+            recorder.event(e)
 
-    controller = sim_handover_controller(world, observer, METHODS[method](cameras), on_event)
+    controller = sim_handover_controller(world, observer, spec.correction(cameras), on_event, hold_observer)
+    if recorder is not None:
+        recorder.attach(world, controller.arms)
     done, current, mode, phase, perceived = 0, giver, None, None, True
     for _ in range(repeat):
         n_offsets = len(offsets)
@@ -114,5 +168,6 @@ def run_trial(
         phase,
         perceived,
         world.time_s / max(done, 1),
+        phase_s,
         log,
     )

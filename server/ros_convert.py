@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import cv2
 import numpy as np
 
 from houston.control.errors import HoustonError
@@ -166,3 +167,61 @@ def operating_state_msg(state: str, busy: bool, stamp: float) -> Any:
     return msg_class("crtk_msgs/msg/OperatingState")(
         header=header(stamp), state=state, is_homed=True, is_busy=bool(busy)
     )
+
+
+def string_msg(text: str) -> Any:
+    """std_msgs/String."""
+    return msg_class("std_msgs/msg/String")(data=text)
+
+
+def compressed_image_msg(rgb: np.ndarray, stamp: float, frame_id: str, quality: int = 90) -> Any:
+    """sensor_msgs/CompressedImage (jpeg) of an (H, W, 3) uint8 RGB array."""
+    ok, data = cv2.imencode(".jpg", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, quality])
+    if not ok:
+        raise MessageContentError("cannot JPEG-encode the image")
+    return msg_class("sensor_msgs/msg/CompressedImage")(
+        header=header(stamp, frame_id), format="jpeg", data=data.reshape(-1)
+    )
+
+
+def rgb_from_compressed(msg: Any) -> np.ndarray:
+    """(H, W, 3) uint8 RGB of a sensor_msgs/CompressedImage."""
+    bgr = cv2.imdecode(np.asarray(msg.data, dtype=np.uint8), cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise MessageContentError(f"cannot decode a {msg.format!r} compressed image")
+    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+
+
+_CLOUD_DTYPE = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("inlier", "u1")])
+
+
+def point_cloud_msg(points: np.ndarray, inlier: np.ndarray, stamp: float, frame_id: str) -> Any:
+    """sensor_msgs/PointCloud2 of points (N, 3) (float32 x, y, z) with a uint8 `inlier` field."""
+    PointField = msg_class("sensor_msgs/msg/PointField")
+    rows = np.zeros(len(points), _CLOUD_DTYPE)
+    for i, axis in enumerate("xyz"):
+        rows[axis] = points[:, i]
+    rows["inlier"] = inlier
+    fields = [
+        PointField(name=a, offset=4 * i, datatype=PointField.FLOAT32, count=1) for i, a in enumerate("xyz")
+    ]
+    fields.append(PointField(name="inlier", offset=12, datatype=PointField.UINT8, count=1))
+    return msg_class("sensor_msgs/msg/PointCloud2")(
+        header=header(stamp, frame_id),
+        height=1,
+        width=len(points),
+        fields=fields,
+        is_bigendian=False,
+        point_step=_CLOUD_DTYPE.itemsize,
+        row_step=_CLOUD_DTYPE.itemsize * len(points),
+        data=rows.view(np.uint8).reshape(-1),
+        is_dense=True,
+    )
+
+
+def cloud_from_msg(msg: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Points (N, 3) float32 and inlier mask (N,) of a cloud written by `point_cloud_msg`."""
+    if msg.point_step != _CLOUD_DTYPE.itemsize or len(msg.data) != msg.point_step * msg.width * msg.height:
+        raise MessageContentError("point cloud is not x, y, z float32 + inlier uint8")
+    rows = np.asarray(msg.data, dtype=np.uint8).view(_CLOUD_DTYPE)
+    return np.column_stack([rows["x"], rows["y"], rows["z"]]), rows["inlier"].astype(bool)

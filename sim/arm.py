@@ -110,6 +110,12 @@ class SimArm:
         self._state.jaw.set_goal(np.array([angle]))
         return CommandResult(True, sent=np.array([angle]))
 
+    def hold(self) -> CommandResult:
+        motion, jaw = self._state.motion, self._state.jaw
+        motion.set_goal(motion.q.copy())
+        jaw.set_goal(jaw.q.copy())
+        return CommandResult(True, sent=motion.q.copy())
+
     def is_moving(self) -> bool:
         """Whether the arm or its jaw is still moving toward a goal."""
         jaw = self._state.jaw

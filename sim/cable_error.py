@@ -3,14 +3,15 @@
 Per joint, true = encoder + bias(configuration) + backlash(direction of motion); the reported
 (measured) joints are the encoder values plus noise. Cameras see the true pose.
 
-Magnitudes (defaults): bias up to 0.025 rad on the outer yaw/pitch, 3 mm on insertion,
-2.9 deg on roll and 3.4 deg on the wrist joints, backlash bands half as wide, encoder noise of
-0.01-0.06 deg. At the tool tip that is a median error of 2.5 mm and 3.1 deg (90th percentile
-3.7 mm, 4.4 deg) over the bench workspace: the "few millimetres and degrees" reported for the
-dVRK. Why these: they were scaled until the open-loop scripted handover
-(`houston grid`), which grasps where the encoders say the needle is, succeeded 52% of the
-time over 168 trials (the paper: 50% open-loop success on the real robot); with the error
-off it succeeds in every configuration.
+Magnitudes (defaults): bias up to 0.029 rad on the outer yaw/pitch, 3.5 mm on insertion,
+3.3 deg on roll and 4 deg on the wrist joints, backlash bands half as wide, encoder noise of
+0.01-0.06 deg. At the tool tip that is a median error of 2.9 mm and 3.4 deg (90th percentile
+4.2 mm, 4.9 deg) over the bench workspace: the "few millimetres and degrees" reported for the
+dVRK. Why these: they were scaled until the paper's Open Loop baseline (perception, geometry
+and IK, no visual correction of the grasp; `houston eval single --methods open_loop`)
+succeeded about as often as on the real robot: 43% of the 56 trials here, 50% in the paper.
+Success falls steeply with the error (at 0.87x these values it was 71%), because the jaws
+capture the wire only within a few millimetres.
 The bias field is fixed per robot (`robot_seed`): the same configuration has the same bias on
 every trial, as on a real arm; backlash state and noise come from the trial seed.
 """
@@ -38,8 +39,8 @@ def _six(name: str, value: tuple[float, ...]) -> np.ndarray:
 class CableErrorConfig:
     """Magnitudes of the cable-driven error per joint (rad, or m for insertion)."""
 
-    bias_amplitude: tuple[float, ...] = (0.025, 0.025, 0.003, 0.05, 0.06, 0.06)
-    backlash_width: tuple[float, ...] = (0.0125, 0.0125, 0.0015, 0.025, 0.03, 0.03)
+    bias_amplitude: tuple[float, ...] = (0.029, 0.029, 0.0035, 0.058, 0.069, 0.069)
+    backlash_width: tuple[float, ...] = (0.0145, 0.0145, 0.00175, 0.029, 0.0345, 0.0345)
     encoder_noise_std: tuple[float, ...] = (2e-4, 2e-4, 2e-5, 1e-3, 1e-3, 1e-3)
     bias_terms: int = 3
     bias_length_scale: float = 0.6

@@ -4,8 +4,9 @@ As in the paper, each demonstration first runs the controller's own pre-handover
 (acquisition, presentation and handover positioning, from perception), so the crops look like
 those the policy will see; then the receiver is placed above the wire at the correct grasp
 position found from ground truth (allowed here: it generates demonstrations, it is not the
-controller) and steps through +-x and +-y offsets, each crop labelled by the direction that
-undoes the true offset. Resumable: demonstrations already stored are skipped.
+controller) and visits random x/y offsets (see `OffsetConfig`), both crops of each placement
+labelled by the direction that undoes the true offset along their axis. Resumable:
+demonstrations already stored are skipped.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from houston.control.demos import DemoDataset, auto_offsets, axis_vector
+from houston.control.demos import DemoDataset, OffsetConfig, auto_offsets
 from houston.control.dh import LND_JAW
 from houston.control.needle_observer import NeedleObserver
 from houston.control.presentation import PresentationConfig, acquire, position_for_handover, present_to_camera
@@ -60,6 +61,7 @@ def collect_demonstrations(
     seed: int = 0,
     grasp_angle_rad: float = np.deg2rad(35.0),
     progress: bool = True,
+    offsets: OffsetConfig | None = None,
 ) -> dict[str, int]:
     """Collect auto-offset demonstrations for both arms as receivers; returns samples per arm."""
     dataset = DemoDataset(out)
@@ -83,11 +85,11 @@ def collect_demonstrations(
             place_truly(world, receiver, T_pre)
             correct = T_pre[:3, 3] + T_pre[:3, 2] * DEFAULT_GRIP_DEPTH_M
 
-            def true_offset(axis: str, receiver: SimArm = receiver, correct: np.ndarray = correct) -> float:
+            def true_offset(receiver: SimArm = receiver, correct: np.ndarray = correct) -> np.ndarray:
                 T = world.T_world_tool_true(receiver.name)
-                return float((T[:3, 3] + T[:3, 2] * DEFAULT_GRIP_DEPTH_M - correct) @ axis_vector(axis))
+                return T[:3, 3] + T[:3, 2] * DEFAULT_GRIP_DEPTH_M - correct
 
-            auto_offsets(dataset, receiver, cameras, true_offset, demo=k, config_id=config_id)
+            auto_offsets(dataset, receiver, cameras, true_offset, rng, offsets, demo=k, config_id=config_id)
     counts: dict[str, int] = {}
     for e in dataset.entries():
         counts[e["arm"]] = counts.get(e["arm"], 0) + 1

@@ -116,10 +116,12 @@ class SimNode:
         arm = self.arms[arm_name]
         if command == "state_command":
             text = decode(payload, STRING_STAMPED).string
-            if text not in ("enable", "disable", "home"):
+            if text not in ("enable", "disable", "home", "hold"):
                 return CommandResult(False, f"unknown state command {text!r}")
             if text == "home":
                 return arm.move_jp(self.world.arms[arm_name].home)
+            if text == "hold":
+                return arm.hold()
             self.enabled[arm_name] = text == "enable"
             return CommandResult(True)
         if not self.enabled[arm_name]:

@@ -1,59 +1,12 @@
-"""The stereo camera's built-in depth, as a ZED-like camera computes it: block matching.
-
-Depth comes from semi-global block matching (OpenCV SGBM) on the rendered rectified pair, not
-from the renderer's z-buffer, so it fails where real stereo matching fails: on the thin,
-low-texture, specular wire. Invalid pixels are NaN.
-"""
+"""The simulated stereo camera's built-in depth: SGBM on the rendered pair (see perception/sgbm)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-import cv2
 import numpy as np
 
-from houston.control.errors import ConfigError
 from houston.control.interfaces import Roi
+from houston.perception.sgbm import StereoDepthConfig, depth_from_strips, matching_strip
 from houston.sim.world import SimWorld
-
-
-@dataclass(frozen=True)
-class StereoDepthConfig:
-    """SGBM settings: disparity search range (px, multiples of 16), block size (px, odd)."""
-
-    min_disparity: int = 96
-    num_disparities: int = 256
-    block_size: int = 7
-    uniqueness_ratio: int = 10
-    speckle_window: int = 50
-    speckle_range: int = 2
-
-    def __post_init__(self) -> None:
-        if self.num_disparities <= 0 or self.num_disparities % 16:
-            raise ConfigError("stereo_depth.num_disparities: must be a positive multiple of 16")
-        if self.block_size < 3 or self.block_size % 2 == 0:
-            raise ConfigError("stereo_depth.block_size: must be odd and >= 3")
-
-
-def sgbm_disparity(left_rgb: np.ndarray, right_rgb: np.ndarray, cfg: StereoDepthConfig) -> np.ndarray:
-    """Disparity (H, W) float32 px of the left image, NaN where matching failed."""
-    matcher = cv2.StereoSGBM_create(
-        minDisparity=cfg.min_disparity,
-        numDisparities=cfg.num_disparities,
-        blockSize=cfg.block_size,
-        P1=8 * 3 * cfg.block_size**2,
-        P2=32 * 3 * cfg.block_size**2,
-        uniquenessRatio=cfg.uniqueness_ratio,
-        speckleWindowSize=cfg.speckle_window,
-        speckleRange=cfg.speckle_range,
-        mode=cv2.STEREO_SGBM_MODE_SGBM,
-    )
-    raw = matcher.compute(
-        cv2.cvtColor(left_rgb, cv2.COLOR_RGB2GRAY), cv2.cvtColor(right_rgb, cv2.COLOR_RGB2GRAY)
-    )
-    disparity = raw.astype(np.float32) / 16.0
-    disparity[raw < (cfg.min_disparity * 16)] = np.nan
-    return disparity
 
 
 def stereo_depth(world: SimWorld, roi: Roi | None = None, cfg: StereoDepthConfig | None = None) -> np.ndarray:
@@ -61,11 +14,6 @@ def stereo_depth(world: SimWorld, roi: Roi | None = None, cfg: StereoDepthConfig
     cfg = cfg or StereoDepthConfig()
     left, right = world.cameras["stereo_left"], world.cameras["stereo_right"]
     roi = roi or left.full_roi
-    reach = cfg.min_disparity + cfg.num_disparities
-    u0 = max(0, roi.u0 - reach)
-    strip = Roi(u0, roi.v0, roi.u0 + roi.width - u0, roi.height)
-    disparity = sgbm_disparity(world.render_model(left, strip).rgb, world.render_model(right, strip).rgb, cfg)
-    disparity = disparity[:, roi.u0 - u0 :]
-    baseline = -right.tx_m
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return (left.fx * baseline / disparity).astype(np.float32)
+    strip = matching_strip(roi, cfg)
+    rgb_l, rgb_r = world.render_model(left, strip).rgb, world.render_model(right, strip).rgb
+    return depth_from_strips(rgb_l, rgb_r, roi, strip, left.fx, -right.tx_m, cfg)

@@ -7,7 +7,8 @@ import textwrap
 import numpy as np
 import pytest
 
-from houston.control.demos import DemoDataset, OperatorLabeller, auto_offsets, axis_vector
+from houston.control.crops import CROPS, crop_roi, jaw_point
+from houston.control.demos import DemoDataset, OffsetConfig, OperatorLabeller, auto_offsets
 from houston.control.errors import ConfigError
 from houston.sim.arm import SimArm
 from houston.sim.sim_camera import SimCamera
@@ -80,12 +81,57 @@ def test_auto_offsets_label_the_direction_that_undoes_the_true_offset(sim, tmp_p
     arm = SimArm(sim, "PSM2")
     cameras = {n: SimCamera(sim, n) for n in ("stereo_left", "overhead")}
     start = sim.T_world_tool_true("PSM2")[:3, 3].copy()
+    T_start = arm.measured_cp()
 
-    def true_offset(axis):
-        return float((sim.T_world_tool_true("PSM2")[:3, 3] - start) @ axis_vector(axis))
+    def true_offset():
+        return sim.T_world_tool_true("PSM2")[:3, 3] - start
 
-    stored = auto_offsets(DemoDataset(tmp_path), arm, cameras, true_offset, offsets_mm=(-2.0, 2.0))
-    entries = DemoDataset(tmp_path).entries()
-    assert stored == len(entries) >= 2
+    cfg = OffsetConfig(placements=6)
+    rng = np.random.default_rng(0)
+    stored = auto_offsets(DemoDataset(tmp_path), arm, cameras, true_offset, rng, cfg, demo=7)
+    dataset = DemoDataset(tmp_path)
+    entries = dataset.entries()
+    assert stored == len(entries) >= 6
     for e in entries:
-        assert e["label"] == -np.sign(e["offset_mm"])
+        assert e["label"] == -np.sign(e["offset_mm"]) and abs(e["offset_mm"]) >= cfg.min_offset_mm
+        assert e["demo"] == 7 and dataset.read_crop(e).shape[:2] == (
+            CROPS[e["axis"]].height,
+            CROPS[e["axis"]].width,
+        )
+    assert {e["axis"] for e in entries} == {"x", "y"}
+    assert all(x["placement"] == y["placement"] for x, y in dataset.pairs("PSM2"))
+    np.testing.assert_allclose(arm.measured_cp()[:3, 3], T_start[:3, 3], atol=2e-4)
+
+
+def test_auto_offset_crops_follow_the_encoder_jaws_with_a_random_shift(sim, tmp_path):
+    """As in the trials the crop is centred on the kinematic jaws; the random shift keeps the
+    jaws' place in the crop from giving the label away."""
+    arm = SimArm(sim, "PSM2")
+    cameras = {n: SimCamera(sim, n) for n in ("stereo_left", "overhead")}
+    seen = []
+
+    class Recording:
+        def __init__(self, camera):
+            self.camera = camera
+            self.info, self.T_world_camera = camera.info, camera.T_world_camera
+
+        def read(self, roi=None):
+            seen.append((roi, crop_roi(self.camera, jaw_point(arm, 0.006), CROPS["x"])))
+            return self.camera.read(roi)
+
+    def run(shift_mm):
+        seen.clear()
+        auto_offsets(
+            DemoDataset(tmp_path / str(shift_mm)),
+            arm,
+            {n: Recording(c) for n, c in cameras.items()},
+            lambda: np.array([0.003, 0.003, 0.0]),
+            np.random.default_rng(1),
+            OffsetConfig(placements=4, window_shift_mm=shift_mm),
+        )
+        return [(r.u0 - j.u0, r.v0 - j.v0) for r, j in seen if r.width == CROPS["x"].width]
+
+    unshifted = run(0.0)  # encoder noise may move the jaws' projection by a pixel between reads
+    assert len(unshifted) == 4 and all(abs(du) <= 1 and abs(dv) <= 1 for du, dv in unshifted)
+    shifted = run(4.0)
+    assert len(set(shifted)) == 4 and max(abs(du) for du, _ in shifted) <= 4 * 3.3 + 1

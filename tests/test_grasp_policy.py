@@ -5,8 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from houston.control.grasp_net import Ensemble, GraspNet, shipped_policy
-from houston.control.grasp_policy import GraspPolicyConfig, LearnedCorrection, decayed_steps
+from houston.control.errors import ConfigError
+from houston.control.grasp_net import Ensemble, GraspNet, SharedGraspNet, shipped_policy
+from houston.control.grasp_policy import GraspPolicyConfig, LearnedCorrection, SharedCorrection, decayed_steps
 from houston.sim.arm import SimArm
 from houston.sim.cable_error import CableErrorConfig
 from houston.sim.sim_camera import SimCamera
@@ -56,8 +57,53 @@ def test_ensemble_round_trip_and_majority_vote(tmp_path):
     assert json.loads((tmp_path / "e.json").read_text())["note"] == "test"
 
 
+class SharedOracle:
+    """A stand-in Shared (x,y) ensemble: both directions toward a target (from ground truth)."""
+
+    def __init__(self, world, arm, target):
+        self.world, self.arm, self.target = world, arm, target
+
+    def directions(self, crop_x, crop_y):
+        assert crop_x.shape[:2] == (140, 200) and crop_y.shape[:2] == (200, 70)
+        return np.where(self.target[:2] > self.world.T_world_tool_true(self.arm)[:2, 3], 1, -1)
+
+
+def test_shared_stepping_moves_both_axes_at_once_and_converges():
+    world = SimWorld(options=SimOptions(cable=CableErrorConfig().scaled(0.0)))
+    world.reset(0)
+    arm = SimArm(world, "PSM1")
+    target = world.T_world_tool_true("PSM1")[:3, 3] + np.array([-0.0027, 0.0035, 0.0])
+    cameras = {n: SimCamera(world, n) for n in ("stereo_left", "overhead")}
+    steps = []
+    correction = SharedCorrection({"PSM1": SharedOracle(world, "PSM1", target)}, cameras)
+    correction.on_step = lambda axis, i, s: steps.append((i, axis))
+    correction.correct(arm)
+    error = world.T_world_tool_true("PSM1")[:3, 3] - target
+    assert np.all(np.abs(error[:2]) < 0.0005)
+    assert (0, "x") in steps and (0, "y") in steps
+
+
+def test_shared_ensemble_votes_on_both_crops_and_round_trips(tmp_path):
+    ensemble = Ensemble([SharedGraspNet(4) for _ in range(3)])
+    x, y = np.zeros((140, 200, 3), np.uint8), np.full((200, 70, 3), 90, np.uint8)
+    votes = ensemble.votes(x, y)
+    assert votes.shape == (3, 2) and ensemble.directions(x, y).shape == (2,)
+    with pytest.raises(ConfigError, match="takes 2 crop"):
+        ensemble.votes(x)
+    ensemble.save(tmp_path / "s.pt", {})
+    again = Ensemble.load(tmp_path / "s.pt")
+    assert again.kind == "shared"
+    np.testing.assert_array_equal(again.votes(x, y), votes)
+
+
+def test_a_file_that_is_no_ensemble_is_refused(tmp_path):
+    (tmp_path / "bad.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(ConfigError, match="cannot load grasp policy"):
+        Ensemble.load(tmp_path / "bad.pt")
+
+
 @pytest.mark.parametrize("arm", ["PSM1", "PSM2"])
-@pytest.mark.parametrize("axis", ["x", "y"])
+@pytest.mark.parametrize("axis", ["x", "y", "xy"])
 def test_shipped_policies_load_with_their_manifests(arm, axis):
     path = shipped_policy(arm, axis)
     assert len(Ensemble.load(path).nets) == 5

@@ -15,7 +15,7 @@ def bench():
     world.close()
 
 
-@pytest.mark.parametrize("config_id", [3, 21])
+@pytest.mark.parametrize("config_id", [5, 15])
 def test_a_handover_from_perception_and_its_verdict_agree_with_ground_truth(bench, config_id):
     world, controller, events = bench
     world.reset(config_id, seed=config_id)

@@ -38,3 +38,20 @@ def test_handover_command_prints_json(capsys):
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert result["giver"] == "PSM2" and result["method"] == "open_loop"
     assert set(result) >= {"success", "failure_mode", "handovers", "sim_s_per_handover"}
+
+
+def test_the_command_line_offers_exactly_the_registered_methods():
+    from typing import get_args
+
+    from houston.server.cli import MethodName
+    from houston.server.eval_run import ALL_METHODS
+
+    assert set(get_args(MethodName)) == set(METHODS) == set(ALL_METHODS)
+
+
+def test_phase_times_add_up_to_the_trial(world):
+    outcome = run_trial(world, 20, "PSM2", "open_loop", seed=20)
+    assert {"acquire", "position", "grasp"} <= set(outcome.phase_s)
+    assert (
+        sum(outcome.phase_s.values()) <= outcome.sim_s_per_handover * max(outcome.handovers, 1) + 0.005
+    )  # phases rounded to ms

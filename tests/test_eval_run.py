@@ -1,0 +1,70 @@
+"""`houston eval`: durable results, resumption after kill -9 without loss or double counting."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from houston.control.errors import ConfigError
+from houston.server.cli import main
+from houston.server.eval_run import RESULTS, EvalConfig, ResultStore, RunFile
+
+ARGS = ["single", "--methods", "open_loop", "--configs", "3", "21", "--workers", "1", "--record", "none"]
+
+
+def _lines(path):
+    return path.read_text().splitlines() if path.exists() else []
+
+
+def test_a_killed_run_resumes_without_losing_or_repeating_trials(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "houston.server.cli", "eval", *ARGS, "--out", str(out)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    deadline = time.monotonic() + 120
+    while len(_lines(out / RESULTS)) < 1 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = _lines(out / RESULTS)
+    assert 1 <= len(before) < 4, "the kill should land mid-run"
+
+    assert main(["eval", *ARGS, "--out", str(out)]) == 0
+    after = _lines(out / RESULTS)
+    assert after[: len(before)] == before
+    keys = [json.loads(line)["key"] for line in after]
+    assert len(keys) == len(set(keys)) == 4
+    report = (out / "report.md").read_text()
+    assert "| Open Loop | " in report and "/4 |" in report
+    run = json.loads((out / "run.json").read_text())
+    assert len(run["sessions"]) == 2 and sum(s["trials_run"] for s in run["sessions"]) == 4
+
+
+def test_a_torn_last_line_is_dropped_and_duplicates_count_once(tmp_path):
+    store = ResultStore(tmp_path)
+    store.append({"key": "a", "success": True})
+    store.append({"key": "a", "success": False})
+    with open(tmp_path / RESULTS, "a") as f:
+        f.write('{"key": "b", "succ')
+    again = ResultStore(tmp_path)
+    assert again.records() == [{"key": "a", "success": True}]
+
+
+def test_another_seed_into_the_same_directory_is_refused(tmp_path):
+    RunFile(tmp_path, EvalConfig(seed=0))
+    with pytest.raises(ConfigError, match="same seed"):
+        RunFile(tmp_path, EvalConfig(seed=1))
+
+
+def test_bad_eval_arguments_are_named():
+    with pytest.raises(ConfigError, match="unknown method"):
+        EvalConfig(methods=("magic",))
+    with pytest.raises(ConfigError, match="--workers"):
+        EvalConfig(workers=0)

@@ -1,0 +1,59 @@
+"""Evaluation statistics: exact intervals against published values and their invariants."""
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from houston.control.errors import ConfigError
+from houston.server.eval_stats import clopper_pearson, summarize_single
+
+
+@pytest.mark.parametrize(
+    ("k", "n", "low", "high"),
+    [
+        # Rows of the paper's Table I (percent, one decimal).
+        (28, 56, 36.3, 63.7),
+        (2, 28, 0.9, 23.5),
+        (53, 56, 85.1, 98.9),
+        (6, 28, 8.3, 41.0),
+        (108, 112, 91.1, 99.0),
+        (26, 28, 76.5, 99.1),
+        (21, 28, 55.1, 89.3),
+    ],
+)
+def test_intervals_match_the_papers_table(k, n, low, high):
+    lo, hi = clopper_pearson(k, n)
+    assert (round(100 * lo, 1), round(100 * hi, 1)) == (low, high)
+
+
+def test_the_ends_are_exact():
+    # All failures: the upper end is 1 - (alpha/2)^(1/n); all successes mirror it.
+    lo, hi = clopper_pearson(0, 10)
+    assert lo == 0.0 and hi == pytest.approx(1 - 0.025 ** (1 / 10))
+    lo, hi = clopper_pearson(10, 10)
+    assert hi == 1.0 and lo == pytest.approx(0.025 ** (1 / 10))
+
+
+@given(st.integers(1, 300).flatmap(lambda n: st.tuples(st.integers(0, n), st.just(n))))
+def test_the_interval_contains_the_estimate(kn):
+    k, n = kn
+    lo, hi = clopper_pearson(k, n)
+    assert 0.0 <= lo <= k / n <= hi <= 1.0
+
+
+def test_bad_counts_are_refused():
+    with pytest.raises(ConfigError, match="clopper_pearson"):
+        clopper_pearson(5, 3)
+
+
+def test_summary_counts_failure_modes_and_times_successes_only():
+    rows = [
+        {"success": True, "failure_mode": None, "sim_s_per_handover": 10.0},
+        {"success": True, "failure_mode": None, "sim_s_per_handover": 14.0},
+        {"success": False, "failure_mode": "Y", "sim_s_per_handover": 99.0},
+        {"success": False, "failure_mode": "P", "sim_s_per_handover": 99.0},
+    ]
+    s = summarize_single("m", rows)
+    assert (s.successes, s.total, s.rate) == (2, 4, 0.5)
+    assert s.failures == {"P": 1, "X": 0, "Y": 1}
+    assert s.time_mean_s == 12.0 and s.time_std_s == pytest.approx(2.8284, abs=1e-3)

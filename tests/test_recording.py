@@ -1,0 +1,83 @@
+"""Trial recordings: a ROS 2 bag with MCAP storage that an independent MCAP reader opens."""
+
+import json
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from rosbags.highlevel import AnyReader
+
+from houston.server import ros_convert as rc
+from houston.server.cdr import decode
+from houston.server.handover_run import run_trial
+from houston.server.recording import (
+    CLOUD,
+    EVENTS,
+    NEEDLE_STATE,
+    TRUE_NEEDLE,
+    VERDICT,
+    TrialRecorder,
+    image_topic,
+    pose_topic,
+)
+from houston.sim.world import SimWorld
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory):
+    world = SimWorld()
+    recorder = TrialRecorder()
+    outcome = run_trial(world, 3, "PSM1", "open_loop", seed=3, recorder=recorder)
+    path = recorder.write(tmp_path_factory.mktemp("rec") / "trial", verdict=outcome.to_json())
+    world.close()
+    return path, outcome
+
+
+def _messages(path):
+    (mcap_file,) = path.glob("*.mcap")
+    with open(mcap_file, "rb") as f:
+        reader = make_reader(f)
+        yield from reader.iter_messages()
+
+
+def test_an_mcap_reader_sees_standard_ros2_topics(bag):
+    path, _ = bag
+    assert (path / "metadata.yaml").is_file() and not list(path.parent.glob(".*partial"))
+    types, counts = {}, {}
+    for schema, channel, _ in _messages(path):
+        assert channel.message_encoding == "cdr" and schema.encoding == "ros2msg"
+        types[channel.topic] = schema.name
+        counts[channel.topic] = counts.get(channel.topic, 0) + 1
+    assert types[image_topic("stereo_left")] == "sensor_msgs/msg/CompressedImage"
+    assert types[CLOUD] == "sensor_msgs/msg/PointCloud2"
+    assert types[pose_topic("PSM1")] == types[TRUE_NEEDLE] == "geometry_msgs/msg/PoseStamped"
+    assert types["/PSM2/jaw/measured_js"] == "sensor_msgs/msg/JointState"
+    assert types["/stereo_left/camera_info"] == "sensor_msgs/msg/CameraInfo"
+    assert counts[VERDICT] == 1 and counts[EVENTS] >= 5 and counts[NEEDLE_STATE] >= 3
+
+
+def test_messages_decode_back_to_what_was_seen(bag):
+    path, outcome = bag
+    phases, times = [], []
+    for _, channel, message in _messages(path):
+        times.append(message.log_time)
+        if channel.topic == VERDICT:
+            assert json.loads(decode(message.data, "std_msgs/msg/String").data)["success"] == outcome.success
+        elif channel.topic == EVENTS:
+            phases.append(json.loads(decode(message.data, "std_msgs/msg/String").data)["phase"])
+        elif channel.topic == image_topic("stereo_left"):
+            rgb = rc.rgb_from_compressed(decode(message.data, "sensor_msgs/msg/CompressedImage"))
+            assert rgb.ndim == 3 and rgb.shape[2] == 3
+        elif channel.topic == CLOUD:
+            points, inlier = rc.cloud_from_msg(decode(message.data, "sensor_msgs/msg/PointCloud2"))
+            assert points.dtype == np.float32 and len(points) == len(inlier)
+    assert times == sorted(times)
+    assert "acquire" in phases and "close" in phases
+
+
+def test_ros2_bag_tooling_reads_the_directory(bag):
+    path, _ = bag
+    with AnyReader([path]) as reader:
+        topics = {c.topic for c in reader.connections}
+        assert {VERDICT, CLOUD, image_topic("stereo_right")} <= topics
+        assert reader.message_count > 100
