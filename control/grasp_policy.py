@@ -37,13 +37,16 @@ class SharedPolicy(Protocol):
 
 @dataclass(frozen=True)
 class GraspPolicyConfig:
-    """Initial step (m), decay β, stop threshold (m), iteration cap per axis, grip depth (m)."""
+    """Initial step (m), decay β, stop threshold (m), iteration cap per axis, grip depth (m), and
+    the largest total correction per axis (m): more than the arm's positioning error can explain
+    means the policy is wrong, so the axis stops there."""
 
     initial_step_m: float = 0.002
     beta: float = 0.5
     min_step_m: float = 0.0002
     max_iterations: int = 25
     grip_depth_m: float = 0.006
+    max_correction_m: float = 0.008
 
     def __post_init__(self) -> None:
         if not 0 < self.beta < 1:
@@ -60,16 +63,24 @@ class DecayingStep:
         self.cfg = cfg
         self.step_m = cfg.initial_step_m
         self.previous: int | None = None
+        self.total_m = 0.0
         self.done = False
 
     def next(self, direction: int) -> float:
-        """Signed step (m) to take after a vote; 0.0 once done."""
+        """Signed step (m) to take after a vote; 0.0 once done (step below the threshold, or the
+        total correction would exceed its bound)."""
         if self.previous is not None and direction != self.previous:
             self.step_m *= self.cfg.beta
         self.previous = direction
-        if self.step_m < self.cfg.min_step_m:
+        if (
+            self.step_m < self.cfg.min_step_m
+            or abs(self.total_m + direction * self.step_m) > self.cfg.max_correction_m
+        ):
             self.done = True
-        return 0.0 if self.done else direction * self.step_m
+        if self.done:
+            return 0.0
+        self.total_m += direction * self.step_m
+        return direction * self.step_m
 
 
 def decayed_steps(directions: list[int], cfg: GraspPolicyConfig) -> list[float]:

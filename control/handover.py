@@ -15,7 +15,7 @@ from typing import Protocol
 import numpy as np
 
 from houston.control.dh import LND_JAW
-from houston.control.errors import Stopped
+from houston.control.errors import ConfigError, Stopped
 from houston.control.grasp_geometry import arc_point, counter_clockwise_frame, top_down_grasp
 from houston.control.interfaces import Arm
 from houston.control.needle_observer import Observer, needle_frame
@@ -23,6 +23,14 @@ from houston.control.presentation import PresentationConfig, acquire, position_f
 from houston.control.psm import PsmKinematics
 from houston.control.stop import StoppableArm, StopSignal
 from houston.control.transforms import make_T
+
+PHASES = ("acquire", "present", "position", "grasp")
+
+
+class _PhaseFailed(Exception):
+    def __init__(self, phase: str, reason: str) -> None:
+        super().__init__(f"{phase}: {reason}")
+        self.phase, self.reason = phase, reason
 
 
 @dataclass(frozen=True)
@@ -134,79 +142,104 @@ class HandoverController:
 
     def handover(self, giver_name: str) -> HandoverResult:
         """One handover from `giver_name` to the other arm (`stopped` if a stop is requested)."""
-        receiver_name = next(n for n in self.arms if n != giver_name)
+        return self._run_phases(giver_name, PHASES)
+
+    def phase(self, name: str, giver_name: str) -> HandoverResult:
+        """One phase alone (acquire, present, position, grasp), as the console's buttons run
+        them; `success` says whether it completed."""
+        if name not in PHASES:
+            raise ConfigError(f"unknown phase {name!r}; expected one of {', '.join(PHASES)}")
+        return self._run_phases(giver_name, (name,))
+
+    def _run_phases(self, giver_name: str, phases: tuple[str, ...]) -> HandoverResult:
+        receiver_name = self.other(giver_name)
+        steps = {
+            "acquire": self._acquire,
+            "present": self._present,
+            "position": self._position,
+            "grasp": self._grasp,
+        }
         try:
-            return self._handover(giver_name, receiver_name)
+            for name in phases:
+                steps[name](self.arms[giver_name], self.arms[receiver_name])
+        except _PhaseFailed as exc:
+            self._emit("failed", giver_name, text=f"{exc.phase}: {exc.reason}")
+            return HandoverResult(giver_name, receiver_name, False, exc.phase, exc.reason)
         except Stopped as exc:
             self._emit("stopped", giver_name, text=str(exc))
             return HandoverResult(giver_name, receiver_name, False, "stopped", str(exc))
+        return HandoverResult(giver_name, receiver_name, True, "done" if phases == PHASES else phases[-1])
 
-    def _handover(self, giver_name: str, receiver_name: str) -> HandoverResult:
+    def other(self, arm_name: str) -> str:
+        """The name of the other arm."""
+        return next(n for n in self.arms if n != arm_name)
+
+    def _acquire(self, giver: Arm, receiver: Arm) -> None:
         cfg = self.config
-        giver, receiver = self.arms[giver_name], self.arms[receiver_name]
-
-        def fail(phase: str, reason: str) -> HandoverResult:
-            self._emit("failed", giver_name, text=f"{phase}: {reason}")
-            return HandoverResult(giver_name, receiver_name, False, phase, reason)
-
         receiver.jaw_move(LND_JAW.open_rad)
-        receiver.move_jp(self.home_jp[receiver_name])
+        receiver.move_jp(self.home_jp[receiver.name])
         self._wait(receiver)
         state = acquire(
-            giver, self.home_jp[giver_name], self.observer, cfg.presentation, self._hook(giver_name)
+            giver, self.home_jp[giver.name], self.observer, cfg.presentation, self._hook(giver.name)
         )
         if not state.found or state.inliers < cfg.presentation.min_inliers:
-            return fail("acquire", state.reason or "too few inliers")
+            raise _PhaseFailed("acquire", state.reason or "too few inliers")
+
+    def _present(self, giver: Arm, receiver: Arm) -> None:
         present_to_camera(
-            giver, self.observer, self.camera_position_world, cfg.presentation, self._hook(giver_name)
+            giver, self.observer, self.camera_position_world, self.config.presentation, self._hook(giver.name)
         )
+
+    def _position(self, giver: Arm, receiver: Arm) -> None:
         result = position_for_handover(
             giver,
             receiver,
             self.observer,
             self.kinematics,
             self.center_world,
-            cfg.presentation,
-            self._hook(giver_name),
+            self.config.presentation,
+            self._hook(giver.name),
         )
         if not result.steps and result.reason:
-            return fail("position", result.reason)
+            raise _PhaseFailed("position", result.reason)
+
+    def _grasp(self, giver: Arm, receiver: Arm) -> None:
+        cfg = self.config
         state = self.observer.observe(giver)
         if not state.found or state.tip is None:
-            return fail("position", state.reason or "needle lost after positioning")
+            raise _PhaseFailed("position", state.reason or "needle lost after positioning")
         T_needle = counter_clockwise_frame(state, needle_frame(state))
         point, tangent = arc_point(T_needle, self.observer.radius_m, cfg.grasp_angle_rad)
         T_grasp = top_down_grasp(point, tangent, cfg.grip_depth_m)
         T_pre = T_grasp @ make_T(p=np.array([0.0, 0.0, -cfg.approach_m]))
-        self._emit("grasp", receiver_name, text="approach")
-        for T in (T_pre,):
-            command = receiver.move_cp(T)
-            if not command.accepted:
-                return fail("grasp", f"receiver refused the approach: {command.reason}")
-            self._wait(receiver)
+        self._emit("grasp", receiver.name, text="approach")
+        command = receiver.move_cp(T_pre)
+        if not command.accepted:
+            raise _PhaseFailed("grasp", f"receiver refused the approach: {command.reason}")
+        self._wait(receiver)
+        name = receiver.name
         self.correction.on_step = lambda axis, i, step: self._emit(
-            "correct", receiver_name, iteration=i, update_size=step, text=axis
+            "correct", name, iteration=i, update_size=step, text=axis
         )
         self.correction.correct(receiver)
         command = receiver.move_cp(receiver.measured_cp() @ make_T(p=np.array([0.0, 0.0, cfg.approach_m])))
         if not command.accepted:
-            return fail("grasp", f"receiver refused the descent: {command.reason}")
+            raise _PhaseFailed("grasp", f"receiver refused the descent: {command.reason}")
         self._wait(receiver)
-        self._emit("close", receiver_name)
+        self._emit("close", receiver.name)
         receiver.jaw_move(LND_JAW.closed_rad)
         self._wait(receiver)
-        self._emit("release", giver_name)
+        self._emit("release", giver.name)
         giver.jaw_move(LND_JAW.open_rad)
         self._wait(giver)
         receiver.move_cp(receiver.measured_cp() @ make_T(p=np.array([0.0, 0.0, -cfg.lift_m])))
         self._wait(receiver)
-        giver.move_jp(self.home_jp[giver_name])
+        giver.move_jp(self.home_jp[giver.name])
         self._wait(giver)
         held = self.receiver_holds(receiver)
-        self._emit("check", receiver_name, text="holds the needle" if held else "needle not in its jaws")
+        self._emit("check", receiver.name, text="holds the needle" if held else "needle not in its jaws")
         if not held:
-            return fail("check", "perception does not see the needle in the receiver's jaws")
-        return HandoverResult(giver_name, receiver_name, True, "done")
+            raise _PhaseFailed("check", "perception does not see the needle in the receiver's jaws")
 
     def receiver_holds(self, receiver: Arm) -> bool:
         """Perception: a needle is seen whose wire passes through the receiver's jaws."""

@@ -355,7 +355,51 @@ def evaluate(
     print(f"{len(records)} trials in {out}; report: {report}")
 
 
+def console(
+    robot: bool = False,
+    connect: str = "",
+    host: str = "127.0.0.1",
+    port: int = 8080,
+    correction: Literal["houston", "open_loop"] = "houston",
+    demos: Path = Path("demos"),
+    bench: Path | None = None,
+) -> None:
+    """The operator console in the browser. By default it starts the simulator as a bus node and
+    serves http://127.0.0.1:8080; `--robot` connects to a dVRK on the bus (`--connect`) instead.
+    Labelled demonstrations go to DEMOS. There is no authentication: keep `--host` on loopback."""
+    import time
+
+    from houston.server.console_app import ConsoleApp
+    from houston.server.console_launch import connect_bus_rig, free_local_port, start_sim_node
+    from houston.server.console_session import ConsoleConfig, ConsoleSession
+
+    if host not in ("127.0.0.1", "localhost", "::1"):
+        print(f"warning: listening on {host}: anyone who can reach it can move the arms (no authentication)")
+    bench_config = load_bench_config(bench)
+    node = None
+    if robot:
+        endpoint = connect or DEFAULT_ENDPOINT
+    else:
+        endpoint = connect or f"tcp/127.0.0.1:{free_local_port()}"
+        node = start_sim_node(endpoint, bench)
+    print(f"connecting to {'the robot' if robot else 'the simulator'} on {endpoint} ...", flush=True)
+    bus_rig = connect_bus_rig(endpoint, bench_config, simulator=not robot, node=node)
+    session = ConsoleSession(bus_rig.rig, bus_rig.cameras, ConsoleConfig(correction, demos))
+    app = ConsoleApp(session, host, port)
+    print(f"HOUSTON console on {app.url} (Ctrl-C to stop)", flush=True)
+    try:
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        session.close()
+        app.close()
+        bus_rig.close()
+
+
 COMMANDS = {
+    "console": console,
     "demo": demo,
     "grid": grid,
     "sim": sim,

@@ -22,6 +22,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from houston.control.handover import HandoverEvent
 from houston.control.interfaces import Arm, Camera, CameraImage, Roi
 from houston.control.needle_observer import Observer, needle_frame
+from houston.control.safety import JOINT_NAMES
 from houston.perception.needle_state import NeedleState
 from houston.perception.windows import window_info
 from houston.server import ros_convert as rc
@@ -43,6 +44,10 @@ def pose_topic(arm: str) -> str:
     return f"/{arm}/measured_cp"
 
 
+def joints_topic(arm: str) -> str:
+    return f"/{arm}/measured_js"
+
+
 def jaw_topic(arm: str) -> str:
     return f"/{arm}/jaw/measured_js"
 
@@ -62,7 +67,13 @@ def topic_types(cameras: list[str], arms: list[str]) -> dict[str, str]:
             info_topic(c): "sensor_msgs/msg/CameraInfo",
         }
     for a in arms:
-        types |= {pose_topic(a): pose, jaw_topic(a): "sensor_msgs/msg/JointState", true_tool_topic(a): pose}
+        joints = "sensor_msgs/msg/JointState"
+        types |= {
+            pose_topic(a): pose,
+            joints_topic(a): joints,
+            jaw_topic(a): joints,
+            true_tool_topic(a): pose,
+        }
     return types
 
 
@@ -90,6 +101,7 @@ class TrialRecorder:
         t = self.now_s
         for name, arm in self._arms.items():
             self._add(pose_topic(name), rc.pose_stamped_msg(arm.measured_cp(), t, "world"))
+            self._add(joints_topic(name), rc.joint_state_msg(JOINT_NAMES, arm.measured_jp(), t))
             self._add(jaw_topic(name), rc.joint_state_msg(("jaw",), np.array([arm.jaw_measured()]), t))
             if self._world is not None:
                 T = self._world.T_world_tool_true(name)

@@ -20,7 +20,7 @@ from houston.control.demos import DemoDataset, OffsetConfig, auto_offsets
 from houston.control.dh import LND_JAW
 from houston.control.needle_observer import NeedleObserver
 from houston.control.presentation import PresentationConfig, acquire, position_for_handover, present_to_camera
-from houston.control.transforms import make_T
+from houston.control.transforms import make_T, rot_z
 from houston.sim.arm import SimArm
 from houston.sim.config import ARM_NAMES
 from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M
@@ -40,6 +40,22 @@ def place_truly(world: SimWorld, arm: SimArm, T_target: np.ndarray, iterations: 
         if np.linalg.norm(error) < 5e-5:
             break
         T_cmd = make_T(p=error) @ T_cmd
+
+
+def far_end_frame(world: SimWorld, giver: str) -> np.ndarray:
+    """The true needle frame re-anchored as the controller anchors its estimate: x toward the
+    end of the arc farther from the giver's jaws (the paper's c_t), the arc running from there,
+    so demonstrations grasp where the controller will."""
+    T = world.T_world_needle()
+    span = 2 * np.pi * world.needle.arc_fraction
+    r = world.needle.radius_m
+    tip = T[:3, :3] @ np.array([r, 0.0, 0.0]) + T[:3, 3]
+    tail = T[:3, :3] @ np.array([r * np.cos(span), r * np.sin(span), 0.0]) + T[:3, 3]
+    T_jaw = world.T_world_tool_true(giver)
+    jaw = T_jaw[:3, 3] + T_jaw[:3, 2] * DEFAULT_GRIP_DEPTH_M
+    if np.linalg.norm(tip - jaw) >= np.linalg.norm(tail - jaw):
+        return T
+    return T @ make_T(rot_z(span)) @ make_T(np.diag([1.0, -1.0, -1.0]))
 
 
 def pre_handover(world: SimWorld, giver: SimArm, receiver: SimArm, observer: NeedleObserver) -> bool:
@@ -80,7 +96,7 @@ def collect_demonstrations(
             if not pre_handover(world, giver, receiver, observer):
                 continue
             receiver.jaw_move(LND_JAW.open_rad)
-            T_grasp = receiver_grasp_pose(world.T_world_needle(), world.needle, grasp_angle_rad)
+            T_grasp = receiver_grasp_pose(far_end_frame(world, giver_name), world.needle, grasp_angle_rad)
             T_pre = T_grasp @ make_T(p=np.array([0.0, 0.0, -0.01]))
             place_truly(world, receiver, T_pre)
             correct = T_pre[:3, 3] + T_pre[:3, 2] * DEFAULT_GRIP_DEPTH_M

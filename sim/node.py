@@ -104,6 +104,7 @@ class SimNode:
         self._anchor_wall = time.monotonic()
         self._anchor_sim = world.time_s
         self._next_camera = 0.0
+        self._cameras_due: list[tuple[str, ...]] = []
         self._next_info = 0.0
 
     # ------------------------------------------------------------------ commands
@@ -251,10 +252,14 @@ class SimNode:
             self._next_info = now + 1.0 / self.config.camera_info_rate_hz
             for camera, prefix in CAMERA_TOPICS.items():
                 self._put(f"{prefix}/camera_info", rc.camera_info_msg(self.world.cameras[camera].info, t))
-        if now < self._next_camera:
-            return
-        self._next_camera = now + 1.0 / self.config.camera_rate_hz
-        for camera, prefix in CAMERA_TOPICS.items():
+        if not self._cameras_due:
+            if now < self._next_camera:
+                return
+            self._next_camera = now + 1.0 / self.config.camera_rate_hz
+            self._cameras_due = [("stereo_left", "stereo_right"), ("overhead",)]
+        # One group per tick (the stereo pair together), so state keeps flowing between renders.
+        for camera in self._cameras_due.pop(0):
+            prefix = CAMERA_TOPICS[camera]
             wants_depth = camera == "stereo_left" and self._pubs["stereo/depth"].matching_status.matching
             if not (self._pubs[f"{prefix}/image_raw"].matching_status.matching or wants_depth):
                 continue

@@ -20,6 +20,12 @@ def test_step_halves_whenever_the_vote_flips():
     assert steps == pytest.approx([0.002, 0.002, 0.001, 0.0005, 0.0005, 0.00025])
 
 
+def test_a_policy_that_keeps_voting_one_way_stops_at_the_correction_bound():
+    cfg = GraspPolicyConfig(max_correction_m=0.005)
+    steps = decayed_steps([1] * 10, cfg)
+    assert sum(steps) <= 0.005 + 1e-12 and steps[-1] == 0.0
+
+
 class Oracle:
     """A stand-in ensemble that votes toward a target along one axis (from ground truth)."""
 

@@ -2,6 +2,7 @@
 
 import pytest
 
+from houston.control.errors import ConfigError
 from houston.sim.controller_rig import sim_handover_controller, sim_observer
 from houston.sim.world import SimWorld
 
@@ -36,3 +37,20 @@ def test_roles_swap_between_handovers(bench):
     assert results[0].receiver == "PSM2"
     if results[0].success and len(results) > 1:
         assert results[1].giver == "PSM2" and results[1].receiver == "PSM1"
+
+
+def test_the_phases_one_by_one_do_what_the_full_handover_does(bench):
+    world, controller, _ = bench
+    world.reset(5, seed=5)
+    full = controller.handover("PSM1")
+    holders = tuple(world.holders)
+    world.reset(5, seed=5)
+    results = [controller.phase(name, "PSM1") for name in ("acquire", "present", "position", "grasp")]
+    assert [r.success for r in results] == [True] * 4 and full.success
+    assert tuple(world.holders) == holders == ("PSM2",)
+
+
+def test_an_unknown_phase_is_refused(bench):
+    _, controller, _ = bench
+    with pytest.raises(ConfigError, match="unknown phase"):
+        controller.phase("dance", "PSM1")

@@ -81,3 +81,19 @@ def test_ros2_bag_tooling_reads_the_directory(bag):
         topics = {c.topic for c in reader.connections}
         assert {VERDICT, CLOUD, image_topic("stereo_right")} <= topics
         assert reader.message_count > 100
+
+
+def test_review_reads_the_scene_at_any_moment(bag):
+    from houston.server.recording_reader import Recording
+
+    path, outcome = bag
+    recording = Recording(path)
+    assert recording.verdict()["success"] == outcome.success
+    t0, t1 = recording.span_s
+    events = recording.events()
+    assert [t for t, _ in events] == sorted(t for t, _ in events) and events[0][1]["phase"] == "acquire"
+    early, late = recording.at(t0), recording.at(t1)
+    assert late.images["stereo_left"].ndim == 3 and set(late.poses) == set(late.joints) == {"PSM1", "PSM2"}
+    assert late.joints["PSM1"].shape == (6,)
+    assert late.needle is not None and late.cloud is not None and late.event is not None
+    assert len(early.images) <= len(late.images)

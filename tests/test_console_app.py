@@ -1,0 +1,102 @@
+"""The console in the browser, driven by a scripted websocket client: control ownership,
+buttons that enqueue actions, labelling with the arrows, status text, no share links."""
+
+import pytest
+
+from houston.server.console_app import ConsoleApp, ShareRefused
+from houston.server.console_client import ScriptedConsoleClient
+from houston.server.console_session import ConsoleConfig, ConsoleSession
+from houston.sim.controller_rig import sim_cameras
+from houston.sim.scripted import Rig
+from houston.sim.world import SimWorld
+from tests.conftest import free_port
+
+
+@pytest.fixture(scope="module")
+def app(tmp_path_factory):
+    world = SimWorld()
+    session = ConsoleSession(
+        Rig.in_process(world),
+        sim_cameras(world),
+        ConsoleConfig(correction="open_loop", demos=tmp_path_factory.mktemp("demos")),
+    )
+    app = ConsoleApp(session, port=free_port())
+    yield app
+    session.close()
+    app.close()
+    world.close()
+
+
+def test_a_browser_takes_control_resets_acquires_and_labels(app):
+    a, b = ScriptedConsoleClient(app.url), ScriptedConsoleClient(app.url)
+    try:
+        a.wait_for_text("control: nobody")
+        a.set("Configuration", 15)
+        a.click("Reset")  # read-only: nothing happens
+        a.click("Take control")
+        a.wait_for_text("control: browser")
+        a.click("Reset")
+        a.wait_for_text("configuration 15")
+        b.click("Acquire")  # the other browser only watches
+        a.click("Acquire")
+        a.wait_for_text("acquire: done", timeout_s=60)
+        a.wait_for(lambda: not a.element("Grasp")["disabled"], "buttons enabled again")
+        a.click("Move the receiver and label", "→")
+        a.wait_for_text("PSM2 x: 1", timeout_s=30)
+        assert app.session.dataset.entries()[-1]["label"] == 1
+        b.click("Stop")  # anyone may stop
+        b.wait_for_text("stop requested")
+    finally:
+        a.close()
+        b.close()
+
+
+def test_the_page_lists_every_control(app):
+    client = ScriptedConsoleClient(app.url)
+    try:
+        client.wait_for_text("control:")
+        for label in (
+            "Reset",
+            "Acquire",
+            "Present",
+            "Position",
+            "Grasp",
+            "Full handover",
+            "Run N handovers",
+            "Run grid",
+            "Stop",
+            "Undo last label",
+        ):
+            assert client.element(label)["type"] == "GuiButtonMessage"
+    finally:
+        client.close()
+
+
+def test_share_links_are_refused(app):
+    with pytest.raises(ShareRefused):
+        app.server.request_share_url()
+
+
+def test_a_recorded_trial_is_reviewed_from_the_browser(app, tmp_path):
+    from houston.server.console_review import ReviewSession
+    from houston.server.eval_plan import TrialSpec
+    from houston.server.eval_run import ResultStore, run_one
+
+    out = tmp_path / "eval-r"
+    world = SimWorld()
+    ResultStore(out).append(run_one(TrialSpec("single", "open_loop", 12, "PSM1", seed=12), world, out, "all"))
+    world.close()
+    app.review = ReviewSession(tmp_path)
+    client = ScriptedConsoleClient(app.url)
+    try:
+        client.click("Refresh runs")
+        client.wait_for(lambda: "eval-r" in client.element("Run")["options"], "the run listed")
+        client.set("Run", "eval-r")
+        client.wait_for(lambda: client.element("Trial")["options"][0].startswith("single/"), "trials listed")
+        client.set("Trial", client.element("Trial")["options"][0])
+        client.click("Load")
+        client.wait_for_text("handover(s)")
+        client.wait_for_text("phase `")
+        client.click("Back to live")
+    finally:
+        client.close()

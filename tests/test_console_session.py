@@ -1,0 +1,116 @@
+"""The console's headless core: actions on one control worker, status, stop, labelling."""
+
+import time
+
+import numpy as np
+import pytest
+
+from houston.control.errors import ConfigError, HoustonError
+from houston.server.console_session import ConsoleConfig, ConsoleSession
+from houston.server.console_worker import Busy
+from houston.sim.controller_rig import sim_cameras
+from houston.sim.scripted import Rig
+from houston.sim.world import SimWorld
+
+
+@pytest.fixture(scope="module")
+def world():
+    w = SimWorld()
+    yield w
+    w.close()
+
+
+@pytest.fixture
+def session(world, tmp_path):
+    notes = []
+    s = ConsoleSession(
+        Rig.in_process(world),
+        sim_cameras(world),
+        ConsoleConfig(correction="open_loop", demos=tmp_path / "demos"),
+        on_notify=lambda title, body: notes.append((title, body)),
+    )
+    s.notes = notes
+    yield s
+    s.close()
+
+
+def _idle(session):
+    assert session.worker.wait_idle(120)
+
+
+def test_reset_then_a_full_handover_updates_the_status(session, world):
+    session.reset(15, seed=15, giver="PSM1")
+    _idle(session)
+    assert (session.status().config_id, session.status().giver) == (15, "PSM1")
+    session.handover()
+    _idle(session)
+    status = session.status()
+    assert status.handovers == 1 and status.giver == "PSM2" and tuple(world.holders) == ("PSM2",)
+    assert session.seen.needle is not None and "stereo_left" in session.seen.images
+    assert any("check" in line for line in session.seen.events)
+
+
+def test_one_phase_at_a_time_and_busy_while_running(session):
+    session.reset(5, seed=5)
+    _idle(session)
+    session.run_phase("acquire")
+    with pytest.raises(Busy):
+        session.run_phase("present")
+    _idle(session)
+    assert session.status().message.startswith("acquire: done")
+    with pytest.raises(ConfigError, match="unknown phase"):
+        session.run_phase("dance")
+
+
+def test_stop_halts_a_running_handover(session, world):
+    session.reset(5, seed=5)
+    _idle(session)
+    session.handover(3)
+    time.sleep(0.5)
+    session.stop()
+    _idle(session)
+    assert "stopped" in session.seen.events[-1]
+    q = {n: world.arms[n].motion.q.copy() for n in world.arms}
+    world.step(120)
+    for n in world.arms:
+        np.testing.assert_allclose(world.arms[n].motion.q, q[n])
+    session.run_phase("acquire")  # the next action runs again
+    _idle(session)
+    assert session.status().message.startswith("acquire")
+
+
+def test_an_arrow_labels_the_receivers_crop_and_moves_it(session, world):
+    session.reset(5, seed=5, giver="PSM1")
+    _idle(session)
+    before = world.arms["PSM2"].motion.goal.copy()
+    session.label("x", -1)
+    _idle(session)
+    (entry,) = session.dataset.entries()
+    assert (entry["arm"], entry["axis"], entry["label"]) == ("PSM2", "x", -1)
+    assert session.label_counts()[("PSM2", "x")] == 1
+    assert not np.allclose(world.arms["PSM2"].motion.goal, before)
+    session.undo_label()
+    _idle(session)
+    assert session.dataset.entries() == []
+    with pytest.raises(ConfigError, match="arrow"):
+        session.label("z", 1)
+
+
+def test_a_failing_action_becomes_a_notification(session):
+    def broken(phase, giver):
+        raise HoustonError("the arm is disabled")
+
+    session.controller.phase = broken
+    session.run_phase("acquire")
+    _idle(session)
+    assert session.notes == [("acquire failed", "the arm is disabled")]
+    assert "failed" in session.status().message
+
+
+def test_reset_needs_a_simulator(world, tmp_path):
+    rig = Rig.in_process(world)
+    rig.sim = None
+    s = ConsoleSession(rig, sim_cameras(world), ConsoleConfig(correction="open_loop", demos=tmp_path))
+    with pytest.raises(ConfigError, match="simulator"):
+        s.reset(0)
+    s.close()
