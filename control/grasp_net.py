@@ -16,10 +16,11 @@ from torch import nn
 from houston.control.errors import ConfigError
 
 
-def _trunk(width: int) -> nn.Sequential:
-    """Three convolutions to a (2*width, 4, 4) feature map."""
+def _trunk(width: int, pool: int) -> nn.Sequential:
+    """Three convolutions to a (2*width, 4, 4) feature map, after averaging `pool` x `pool`
+    pixels (1: full resolution; 2: four times cheaper, but the 0.8 mm wire gets faint)."""
     return nn.Sequential(
-        nn.AvgPool2d(2),  # half resolution: the wire stays visible, training is 4x cheaper
+        nn.AvgPool2d(pool) if pool > 1 else nn.Identity(),
         nn.Conv2d(3, width, 5, stride=2, padding=2),
         nn.ReLU(inplace=True),
         nn.Conv2d(width, 2 * width, 3, stride=2, padding=1),
@@ -41,10 +42,10 @@ class GraspNet(nn.Module):
     kind = "axis"
     crops = 1
 
-    def __init__(self, width: int = 16) -> None:
+    def __init__(self, width: int = 16, pool: int = 2) -> None:
         super().__init__()
-        self.width = width
-        self.features = _trunk(width)
+        self.width, self.pool = width, pool
+        self.features = _trunk(width, pool)
         self.head = _head(32 * width, 1)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -57,11 +58,11 @@ class SharedGraspNet(nn.Module):
     kind = "shared"
     crops = 2
 
-    def __init__(self, width: int = 16) -> None:
+    def __init__(self, width: int = 16, pool: int = 2) -> None:
         super().__init__()
-        self.width = width
-        self.features_x = _trunk(width)
-        self.features_y = _trunk(width)
+        self.width, self.pool = width, pool
+        self.features_x = _trunk(width, pool)
+        self.features_y = _trunk(width, pool)
         self.head = _head(64 * width, 2)
 
     def forward(self, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
@@ -109,7 +110,12 @@ class Ensemble:
         """Write the ensemble (.pt) and its manifest (.json)."""
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         torch.save(
-            {"members": [n.state_dict() for n in self.nets], "width": self.nets[0].width, "kind": self.kind},
+            {
+                "members": [n.state_dict() for n in self.nets],
+                "width": self.nets[0].width,
+                "pool": self.nets[0].pool,
+                "kind": self.kind,
+            },
             path,
         )
         Path(path).with_suffix(".json").write_text(json.dumps(manifest, indent=2) + "\n")
@@ -126,7 +132,7 @@ class Ensemble:
         net_type = NETS[state.get("kind", "axis")]
         nets = []
         for member in state["members"]:
-            net = net_type(int(state["width"]))
+            net = net_type(int(state["width"]), int(state.get("pool", 2)))
             try:
                 net.load_state_dict(member)
             except RuntimeError as exc:

@@ -35,7 +35,10 @@ class _PhaseFailed(Exception):
 
 @dataclass(frozen=True)
 class HandoverEvent:
-    """One event for the console and the recorder."""
+    """One event for the console and the recorder: phase, arm, servo iteration, update size
+    (rad or m), RANSAC inliers, text, and the target of this step where it has one
+    (T_world_target: the receiver's approach pose, or the needle pose handover positioning aims
+    for)."""
 
     phase: str
     arm: str
@@ -43,6 +46,7 @@ class HandoverEvent:
     update_size: float = float("nan")
     inliers: int = 0
     text: str = ""
+    T_world_target: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -129,6 +133,7 @@ class HandoverController:
                 iteration=int(data.get("iteration", 0)),
                 update_size=float(data.get("update_size", float("nan"))),
                 inliers=int(data.get("inliers", 0)),
+                T_world_target=data.get("target"),
             )
 
         return hook
@@ -212,7 +217,7 @@ class HandoverController:
         point, tangent = arc_point(T_needle, self.observer.radius_m, cfg.grasp_angle_rad)
         T_grasp = top_down_grasp(point, tangent, cfg.grip_depth_m)
         T_pre = T_grasp @ make_T(p=np.array([0.0, 0.0, -cfg.approach_m]))
-        self._emit("grasp", receiver.name, text="approach")
+        self._emit("grasp", receiver.name, text="approach", T_world_target=T_pre)
         command = receiver.move_cp(T_pre)
         if not command.accepted:
             raise _PhaseFailed("grasp", f"receiver refused the approach: {command.reason}")

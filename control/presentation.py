@@ -195,7 +195,7 @@ def position_for_handover(
         best, flip = flat_pose_ik(kinematics, arm, target, T_tool_needle, cfg.box_size_m)
     except IKError:
         return ServoResult(False, (), "no IK solution for the handover pose")
-    emit("position", {"iteration": 0, "rotation_error_rad": best.rotation_error_rad})
+    emit("position", {"iteration": 0, "rotation_error_rad": best.rotation_error_rad, "target": target @ flip})
     arm.move_jp(best.q)
     arm.wait(cfg.motion_timeout_s)
     goal = target @ flip

@@ -30,7 +30,8 @@ from houston.sim.config import ARM_NAMES
 @dataclass(frozen=True)
 class GraspTrainConfig:
     """Members per ensemble, epochs, batch size, learning rate, held-out fraction of the
-    demonstrations, network width, seed, CPU threads, whether to train the Shared baseline."""
+    demonstrations, network width, input pooling (1 = full resolution), seed, CPU threads,
+    whether to train the Shared baseline."""
 
     members: int = 5
     epochs: int = 6
@@ -38,6 +39,7 @@ class GraspTrainConfig:
     lr: float = 2e-3
     val_fraction: float = 0.15
     width: int = 16
+    pool: int = 2
     seed: int = 0
     threads: int = 2
     shared: bool = True
@@ -45,6 +47,8 @@ class GraspTrainConfig:
     def __post_init__(self) -> None:
         if self.members < 1 or self.epochs < 1 or self.batch_size < 1:
             raise ConfigError("train grasp: members, epochs and batch_size must be >= 1")
+        if self.pool not in (1, 2):
+            raise ConfigError(f"train grasp: pool must be 1 or 2, got {self.pool}")
         if not 0 < self.val_fraction < 1:
             raise ConfigError(f"train grasp: val_fraction must be in (0, 1), got {self.val_fraction}")
 
@@ -65,7 +69,7 @@ def train_member(
     labels (N, outputs) of +1/-1."""
     rng = np.random.default_rng(seed)
     torch.manual_seed(seed)
-    net = NETS[kind](cfg.width)
+    net = NETS[kind](cfg.width, cfg.pool)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr)
     idx = rng.integers(len(labels), size=len(labels))
     targets = torch.from_numpy((labels > 0).astype(np.float32))

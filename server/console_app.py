@@ -23,10 +23,12 @@ import numpy as np
 import viser
 from viser.extras import ViserUrdf
 
-from houston.control.crops import AXES
+from houston.control.crops import AXES, CROPS, crop_roi, jaw_point
 from houston.control.errors import HoustonError
+from houston.control.interfaces import CameraInfo, Roi
 from houston.control.transforms import inv_T
 from houston.control.urdf import psm_urdf_path
+from houston.perception.needle_state import NeedleState
 from houston.perception.windows import window_info
 from houston.server.console_review import ReviewSession
 from houston.server.console_scene import (
@@ -39,6 +41,7 @@ from houston.server.console_scene import (
     viser_pose,
 )
 from houston.server.console_session import ConsoleSession
+from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M
 
 log = logging.getLogger(__name__)
 ACTIONS = {"Acquire": "acquire", "Present": "present", "Position": "position", "Grasp": "grasp"}
@@ -71,9 +74,10 @@ class ControlLock:
 
 
 def draw_circle(
-    rgb: np.ndarray, points_world: np.ndarray, info, T_world_camera: np.ndarray, roi
+    rgb: np.ndarray, points_world: np.ndarray, info: CameraInfo, T_world_camera: np.ndarray, roi: Roi
 ) -> np.ndarray:
-    """The image with the fitted circle reprojected into its window (green polyline)."""
+    """The (H, W, 3) window image with the fitted circle, points (N, 3) in the world,
+    reprojected into it (green polyline)."""
     out = np.ascontiguousarray(rgb).copy()
     if len(points_world) < 2:
         return out
@@ -132,6 +136,7 @@ class ConsoleApp:
             "/workspace", (90, 140, 220), tuple(hi - lo), wireframe=True, position=tuple((lo + hi) / 2)
         )
         self.urdfs: dict[str, ViserUrdf] = {}
+        self.frustums: dict[str, viser.CameraFrustumHandle] = {}
         for name, arm in rig.arms.items():
             wxyz, pos = viser_pose(arm.T_world_base)
             scene.add_frame(f"/{name}", wxyz=wxyz, position=pos, show_axes=False)
@@ -140,17 +145,18 @@ class ConsoleApp:
             wxyz, pos = viser_pose(camera.T_world_camera)
             info = camera.info
             fov = 2 * np.arctan2(info.height / 2, info.P[1, 1])
-            scene.add_camera_frustum(
+            self.frustums[name] = scene.add_camera_frustum(
                 f"/cameras/{name}", fov, info.width / info.height, scale=0.03, wxyz=wxyz, position=pos
             )
+        self.target = scene.add_frame("/target", axes_length=0.01, axes_radius=0.0005, visible=False)
         self.cloud = scene.add_point_cloud(
             "/needle/cloud", np.zeros((1, 3), np.float32), (0, 0, 0), point_size=0.0006, precision="float32"
         )
         self.circle = scene.add_line_segments(
-            "/needle/circle", np.zeros((1, 2, 3)), (250, 200, 40), line_width=2.0
+            "/needle/circle", np.zeros((1, 2, 3)), (250, 200, 40), thickness=2.0, thickness_units="screen"
         )
         self.normal = scene.add_line_segments(
-            "/needle/normal", np.zeros((1, 2, 3)), (60, 120, 250), line_width=2.0
+            "/needle/normal", np.zeros((1, 2, 3)), (60, 120, 250), thickness=2.0, thickness_units="screen"
         )
 
     # ------------------------------------------------------------------ GUI
@@ -362,6 +368,10 @@ class ConsoleApp:
             normal = normal_segment(state)
             self.normal.points = normal if len(normal) else np.zeros((1, 2, 3))
         self._images(state, radius)
+        target = session.seen.target
+        if target is not None:
+            self.target.wxyz, self.target.position = viser_pose(target)
+            self.target.visible = True
         self._status_text()
 
     def _status_text(self) -> None:
@@ -384,7 +394,7 @@ class ConsoleApp:
         )
         self.label_md.content += f"\n\nreceiver: {session.receiver} (arrow keys or the buttons)"
 
-    def _images(self, state, radius: float) -> None:
+    def _images(self, state: NeedleState | None, radius: float) -> None:
         seen = self.session.seen.images
         ring = circle_points(state, radius) if state is not None else np.zeros((0, 3))
         for name, handle in (("stereo_left", self.image_left), ("overhead", self.image_overhead)):
@@ -393,18 +403,28 @@ class ConsoleApp:
                 continue
             self._shown_images[name] = id(image)
             camera = self.session.cameras[name]
-            handle.image = draw_circle(image.rgb, ring, camera.info, camera.T_world_camera, image.roi)
+            shown = draw_circle(image.rgb, ring, camera.info, camera.T_world_camera, image.roi)
+            handle.image = self._draw_crop(shown, name, image.roi)
+            self.frustums[name].image = image.rgb
             for axis, crop_handle in self.crop_images.items():
-                if (image.roi.width, image.roi.height) == _crop_size(axis):
+                if (image.roi.width, image.roi.height) == (CROPS[axis].width, CROPS[axis].height):
                     crop_handle.image = image.rgb
+
+    def _draw_crop(self, rgb: np.ndarray, camera_name: str, window: Roi) -> np.ndarray:
+        """Outline, on a camera window, the grasp-policy crop of the receiver that uses it."""
+        session = self.session
+        try:
+            arm = session.rig.arms[session.receiver]
+            for spec in CROPS.values():
+                if spec.camera == camera_name:
+                    roi = crop_roi(session.cameras[camera_name], jaw_point(arm, DEFAULT_GRIP_DEPTH_M), spec)
+                    u, v = roi.u0 - window.u0, roi.v0 - window.v0
+                    cv2.rectangle(rgb, (u, v), (u + roi.width - 1, v + roi.height - 1), (250, 160, 30), 1)
+        except HoustonError:
+            pass
+        return rgb
 
     def close(self) -> None:
         self._running = False
         self._thread.join(timeout=2.0)
         self.server.stop()
-
-
-def _crop_size(axis: str) -> tuple[int, int]:
-    from houston.control.crops import CROPS
-
-    return CROPS[axis].width, CROPS[axis].height

@@ -26,8 +26,9 @@ from houston.control.handover import (
     HandoverEvent,
     OpenLoop,
 )
-from houston.control.interfaces import Arm, Camera, CameraImage, CameraInfo, Roi
+from houston.control.interfaces import Camera, CameraImage
 from houston.control.needle_observer import NeedleObserver
+from houston.control.taps import TappedCamera, TappedObserver
 from houston.perception.estimator import StereoNeedleEstimator
 from houston.perception.needle_state import NeedleState
 from houston.perception.segnet import Segmenter
@@ -78,37 +79,9 @@ class _Seen:
     """The latest things the controller saw (written by the control thread)."""
 
     needle: NeedleState | None = None
+    target: np.ndarray | None = None
     images: dict[str, CameraImage] = field(default_factory=dict)
     events: deque[str] = field(default_factory=lambda: deque(maxlen=200))
-
-
-class _TapCamera:
-    def __init__(self, name: str, camera: Camera, seen: _Seen) -> None:
-        self.name, self._camera, self._seen = name, camera, seen
-
-    @property
-    def info(self) -> CameraInfo:
-        return self._camera.info
-
-    @property
-    def T_world_camera(self) -> np.ndarray:
-        return self._camera.T_world_camera
-
-    def read(self, roi: Roi | None = None) -> CameraImage:
-        image = self._camera.read(roi)
-        self._seen.images[self.name] = image
-        return image
-
-
-class _TapObserver:
-    def __init__(self, observer: NeedleObserver, seen: _Seen) -> None:
-        self._observer, self._seen = observer, seen
-        self.radius_m = observer.radius_m
-
-    def observe(self, holder: Arm) -> NeedleState:
-        state = self._observer.observe(holder)
-        self._seen.needle = state
-        return state
 
 
 class ConsoleSession:
@@ -124,7 +97,10 @@ class ConsoleSession:
         self.rig = rig
         self.config = config or ConsoleConfig()
         self.seen = _Seen()
-        self.cameras = {name: _TapCamera(name, cam, self.seen) for name, cam in cameras.items()}
+        self.cameras = {
+            name: TappedCamera(name, cam, lambda n, _, image: self.seen.images.__setitem__(n, image))
+            for name, cam in cameras.items()
+        }
         self._status = ConsoleStatus()
         self._lock = threading.Lock()
         self._notify = on_notify
@@ -150,6 +126,8 @@ class ConsoleSession:
 
     def _on_event(self, e: HandoverEvent) -> None:
         self.seen.events.append(f"{e.arm} {e.phase} {e.iteration} {e.text}".strip())
+        if e.T_world_target is not None:
+            self.seen.target = e.T_world_target
         fields: dict[str, object] = {"phase": e.phase, "arm": e.arm, "iteration": e.iteration}
         if np.isfinite(e.update_size):
             fields["update_size"] = e.update_size
@@ -161,11 +139,11 @@ class ConsoleSession:
 
     def _make_controller(self, radius_m: float) -> HandoverController:
         rig, cams = self.rig, self.cameras
-        observer = _TapObserver(
+        observer = TappedObserver(
             NeedleObserver(
                 cams["stereo_left"], cams["stereo_right"], StereoNeedleEstimator(self._segmenter), radius_m
             ),
-            self.seen,
+            lambda state: setattr(self.seen, "needle", state),
         )
         correction: GraspCorrection = (
             LearnedCorrection.shipped(cams) if self.config.correction == "houston" else OpenLoop()

@@ -20,9 +20,10 @@ import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from houston.control.handover import HandoverEvent
-from houston.control.interfaces import Arm, Camera, CameraImage, Roi
+from houston.control.interfaces import Arm, Camera, CameraImage
 from houston.control.needle_observer import Observer, needle_frame
 from houston.control.safety import JOINT_NAMES
+from houston.control.taps import TappedCamera, TappedObserver
 from houston.perception.needle_state import NeedleState
 from houston.perception.windows import window_info
 from houston.server import ros_convert as rc
@@ -145,10 +146,12 @@ class TrialRecorder:
         self._arm_states()
 
     def wrap_cameras(self, cameras: dict[str, Camera]) -> dict[str, Camera]:
-        return {name: RecordingCamera(name, camera, self) for name, camera in cameras.items()}
+        """The cameras, each recording what it reads."""
+        return {name: TappedCamera(name, camera, self.image) for name, camera in cameras.items()}
 
     def wrap_observer(self, observer: Observer) -> Observer:
-        return RecordingObserver(observer, self)
+        """The observer, recording every estimate."""
+        return TappedObserver(observer, self.needle)
 
     def write(self, path: Path, verdict: dict[str, Any]) -> Path:
         """Write the bag directory `path` (metadata.yaml + one .mcap) atomically."""
@@ -174,36 +177,3 @@ class TrialRecorder:
         os.replace(tmp, path)
         staging.rmdir()
         return path
-
-
-class RecordingCamera:
-    """A camera whose reads are recorded."""
-
-    def __init__(self, name: str, camera: Camera, recorder: TrialRecorder) -> None:
-        self.name, self._camera, self._recorder = name, camera, recorder
-
-    @property
-    def info(self) -> Any:
-        return self._camera.info
-
-    @property
-    def T_world_camera(self) -> np.ndarray:
-        return self._camera.T_world_camera
-
-    def read(self, roi: Roi | None = None) -> CameraImage:
-        image = self._camera.read(roi)
-        self._recorder.image(self.name, self._camera, image)
-        return image
-
-
-class RecordingObserver:
-    """An observer whose estimates are recorded."""
-
-    def __init__(self, observer: Observer, recorder: TrialRecorder) -> None:
-        self._observer, self._recorder = observer, recorder
-        self.radius_m = observer.radius_m
-
-    def observe(self, holder: Arm) -> NeedleState:
-        state = self._observer.observe(holder)
-        self._recorder.needle(state)
-        return state

@@ -1,0 +1,71 @@
+"""`houston console` end to end: it starts the simulator node, serves the page on loopback,
+a scripted browser resets and acquires over the bus, and Ctrl-C takes both down."""
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+from houston.server.console_client import ScriptedConsoleClient
+from tests.conftest import free_port
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def test_the_console_command_brings_up_the_simulator_and_the_page(tmp_path):
+    port = free_port()
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "houston.server.cli",
+            "console",
+            "--port",
+            str(port),
+            "--correction",
+            "open_loop",
+            "--demos",
+            str(tmp_path / "demos"),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        cwd=tmp_path,
+    )
+    lines = []
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            line = proc.stdout.readline()
+            lines.append(line)
+            if "HOUSTON console on" in line or proc.poll() is not None:
+                break
+        assert f"http://127.0.0.1:{port}" in "".join(lines), "".join(lines)
+        endpoint = re.search(r"on (tcp/\S+) \.\.\.", "".join(lines)).group(1)
+        node = subprocess.run(["pgrep", "-f", f"cli sim --listen {endpoint}"], capture_output=True, text=True)
+        node_pids = [int(p) for p in node.stdout.split()]
+        assert node_pids, "the simulator node should be running"
+        client = ScriptedConsoleClient(f"http://127.0.0.1:{port}")
+        try:
+            client.click("Take control")
+            client.wait_for_text("control: browser")
+            client.set("Configuration", 15)
+            client.click("Reset")
+            client.wait_for_text("configuration 15", timeout_s=60)
+            client.click("Acquire")
+            client.wait_for_text("acquire: done", timeout_s=180)
+        finally:
+            client.close()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(30)
+    time.sleep(1.0)
+    assert not any(_alive(pid) for pid in node_pids)
