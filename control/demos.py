@@ -9,7 +9,9 @@ DIR/
 A line holds `id`, `arm` (PSM1/PSM2), `axis` (x/y), `label` (+1: the arm should move +axis;
 -1: -axis), `source` (`auto`: stepped offsets from a correct grasp position; `operator`: an
 arrow press on a perturbed start), `crop`, and for auto samples `offset_mm` (the true offset
-that the label undoes). A kill mid-write loses at most the sample being written.
+that the label undoes: along the axis, across the wire where its direction was given),
+`placement` (samples of one placement share it) and the demonstration's `demo` and
+`config_id`. A kill mid-write loses at most the sample being written.
 """
 
 from __future__ import annotations
@@ -152,6 +154,16 @@ class OffsetConfig:
             raise ConfigError("offsets: need 0 <= min_offset_mm < near_offset_mm <= max_offset_mm")
 
 
+def _across_wire(tangent: np.ndarray | None) -> dict[str, np.ndarray]:
+    """Per axis, the direction whose offset the label must undo: the axis itself, or with a
+    wire direction the axis's part across the (horizontal) wire."""
+    if tangent is None:
+        return {axis: axis_vector(axis) for axis in AXES}
+    t = np.array([tangent[0], tangent[1], 0.0])
+    t /= max(float(np.linalg.norm(t)), 1e-12)
+    return {axis: axis_vector(axis) - (axis_vector(axis) @ t) * t for axis in AXES}
+
+
 def auto_offsets(
     dataset: DemoDataset,
     arm: Arm,
@@ -161,14 +173,19 @@ def auto_offsets(
     cfg: OffsetConfig | None = None,
     grip_depth_m: float = 0.006,
     timeout_s: float = 5.0,
+    wire_tangent: np.ndarray | None = None,
     **meta: Any,
 ) -> int:
     """From a correct grasp position, visit random x/y offsets and label both crops of each
-    placement by the direction that undoes the offset along their axis. `true_offset()` says
+    placement by the direction along their axis that undoes the offset. `true_offset()` says
     where the jaws really are relative to the correct position (world, m, (3,)): ground truth in
-    the simulator, the commanded offset when an operator placed the arm on a real robot. The
-    arm returns to the correct position at the end. Returns the number of samples stored."""
+    the simulator, the commanded offset when an operator placed the arm on a real robot. With
+    the wire's direction at the grasp point (`wire_tangent`, world), only the part of the
+    offset across the wire counts: moving along the wire neither helps nor harms the grasp and
+    cannot be told from the crop. The arm returns to the correct position at the end. Returns
+    the number of samples stored."""
     cfg = cfg or OffsetConfig()
+    across = _across_wire(wire_tangent)
     T_correct = arm.measured_cp()
     stored = 0
     for placement in range(cfg.placements):
@@ -181,7 +198,7 @@ def auto_offsets(
         shift = np.append(rng.uniform(-cfg.window_shift_mm, cfg.window_shift_mm, 2), 0.0) * 1e-3
         centre = jaw_point(arm, grip_depth_m) + shift
         for axis in AXES:
-            along = float(actual @ axis_vector(axis))
+            along = float(actual @ across[axis])
             if abs(along) * 1e3 < cfg.min_offset_mm:
                 continue
             spec = CROPS[axis]

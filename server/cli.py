@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import sys
+import time
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -58,7 +59,7 @@ def demo(
     )
     print(
         "open loop: the receiver grasps where the giver's encoders put the needle, with no visual "
-        "correction, so cable-driven error makes about half of these miss (see `houston grid`)"
+        "correction, so cable-driven error makes most of these miss (see `houston grid`)"
     )
 
 
@@ -398,6 +399,49 @@ def console(
         bus_rig.close()
 
 
+def drive(
+    actions: Annotated[tuple[str, ...], tyro.conf.arg(help="e.g. reset:15 acquire present position grasp")],
+    /,
+    url: str = "http://127.0.0.1:8080",
+    timeout_s: float = 300.0,
+) -> None:
+    """Drive a running console from a script, as a browser would: take control, then press the
+    buttons in order (reset[:CONFIG], acquire, present, position, grasp, handover, stop),
+    waiting for each to finish; prints the status after each."""
+    from houston.server.console_client import ScriptedConsoleClient
+
+    labels = {
+        "reset": "Reset",
+        "acquire": "Acquire",
+        "present": "Present",
+        "position": "Position",
+        "grasp": "Grasp",
+        "handover": "Full handover",
+        "stop": "Stop",
+    }
+    client = ScriptedConsoleClient(url)
+    try:
+        client.click("Take control")
+        client.wait_for_text("control: browser")
+        for action in actions:
+            name, _, arg = action.partition(":")
+            if name not in labels:
+                raise HoustonError(f"unknown action {name!r}; expected one of {', '.join(labels)}")
+            if name == "reset" and arg:
+                client.set("Configuration", int(arg))
+            client.click(labels[name])
+            time.sleep(0.5)
+            client.wait_for(
+                lambda: any(m.startswith("**idle**") for m in client.markdown()),
+                f"{action} to finish",
+                timeout_s,
+            )
+            status = next(m for m in client.markdown() if m.startswith("**"))
+            print(f"{action}: " + " | ".join(line for line in status.splitlines() if line.strip()))
+    finally:
+        client.close()
+
+
 COMMANDS = {
     "console": console,
     "demo": demo,
@@ -410,6 +454,7 @@ COMMANDS = {
     "collect": collect,
     "handover": handover,
     "eval": evaluate,
+    "drive": drive,
     "estimate": estimate,
     "bench": bench,
     "snapshot": snapshot,

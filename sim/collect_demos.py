@@ -5,7 +5,8 @@ As in the paper, each demonstration first runs the controller's own pre-handover
 those the policy will see; then the receiver is placed above the wire at the correct grasp
 position found from ground truth (allowed here: it generates demonstrations, it is not the
 controller) and visits random x/y offsets (see `OffsetConfig`), both crops of each placement
-labelled by the direction that undoes the true offset along their axis. Resumable:
+labelled by the direction along their axis that brings the jaws back over the wire (only the
+offset across the wire counts: along it the grasp is as good and the crop shows no difference). Resumable:
 demonstrations already stored are skipped.
 """
 
@@ -97,6 +98,7 @@ def collect_demonstrations(
                 continue
             receiver.jaw_move(LND_JAW.open_rad)
             T_grasp = receiver_grasp_pose(far_end_frame(world, giver_name), world.needle, grasp_angle_rad)
+            tangent = T_grasp[:3, 0]  # the jaw axis lies along the wire
             T_pre = T_grasp @ make_T(p=np.array([0.0, 0.0, -0.01]))
             place_truly(world, receiver, T_pre)
             correct = T_pre[:3, 3] + T_pre[:3, 2] * DEFAULT_GRIP_DEPTH_M
@@ -105,7 +107,17 @@ def collect_demonstrations(
                 T = world.T_world_tool_true(receiver.name)
                 return T[:3, 3] + T[:3, 2] * DEFAULT_GRIP_DEPTH_M - correct
 
-            auto_offsets(dataset, receiver, cameras, true_offset, rng, offsets, demo=k, config_id=config_id)
+            auto_offsets(
+                dataset,
+                receiver,
+                cameras,
+                true_offset,
+                rng,
+                offsets,
+                wire_tangent=tangent,
+                demo=k,
+                config_id=config_id,
+            )
     counts: dict[str, int] = {}
     for e in dataset.entries():
         counts[e["arm"]] = counts.get(e["arm"], 0) + 1

@@ -64,6 +64,21 @@ def test_the_console_command_brings_up_the_simulator_and_the_page(tmp_path):
             client.wait_for_text("acquire: done", timeout_s=180)
         finally:
             client.close()
+        drive = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "houston.server.cli",
+                "drive",
+                "present",
+                "--url",
+                f"http://127.0.0.1:{port}",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=240,
+        )
+        assert drive.returncode == 0 and "present: **idle**" in drive.stdout, drive.stdout + drive.stderr
     finally:
         proc.send_signal(signal.SIGINT)
         proc.wait(30)

@@ -135,3 +135,22 @@ def test_auto_offset_crops_follow_the_encoder_jaws_with_a_random_shift(sim, tmp_
     assert len(unshifted) == 4 and all(abs(du) <= 1 and abs(dv) <= 1 for du, dv in unshifted)
     shifted = run(4.0)
     assert len(set(shifted)) == 4 and max(abs(du) for du, _ in shifted) <= 4 * 3.3 + 1
+
+
+def test_with_the_wire_direction_only_the_offset_across_it_is_labelled(sim, tmp_path):
+    arm = SimArm(sim, "PSM2")
+    cameras = {n: SimCamera(sim, n) for n in ("stereo_left", "overhead")}
+    along_x = np.array([1.0, 0.0, 0.0])
+    # The jaws are 3 mm off along the wire (x) and 1 mm across it (y).
+    stored = auto_offsets(
+        DemoDataset(tmp_path),
+        arm,
+        cameras,
+        lambda: np.array([0.003, 0.001, 0.0]),
+        np.random.default_rng(2),
+        OffsetConfig(placements=2),
+        wire_tangent=along_x,
+    )
+    entries = DemoDataset(tmp_path).entries()
+    assert stored == len(entries) == 2 and {e["axis"] for e in entries} == {"y"}
+    assert all(e["label"] == -1 and e["offset_mm"] == pytest.approx(1.0) for e in entries)
