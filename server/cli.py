@@ -257,7 +257,7 @@ def handover(
     config: int = 0,
     from_: Annotated[Literal["left", "right"], tyro.conf.arg(name="from")] = "left",
     needle: int = 1,
-    method: MethodName = "houston",
+    method: MethodName = "open_loop",
     seed: int = 0,
     repeat: int = 1,
     json: bool = False,
@@ -266,7 +266,8 @@ def handover(
     """Run handovers headless in the simulator from perception and print the scored outcome.
     Methods: houston (learned x/y grasp correction), open_loop, shared_xy (one network for both
     axes), no_sim_data (segmentation trained without the floating set), depth_based
-    (presentation from stereo depth)."""
+    (presentation from stereo depth). The default is open_loop: the shipped learned policies do
+    not beat it yet (see the README)."""
     import json as json_module
 
     from houston.server.handover_run import run_trial
@@ -361,7 +362,7 @@ def console(
     connect: str = "",
     host: str = "127.0.0.1",
     port: int = 8080,
-    correction: Literal["houston", "open_loop"] = "houston",
+    correction: Literal["houston", "open_loop"] = "open_loop",
     demos: Path = Path("demos"),
     bench: Path | None = None,
 ) -> None:

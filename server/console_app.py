@@ -130,6 +130,9 @@ class ConsoleApp:
     def _build_scene(self) -> None:
         scene, rig = self.server.scene, self.session.rig
         scene.set_up_direction("+z")
+        camera = self.server.initial_camera  # over the bench, from the stereo camera's side
+        camera.position, camera.look_at, camera.up = (0.05, -0.38, 0.32), (0.0, 0.0, 0.05), (0.0, 0.0, 1.0)
+        camera.near = 0.01
         world = rig.bench.world
         lo, hi = np.array(world.workspace_min_m), np.array(world.workspace_max_m)
         scene.add_box(
@@ -146,7 +149,14 @@ class ConsoleApp:
             info = camera.info
             fov = 2 * np.arctan2(info.height / 2, info.P[1, 1])
             self.frustums[name] = scene.add_camera_frustum(
-                f"/cameras/{name}", fov, info.width / info.height, scale=0.03, wxyz=wxyz, position=pos
+                f"/cameras/{name}",
+                fov,
+                info.width / info.height,
+                scale=0.03,
+                thickness=1.5,
+                thickness_units="screen",
+                wxyz=wxyz,
+                position=pos,
             )
         self.target = scene.add_frame("/target", axes_length=0.01, axes_radius=0.0005, visible=False)
         self.cloud = scene.add_point_cloud(
@@ -379,12 +389,12 @@ class ConsoleApp:
         busy = status.job is not None
         for button in self.action_buttons:
             button.disabled = busy
-        self.arrows.disabled = busy
         holder = "nobody" if self.lock.holder is None else f"browser {self.lock.holder}"
         self.status_md.content = (
             f"**{status.job or 'idle'}** · phase `{status.phase}` {status.arm} · "
             f"iteration {status.iteration} · update {status.update_size:.4f} · inliers {status.inliers}\n\n"
-            f"giver {status.giver} · handovers {status.handovers} · configuration {status.config_id} · "
+            f"giver {status.giver} · handovers {status.handovers} · "
+            f"configuration {'-' if status.config_id is None else status.config_id} · "
             f"needle {status.needle_id}\n\nlast failure: {status.last_failure or '-'}\n\n{status.message}\n\n"
             f"control: {holder}"
         )
