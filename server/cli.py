@@ -369,7 +369,8 @@ def console(
     """The operator console in the browser. By default it starts the simulator as a bus node and
     serves http://127.0.0.1:8080; `--robot` connects to a dVRK on the bus (`--connect`) instead.
     Labelled demonstrations go to DEMOS. There is no authentication: keep `--host` on loopback."""
-    import time
+    import signal
+    import threading
 
     from houston.server.console_app import ConsoleApp
     from houston.server.console_launch import connect_bus_rig, free_local_port, start_sim_node
@@ -389,11 +390,12 @@ def console(
     session = ConsoleSession(bus_rig.rig, bus_rig.cameras, ConsoleConfig(correction, demos))
     app = ConsoleApp(session, host, port)
     print(f"HOUSTON console on {app.url} (Ctrl-C to stop)", flush=True)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):  # both take the simulator node down with us
+        signal.signal(sig, lambda *_: stop.set())
     try:
-        while True:
-            time.sleep(1.0)
-    except KeyboardInterrupt:
-        pass
+        while not stop.wait(1.0):
+            pass
     finally:
         session.close()
         app.close()

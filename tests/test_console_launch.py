@@ -1,5 +1,5 @@
 """`houston console` end to end: it starts the simulator node, serves the page on loopback,
-a scripted browser resets and acquires over the bus, and Ctrl-C takes both down."""
+a scripted browser resets and acquires over the bus, and SIGTERM (as Ctrl-C) takes both down."""
 
 import os
 import re
@@ -80,7 +80,7 @@ def test_the_console_command_brings_up_the_simulator_and_the_page(tmp_path):
         )
         assert drive.returncode == 0 and "present: **idle**" in drive.stdout, drive.stdout + drive.stderr
     finally:
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(signal.SIGTERM)  # a process manager stops it the same way as Ctrl-C
         proc.wait(30)
     time.sleep(1.0)
     assert not any(_alive(pid) for pid in node_pids)
