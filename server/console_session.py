@@ -106,6 +106,7 @@ class ConsoleSession:
         self._notify = on_notify
         self.worker = ControlWorker(self._job_done)
         self.dataset = DemoDataset(self.config.demos)
+        self._counts: dict[tuple[str, str], int] | None = None
         self._segmenter = Segmenter()
         self.controller = self._make_controller(needle_by_id(1).radius_m)
 
@@ -269,18 +270,31 @@ class ConsoleSession:
         labeller = OperatorLabeller(
             self.dataset, self.controller.arms[self.receiver], self.cameras, self.config.label_step_m
         )
-        self._submit("label", lambda: labeller.press(axis, direction))
+
+        def job() -> None:
+            labeller.press(axis, direction)
+            self._counts = None
+
+        self._submit("label", job)
 
     def undo_label(self) -> None:
         """Forget the last label."""
-        self._submit("undo label", self.dataset.undo_last)
+
+        def job() -> None:
+            self.dataset.undo_last()
+            self._counts = None
+
+        self._submit("undo label", job)
 
     def label_counts(self) -> dict[tuple[str, str], int]:
-        """Labelled crops per (arm, axis)."""
-        counts: dict[tuple[str, str], int] = {(a, x): 0 for a in self.rig.arms for x in AXES}
-        for e in self.dataset.entries():
-            counts[(e["arm"], e["axis"])] = counts.get((e["arm"], e["axis"]), 0) + 1
-        return counts
+        """Labelled crops per (arm, axis) (read from disk once, then after each label or undo)."""
+        counts = self._counts
+        if counts is None:
+            counts = {(a, x): 0 for a in self.rig.arms for x in AXES}
+            for e in self.dataset.entries():
+                counts[(e["arm"], e["axis"])] = counts.get((e["arm"], e["axis"]), 0) + 1
+            self._counts = counts
+        return dict(counts)
 
     def refresh_crops(self) -> None:
         """Read the receiver's ego-centric crops (for the labelling panel)."""
