@@ -12,6 +12,20 @@ from houston.server.console_client import ScriptedConsoleClient
 from tests.conftest import free_port
 
 
+def _pids_with(text):
+    """Processes whose command line contains `text` (from /proc, no procps needed)."""
+    pids = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/cmdline", "rb") as f:
+                    if text in f.read().replace(b"\0", b" ").decode(errors="replace"):
+                        pids.append(int(entry))
+            except OSError:
+                continue
+    return pids
+
+
 def _alive(pid):
     try:
         os.kill(pid, 0)
@@ -50,8 +64,7 @@ def test_the_console_command_brings_up_the_simulator_and_the_page(tmp_path):
                 break
         assert f"http://127.0.0.1:{port}" in "".join(lines), "".join(lines)
         endpoint = re.search(r"on (tcp/\S+) \.\.\.", "".join(lines)).group(1)
-        node = subprocess.run(["pgrep", "-f", f"cli sim --listen {endpoint}"], capture_output=True, text=True)
-        node_pids = [int(p) for p in node.stdout.split()]
+        node_pids = _pids_with(f"sim --listen {endpoint}")
         assert node_pids, "the simulator node should be running"
         client = ScriptedConsoleClient(f"http://127.0.0.1:{port}")
         try:
