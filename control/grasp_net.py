@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import pickle
+from functools import cache
 from importlib import resources
 from pathlib import Path
 
@@ -139,6 +140,13 @@ class Ensemble:
                 raise ConfigError(f"{path} does not match this version's grasp network: {exc}") from None
             nets.append(net)
         return Ensemble(nets)
+
+
+@cache
+def load_shipped(arm: str, axis: str) -> Ensemble:
+    """The shipped ensemble for an arm and axis, read from disk once per process (ensembles
+    are stateless at inference, so every trial can share it)."""
+    return Ensemble.load(shipped_policy(arm, axis))
 
 
 def shipped_policy(arm: str, axis: str) -> Path:

@@ -17,7 +17,7 @@ import numpy as np
 from houston.control.crops import AXES, CROPS, ego_crop
 from houston.control.demos import axis_vector, translate
 from houston.control.errors import ConfigError
-from houston.control.grasp_net import Ensemble, shipped_policy
+from houston.control.grasp_net import load_shipped
 from houston.control.interfaces import Arm, Camera
 
 ARMS = ("PSM1", "PSM2")
@@ -107,7 +107,7 @@ class LearnedCorrection:
     @staticmethod
     def shipped(cameras: Mapping[str, Camera], config: GraspPolicyConfig | None = None) -> LearnedCorrection:
         """The shipped ensembles for both arms and axes."""
-        policies = {(arm, axis): Ensemble.load(shipped_policy(arm, axis)) for arm in ARMS for axis in AXES}
+        policies = {(arm, axis): load_shipped(arm, axis) for arm in ARMS for axis in AXES}
         return LearnedCorrection(policies, cameras, config)
 
     def _crop(self, receiver: Arm, axis: str) -> np.ndarray:
@@ -144,9 +144,7 @@ class SharedCorrection(LearnedCorrection):
     @staticmethod
     def shipped(cameras: Mapping[str, Camera], config: GraspPolicyConfig | None = None) -> SharedCorrection:
         """The shipped Shared (x,y) ensembles for both arms."""
-        return SharedCorrection(
-            {arm: Ensemble.load(shipped_policy(arm, "xy")) for arm in ARMS}, cameras, config
-        )
+        return SharedCorrection({arm: load_shipped(arm, "xy") for arm in ARMS}, cameras, config)
 
     def correct(self, receiver: Arm) -> None:
         policy = self.shared[receiver.name]

@@ -108,6 +108,9 @@ class ConsoleSession:
         self.dataset = DemoDataset(self.config.demos)
         self._counts: dict[tuple[str, str], int] | None = None
         self._segmenter = Segmenter()
+        self._correction: GraspCorrection = (
+            LearnedCorrection.shipped(self.cameras) if self.config.correction == "houston" else OpenLoop()
+        )
         self.controller = self._make_controller(needle_by_id(1).radius_m)
 
     # ------------------------------------------------------------------ state
@@ -146,9 +149,6 @@ class ConsoleSession:
             ),
             lambda state: setattr(self.seen, "needle", state),
         )
-        correction: GraspCorrection = (
-            LearnedCorrection.shipped(cams) if self.config.correction == "houston" else OpenLoop()
-        )
         bench = rig.bench
         return HandoverController(
             rig.arms,
@@ -157,7 +157,7 @@ class ConsoleSession:
             rig.kinematics,
             np.array(bench.world.workspace_center_m),
             cams["stereo_left"].T_world_camera[:3, 3],
-            correction,
+            self._correction,
             HandoverConfig(n_max=self.config.n_max),
             on_event=self._on_event,
         )
