@@ -4,6 +4,7 @@
 DIR/
   manifest.jsonl     one JSON object per labelled crop, appended after its image is written
   crops/000042.png   the crop (RGB)
+  collect.json       the `houston collect` command and offset settings that made them
 ```
 
 A line holds `id`, `arm` (PSM1/PSM2), `axis` (x/y), `label` (+1: the arm should move +axis;
@@ -31,6 +32,7 @@ from houston.control.records import JsonlManifest, RecordError, write_png
 from houston.control.transforms import make_T
 
 MANIFEST = "manifest.jsonl"
+COLLECT_MANIFEST = "collect.json"  # how `houston collect` made the samples, if it did
 
 
 class DemoDataset:
@@ -135,15 +137,16 @@ class OperatorLabeller:
 class OffsetConfig:
     """Automatic-offset demonstrations: placements per demonstration; offsets (mm) drawn half
     from +-max_offset_mm and half from +-near_offset_mm (where precision matters), with a height
-    wobble of +-height_mm; the crop is centred, as in the trials, on where the encoders put the
-    jaws, shifted by up to +-window_shift_mm so that neither the jaws' nor the wire's place in
-    the crop gives the label away, only the jaws relative to the wire; offsets under
-    min_offset_mm are not labelled."""
+    wobble of +-height_mm (the arm's own height error at the grasp reaches +-4.5 mm, and the
+    policy must judge x and y whatever the jaws' height in the crop); the crop is centred, as in
+    the trials, on where the encoders put the jaws, shifted by up to +-window_shift_mm so that
+    neither the jaws' nor the wire's place in the crop gives the label away, only the jaws
+    relative to the wire; offsets under min_offset_mm are not labelled."""
 
     placements: int = 24
     max_offset_mm: float = 6.0
     near_offset_mm: float = 2.0
-    height_mm: float = 1.5
+    height_mm: float = 5.0
     window_shift_mm: float = 4.0
     min_offset_mm: float = 0.2
 

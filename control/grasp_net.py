@@ -17,37 +17,52 @@ from torch import nn
 from houston.control.errors import ConfigError
 
 
-def _trunk(width: int, pool: int) -> nn.Sequential:
-    """Three convolutions to a (2*width, 4, 4) feature map, after averaging `pool` x `pool`
-    pixels (1: full resolution; 2: four times cheaper, but the 0.8 mm wire gets faint)."""
+def _grid(crop_hw: tuple[int, int]) -> tuple[int, int]:
+    """Cells of the last feature map for a crop (H, W): one per 16 x 16 pixels."""
+    return max(1, crop_hw[0] // 16), max(1, crop_hw[1] // 16)
+
+
+def _trunk(width: int, crop_hw: tuple[int, int]) -> nn.Sequential:
+    """Three convolutions to a (2*width, H/16, W/16) feature map. Max pooling, because a thin
+    wire survives it and fades under averaging; no global pooling, because the answer is where
+    the jaws are relative to the wire, which a global average erases."""
     return nn.Sequential(
-        nn.AvgPool2d(pool) if pool > 1 else nn.Identity(),
         nn.Conv2d(3, width, 5, stride=2, padding=2),
         nn.ReLU(inplace=True),
-        nn.Conv2d(width, 2 * width, 3, stride=2, padding=1),
+        nn.MaxPool2d(2),
+        nn.Conv2d(width, 2 * width, 3, padding=1),
         nn.ReLU(inplace=True),
-        nn.Conv2d(2 * width, 2 * width, 3, stride=2, padding=1),
+        nn.MaxPool2d(2),
+        nn.Conv2d(2 * width, 2 * width, 3, padding=1),
         nn.ReLU(inplace=True),
-        nn.AdaptiveAvgPool2d((4, 4)),
+        nn.AdaptiveMaxPool2d(_grid(crop_hw)),
         nn.Flatten(),
     )
 
 
+def _features(width: int, crop_hw: tuple[int, int]) -> int:
+    rows, cols = _grid(crop_hw)
+    return 2 * width * rows * cols
+
+
 def _head(inputs: int, outputs: int) -> nn.Sequential:
-    return nn.Sequential(nn.Linear(inputs, 64), nn.ReLU(inplace=True), nn.Linear(64, outputs))
+    return nn.Sequential(
+        nn.Linear(inputs, 64), nn.ReLU(inplace=True), nn.Dropout(0.3), nn.Linear(64, outputs)
+    )
 
 
 class GraspNet(nn.Module):
-    """RGB crop (B, 3, H, W) in [0, 1] -> logits (B, 1) that the arm should move + along the axis."""
+    """RGB crop (B, 3, H, W) in [0, 1] -> logits (B, 1) that the arm should move + along the axis;
+    `crop_hw` is the crop size (px) it was built for: (140, 200) for x, (200, 70) for y."""
 
     kind = "axis"
     crops = 1
 
-    def __init__(self, width: int = 16, pool: int = 2) -> None:
+    def __init__(self, width: int = 16, crop_hw: tuple[int, int] = (140, 200)) -> None:
         super().__init__()
-        self.width, self.pool = width, pool
-        self.features = _trunk(width, pool)
-        self.head = _head(32 * width, 1)
+        self.width, self.crop_hw = width, [tuple(crop_hw)]
+        self.features = _trunk(width, crop_hw)
+        self.head = _head(_features(width, crop_hw), 1)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.head(self.features(x))
@@ -59,12 +74,14 @@ class SharedGraspNet(nn.Module):
     kind = "shared"
     crops = 2
 
-    def __init__(self, width: int = 16, pool: int = 2) -> None:
+    def __init__(
+        self, width: int = 16, crop_hw_x: tuple[int, int] = (140, 200), crop_hw_y: tuple[int, int] = (200, 70)
+    ) -> None:
         super().__init__()
-        self.width, self.pool = width, pool
-        self.features_x = _trunk(width, pool)
-        self.features_y = _trunk(width, pool)
-        self.head = _head(64 * width, 2)
+        self.width, self.crop_hw = width, [tuple(crop_hw_x), tuple(crop_hw_y)]
+        self.features_x = _trunk(width, crop_hw_x)
+        self.features_y = _trunk(width, crop_hw_y)
+        self.head = _head(_features(width, crop_hw_x) + _features(width, crop_hw_y), 2)
 
     def forward(self, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
         return self.head(torch.cat([self.features_x(x), self.features_y(y)], dim=1))
@@ -114,7 +131,7 @@ class Ensemble:
             {
                 "members": [n.state_dict() for n in self.nets],
                 "width": self.nets[0].width,
-                "pool": self.nets[0].pool,
+                "crop_hw": [list(hw) for hw in self.nets[0].crop_hw],
                 "kind": self.kind,
             },
             path,
@@ -133,7 +150,9 @@ class Ensemble:
         net_type = NETS[state.get("kind", "axis")]
         nets = []
         for member in state["members"]:
-            net = net_type(int(state["width"]), int(state.get("pool", 2)))
+            if "crop_hw" not in state:
+                raise ConfigError(f"{path} was trained for an older grasp network; retrain it")
+            net = net_type(int(state["width"]), *(tuple(int(v) for v in hw) for hw in state["crop_hw"]))
             try:
                 net.load_state_dict(member)
             except RuntimeError as exc:

@@ -4,6 +4,13 @@
 world axis in the direction the ensemble votes; the step is multiplied by β = 0.5 whenever the
 vote flips, and the axis is done once the step falls below 0.2 mm. Then the handover descends
 1 cm and closes the jaws.
+
+Two guards keep an unsure policy from walking the jaws off a good position: a vote on which the
+ensemble's members do not agree (fewer than `min_agreement` of them) moves nothing and counts
+as a flip, since members part ways where the answer is close; and an axis that runs nearly
+along the wire (within asin(`min_across_wire`) of the direction the jaws were aimed along,
+which is the wire's as perception saw it) is skipped: moving along the wire cannot bring the
+jaws over it.
 """
 
 from __future__ import annotations
@@ -24,22 +31,45 @@ ARMS = ("PSM1", "PSM2")
 
 
 class Policy(Protocol):
-    """Votes the direction (+1/-1) along one axis from one crop."""
+    """Each member's vote, (members,) of +1/-1, on the direction along one axis from one crop."""
 
-    def direction(self, crop: np.ndarray) -> int: ...
+    def votes(self, crop: np.ndarray) -> np.ndarray: ...
 
 
 class SharedPolicy(Protocol):
-    """Votes both directions, (2,) of +1/-1, from the x and the y crop."""
+    """Each member's votes on both directions, (members, 2) of +1/-1, from the x and the y crop."""
 
-    def directions(self, *crops: np.ndarray) -> np.ndarray: ...
+    def votes(self, *crops: np.ndarray) -> np.ndarray: ...
+
+
+def agreed_direction(votes: np.ndarray, min_agreement: float) -> int:
+    """+1 or -1 if at least `min_agreement` of the (members,) votes say so, else 0 (unsure)."""
+    votes = np.asarray(votes).reshape(-1)
+    plus = float(np.mean(votes > 0))
+    if plus >= min_agreement and plus > 0.5:
+        return 1
+    if 1.0 - plus >= min_agreement and plus < 0.5:
+        return -1
+    return 0
+
+
+def across_wire(axis: str, wire_direction: np.ndarray) -> float:
+    """How much of a step along a world axis goes across a wire of that direction (world, (3,)),
+    in the horizontal plane: 1 across it, 0 along it."""
+    t = np.array([wire_direction[0], wire_direction[1], 0.0])
+    norm = float(np.linalg.norm(t))
+    if norm < 1e-9:
+        return 1.0
+    return float(np.sqrt(max(0.0, 1.0 - (axis_vector(axis) @ (t / norm)) ** 2)))
 
 
 @dataclass(frozen=True)
 class GraspPolicyConfig:
-    """Initial step (m), decay β, stop threshold (m), iteration cap per axis, grip depth (m), and
-    the largest total correction per axis (m): more than the arm's positioning error can explain
-    means the policy is wrong, so the axis stops there."""
+    """Initial step (m), decay β, stop threshold (m), iteration cap per axis, grip depth (m), the
+    largest total correction per axis (m: more than the arm's positioning error can explain
+    means the policy is wrong, so the axis stops there), the fraction of ensemble members that
+    must agree for a step, and the least part of an axis that must run across the wire for the
+    axis to be corrected at all."""
 
     initial_step_m: float = 0.002
     beta: float = 0.5
@@ -47,8 +77,14 @@ class GraspPolicyConfig:
     max_iterations: int = 25
     grip_depth_m: float = 0.006
     max_correction_m: float = 0.008
+    min_agreement: float = 1.0
+    min_across_wire: float = 0.5
 
     def __post_init__(self) -> None:
+        if not 0.5 < self.min_agreement <= 1.0:
+            raise ConfigError(f"grasp.min_agreement: must be in (0.5, 1], got {self.min_agreement}")
+        if not 0.0 <= self.min_across_wire <= 1.0:
+            raise ConfigError(f"grasp.min_across_wire: must be in [0, 1], got {self.min_across_wire}")
         if not 0 < self.beta < 1:
             raise ConfigError(f"grasp.beta: must be in (0, 1), got {self.beta}")
         if not 0 < self.min_step_m < self.initial_step_m:
@@ -67,8 +103,13 @@ class DecayingStep:
         self.done = False
 
     def next(self, direction: int) -> float:
-        """Signed step (m) to take after a vote; 0.0 once done (step below the threshold, or the
-        total correction would exceed its bound)."""
+        """Signed step (m) to take after a vote (+1, -1, or 0: unsure, which halves the step like
+        a flip and moves nothing); 0.0 once done (step below the threshold, or the total
+        correction would exceed its bound)."""
+        if direction == 0:
+            self.step_m *= self.cfg.beta
+            self.done = self.done or self.step_m < self.cfg.min_step_m
+            return 0.0
         if self.previous is not None and direction != self.previous:
             self.step_m *= self.cfg.beta
         self.previous = direction
@@ -114,13 +155,22 @@ class LearnedCorrection:
         spec = CROPS[axis]
         return ego_crop(self.cameras[spec.camera], receiver, spec, self.config.grip_depth_m)
 
+    def _axes(self, receiver: Arm) -> list[str]:
+        """The axes worth correcting: the jaws' x axis was aimed along the perceived wire."""
+        wire = receiver.measured_cp()[:3, 0]
+        return [a for a in AXES if across_wire(a, wire) >= self.config.min_across_wire]
+
     def correct(self, receiver: Arm) -> None:
-        for axis in AXES:
-            policy, stepper = self.policies[(receiver.name, axis)], DecayingStep(self.config)
-            for i in range(self.config.max_iterations):
-                step = stepper.next(policy.direction(self._crop(receiver, axis)))
+        cfg = self.config
+        for axis in self._axes(receiver):
+            policy, stepper = self.policies[(receiver.name, axis)], DecayingStep(cfg)
+            for i in range(cfg.max_iterations):
+                votes = policy.votes(self._crop(receiver, axis))
+                step = stepper.next(agreed_direction(votes, cfg.min_agreement))
                 if stepper.done:
                     break
+                if step == 0.0:
+                    continue
                 if self.on_step is not None:
                     self.on_step(axis, i, step)
                 if not translate(receiver, step * axis_vector(axis)):
@@ -147,16 +197,20 @@ class SharedCorrection(LearnedCorrection):
         return SharedCorrection({arm: load_shipped(arm, "xy") for arm in ARMS}, cameras, config)
 
     def correct(self, receiver: Arm) -> None:
-        policy = self.shared[receiver.name]
-        steppers = {axis: DecayingStep(self.config) for axis in AXES}
-        for i in range(self.config.max_iterations):
-            votes = policy.directions(*(self._crop(receiver, axis) for axis in AXES))
+        cfg, policy = self.config, self.shared[receiver.name]
+        steppers = {axis: DecayingStep(cfg) for axis in AXES}
+        for axis in set(AXES) - set(self._axes(receiver)):
+            steppers[axis].done = True
+        for i in range(cfg.max_iterations):
+            if all(s.done for s in steppers.values()):
+                break
+            votes = np.asarray(policy.votes(*(self._crop(receiver, axis) for axis in AXES))).reshape(-1, 2)
             delta = np.zeros(3)
-            for axis, vote in zip(AXES, votes, strict=True):
+            for k, axis in enumerate(AXES):
                 if not steppers[axis].done:
-                    step = steppers[axis].next(int(vote))
+                    step = steppers[axis].next(agreed_direction(votes[:, k], cfg.min_agreement))
                     delta += step * axis_vector(axis)
-                    if self.on_step is not None and not steppers[axis].done:
+                    if self.on_step is not None and step != 0.0:
                         self.on_step(axis, i, step)
-            if all(s.done for s in steppers.values()) or not translate(receiver, delta):
+            if np.any(delta) and not translate(receiver, delta):
                 break

@@ -52,12 +52,15 @@ class HandoverEvent:
 @dataclass(frozen=True)
 class HandoverConfig:
     """Where on the arc the receiver grasps (rad from the tip), approach height (m), grip depth
-    (m), how close (m) the needle must be to the receiver's jaws to count as held, N_max."""
+    (m: how far from the jaws' hinge the wire is aimed; 5.5 mm is the middle of the part of the
+    10.2 mm jaws that closes on a wire, so an arm's height error of up to about 4.5 mm either
+    way still catches it), how close (m) the needle must be to the receiver's jaws to count as
+    held, N_max."""
 
     presentation: PresentationConfig = field(default_factory=PresentationConfig)
     grasp_angle_rad: float = np.deg2rad(35.0)
     approach_m: float = 0.01
-    grip_depth_m: float = 0.006
+    grip_depth_m: float = 0.0055
     lift_m: float = 0.01
     hold_distance_m: float = 0.004
     n_max: int = 50

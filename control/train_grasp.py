@@ -8,6 +8,7 @@ ensemble never saw.
 
 from __future__ import annotations
 
+import json
 import platform
 import time
 from collections.abc import Callable
@@ -21,7 +22,7 @@ from torch import nn
 from tqdm import tqdm
 
 from houston.control.crops import AXES
-from houston.control.demos import DemoDataset
+from houston.control.demos import COLLECT_MANIFEST, DemoDataset
 from houston.control.errors import ConfigError
 from houston.control.grasp_net import NETS, Ensemble
 from houston.sim.config import ARM_NAMES
@@ -29,26 +30,30 @@ from houston.sim.config import ARM_NAMES
 
 @dataclass(frozen=True)
 class GraspTrainConfig:
-    """Members per ensemble, epochs, batch size, learning rate, held-out fraction of the
-    demonstrations, network width, input pooling (1 = full resolution), seed, CPU threads,
-    whether to train the Shared baseline."""
+    """Members per ensemble, epochs, batch size, learning rate, weight decay, held-out fraction
+    of the demonstrations, network width, whether to mirror crops (see `mirror_batch`), seed, CPU
+    threads, whether to train the Shared baseline, and which ensembles to train (names like
+    `PSM1_x`, `PSM2_xy`; empty: all)."""
 
     members: int = 5
-    epochs: int = 6
+    epochs: int = 8
     batch_size: int = 32
-    lr: float = 2e-3
+    lr: float = 1e-3
+    weight_decay: float = 1e-4
     val_fraction: float = 0.15
     width: int = 16
-    pool: int = 2
+    mirror: bool = True
     seed: int = 0
     threads: int = 2
     shared: bool = True
+    only: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.members < 1 or self.epochs < 1 or self.batch_size < 1:
             raise ConfigError("train grasp: members, epochs and batch_size must be >= 1")
-        if self.pool not in (1, 2):
-            raise ConfigError(f"train grasp: pool must be 1 or 2, got {self.pool}")
+        known = {f"{arm}_{axis}" for arm in ARM_NAMES for axis in (*AXES, "xy")}
+        if unknown := sorted(set(self.only) - known):
+            raise ConfigError(f"train grasp: unknown ensembles {unknown}; expected some of {sorted(known)}")
         if not 0 < self.val_fraction < 1:
             raise ConfigError(f"train grasp: val_fraction must be in (0, 1), got {self.val_fraction}")
 
@@ -62,15 +67,35 @@ def _batch(x: torch.Tensor, rng: np.random.Generator) -> torch.Tensor:
     return (x.float().div(255.0) * gain).clamp(0, 1)
 
 
+def mirror_batch(
+    crops: list[torch.Tensor], targets: torch.Tensor, axes: tuple[str, ...], rng: np.random.Generator
+) -> tuple[list[torch.Tensor], torch.Tensor]:
+    """Mirror a random half of each crop along its axis and flip that axis's label: world x runs
+    along the inclined camera's rows, world y along the overhead camera's columns, so the mirror
+    image of a jaw left of the wire is a jaw right of it. This leaves the networks no prior
+    direction to learn (an arm's usual error), only the jaws relative to the wire."""
+    crops, targets = list(crops), targets.clone()
+    for c, axis in enumerate(axes):
+        flip = torch.from_numpy(rng.random(len(targets)) < 0.5)
+        crops[c] = torch.where(flip[:, None, None, None], crops[c].flip(3 if axis == "x" else 2), crops[c])
+        targets[flip, c] = 1.0 - targets[flip, c]
+    return crops, targets
+
+
 def train_member(
-    kind: str, inputs: list[torch.Tensor], labels: np.ndarray, cfg: GraspTrainConfig, seed: int
+    kind: str,
+    inputs: list[torch.Tensor],
+    labels: np.ndarray,
+    cfg: GraspTrainConfig,
+    seed: int,
+    axes: tuple[str, ...],
 ) -> nn.Module:
     """One network of `kind` on a bootstrap sample: inputs are (N, 3, H, W) uint8 per crop,
-    labels (N, outputs) of +1/-1."""
+    labels (N, outputs) of +1/-1, `axes` the axis of each crop."""
     rng = np.random.default_rng(seed)
     torch.manual_seed(seed)
-    net = NETS[kind](cfg.width, cfg.pool)
-    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr)
+    net = NETS[kind](cfg.width, *(tuple(x.shape[2:]) for x in inputs))
+    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     idx = rng.integers(len(labels), size=len(labels))
     targets = torch.from_numpy((labels > 0).astype(np.float32))
     net.train()
@@ -78,8 +103,10 @@ def train_member(
         order = idx[rng.permutation(len(idx))]
         for start in range(0, len(order), cfg.batch_size):
             b = torch.from_numpy(order[start : start + cfg.batch_size])
-            logits = net(*[_batch(x[b], rng) for x in inputs])
-            loss = nn.functional.binary_cross_entropy_with_logits(logits, targets[b])
+            crops, target = [_batch(x[b], rng) for x in inputs], targets[b]
+            if cfg.mirror:
+                crops, target = mirror_batch(crops, target, axes, rng)
+            loss = nn.functional.binary_cross_entropy_with_logits(net(*crops), target)
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -110,12 +137,13 @@ def _fit(
     val: np.ndarray,
     cfg: GraspTrainConfig,
     salt: int,
+    axes: tuple[str, ...],
 ) -> tuple[Ensemble, dict[str, Any]]:
     train = np.nonzero(~val)[0]
     inputs = [_uint8_tensor([samples[i][c] for i in train]) for c in range(len(samples[0]))]
     t0 = time.time()
     members = [
-        train_member(kind, inputs, labels[train], cfg, seed=cfg.seed * 100 + salt * 10 + m)
+        train_member(kind, inputs, labels[train], cfg, cfg.seed * 100 + salt * 10 + m, axes)
         for m in range(cfg.members)
     ]
     ensemble = Ensemble(members)
@@ -144,14 +172,21 @@ def train_grasp(data: Path, out_dir: Path, cfg: GraspTrainConfig, progress: bool
         "xy": lambda arm: _pair_samples(dataset, arm),
     }
     manifests: dict[str, dict] = {}
-    for j, (arm, axis) in enumerate(tqdm(jobs, desc="train grasp", disable=not progress, unit="ensemble")):
+    todo = [(j, job) for j, job in enumerate(jobs) if not cfg.only or f"{job[0]}_{job[1]}" in cfg.only]
+    for j, (arm, axis) in tqdm(todo, desc="train grasp", disable=not progress, unit="ensemble"):
         entries, samples, labels = loaders[axis](arm)
         if len(samples) < 10:
             raise ConfigError(
                 f"only {len(samples)} demonstrations for {arm} {axis} in {data}; run `houston collect`"
             )
         ensemble, stats = _fit(
-            "shared" if axis == "xy" else "axis", samples, labels, split_by_demo(entries, cfg, j), cfg, j
+            "shared" if axis == "xy" else "axis",
+            samples,
+            labels,
+            split_by_demo(entries, cfg, j),
+            cfg,
+            j,
+            AXES if axis == "xy" else (axis,),
         )
         manifest = {
             "arm": arm,
@@ -159,7 +194,12 @@ def train_grasp(data: Path, out_dir: Path, cfg: GraspTrainConfig, progress: bool
             "config": asdict(cfg),
             **stats,
             "data": str(data),
-            "command": f"houston train grasp --data {data} --out {out_dir}",
+            "data_made_by": json.loads(made_by.read_text())
+            if (made_by := Path(data) / COLLECT_MANIFEST).exists()
+            else None,
+            "command": f"houston train grasp --data {data} --out {out_dir}"
+            + (f" --only {' '.join(cfg.only)}" if cfg.only else "")
+            + (f" --grasp-epochs {cfg.epochs}" if cfg.epochs != GraspTrainConfig.epochs else ""),
             "machine": f"{platform.machine()}, torch {torch.__version__}, {cfg.threads} CPU threads",
         }
         ensemble.save(Path(out_dir) / f"grasp_{arm}_{axis}.pt", manifest)

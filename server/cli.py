@@ -222,14 +222,19 @@ def train(
     finetune_epochs: int = 20,
     seed: int = 0,
     no_sim: bool = False,
+    only: tuple[str, ...] = (),
+    threads: int = 2,
+    grasp_epochs: int = 8,
 ) -> None:
     """Train the segmentation network (`segmentation`: pre-train on floating, fine-tune on
     in-gripper needles, `--no-sim` for the No-Sim-Data ablation; OUT is the weights file) or
-    the grasp-policy ensembles (`grasp`: OUT is the folder for grasp_{arm}_{axis}.pt)."""
+    the grasp-policy ensembles (`grasp`: OUT is the folder for grasp_{arm}_{axis}.pt; `--only
+    PSM1_x PSM2_xy ...` trains some of them, e.g. one arm per process)."""
     if what == "grasp":
         from houston.control.train_grasp import GraspTrainConfig, train_grasp
 
-        for name, m in train_grasp(data, out, GraspTrainConfig(seed=seed)).items():
+        config = GraspTrainConfig(seed=seed, only=only, threads=threads, epochs=grasp_epochs)
+        for name, m in train_grasp(data, out, config).items():
             print(f"{name}: {m['train_samples']} demonstrations, held-out accuracy {m['val_accuracy']:.3f}")
         return
     from houston.perception.train_seg import TrainConfig, train_segmentation
@@ -241,12 +246,19 @@ def train(
     print(f"wrote {out}: held-out in-gripper IoU {manifest['iou_in_gripper_val']:.3f}")
 
 
-def collect(out: Path, demos: int = 100, seed: int = 0, bench: Path | None = None) -> None:
+def collect(
+    out: Path,
+    demos: int = 100,
+    seed: int = 0,
+    bench: Path | None = None,
+    arms: tuple[ArmName, ...] = ("PSM1", "PSM2"),
+) -> None:
     """Collect grasp demonstrations in the simulator (automatic offsets from a correct grasp
-    position) for both arms into OUT; resumes."""
+    position) into OUT, with each of `--arms` receiving (one arm per process and folder runs
+    them side by side); resumes."""
     from houston.sim.collect_demos import collect_demonstrations
 
-    counts = collect_demonstrations(_world(bench), out, demos_per_arm=demos, seed=seed)
+    counts = collect_demonstrations(_world(bench), out, demos_per_arm=demos, seed=seed, receivers=arms)
     print(", ".join(f"{arm}: {n} labelled crops" for arm, n in sorted(counts.items())) + f" in {out}")
 
 
@@ -257,7 +269,7 @@ def handover(
     config: int = 0,
     from_: Annotated[Literal["left", "right"], tyro.conf.arg(name="from")] = "left",
     needle: int = 1,
-    method: MethodName = "open_loop",
+    method: MethodName = "houston",
     seed: int = 0,
     repeat: int = 1,
     json: bool = False,
@@ -266,8 +278,7 @@ def handover(
     """Run handovers headless in the simulator from perception and print the scored outcome.
     Methods: houston (learned x/y grasp correction), open_loop, shared_xy (one network for both
     axes), no_sim_data (segmentation trained without the floating set), depth_based
-    (presentation from stereo depth). The default is open_loop: the shipped learned policies do
-    not beat it yet (see the README)."""
+    (presentation from stereo depth)."""
     import json as json_module
 
     from houston.server.handover_run import run_trial
@@ -362,7 +373,7 @@ def console(
     connect: str = "",
     host: str = "127.0.0.1",
     port: int = 8080,
-    correction: Literal["houston", "open_loop"] = "open_loop",
+    correction: Literal["houston", "open_loop"] = "houston",
     demos: Path = Path("demos"),
     bench: Path | None = None,
 ) -> None:

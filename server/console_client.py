@@ -89,6 +89,11 @@ class ScriptedConsoleClient:
                 elif kind == "GuiRemoveMessage" and msg.get("uuid") in by_uuid:
                     by_uuid[msg["uuid"]]["removed"] = True
 
+    def has(self, label: str) -> bool:
+        """Whether the page has arrived at an element with this label."""
+        with self._lock:
+            return label in self._elements
+
     def element(self, label: str) -> dict[str, Any]:
         """The current state of a GUI element (uuid, value, props) by label."""
         with self._lock:

@@ -44,7 +44,7 @@ Correction = Literal["houston", "open_loop"]
 class ConsoleConfig:
     """Grasp correction in use, where labelled demonstrations go, the arrow step (m), N_max."""
 
-    correction: Correction = "open_loop"
+    correction: Correction = "houston"
     demos: Path = Path("demos")
     label_step_m: float = 0.001
     n_max: int = 50

@@ -9,7 +9,7 @@ Magnitudes (defaults): bias up to 0.029 rad on the outer yaw/pitch, 3.5 mm on in
 4.2 mm, 4.9 deg) over the bench workspace: the "few millimetres and degrees" reported for the
 dVRK. Why these: they were scaled until the paper's Open Loop baseline (perception, geometry
 and IK, no visual correction of the grasp; `houston eval single --methods open_loop`)
-succeeded about as often as on the real robot: 43% of the 56 trials here, 50% in the paper.
+succeeded about as often as on the real robot: 50-57% of the 56 trials here, 50% in the paper.
 Success falls steeply with the error (at 0.87x these values it was 71%), because the jaws
 capture the wire only within a few millimetres.
 The bias field is fixed per robot (`robot_seed`): the same configuration has the same bias on

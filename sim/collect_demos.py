@@ -12,12 +12,14 @@ demonstrations already stored are skipped.
 
 from __future__ import annotations
 
+import json
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-from houston.control.demos import DemoDataset, OffsetConfig, auto_offsets
+from houston.control.demos import COLLECT_MANIFEST, DemoDataset, OffsetConfig, auto_offsets
 from houston.control.dh import LND_JAW
 from houston.control.needle_observer import NeedleObserver
 from houston.control.presentation import PresentationConfig, acquire, position_for_handover, present_to_camera
@@ -79,14 +81,25 @@ def collect_demonstrations(
     grasp_angle_rad: float = np.deg2rad(35.0),
     progress: bool = True,
     offsets: OffsetConfig | None = None,
+    receivers: tuple[str, ...] = ARM_NAMES,
 ) -> dict[str, int]:
-    """Collect auto-offset demonstrations for both arms as receivers; returns samples per arm."""
+    """Collect auto-offset demonstrations with `receivers` (both arms by default) receiving;
+    returns samples per arm."""
     dataset = DemoDataset(out)
+    made_by = {
+        "command": f"houston collect --out {out} --demos {demos_per_arm} --seed {seed}"
+        f" --arms {' '.join(receivers)}",
+        "grasp_angle_rad": grasp_angle_rad,
+        "offsets": asdict(offsets or OffsetConfig()),
+    }
+    (Path(out) / COLLECT_MANIFEST).write_text(json.dumps(made_by, indent=2) + "\n")
     cameras = {name: SimCamera(world, name) for name in ("stereo_left", "overhead")}
     done = {(e["arm"], e["demo"]) for e in dataset.entries() if "demo" in e}
     rig = Rig.in_process(world)
     observer = sim_observer(world)
     for a, receiver_name in enumerate(ARM_NAMES):
+        if receiver_name not in receivers:
+            continue
         giver_name = other_arm(receiver_name)
         todo = [k for k in range(demos_per_arm) if (receiver_name, k) not in done]
         for k in tqdm(todo, desc=f"collect {receiver_name}", disable=not progress or not todo, unit="demo"):

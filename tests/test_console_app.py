@@ -67,6 +67,7 @@ def test_the_page_lists_every_control(app):
             "Stop",
             "Undo last label",
         ):
+            client.wait_for(lambda label=label: client.has(label), f"the {label!r} button")
             assert client.element(label)["type"] == "GuiButtonMessage"
     finally:
         client.close()

@@ -7,7 +7,14 @@ import pytest
 
 from houston.control.errors import ConfigError
 from houston.control.grasp_net import Ensemble, GraspNet, SharedGraspNet, shipped_policy
-from houston.control.grasp_policy import GraspPolicyConfig, LearnedCorrection, SharedCorrection, decayed_steps
+from houston.control.grasp_policy import (
+    GraspPolicyConfig,
+    LearnedCorrection,
+    SharedCorrection,
+    across_wire,
+    agreed_direction,
+    decayed_steps,
+)
 from houston.sim.arm import SimArm
 from houston.sim.cable_error import CableErrorConfig
 from houston.sim.sim_camera import SimCamera
@@ -32,8 +39,9 @@ class Oracle:
     def __init__(self, world, arm, target, axis):
         self.world, self.arm, self.target, self.k = world, arm, target, "xy".index(axis)
 
-    def direction(self, crop):
-        return 1 if self.target[self.k] > self.world.T_world_tool_true(self.arm)[self.k, 3] else -1
+    def votes(self, crop):
+        here = self.world.T_world_tool_true(self.arm)[self.k, 3]
+        return np.array([1 if self.target[self.k] > here else -1])
 
 
 def test_stepping_with_beta_decay_converges_below_the_stop_threshold():
@@ -44,7 +52,9 @@ def test_stepping_with_beta_decay_converges_below_the_stop_threshold():
     policies = {("PSM2", a): Oracle(world, "PSM2", target, a) for a in "xy"}
     steps = []
     cameras = {n: SimCamera(world, n) for n in ("stereo_left", "overhead")}
-    LearnedCorrection(policies, cameras, on_step=lambda axis, i, s: steps.append((axis, s))).correct(arm)
+    every_axis = GraspPolicyConfig(min_across_wire=0.0)
+    record = lambda axis, i, s: steps.append((axis, s))  # noqa: E731
+    LearnedCorrection(policies, cameras, every_axis, on_step=record).correct(arm)
     error = world.T_world_tool_true("PSM2")[:3, 3] - target
     assert np.all(np.abs(error[:2]) < 0.0005)
     assert {a for a, _ in steps} == {"x", "y"}
@@ -69,9 +79,9 @@ class SharedOracle:
     def __init__(self, world, arm, target):
         self.world, self.arm, self.target = world, arm, target
 
-    def directions(self, crop_x, crop_y):
+    def votes(self, crop_x, crop_y):
         assert crop_x.shape[:2] == (140, 200) and crop_y.shape[:2] == (200, 70)
-        return np.where(self.target[:2] > self.world.T_world_tool_true(self.arm)[:2, 3], 1, -1)
+        return np.where(self.target[:2] > self.world.T_world_tool_true(self.arm)[:2, 3], 1, -1)[None, :]
 
 
 def test_shared_stepping_moves_both_axes_at_once_and_converges():
@@ -81,7 +91,9 @@ def test_shared_stepping_moves_both_axes_at_once_and_converges():
     target = world.T_world_tool_true("PSM1")[:3, 3] + np.array([-0.0027, 0.0035, 0.0])
     cameras = {n: SimCamera(world, n) for n in ("stereo_left", "overhead")}
     steps = []
-    correction = SharedCorrection({"PSM1": SharedOracle(world, "PSM1", target)}, cameras)
+    correction = SharedCorrection(
+        {"PSM1": SharedOracle(world, "PSM1", target)}, cameras, GraspPolicyConfig(min_across_wire=0.0)
+    )
     correction.on_step = lambda axis, i, s: steps.append((i, axis))
     correction.correct(arm)
     error = world.T_world_tool_true("PSM1")[:3, 3] - target
@@ -116,3 +128,57 @@ def test_shipped_policies_load_with_their_manifests(arm, axis):
     manifest = json.loads(path.with_suffix(".json").read_text())
     assert manifest["command"].startswith("houston train grasp")
     assert manifest["val_accuracy"] > 0.6
+
+
+def test_an_ensemble_from_the_older_network_is_refused_with_a_reason(tmp_path):
+    import torch
+
+    torch.save({"members": [{}], "width": 16, "pool": 2, "kind": "axis"}, tmp_path / "old.pt")
+    with pytest.raises(ConfigError, match="older grasp network; retrain"):
+        Ensemble.load(tmp_path / "old.pt")
+
+
+def test_networks_keep_where_things_are_in_the_crop():
+    """No global pooling: the same blob left or right of the centre gives different features."""
+    import torch
+
+    net = GraspNet(4, (140, 200)).eval()
+    left, right = torch.zeros(1, 3, 140, 200), torch.zeros(1, 3, 140, 200)
+    left[..., 60:80, 40:60], right[..., 60:80, 140:160] = 1.0, 1.0
+    with torch.no_grad():
+        assert not torch.allclose(net.features(left), net.features(right))
+
+
+def test_an_unsure_ensemble_moves_nothing_and_halves_the_step():
+    assert agreed_direction(np.array([1, 1, 1, 1, 1]), 1.0) == 1
+    assert agreed_direction(np.array([-1, -1, -1, -1, -1]), 1.0) == -1
+    assert agreed_direction(np.array([1, 1, 1, 1, -1]), 1.0) == 0
+    assert agreed_direction(np.array([1, 1, 1, 1, -1]), 0.8) == 1
+    assert agreed_direction(np.array([1, -1]), 0.6) == 0
+    cfg = GraspPolicyConfig(initial_step_m=0.002, beta=0.5, min_step_m=0.0002)
+    assert decayed_steps([1, 0, 1, 0, 0, 0, 1], cfg) == pytest.approx([0.002, 0.0, 0.001, 0.0, 0.0, 0.0, 0.0])
+
+
+def test_an_axis_along_the_wire_is_not_corrected():
+    assert across_wire("x", np.array([1.0, 0.0, 0.0])) == pytest.approx(0.0)
+    assert across_wire("y", np.array([1.0, 0.0, 0.3])) == pytest.approx(1.0)
+    assert across_wire("x", np.array([1.0, 1.0, 0.0])) == pytest.approx(np.sqrt(0.5))
+    world = SimWorld(options=SimOptions(cable=CableErrorConfig().scaled(0.0)))
+    world.reset(0)
+    arm = SimArm(world, "PSM2")
+    wire = arm.measured_cp()[:3, 0]
+    start = world.T_world_tool_true("PSM2")[:3, 3]
+    target = start + np.array([0.003, 0.003, 0.0])
+    policies = {("PSM2", a): Oracle(world, "PSM2", target, a) for a in "xy"}
+    cameras = {n: SimCamera(world, n) for n in ("stereo_left", "overhead")}
+    across = {a: across_wire(a, wire) for a in "xy"}
+    assert abs(across["x"] - across["y"]) > 0.1  # the jaws are not at 45 degrees here
+    threshold = (across["x"] + across["y"]) / 2  # one axis passes, the other does not
+    cfg = GraspPolicyConfig(min_across_wire=threshold)
+    moved = {a for a in "xy" if across[a] >= threshold}
+    steps = []
+    LearnedCorrection(policies, cameras, cfg, on_step=lambda axis, i, s: steps.append(axis)).correct(arm)
+    assert {a for a in steps} == moved
+    error = world.T_world_tool_true("PSM2")[:3, 3] - target
+    for k, a in enumerate("xy"):
+        assert (abs(error[k]) < 0.0005) == (a in moved)

@@ -1,0 +1,69 @@
+"""Grasp-policy training: the mirror augmentation and a tiny training that must learn."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from houston.control.demos import DemoDataset
+from houston.control.errors import ConfigError
+from houston.control.grasp_net import Ensemble
+from houston.control.train_grasp import GraspTrainConfig, mirror_batch, train_grasp
+
+
+def _crops(n: int, h: int, w: int) -> torch.Tensor:
+    crops = torch.zeros(n, 3, h, w)
+    crops[:, 0, :, : w // 4] = 1.0  # red on the left
+    crops[:, 1, : h // 4, :] = 1.0  # green on top
+    return crops
+
+
+def test_mirror_flips_the_crop_along_its_axis_and_that_axis_label_only():
+    x, y = _crops(64, 14, 20), _crops(64, 20, 7)
+    targets = torch.tensor(np.random.default_rng(1).integers(0, 2, (64, 2)), dtype=torch.float32)
+    (mx, my), mt = mirror_batch([x, y], targets, ("x", "y"), np.random.default_rng(2))
+    flipped_x = mx[:, 0, :, -1].amax(dim=1) > 0  # red now on the right
+    flipped_y = my[:, 1, -1, :].amax(dim=1) > 0  # green now at the bottom
+    assert 10 < int(flipped_x.sum()) < 54 and 10 < int(flipped_y.sum()) < 54
+    assert not torch.equal(flipped_x, flipped_y)  # each crop has its own coin
+    torch.testing.assert_close(mt[:, 0], torch.where(flipped_x, 1 - targets[:, 0], targets[:, 0]))
+    torch.testing.assert_close(mt[:, 1], torch.where(flipped_y, 1 - targets[:, 1], targets[:, 1]))
+    # x crops flip left-right (rows unchanged), y crops top-bottom
+    torch.testing.assert_close(mx[:, 1], x[:, 1])
+    torch.testing.assert_close(my[:, 0], y[:, 0])
+
+
+def _jaw_and_wire(rng: np.random.Generator, offset_px: int) -> np.ndarray:
+    """A small (64, 96) crop: a thin dark wire somewhere near the middle and a grey jaw offset_px
+    beside it."""
+    crop = np.full((64, 96, 3), 200, np.uint8)
+    wire = 48 + int(rng.integers(-12, 13))
+    crop[:, wire - 1 : wire + 1] = 40
+    jaw = wire + offset_px
+    crop[10:30, jaw - 3 : jaw + 3] = 90
+    return crop
+
+
+def test_a_tiny_training_learns_which_side_of_the_wire_the_jaw_is(tmp_path):
+    rng = np.random.default_rng(0)
+    dataset = DemoDataset(tmp_path / "demos")
+    for demo in range(50):
+        for _ in range(8):
+            offset = int(rng.choice([-1, 1]) * rng.integers(4, 14))
+            # the jaw right of the wire (+offset) must move -x
+            dataset.append("PSM1", "x", _jaw_and_wire(rng, offset), -int(np.sign(offset)), "auto", demo=demo)
+    cfg = GraspTrainConfig(members=3, epochs=14, threads=1, only=("PSM1_x",), val_fraction=0.25)
+    manifests = train_grasp(tmp_path / "demos", tmp_path / "out", cfg, progress=False)
+    assert set(manifests) == {"PSM1_x"}
+    assert manifests["PSM1_x"]["val_accuracy"] > 0.85
+    ensemble = Ensemble.load(tmp_path / "out" / "grasp_PSM1_x.pt")
+    assert ensemble.direction(_jaw_and_wire(rng, 9)) == -1 and ensemble.direction(_jaw_and_wire(rng, -9)) == 1
+    written = json.loads((tmp_path / "out" / "grasp_PSM1_x.json").read_text())
+    assert written["command"].endswith("--only PSM1_x --grasp-epochs 14")
+    assert written["config"]["mirror"] is True
+
+
+def test_unknown_ensemble_names_are_refused():
+    with pytest.raises(ConfigError, match="unknown ensembles"):
+        GraspTrainConfig(only=("PSM3_x",))
