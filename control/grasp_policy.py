@@ -43,12 +43,12 @@ class SharedPolicy(Protocol):
 
 
 def agreed_direction(votes: np.ndarray, min_agreement: float) -> int:
-    """+1 or -1 if at least `min_agreement` of the (members,) votes say so, else 0 (unsure)."""
-    votes = np.asarray(votes).reshape(-1)
-    plus = float(np.mean(votes > 0))
-    if plus >= min_agreement and plus > 0.5:
+    """+1 or -1 if at least `min_agreement` (> 0.5) of the (members,) votes say so, else 0
+    (unsure)."""
+    plus = float(np.mean(np.asarray(votes) > 0))
+    if plus >= min_agreement:
         return 1
-    if 1.0 - plus >= min_agreement and plus < 0.5:
+    if 1.0 - plus >= min_agreement:
         return -1
     return 0
 

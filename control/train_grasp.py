@@ -51,11 +51,17 @@ class GraspTrainConfig:
     def __post_init__(self) -> None:
         if self.members < 1 or self.epochs < 1 or self.batch_size < 1:
             raise ConfigError("train grasp: members, epochs and batch_size must be >= 1")
-        known = {f"{arm}_{axis}" for arm in ARM_NAMES for axis in (*AXES, "xy")}
+        known = {f"{arm}_{axis}" for arm, axis in ensemble_jobs(shared=True)}
         if unknown := sorted(set(self.only) - known):
             raise ConfigError(f"train grasp: unknown ensembles {unknown}; expected some of {sorted(known)}")
         if not 0 < self.val_fraction < 1:
             raise ConfigError(f"train grasp: val_fraction must be in (0, 1), got {self.val_fraction}")
+
+
+def ensemble_jobs(shared: bool) -> list[tuple[str, str]]:
+    """(arm, axis) of every ensemble to train, in order; axis "xy" is the Shared baseline."""
+    jobs = [(arm, axis) for arm in ARM_NAMES for axis in AXES]
+    return jobs + [(arm, "xy") for arm in ARM_NAMES] if shared else jobs
 
 
 def _uint8_tensor(crops: list[np.ndarray]) -> torch.Tensor:
@@ -163,9 +169,7 @@ def train_grasp(data: Path, out_dir: Path, cfg: GraspTrainConfig, progress: bool
     a .json manifest, for both arms."""
     torch.set_num_threads(cfg.threads)
     dataset = DemoDataset(data)
-    jobs: list[tuple[str, str]] = [(arm, axis) for arm in ARM_NAMES for axis in AXES]
-    if cfg.shared:
-        jobs += [(arm, "xy") for arm in ARM_NAMES]
+    jobs = ensemble_jobs(cfg.shared)
     loaders: dict[str, Callable[[str], tuple[list[dict], list[tuple[np.ndarray, ...]], np.ndarray]]] = {
         "x": lambda arm: _axis_samples(dataset, arm, "x"),
         "y": lambda arm: _axis_samples(dataset, arm, "y"),
