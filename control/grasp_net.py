@@ -22,18 +22,27 @@ def _grid(crop_hw: tuple[int, int]) -> tuple[int, int]:
     return max(1, crop_hw[0] // 16), max(1, crop_hw[1] // 16)
 
 
+# Checkpoints carry this; one written for another version of the networks is refused.
+NETWORK_VERSION = 3
+
+
 def _trunk(width: int, crop_hw: tuple[int, int]) -> nn.Sequential:
-    """Three convolutions to a (2*width, H/16, W/16) feature map. Max pooling, because a thin
-    wire survives it and fades under averaging; no global pooling, because the answer is where
-    the jaws are relative to the wire, which a global average erases."""
+    """Three convolutions, each batch-normalised, to a (2*width, H/16, W/16) feature map. Max
+    pooling, because a thin wire survives it and fades under averaging; no global pooling,
+    because the answer is where the jaws are relative to the wire, which a global average
+    erases. Batch normalisation, because without it the same networks underfit their own
+    training crops (0.73 against 0.84 held-out accuracy on PSM2's x demonstrations, 8 epochs)."""
     return nn.Sequential(
         nn.Conv2d(3, width, 5, stride=2, padding=2),
+        nn.BatchNorm2d(width),
         nn.ReLU(inplace=True),
         nn.MaxPool2d(2),
         nn.Conv2d(width, 2 * width, 3, padding=1),
+        nn.BatchNorm2d(2 * width),
         nn.ReLU(inplace=True),
         nn.MaxPool2d(2),
         nn.Conv2d(2 * width, 2 * width, 3, padding=1),
+        nn.BatchNorm2d(2 * width),
         nn.ReLU(inplace=True),
         nn.AdaptiveMaxPool2d(_grid(crop_hw)),
         nn.Flatten(),
@@ -133,6 +142,7 @@ class Ensemble:
                 "width": self.nets[0].width,
                 "crop_hw": [list(hw) for hw in self.nets[0].crop_hw],
                 "kind": self.kind,
+                "version": NETWORK_VERSION,
             },
             path,
         )
@@ -149,9 +159,12 @@ class Ensemble:
             raise ConfigError(f"{path} is not a HOUSTON grasp-policy ensemble")
         net_type = NETS[state.get("kind", "axis")]
         nets = []
+        if state.get("version", 0) != NETWORK_VERSION:
+            raise ConfigError(
+                f"{path} was trained for an older grasp network (version {state.get('version', 'none')},"
+                f" this is {NETWORK_VERSION}); retrain it"
+            )
         for member in state["members"]:
-            if "crop_hw" not in state:
-                raise ConfigError(f"{path} was trained for an older grasp network; retrain it")
             net = net_type(int(state["width"]), *(tuple(int(v) for v in hw) for hw in state["crop_hw"]))
             try:
                 net.load_state_dict(member)

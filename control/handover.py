@@ -19,10 +19,11 @@ from houston.control.errors import ConfigError, Stopped
 from houston.control.grasp_geometry import arc_point, counter_clockwise_frame, top_down_grasp
 from houston.control.interfaces import Arm
 from houston.control.needle_observer import Observer, needle_frame
+from houston.control.needle_track import TrackingObserver, seen
 from houston.control.presentation import PresentationConfig, acquire, position_for_handover, present_to_camera
 from houston.control.psm import PsmKinematics
 from houston.control.stop import StoppableArm, StopSignal
-from houston.control.transforms import make_T
+from houston.control.transforms import make_T, rot_z
 
 PHASES = ("acquire", "present", "position", "grasp")
 
@@ -54,15 +55,16 @@ class HandoverConfig:
     """Where on the arc the receiver grasps (rad from the tip), approach height (m), grip depth
     (m: how far from the jaws' hinge the wire is aimed; 5.5 mm is the middle of the part of the
     10.2 mm jaws that closes on a wire, so an arm's height error of up to about 4.5 mm either
-    way still catches it), how close (m) the needle must be to the receiver's jaws to count as
-    held, N_max."""
+    way still catches it), how close (m) the fitted needle circle must pass to the receiver's
+    jaws to count as held (the arm's positioning error: the encoders' jaws are that far from
+    the real ones), N_max."""
 
     presentation: PresentationConfig = field(default_factory=PresentationConfig)
     grasp_angle_rad: float = np.deg2rad(35.0)
     approach_m: float = 0.01
     grip_depth_m: float = 0.0055
     lift_m: float = 0.01
-    hold_distance_m: float = 0.004
+    hold_distance_m: float = 0.005
     n_max: int = 50
 
 
@@ -84,6 +86,16 @@ class GraspCorrection(Protocol):
     on_step: Callable[[str, int, float], None] | None
 
     def correct(self, receiver: Arm) -> None: ...
+
+
+def circle_distance(
+    points: np.ndarray, center: np.ndarray, normal: np.ndarray, radius_m: float
+) -> np.ndarray:
+    """Distance (m, (N,)) of world points (N, 3) from a circle (centre, unit normal, radius)."""
+    v = np.asarray(points, float) - center
+    height = v @ normal
+    in_plane = np.linalg.norm(v - height[:, None] * normal, axis=1)
+    return np.hypot(height, in_plane - radius_m)
 
 
 class OpenLoop:
@@ -115,13 +127,13 @@ class HandoverController:
         self.stop = stop or StopSignal()
         self.arms: dict[str, Arm] = {name: StoppableArm(arm, self.stop) for name, arm in arms.items()}
         self.home_jp = home_jp
-        self.observer = observer
+        self.config = config or HandoverConfig()
+        self.observer = TrackingObserver(observer, self.config.presentation.min_inliers)
         self.hold_observer = hold_observer or observer
         self.kinematics = kinematics
         self.center_world = np.asarray(center_world, float)
         self.camera_position_world = np.asarray(camera_position_world, float)
         self.correction = correction or OpenLoop()
-        self.config = config or HandoverConfig()
         self._on_event = on_event
 
     def _emit(self, phase: str, arm: str, **fields: object) -> None:
@@ -184,6 +196,7 @@ class HandoverController:
 
     def _acquire(self, giver: Arm, receiver: Arm) -> None:
         cfg = self.config
+        self.observer.forget()
         receiver.jaw_move(LND_JAW.open_rad)
         receiver.move_jp(self.home_jp[receiver.name])
         self._wait(receiver)
@@ -214,15 +227,24 @@ class HandoverController:
     def _grasp(self, giver: Arm, receiver: Arm) -> None:
         cfg = self.config
         state = self.observer.observe(giver)
-        if not state.found or state.tip is None:
-            raise _PhaseFailed("position", state.reason or "needle lost after positioning")
+        if not seen(state, cfg.presentation.min_inliers):
+            carried = self.observer.carried(giver)
+            if carried is None:
+                raise _PhaseFailed("position", state.reason or "needle lost after positioning")
+            self._emit("grasp", giver.name, inliers=state.inliers, text=f"{state.reason}; {carried.reason}")
+            state = carried
         T_needle = counter_clockwise_frame(state, needle_frame(state))
         point, tangent = arc_point(T_needle, self.observer.radius_m, cfg.grasp_angle_rad)
         T_grasp = top_down_grasp(point, tangent, cfg.grip_depth_m)
-        T_pre = T_grasp @ make_T(p=np.array([0.0, 0.0, -cfg.approach_m]))
-        self._emit("grasp", receiver.name, text="approach", T_world_target=T_pre)
-        command = receiver.move_cp(T_pre)
-        if not command.accepted:
+        # The two jaws are alike: turned half a turn about the approach they grasp the same
+        # wire, which the wrist may reach when it cannot reach the first.
+        for T_jaws in (T_grasp, T_grasp @ make_T(rot_z(np.pi))):
+            T_pre = T_jaws @ make_T(p=np.array([0.0, 0.0, -cfg.approach_m]))
+            self._emit("grasp", receiver.name, text="approach", T_world_target=T_pre)
+            command = receiver.move_cp(T_pre)
+            if command.accepted:
+                break
+        else:
             raise _PhaseFailed("grasp", f"receiver refused the approach: {command.reason}")
         self._wait(receiver)
         name = receiver.name
@@ -250,14 +272,25 @@ class HandoverController:
             raise _PhaseFailed("check", "perception does not see the needle in the receiver's jaws")
 
     def receiver_holds(self, receiver: Arm) -> bool:
-        """Perception: a needle is seen whose wire passes through the receiver's jaws."""
+        """Perception: the fitted needle circle passes through the receiver's jaws (the segment
+        from the hinge to the tips, where the encoders put it), within `hold_distance_m`. If
+        the needle is not seen where the receiver lifted it (held edge-on to the camera, say),
+        the receiver looks as a giver does in acquisition (home, then turns until RANSAC has
+        enough inliers), where it starts the next handover anyway."""
         state = self.hold_observer.observe(receiver)
-        if not state.found or not len(state.cloud):
+        if not (state.found and state.inliers >= self.config.presentation.min_inliers):
+            state = acquire(
+                receiver, self.home_jp[receiver.name], self.hold_observer, self.config.presentation
+            )
+        if not state.found or state.center is None or state.normal is None:
             return False
         T = receiver.measured_cp()
-        jaw_point = T[:3, 3] + T[:3, 2] * self.config.grip_depth_m
-        inliers = state.cloud[state.inlier_mask]
-        return bool(np.min(np.linalg.norm(inliers - jaw_point, axis=1)) < self.config.hold_distance_m + 0.004)
+        depths = np.linspace(0.0, LND_JAW.length_m, 11)
+        jaws = T[:3, 3] + depths[:, None] * T[:3, 2]
+        return bool(
+            np.min(circle_distance(jaws, state.center, state.normal, self.observer.radius_m))
+            < self.config.hold_distance_m
+        )
 
     def run(self, first_giver: str, n_max: int | None = None) -> list[HandoverResult]:
         """Hand the needle back and forth until a failure or N_max handovers."""

@@ -18,6 +18,7 @@ import numpy as np
 from houston.control.errors import IKError
 from houston.control.interfaces import Arm
 from houston.control.needle_observer import Observer, needle_frame
+from houston.control.needle_track import seen
 from houston.control.psm import BoxIkResult, PsmKinematics
 from houston.control.servo import FixedPointServo, ServoConfig, ServoResult, ServoStep
 from houston.control.transforms import inv_T, make_T, rot_x, rot_z, so3_exp, so3_log
@@ -52,10 +53,6 @@ def _rotate_tool(arm: Arm, R_world: np.ndarray, pivot_world: np.ndarray, timeout
     return result.accepted
 
 
-def _seen(state: NeedleState, cfg: PresentationConfig) -> bool:
-    return state.found and state.inliers >= cfg.min_inliers and state.tip is not None
-
-
 def acquire(
     arm: Arm,
     home_jp: np.ndarray,
@@ -70,7 +67,7 @@ def acquire(
     state = observer.observe(arm)
     emit("acquire", {"iteration": 0, "inliers": state.inliers})
     for k in range(cfg.acquisition_rotations):
-        if _seen(state, cfg):
+        if seen(state, cfg.min_inliers):
             break
         R = (rot_z if k % 2 == 0 else rot_x)(cfg.acquisition_step_rad)
         _rotate_tool(arm, R, arm.measured_cp()[:3, 3], cfg.motion_timeout_s)
@@ -100,7 +97,7 @@ def _rotation_servo(
 
     def estimate() -> NeedleState | None:
         state = observer.observe(arm)
-        return state if _seen(state, cfg) else None
+        return state if seen(state, cfg.min_inliers) else None
 
     def clipped(state: NeedleState) -> Rotation:
         rotvec, pivot = distance(state)
@@ -114,7 +111,13 @@ def _rotation_servo(
             phase, {"iteration": s.iteration + first_iteration, "update_size": s.update_size, "seen": s.seen}
         )
 
-    servo = FixedPointServo(estimate, clipped, lambda u: float(np.linalg.norm(u[0])), apply, cfg.servo)
+    def scale(update: Rotation, factor: float) -> Rotation:
+        return update[0] * factor, update[1]
+
+    def size(update: Rotation) -> float:
+        return float(np.linalg.norm(update[0]))
+
+    servo = FixedPointServo(estimate, clipped, size, apply, cfg.servo, scale)
     return servo.run(step)
 
 
@@ -187,7 +190,7 @@ def position_for_handover(
     """IK to the handover pose from the current estimate, then Algorithm 1 on the remainder."""
     emit = on_event or (lambda *_: None)
     state = observer.observe(arm)
-    if not _seen(state, cfg):
+    if not seen(state, cfg.min_inliers):
         return ServoResult(False, (), "needle not seen before positioning")
     target = handover_target(center_world, other.measured_cp()[:3, 3] - center_world)
     T_tool_needle = inv_T(arm.measured_cp()) @ needle_frame(state)

@@ -30,15 +30,16 @@ from houston.sim.config import ARM_NAMES
 
 @dataclass(frozen=True)
 class GraspTrainConfig:
-    """Members per ensemble, epochs, batch size, learning rate, weight decay, held-out fraction
-    of the demonstrations, network width, whether to mirror crops (see `mirror_batch`), seed, CPU
-    threads, whether to train the Shared baseline, and which ensembles to train (names like
-    `PSM1_x`, `PSM2_xy`; empty: all)."""
+    """Members per ensemble, epochs, batch size, peak learning rate (of a one-cycle schedule:
+    warm up, then anneal to near zero), weight decay, held-out fraction of the demonstrations,
+    network width, whether to mirror crops (see `mirror_batch`), seed, CPU threads, whether to
+    train the Shared baseline, and which ensembles to train (names like `PSM1_x`, `PSM2_xy`;
+    empty: all)."""
 
     members: int = 5
-    epochs: int = 8
+    epochs: int = 10
     batch_size: int = 32
-    lr: float = 1e-3
+    lr: float = 3e-3
     weight_decay: float = 1e-4
     val_fraction: float = 0.15
     width: int = 16
@@ -103,6 +104,8 @@ def train_member(
     net = NETS[kind](cfg.width, *(tuple(x.shape[2:]) for x in inputs))
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     idx = rng.integers(len(labels), size=len(labels))
+    batches = -(-len(idx) // cfg.batch_size)
+    schedule = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=cfg.lr, total_steps=cfg.epochs * batches)
     targets = torch.from_numpy((labels > 0).astype(np.float32))
     net.train()
     for _ in range(cfg.epochs):
@@ -116,6 +119,7 @@ def train_member(
             opt.zero_grad()
             loss.backward()
             opt.step()
+            schedule.step()
     return net.eval()
 
 

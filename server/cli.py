@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -224,16 +225,19 @@ def train(
     no_sim: bool = False,
     only: tuple[str, ...] = (),
     threads: int = 2,
-    grasp_epochs: int = 8,
+    grasp_epochs: int | None = None,
 ) -> None:
     """Train the segmentation network (`segmentation`: pre-train on floating, fine-tune on
     in-gripper needles, `--no-sim` for the No-Sim-Data ablation; OUT is the weights file) or
     the grasp-policy ensembles (`grasp`: OUT is the folder for grasp_{arm}_{axis}.pt; `--only
-    PSM1_x PSM2_xy ...` trains some of them, e.g. one arm per process)."""
+    PSM1_x PSM2_xy ...` trains some of them, e.g. one arm per process; `--grasp-epochs`
+    overrides GraspTrainConfig's)."""
     if what == "grasp":
         from houston.control.train_grasp import GraspTrainConfig, train_grasp
 
-        config = GraspTrainConfig(seed=seed, only=only, threads=threads, epochs=grasp_epochs)
+        config = GraspTrainConfig(seed=seed, only=only, threads=threads)
+        if grasp_epochs is not None:
+            config = replace(config, epochs=grasp_epochs)
         for name, m in train_grasp(data, out, config).items():
             print(f"{name}: {m['train_samples']} demonstrations, held-out accuracy {m['val_accuracy']:.3f}")
         return

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from houston.control.errors import ConfigError
-from houston.control.grasp_net import Ensemble, GraspNet, SharedGraspNet, shipped_policy
+from houston.control.grasp_net import NETWORK_VERSION, Ensemble, GraspNet, SharedGraspNet, shipped_policy
 from houston.control.grasp_policy import (
     GraspPolicyConfig,
     LearnedCorrection,
@@ -134,8 +134,14 @@ def test_an_ensemble_from_the_older_network_is_refused_with_a_reason(tmp_path):
     import torch
 
     torch.save({"members": [{}], "width": 16, "pool": 2, "kind": "axis"}, tmp_path / "old.pt")
-    with pytest.raises(ConfigError, match="older grasp network; retrain"):
+    with pytest.raises(ConfigError, match=r"older grasp network \(version none, this is \d+\); retrain it"):
         Ensemble.load(tmp_path / "old.pt")
+    Ensemble([GraspNet(4, (140, 200))]).save(tmp_path / "new.pt", {})
+    state = torch.load(tmp_path / "new.pt", weights_only=True)
+    assert state["version"] == NETWORK_VERSION and len(Ensemble.load(tmp_path / "new.pt").nets) == 1
+    torch.save(dict(state, version=NETWORK_VERSION - 1), tmp_path / "v2.pt")
+    with pytest.raises(ConfigError, match=f"version {NETWORK_VERSION - 1}, this is {NETWORK_VERSION}"):
+        Ensemble.load(tmp_path / "v2.pt")
 
 
 def test_networks_keep_where_things_are_in_the_crop():

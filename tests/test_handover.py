@@ -1,8 +1,10 @@
 """The handover loop from perception (Open Loop grasp), judged against ground truth."""
 
+import numpy as np
 import pytest
 
 from houston.control.errors import ConfigError
+from houston.control.handover import circle_distance
 from houston.sim.controller_rig import sim_handover_controller, sim_observer
 from houston.sim.world import SimWorld
 
@@ -54,3 +56,33 @@ def test_an_unknown_phase_is_refused(bench):
     _, controller, _ = bench
     with pytest.raises(ConfigError, match="unknown phase"):
         controller.phase("dance", "PSM1")
+
+
+class _SidestepCorrection:
+    """Moves the receiver's jaws well off the wire before the descent: a sure miss."""
+
+    on_step = None
+
+    def correct(self, receiver):
+        from houston.control.demos import translate
+
+        translate(receiver, 0.015 * receiver.measured_cp()[:3, 1])
+
+
+def test_a_missed_grasp_is_caught_by_the_hold_check():
+    world = SimWorld()
+    try:
+        controller = sim_handover_controller(world, sim_observer(world), _SidestepCorrection())
+        world.reset(5, seed=5)
+        result = controller.handover("PSM1")
+        assert "PSM2" not in world.holders
+        assert not result.success and result.phase == "check"
+    finally:
+        world.close()
+
+
+def test_circle_distance_matches_the_geometry():
+    center, normal = np.array([0.0, 0.0, 0.1]), np.array([0.0, 0.0, 1.0])
+    points = np.array([[0.012, 0.0, 0.1], [0.0, 0.0, 0.1], [0.0, 0.015, 0.104]])
+    distances = circle_distance(points, center, normal, 0.012)
+    np.testing.assert_allclose(distances, [0.0, 0.012, 0.005], atol=1e-12)
