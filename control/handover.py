@@ -56,15 +56,15 @@ class HandoverConfig:
     (m: how far from the jaws' hinge the wire is aimed; 5.5 mm is the middle of the part of the
     10.2 mm jaws that closes on a wire, so an arm's height error of up to about 4.5 mm either
     way still catches it), how close (m) the fitted needle circle must pass to the receiver's
-    jaws to count as held (the arm's positioning error: the encoders' jaws are that far from
-    the real ones), N_max."""
+    jaws to count as held (the arm's positioning error: the encoders' jaws are up to that far
+    from the real ones; its 90th percentile is 5.3 mm), N_max."""
 
     presentation: PresentationConfig = field(default_factory=PresentationConfig)
     grasp_angle_rad: float = np.deg2rad(35.0)
     approach_m: float = 0.01
     grip_depth_m: float = 0.0055
     lift_m: float = 0.01
-    hold_distance_m: float = 0.005
+    hold_distance_m: float = 0.008
     n_max: int = 50
 
 

@@ -3,15 +3,17 @@
 Per joint, true = encoder + bias(configuration) + backlash(direction of motion); the reported
 (measured) joints are the encoder values plus noise. Cameras see the true pose.
 
-Magnitudes (defaults): bias up to 0.029 rad on the outer yaw/pitch, 3.5 mm on insertion,
-3.3 deg on roll and 4 deg on the wrist joints, backlash bands half as wide, encoder noise of
-0.01-0.06 deg. At the tool tip that is a median error of 2.9 mm and 3.4 deg (90th percentile
-4.2 mm, 4.9 deg) over the bench workspace: the "few millimetres and degrees" reported for the
-dVRK. Why these: they were scaled until the paper's Open Loop baseline (perception, geometry
+Magnitudes (defaults): bias up to 0.036 rad on the outer yaw/pitch, 4.4 mm on insertion,
+4.1 deg on roll and 4.9 deg on the wrist joints, backlash bands half as wide, encoder noise of
+0.014-0.07 deg. At the tool tip that is a median error of 3.6 mm and 4.2 deg (90th percentile
+5.3 mm, 6.2 deg) over the bench workspace: the "few millimetres and degrees" reported for the
+dVRK. Why these: they are scaled until the paper's Open Loop baseline (perception, geometry
 and IK, no visual correction of the grasp; `houston eval single --methods open_loop`)
-succeeded about as often as on the real robot: 50-57% of the 56 trials here, 50% in the paper.
-Success falls steeply with the error (at 0.87x these values it was 71%), because the jaws
-capture the wire only within a few millimetres.
+succeeds about as often as on the real robot, 50% in the paper. First calibrated to 0.8x
+these values when presentation still lost the needle in 12 of 56 scenes; once it lost only 4,
+Open Loop succeeded in 71% and the error was raised 1.25x, to 27/56 (48%).
+Success falls steeply with the error, because the jaws capture the wire only within a few
+millimetres.
 The bias field is fixed per robot (`robot_seed`): the same configuration has the same bias on
 every trial, as on a real arm; backlash state and noise come from the trial seed.
 """
@@ -39,9 +41,9 @@ def _six(name: str, value: tuple[float, ...]) -> np.ndarray:
 class CableErrorConfig:
     """Magnitudes of the cable-driven error per joint (rad, or m for insertion)."""
 
-    bias_amplitude: tuple[float, ...] = (0.029, 0.029, 0.0035, 0.058, 0.069, 0.069)
-    backlash_width: tuple[float, ...] = (0.0145, 0.0145, 0.00175, 0.029, 0.0345, 0.0345)
-    encoder_noise_std: tuple[float, ...] = (2e-4, 2e-4, 2e-5, 1e-3, 1e-3, 1e-3)
+    bias_amplitude: tuple[float, ...] = (0.036, 0.036, 0.0044, 0.072, 0.086, 0.086)
+    backlash_width: tuple[float, ...] = (0.018, 0.018, 0.0022, 0.036, 0.043, 0.043)
+    encoder_noise_std: tuple[float, ...] = (2.5e-4, 2.5e-4, 2.5e-5, 1.25e-3, 1.25e-3, 1.25e-3)
     bias_terms: int = 3
     bias_length_scale: float = 0.6
     robot_seed: int = 7

@@ -57,3 +57,13 @@ def sim_node():
     yield start
     for node in nodes:
         node.kill()
+
+
+@pytest.fixture(scope="session")
+def gentle_sim_options():
+    """Half the arm's cable error, for tests of the handover loop's plumbing rather than of the
+    error model: the grasps of their scenes hold, so every phase runs."""
+    from houston.sim.cable_error import CableErrorConfig
+    from houston.sim.world import SimOptions
+
+    return SimOptions(cable=CableErrorConfig().scaled(0.5))

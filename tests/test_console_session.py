@@ -14,8 +14,8 @@ from houston.sim.world import SimWorld
 
 
 @pytest.fixture(scope="module")
-def world():
-    w = SimWorld()
+def world(gentle_sim_options):
+    w = SimWorld(options=gentle_sim_options)
     yield w
     w.close()
 

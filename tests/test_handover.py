@@ -10,8 +10,8 @@ from houston.sim.world import SimWorld
 
 
 @pytest.fixture(scope="module")
-def bench():
-    world = SimWorld()
+def bench(gentle_sim_options):
+    world = SimWorld(options=gentle_sim_options)
     events = []
     controller = sim_handover_controller(world, sim_observer(world), on_event=events.append)
     yield world, controller, events

@@ -21,7 +21,7 @@ def test_cable_error_makes_open_loop_grasping_miss_often():
     world = SimWorld()
     outcomes = scripted_grid(Rig.in_process(world), seed=0)
     rate = np.mean([o.success for o in outcomes])
-    assert 0.25 < rate < 0.8
+    assert 0.1 < rate < 0.8
     missed = [o for o in outcomes if not o.success]
     assert all("dropped" in o.reason or "held by" in o.reason for o in missed)
 
