@@ -278,7 +278,7 @@ class HandoverController:
         the receiver looks as a giver does in acquisition (home, then turns until RANSAC has
         enough inliers), where it starts the next handover anyway."""
         state = self.hold_observer.observe(receiver)
-        if not (state.found and state.inliers >= self.config.presentation.min_inliers):
+        if not seen(state, self.config.presentation.min_inliers):
             state = acquire(
                 receiver, self.home_jp[receiver.name], self.hold_observer, self.config.presentation
             )
