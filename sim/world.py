@@ -23,6 +23,7 @@ with c_output_silenced():
     from pybullet_utils.bullet_client import BulletClient
 
 import itertools
+import os
 
 from houston.control.dh import LND_JAW
 from houston.control.errors import ConfigError
@@ -176,7 +177,7 @@ class SimWorld:
         key = hashlib.sha256(repr(needle).encode()).hexdigest()[:12]
         obj = Path(tempfile.gettempdir()) / f"houston-needle-{key}.obj"
         if not obj.exists():
-            tmp = obj.with_suffix(".tmp.obj")
+            tmp = obj.with_suffix(f".{os.getpid()}.tmp.obj")  # workers may export the same needle at once
             needle.mesh().export(str(tmp))
             tmp.replace(obj)
         com = self._centreline.mean(axis=0)
