@@ -1,1 +1,1 @@
-"""PSM kinematics, command safety, the arm/camera interfaces and (later) the controller."""
+"""The controller: servo loops, presentation, grasp policies, demonstrations, the handover loop."""

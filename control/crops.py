@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houston.control.interfaces import Arm, Camera, Roi
-from houston.control.transforms import inv_T
+from houston.core.interfaces import Arm, Camera, Roi
+from houston.core.transforms import inv_T
 
 AXES = ("x", "y")
 
@@ -41,8 +41,7 @@ def crop_roi(camera: Camera, point_world: np.ndarray, spec: CropSpec) -> Roi:
     """Window of `camera` of the spec's size centred on a world point, clipped to the image."""
     info = camera.info
     p = inv_T(camera.T_world_camera) @ np.append(point_world, 1.0)
-    u = info.P[0, 0] * p[0] / p[2] + info.P[0, 2]
-    v = info.P[1, 1] * p[1] / p[2] + info.P[1, 2]
+    u, v = info.project(p[:3])[0]
     u0 = int(np.clip(round(u - spec.width / 2), 0, info.width - spec.width))
     v0 = int(np.clip(round(v - spec.height / 2), 0, info.height - spec.height))
     return Roi(u0, v0, spec.width, spec.height)

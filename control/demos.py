@@ -26,10 +26,10 @@ import cv2
 import numpy as np
 
 from houston.control.crops import AXES, CROPS, crop_roi, ego_crop, jaw_point
-from houston.control.errors import ConfigError
-from houston.control.interfaces import Arm, Camera
-from houston.control.records import JsonlManifest, RecordError, write_png
-from houston.control.transforms import make_T
+from houston.core.errors import ConfigError
+from houston.core.interfaces import Arm, Camera
+from houston.core.records import JsonlManifest, RecordError, write_png
+from houston.core.transforms import make_T
 
 MANIFEST = "manifest.jsonl"
 COLLECT_MANIFEST = "collect.json"  # how `houston collect` made the samples, if it did

@@ -1,18 +1,18 @@
 """The Depth-Based Presentation baseline's observer: the needle from the stereo pair's depth.
 
-Same window around the holding gripper as the RGB observer; depth from block matching on the
-pair, the gripper masked by forward kinematics, then the same RANSAC circle of known radius.
+Same window around the holding gripper as the RGB observer; depth from the stereo camera's own
+matcher (the depth camera interface), the gripper masked by forward kinematics, then the same
+RANSAC circle of known radius.
 """
 
 from __future__ import annotations
 
-from houston.control.interfaces import Arm, Camera
 from houston.control.needle_observer import ObserverConfig
-from houston.control.transforms import inv_T
+from houston.core.interfaces import Arm, Camera, DepthCamera
+from houston.core.needle_state import NeedleState
+from houston.core.transforms import inv_T
+from houston.core.windows import stereo_windows
 from houston.perception.depth_baseline import DepthBaselineConfig, depth_needle_state
-from houston.perception.needle_state import NeedleState
-from houston.perception.sgbm import StereoDepthConfig, camera_depth
-from houston.perception.windows import stereo_windows, window_info
 
 
 class DepthNeedleObserver:
@@ -22,16 +22,15 @@ class DepthNeedleObserver:
         self,
         left: Camera,
         right: Camera,
+        depth_camera: DepthCamera,
         radius_m: float,
         config: ObserverConfig | None = None,
         depth: DepthBaselineConfig | None = None,
-        matching: StereoDepthConfig | None = None,
     ) -> None:
-        self.left, self.right = left, right
+        self.left, self.right, self.depth_camera = left, right, depth_camera
         self.radius_m = radius_m
         self.config = config or ObserverConfig()
         self.depth = depth or DepthBaselineConfig()
-        self.matching = matching or StereoDepthConfig()
 
     def observe(self, holder: Arm) -> NeedleState:
         """One estimate of the needle in `holder`'s jaws (world frame)."""
@@ -45,8 +44,8 @@ class DepthNeedleObserver:
             self.config.window_width,
             self.config.window_height,
         )
-        depth_m = camera_depth(self.left, self.right, roi, self.matching)
+        depth_m = self.depth_camera.read_depth(roi).depth_m
         state = depth_needle_state(
-            depth_m, window_info(self.left.info, roi), T_left_tool, rcm_left, self.radius_m, self.depth
+            depth_m, self.left.info.window(roi), T_left_tool, rcm_left, self.radius_m, self.depth
         )
         return state.transformed(self.left.T_world_camera, "world")

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from houston.control.transforms import make_T
-from houston.perception.needle_state import NeedleState
+from houston.core.needle_state import NeedleState
+from houston.core.transforms import make_T
 
 
 def arc_point(T_world_needle: np.ndarray, radius_m: float, angle_rad: float) -> tuple[np.ndarray, np.ndarray]:

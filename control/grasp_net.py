@@ -14,7 +14,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from houston.control.errors import ConfigError
+from houston.core.errors import ConfigError
 
 
 def _grid(crop_hw: tuple[int, int]) -> tuple[int, int]:

@@ -23,9 +23,9 @@ import numpy as np
 
 from houston.control.crops import AXES, CROPS, ego_crop
 from houston.control.demos import axis_vector, translate
-from houston.control.errors import ConfigError
 from houston.control.grasp_net import load_shipped
-from houston.control.interfaces import Arm, Camera
+from houston.core.errors import ConfigError
+from houston.core.interfaces import Arm, Camera
 
 ARMS = ("PSM1", "PSM2")
 

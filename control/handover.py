@@ -14,16 +14,16 @@ from typing import Protocol
 
 import numpy as np
 
-from houston.control.dh import LND_JAW
-from houston.control.errors import ConfigError, Stopped
 from houston.control.grasp_geometry import arc_point, counter_clockwise_frame, top_down_grasp
-from houston.control.interfaces import Arm
 from houston.control.needle_observer import Observer, needle_frame
 from houston.control.needle_track import TrackingObserver, seen
 from houston.control.presentation import PresentationConfig, acquire, position_for_handover, present_to_camera
-from houston.control.psm import PsmKinematics
 from houston.control.stop import StoppableArm, StopSignal
-from houston.control.transforms import make_T, rot_z
+from houston.core.dh import LND_JAW
+from houston.core.errors import ConfigError, Stopped
+from houston.core.interfaces import Arm
+from houston.core.psm import PsmKinematics
+from houston.core.transforms import make_T, rot_z
 
 PHASES = ("acquire", "present", "position", "grasp")
 

@@ -11,11 +11,11 @@ from typing import Protocol
 
 import numpy as np
 
-from houston.control.interfaces import Arm, Camera
-from houston.control.transforms import inv_T
+from houston.core.interfaces import Arm, Camera
+from houston.core.needle_state import NeedleState
+from houston.core.transforms import inv_T
+from houston.core.windows import stereo_windows
 from houston.perception.estimator import StereoNeedleEstimator
-from houston.perception.needle_state import NeedleState
-from houston.perception.windows import stereo_windows, window_info
 
 
 class Observer(Protocol):
@@ -62,8 +62,8 @@ class NeedleObserver:
         state = self.estimator.estimate(
             image_l.rgb,
             image_r.rgb,
-            window_info(info_l, roi_l),
-            window_info(info_r, roi_r),
+            info_l.window(roi_l),
+            info_r.window(roi_r),
             self.radius_m,
             tool_left,
         )

@@ -12,10 +12,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from houston.control.interfaces import Arm
 from houston.control.needle_observer import Observer
-from houston.control.transforms import inv_T
-from houston.perception.needle_state import NeedleState
+from houston.core.interfaces import Arm
+from houston.core.needle_state import NeedleState
+from houston.core.transforms import inv_T
 
 
 def seen(state: NeedleState, min_inliers: int) -> bool:

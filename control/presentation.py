@@ -15,14 +15,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from houston.control.errors import IKError
-from houston.control.interfaces import Arm
 from houston.control.needle_observer import Observer, needle_frame
 from houston.control.needle_track import seen
-from houston.control.psm import BoxIkResult, PsmKinematics
 from houston.control.servo import FixedPointServo, ServoConfig, ServoResult, ServoStep
-from houston.control.transforms import inv_T, make_T, rot_x, rot_z, so3_exp, so3_log
-from houston.perception.needle_state import NeedleState
+from houston.core.errors import IKError
+from houston.core.interfaces import Arm
+from houston.core.needle_state import NeedleState
+from houston.core.psm import BoxIkResult, PsmKinematics
+from houston.core.transforms import inv_T, make_T, rot_x, rot_z, so3_exp, so3_log
 
 Event = Callable[[str, dict], None]
 

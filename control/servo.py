@@ -18,7 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Generic, TypeVar
 
-from houston.control.errors import ConfigError
+from houston.core.errors import ConfigError
 
 State = TypeVar("State")
 Update = TypeVar("Update")

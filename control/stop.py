@@ -10,8 +10,8 @@ import threading
 
 import numpy as np
 
-from houston.control.errors import Stopped
-from houston.control.interfaces import Arm, CommandResult
+from houston.core.errors import Stopped
+from houston.core.interfaces import Arm, CommandResult
 
 
 class StopSignal:

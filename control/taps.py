@@ -7,9 +7,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from houston.control.interfaces import Arm, Camera, CameraImage, CameraInfo, Roi
 from houston.control.needle_observer import Observer
-from houston.perception.needle_state import NeedleState
+from houston.core.interfaces import Arm, Camera, CameraImage, CameraInfo, Roi
+from houston.core.needle_state import NeedleState
 
 
 class TappedCamera:

@@ -23,9 +23,9 @@ from tqdm import tqdm
 
 from houston.control.crops import AXES
 from houston.control.demos import COLLECT_MANIFEST, DemoDataset
-from houston.control.errors import ConfigError
 from houston.control.grasp_net import NETS, Ensemble
-from houston.sim.config import ARM_NAMES
+from houston.core.bench import ARM_NAMES
+from houston.core.errors import ConfigError
 
 
 @dataclass(frozen=True)

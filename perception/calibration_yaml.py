@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 from ruamel.yaml import YAML, YAMLError
 
-from houston.control.interfaces import CameraInfo
-from houston.perception.triangulate import CalibrationError
+from houston.core.errors import CalibrationError
+from houston.core.interfaces import CameraInfo
 
 
 def _matrix(data: dict, key: str, shape: tuple[int, ...], path: Path) -> np.ndarray:

@@ -27,9 +27,9 @@ from typing import Any
 import cv2
 import numpy as np
 
-from houston.control.errors import HoustonError
-from houston.control.interfaces import CameraInfo
-from houston.control.records import JsonlManifest, read_jsonl, write_png
+from houston.core.errors import HoustonError
+from houston.core.interfaces import CameraInfo
+from houston.core.records import JsonlManifest, read_jsonl, write_png
 
 MANIFEST = "manifest.jsonl"
 FOLDERS = ("left", "right", "left_mask", "right_mask")
@@ -37,18 +37,6 @@ FOLDERS = ("left", "right", "left_mask", "right_mask")
 
 class DatasetError(HoustonError):
     """A dataset on disk is missing or unreadable."""
-
-
-def info_to_json(info: CameraInfo) -> dict[str, Any]:
-    """The calibration fields a manifest stores."""
-    return {"width": info.width, "height": info.height, "K": info.K.tolist(), "P": info.P.tolist()}
-
-
-def info_from_json(data: dict[str, Any], frame_id: str = "") -> CameraInfo:
-    """CameraInfo of a manifest entry's calibration."""
-    return CameraInfo(
-        int(data["width"]), int(data["height"]), np.array(data["K"]), np.array(data["P"]), frame_id
-    )
 
 
 @dataclass(frozen=True)
@@ -63,11 +51,11 @@ class Sample:
 
     @property
     def left_info(self) -> CameraInfo:
-        return info_from_json(self.entry["left_info"], "left")
+        return CameraInfo.from_json(self.entry["left_info"], "left")
 
     @property
     def right_info(self) -> CameraInfo:
-        return info_from_json(self.entry["right_info"], "right")
+        return CameraInfo.from_json(self.entry["right_info"], "right")
 
 
 def read_manifest(root: Path) -> list[dict[str, Any]]:

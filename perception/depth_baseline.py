@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from houston.control.interfaces import CameraInfo
+from houston.core.interfaces import CameraInfo
+from houston.core.needle_state import NeedleState
 from houston.perception.estimator import EstimatorConfig, state_from_cloud
-from houston.perception.needle_state import NeedleState
 
 
 @dataclass(frozen=True)

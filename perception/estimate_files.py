@@ -7,12 +7,12 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from houston.control.errors import HoustonError
+from houston.core.errors import CalibrationError, HoustonError
+from houston.core.interfaces import stereo_baseline_m
+from houston.core.needle_state import NeedleState
 from houston.perception.calibration_yaml import read_camera_info
 from houston.perception.estimator import StereoNeedleEstimator
-from houston.perception.needle_state import NeedleState
 from houston.perception.segnet import Segmenter
-from houston.perception.triangulate import CalibrationError, stereo_baseline_m
 
 
 def _read_rgb(path: Path) -> np.ndarray:

@@ -8,8 +8,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from houston.control.interfaces import CameraInfo
-from houston.perception.needle_state import NeedleState
+from houston.core.interfaces import CameraInfo
+from houston.core.needle_state import NeedleState
 from houston.perception.peaks import row_peaks
 from houston.perception.ransac import CircleFit, RansacConfig, fit_circle
 from houston.perception.triangulate import match_rows, triangulate

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houston.perception.needle_state import NeedleState
+from houston.core.needle_state import NeedleState
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from houston.control.errors import ConfigError
+from houston.core.errors import ConfigError
 
 DEFAULT_WEIGHTS = "segnet.pt"
 NO_SIM_WEIGHTS = "segnet_nosim.pt"

@@ -20,7 +20,7 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from houston.control.errors import ConfigError
+from houston.core.errors import ConfigError
 from houston.perception.dataset import Sample, load_dataset
 from houston.perception.segnet import SegNet, to_tensor
 

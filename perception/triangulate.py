@@ -4,27 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from houston.control.errors import HoustonError
-from houston.control.interfaces import CameraInfo
-
-
-class CalibrationError(HoustonError):
-    """A stereo calibration cannot be used (no baseline, mismatched focal lengths, ...)."""
-
-
-def stereo_baseline_m(left: CameraInfo, right: CameraInfo) -> float:
-    """Baseline (m) of a rectified pair from the right projection matrix."""
-    fx = right.P[0, 0]
-    baseline = -(right.P[0, 3] - left.P[0, 3]) / fx
-    if not np.isfinite(baseline) or baseline <= 0:
-        raise CalibrationError(
-            "the right camera's projection matrix carries no baseline (P[0,3] must be -fx * baseline < 0)"
-        )
-    if abs(left.P[0, 0] - right.P[0, 0]) > 1e-6 * fx or abs(left.P[1, 1] - right.P[1, 1]) > 1e-6 * fx:
-        raise CalibrationError(
-            "left and right projection matrices have different focal lengths: not rectified"
-        )
-    return float(baseline)
+from houston.core.interfaces import CameraInfo, stereo_baseline_m
 
 
 def match_rows(

@@ -12,14 +12,14 @@ from typing import Annotated, Literal
 import numpy as np
 import tyro
 
-from houston.control.errors import BusUnavailable, HoustonError
-from houston.control.urdf import psm_urdf
-from houston.server.bus_keys import key_table_markdown
-from houston.server.bus_session import DEFAULT_ENDPOINT, client_bus, node_bus
+from houston.core.bench import load_bench_config
+from houston.core.errors import BusUnavailable, HoustonError
+from houston.core.urdf import psm_urdf
+from houston.server.bus.keys import key_table_markdown
+from houston.server.bus.session import DEFAULT_ENDPOINT, client_bus, node_bus
+from houston.server.bus.sim_node import NodeConfig
+from houston.server.runs.scripted import HandoverOutcome, Rig, scripted_grid, scripted_handover
 from houston.sim.cable_error import CableErrorConfig
-from houston.sim.config import load_bench_config
-from houston.sim.node import NodeConfig
-from houston.sim.scripted import HandoverOutcome, Rig, scripted_grid, scripted_handover
 from houston.sim.world import SimOptions, SimWorld
 
 ArmName = Literal["PSM1", "PSM2"]
@@ -119,7 +119,7 @@ def bench(
     if target == "perception":
         from houston.perception.estimator import StereoNeedleEstimator
         from houston.perception.segnet import NO_SIM_WEIGHTS, Segmenter, shipped_weights
-        from houston.server.bench_perception import bench_perception
+        from houston.server.runs.bench_perception import bench_perception
 
         world = _world(bench_file)
         estimators = {"stereo RGB": StereoNeedleEstimator(Segmenter(weights, threads=2))}
@@ -132,12 +132,12 @@ def bench(
             print(line)
         return
     if target == "bus":
-        from houston.server.bench_bus import bench_bus
+        from houston.server.runs.bench_bus import bench_bus
 
         for line in bench_bus(endpoint, duration_s).lines():
             print(line)
         return
-    from houston.server.bench_sim import bench_sim
+    from houston.server.runs.bench_sim import bench_sim
 
     world = _world(bench_file, camera_scale=camera_scale)
     for line in bench_sim(world, repeats=repeats).lines(world):
@@ -154,7 +154,7 @@ def snapshot(
     bench: Path | None = None,
 ) -> None:
     """Render one camera of the bench to a PNG, after the giver presents the needle."""
-    from houston.sim.snapshot import render_snapshot
+    from houston.server.runs.snapshot import render_snapshot
 
     world = _world(bench)
     render_snapshot(world, out, camera, config, giver, needle, present)
@@ -174,7 +174,7 @@ def sim(
     bench: Path | None = None,
 ) -> None:
     """Run the simulator as a bus node (dVRK CRTK topics, ROS 2 CDR over zenoh) until Ctrl-C."""
-    from houston.sim.node import serve_forever
+    from houston.server.bus.sim_node import serve_forever
 
     world = _world(bench, camera_scale=camera_scale)
     world.reset(config, needle_id=needle, seed=seed, giver=giver)
@@ -191,7 +191,7 @@ def robot(
 ) -> None:
     """Check a dVRK (through zenoh-bridge-ros2dds) or a simulator node on the bus: print each
     arm's state and tool position, and which camera topics are flowing."""
-    from houston.server.robot_check import check_robot
+    from houston.server.bus.robot_check import check_robot
 
     lines, ok = check_robot(client_bus(connect, prefix=prefix), load_bench_config(bench), timeout_s)
     for line in lines:
@@ -208,7 +208,7 @@ def datagen(
     bench: Path | None = None,
 ) -> None:
     """Render the segmentation data sets (floating and in-gripper needles) into OUT; resumes."""
-    from houston.perception.datagen import DatagenConfig, generate
+    from houston.server.runs.datagen import DatagenConfig, generate
 
     sizes = generate(out, DatagenConfig(floating=floating, in_gripper=in_gripper, seed=seed), _world(bench))
     print(", ".join(f"{kind}: {n} pairs" for kind, n in sizes.items()) + f" in {out}")
@@ -260,7 +260,7 @@ def collect(
     """Collect grasp demonstrations in the simulator (automatic offsets from a correct grasp
     position) into OUT, with each of `--arms` receiving (one arm per process and folder runs
     them side by side); resumes."""
-    from houston.sim.collect_demos import collect_demonstrations
+    from houston.server.runs.collect import collect_demonstrations
 
     counts = collect_demonstrations(_world(bench), out, demos_per_arm=demos, seed=seed, receivers=arms)
     print(", ".join(f"{arm}: {n} labelled crops" for arm, n in sorted(counts.items())) + f" in {out}")
@@ -285,7 +285,7 @@ def handover(
     (presentation from stereo depth)."""
     import json as json_module
 
-    from houston.server.handover_run import run_trial
+    from houston.server.runs.trial import run_trial
 
     if repeat < 1:
         raise HoustonError(f"--repeat must be >= 1, got {repeat}")
@@ -360,8 +360,8 @@ def evaluate(
     first method (HOUSTON by default); `--trials` is K passes over the 28 configurations."""
     import json as json_module
 
-    from houston.server.eval_report import write_report
-    from houston.server.eval_run import RUN, EvalConfig, run_eval
+    from houston.server.runs.evaluate import RUN, EvalConfig, run_eval
+    from houston.server.runs.report import write_report
 
     cfg = EvalConfig(suite, tuple(methods), trials, seed, workers, record, configs)
     records = run_eval(cfg, out)
@@ -387,9 +387,9 @@ def console(
     import signal
     import threading
 
-    from houston.server.console_app import ConsoleApp
-    from houston.server.console_launch import connect_bus_rig, free_local_port, start_sim_node
-    from houston.server.console_session import ConsoleConfig, ConsoleSession
+    from houston.server.console.app import ConsoleApp
+    from houston.server.console.launch import connect_bus_rig, free_local_port, start_sim_node
+    from houston.server.console.session import ConsoleConfig, ConsoleSession
 
     if host not in ("127.0.0.1", "localhost", "::1"):
         print(f"warning: listening on {host}: anyone who can reach it can move the arms (no authentication)")
@@ -426,7 +426,7 @@ def drive(
     """Drive a running console from a script, as a browser would: take control, then press the
     buttons in order (reset[:CONFIG], acquire, present, position, grasp, handover, stop),
     waiting for each to finish; prints the status after each."""
-    from houston.server.console_client import ScriptedConsoleClient
+    from houston.server.console.client import ScriptedConsoleClient
 
     labels = {
         "reset": "Reset",

@@ -7,15 +7,15 @@ from collections import Counter
 
 import numpy as np
 
-from houston.control.errors import CommandRejected, IKError
-from houston.control.interfaces import CommandResult, OperatingState
-from houston.control.safety import (
+from houston.core.errors import CommandRejected, IKError
+from houston.core.interfaces import CommandResult, OperatingState
+from houston.core.safety import (
     check_in_workspace,
     check_jaw_command,
     check_joint_command,
     check_pose_command,
 )
-from houston.control.transforms import inv_T
+from houston.core.transforms import inv_T
 from houston.sim.world import SimWorld
 
 log = logging.getLogger(__name__)

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houston.control.errors import ConfigError
+from houston.core.errors import ConfigError
 
 # Joint-space length scales of the bias field: radians for revolute joints, metres for insertion.
 _JOINT_SCALE = np.array([1.0, 1.0, 0.05, 1.0, 1.0, 1.0])

@@ -10,9 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houston.control.interfaces import CameraInfo, Roi
-from houston.control.transforms import inv_T, make_T
-from houston.sim.config import CameraConfig
+from houston.core.bench import CameraConfig
+from houston.core.interfaces import CameraInfo, Roi
+from houston.core.transforms import inv_T, make_T
 
 # OpenGL cameras look along -z with y up; ROS optical frames look along +z with y down.
 _T_OPTICAL_GL = np.diag([1.0, -1.0, -1.0, 1.0])
@@ -52,10 +52,7 @@ class CameraModel:
         pts = np.asarray(points_world, dtype=float).reshape(-1, 3)
         T = inv_T(self.T_world_camera)
         pc = pts @ T[:3, :3].T + T[:3, 3]
-        z = pc[:, 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            uv = np.stack([self.fx * pc[:, 0] / z + self.cx, self.fy * pc[:, 1] / z + self.cy], -1)
-        return uv, z
+        return self.info.project(pc), pc[:, 2]
 
     def view_matrix(self) -> list[float]:
         """pybullet view matrix (column-major 16)."""

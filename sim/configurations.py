@@ -17,8 +17,8 @@ from enum import Enum
 
 import numpy as np
 
-from houston.control.errors import ConfigError
-from houston.control.transforms import inv_T, make_T, rot_x
+from houston.core.errors import ConfigError
+from houston.core.transforms import inv_T, make_T, rot_x
 from houston.sim.needle import NeedleSpec
 
 N_CONFIGURATIONS = 28

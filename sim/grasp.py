@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houston.control.dh import LND_JAW, JawSpec
+from houston.core.dh import LND_JAW, JawSpec
 
 
 @dataclass(frozen=True)

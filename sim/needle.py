@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
-from houston.control.errors import ConfigError
+from houston.core.errors import ConfigError
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from houston.control.errors import ConfigError
+from houston.core.errors import ConfigError
 
 
 @dataclass(frozen=True)

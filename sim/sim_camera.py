@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from houston.control.interfaces import CameraImage, CameraInfo, Roi
+from houston.core.interfaces import CameraImage, CameraInfo, Roi
 from houston.sim.world import SimWorld
 
 

@@ -25,16 +25,16 @@ with c_output_silenced():
 import itertools
 import os
 
-from houston.control.dh import LND_JAW
-from houston.control.errors import ConfigError
-from houston.control.interfaces import Roi
-from houston.control.psm import PsmKinematics
-from houston.control.safety import CommandLimits
-from houston.control.transforms import R_to_quat_xyzw, inv_T, make_T, quat_xyzw_to_R
-from houston.control.urdf import JAW_JOINTS, psm_urdf_path
+from houston.core.bench import ARM_NAMES, BenchConfig, load_bench_config
+from houston.core.dh import LND_JAW
+from houston.core.errors import ConfigError
+from houston.core.interfaces import Roi
+from houston.core.psm import PsmKinematics
+from houston.core.safety import CommandLimits
+from houston.core.transforms import R_to_quat_xyzw, inv_T, make_T, quat_xyzw_to_R
+from houston.core.urdf import JAW_JOINTS, psm_urdf_path
 from houston.sim.cable_error import CableErrorConfig, CableErrorModel
 from houston.sim.camera import CameraModel, camera_from_config, stereo_pair_from_config
-from houston.sim.config import ARM_NAMES, BenchConfig, load_bench_config
 from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M, StartConfiguration, T_jaw_needle
 from houston.sim.grasp import GraspRule, caught_points, grasp_offset
 from houston.sim.motion import JointMotion

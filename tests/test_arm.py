@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from houston.control.interfaces import Arm
-from houston.control.transforms import make_T
+from houston.core.interfaces import Arm
+from houston.core.transforms import make_T
 from houston.sim.arm import SimArm
 from houston.sim.cable_error import CableErrorConfig
 from houston.sim.world import SimOptions, SimWorld

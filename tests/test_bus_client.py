@@ -6,13 +6,13 @@ import time
 import numpy as np
 import pytest
 
-from houston.control.errors import BusUnavailable
-from houston.control.interfaces import Arm, Camera, OperatingState
-from houston.control.transforms import make_T
-from houston.server.bus_client import BusArm, BusCamera, BusConnection, BusSimControl
-from houston.server.bus_session import client_bus, open_session
-from houston.sim.config import load_bench_config
-from houston.sim.scripted import Rig, scripted_handover
+from houston.core.bench import load_bench_config
+from houston.core.errors import BusUnavailable
+from houston.core.interfaces import Arm, Camera, OperatingState
+from houston.core.transforms import make_T
+from houston.server.bus.client import BusArm, BusCamera, BusConnection, BusSimControl
+from houston.server.bus.session import client_bus, open_session
+from houston.server.runs.scripted import Rig, scripted_handover
 from houston.sim.world import SimWorld
 
 NODE_ARGS = ("--camera-scale", "0.2", "--realtime-factor", "4", "--camera-rate-hz", "20")
@@ -105,9 +105,9 @@ def test_same_handover_in_process_and_over_the_bus(sim_node, client):
 
 
 def test_garbled_state_is_a_fault_not_a_crash():
-    from houston.server import ros_convert as rc
-    from houston.server.bus_session import node_bus
-    from houston.server.cdr import encode
+    from houston.server.bus import ros_convert as rc
+    from houston.server.bus.cdr import encode
+    from houston.server.bus.session import node_bus
     from tests.conftest import free_port
 
     endpoint = f"tcp/127.0.0.1:{free_port()}"

@@ -3,9 +3,9 @@
 import json
 from importlib import resources
 
-from houston.server.bridge_config import SHIPPED_NAME, bridge_config
-from houston.server.bus_keys import ARM_KEYS, Direction, all_keys, key_table_markdown
-from houston.server.cdr import typestore
+from houston.server.bus.bridge_config import SHIPPED_NAME, bridge_config
+from houston.server.bus.cdr import typestore
+from houston.server.bus.keys import ARM_KEYS, Direction, all_keys, key_table_markdown
 
 
 def test_every_key_has_a_registered_type():
@@ -26,7 +26,7 @@ def test_keys_are_unique_and_crtk_named():
 
 
 def test_shipped_bridge_config_matches_the_key_table():
-    shipped = resources.files("houston.server").joinpath("bridge", SHIPPED_NAME).read_text()
+    shipped = resources.files("houston.server.bus").joinpath("bridge", SHIPPED_NAME).read_text()
     assert shipped == bridge_config()
     body = json.loads("\n".join(line for line in shipped.splitlines() if not line.startswith("//")))
     allow = body["plugins"]["ros2dds"]["allow"]

@@ -4,8 +4,8 @@ import json
 
 import pytest
 
-from houston.control.errors import ConfigError
-from houston.server.bus_session import DEFAULT_ENDPOINT, BusConfig, client_bus, node_bus
+from houston.core.errors import ConfigError
+from houston.server.bus.session import DEFAULT_ENDPOINT, BusConfig, client_bus, node_bus
 
 
 def test_defaults_are_loopback_peer_without_scouting():

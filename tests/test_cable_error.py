@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from houston.control.errors import ConfigError
-from houston.control.psm import PsmKinematics
+from houston.core.errors import ConfigError
+from houston.core.psm import PsmKinematics
 from houston.sim.cable_error import CableErrorConfig, CableErrorModel
 
 Q = np.array([0.55, 0.05, 0.135, 0.3, -0.2, 0.1])

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
+from houston.core.bench import load_bench_config
+from houston.core.errors import CalibrationError
 from houston.perception.calibration_yaml import read_camera_info, write_camera_info
-from houston.perception.triangulate import CalibrationError
 from houston.sim.camera import stereo_pair_from_config
-from houston.sim.config import load_bench_config
 
 
 def test_round_trip(tmp_path):

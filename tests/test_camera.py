@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from houston.control.interfaces import Camera, Roi
-from houston.sim.config import load_bench_config
+from houston.core.bench import load_bench_config
+from houston.core.interfaces import Camera, Roi
 from houston.sim.sim_camera import SimCamera
 from houston.sim.world import SimOptions, SimWorld
 

@@ -6,9 +6,9 @@ import struct
 import numpy as np
 import pytest
 
-from houston.control.interfaces import CameraInfo
-from houston.server import ros_convert as rc
-from houston.server.cdr import BusDecodeError, decode, encode, msg_class, typestore
+from houston.core.interfaces import CameraInfo
+from houston.server.bus import ros_convert as rc
+from houston.server.bus.cdr import BusDecodeError, decode, encode, msg_class, typestore
 
 
 class CdrWriter:

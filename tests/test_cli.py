@@ -6,7 +6,7 @@ import sys
 import pytest
 
 from houston.server.cli import format_grid, main
-from houston.sim.scripted import HandoverOutcome
+from houston.server.runs.scripted import HandoverOutcome
 
 
 def test_demo_prints_what_happened(capsys):
@@ -93,9 +93,9 @@ def pair_on_disk(tmp_path_factory):
     import cv2
     import numpy as np
 
+    from houston.core.interfaces import CameraInfo
     from houston.perception.calibration_yaml import write_camera_info
-    from houston.perception.datagen import DatagenConfig, in_gripper_sample
-    from houston.perception.dataset import info_from_json
+    from houston.sim.datagen import DatagenConfig, in_gripper_sample
     from houston.sim.world import SimWorld
 
     root = tmp_path_factory.mktemp("pair")
@@ -104,8 +104,8 @@ def pair_on_disk(tmp_path_factory):
     world.close()
     cv2.imwrite(str(root / "L.png"), cv2.cvtColor(left, cv2.COLOR_RGB2BGR))
     cv2.imwrite(str(root / "R.png"), cv2.cvtColor(right, cv2.COLOR_RGB2BGR))
-    write_camera_info(info_from_json(entry["left_info"], "left"), root / "left.yaml")
-    write_camera_info(info_from_json(entry["right_info"], "right"), root / "right.yaml")
+    write_camera_info(CameraInfo.from_json(entry["left_info"], "left"), root / "left.yaml")
+    write_camera_info(CameraInfo.from_json(entry["right_info"], "right"), root / "right.yaml")
     return root, entry
 
 

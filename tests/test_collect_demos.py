@@ -3,7 +3,7 @@
 import json
 
 from houston.control.demos import COLLECT_MANIFEST, DemoDataset, OffsetConfig
-from houston.sim.collect_demos import collect_demonstrations
+from houston.server.runs.collect import collect_demonstrations
 from houston.sim.world import SimWorld
 
 

@@ -6,12 +6,12 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from houston.control.errors import ConfigError
-from houston.sim.config import load_bench_config, parse_bench_config
+from houston.core.bench import load_bench_config, parse_bench_config
+from houston.core.errors import ConfigError
 
 
 def shipped() -> dict:
-    return tomllib.loads(resources.files("houston.sim").joinpath("bench.toml").read_text())
+    return tomllib.loads(resources.files("houston.core").joinpath("bench.toml").read_text())
 
 
 def test_shipped_bench_loads():

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from houston.control.errors import ConfigError
+from houston.core.errors import ConfigError
 from houston.sim.configurations import Curve, Grip, StartConfiguration, T_jaw_needle, grip_angle_rad
 from houston.sim.needle import NEEDLES
 

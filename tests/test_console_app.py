@@ -3,11 +3,11 @@ buttons that enqueue actions, labelling with the arrows, status text, no share l
 
 import pytest
 
-from houston.server.console_app import ConsoleApp, ShareRefused
-from houston.server.console_client import ScriptedConsoleClient
-from houston.server.console_session import ConsoleConfig, ConsoleSession
-from houston.sim.controller_rig import sim_cameras
-from houston.sim.scripted import Rig
+from houston.server.console.app import ConsoleApp, ShareRefused
+from houston.server.console.client import ScriptedConsoleClient
+from houston.server.console.session import ConsoleConfig, ConsoleSession
+from houston.server.runs.rig import sim_cameras
+from houston.server.runs.scripted import Rig
 from houston.sim.world import SimWorld
 from tests.conftest import free_port
 
@@ -79,9 +79,9 @@ def test_share_links_are_refused(app):
 
 
 def test_a_recorded_trial_is_reviewed_from_the_browser(app, tmp_path):
-    from houston.server.console_review import ReviewSession
-    from houston.server.eval_plan import TrialSpec
-    from houston.server.eval_run import ResultStore, run_one
+    from houston.server.console.review import ReviewSession
+    from houston.server.runs.evaluate import ResultStore, run_one
+    from houston.server.runs.plan import TrialSpec
 
     out = tmp_path / "eval-r"
     world = SimWorld()

@@ -6,10 +6,10 @@ import shutil
 import numpy as np
 import pytest
 
-from houston.server.console_app import ConsoleApp
-from houston.server.console_session import ConsoleConfig, ConsoleSession
-from houston.sim.controller_rig import sim_cameras
-from houston.sim.scripted import Rig
+from houston.server.console.app import ConsoleApp
+from houston.server.console.session import ConsoleConfig, ConsoleSession
+from houston.server.runs.rig import sim_cameras
+from houston.server.runs.scripted import Rig
 from houston.sim.world import SimWorld
 from tests.conftest import free_port
 

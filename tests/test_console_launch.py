@@ -8,7 +8,7 @@ import subprocess
 import sys
 import time
 
-from houston.server.console_client import ScriptedConsoleClient
+from houston.server.console.client import ScriptedConsoleClient
 from tests.conftest import free_port
 
 

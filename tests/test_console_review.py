@@ -2,10 +2,10 @@
 
 import pytest
 
-from houston.control.errors import ConfigError
-from houston.server.console_review import ReviewSession
-from houston.server.eval_plan import TrialSpec
-from houston.server.eval_run import ResultStore, run_one
+from houston.core.errors import ConfigError
+from houston.server.console.review import ReviewSession
+from houston.server.runs.evaluate import ResultStore, run_one
+from houston.server.runs.plan import TrialSpec
 from houston.sim.world import SimWorld
 
 

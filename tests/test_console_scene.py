@@ -2,9 +2,9 @@
 
 import numpy as np
 
-from houston.control.transforms import make_T, quat_xyzw_to_R, rot_x, wxyz_to_xyzw
-from houston.perception.needle_state import NeedleState
-from houston.server.console_scene import (
+from houston.core.needle_state import NeedleState
+from houston.core.transforms import make_T, quat_xyzw_to_R, rot_x, wxyz_to_xyzw
+from houston.server.console.scene import (
     INLIER_RGB,
     OUTLIER_RGB,
     circle_points,

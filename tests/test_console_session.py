@@ -5,11 +5,11 @@ import time
 import numpy as np
 import pytest
 
-from houston.control.errors import ConfigError, HoustonError
-from houston.server.console_session import ConsoleConfig, ConsoleSession
-from houston.server.console_worker import Busy
-from houston.sim.controller_rig import sim_cameras
-from houston.sim.scripted import Rig
+from houston.core.errors import ConfigError, HoustonError
+from houston.server.console.session import ConsoleConfig, ConsoleSession
+from houston.server.console.worker import Busy
+from houston.server.runs.rig import sim_cameras
+from houston.server.runs.scripted import Rig
 from houston.sim.world import SimWorld
 
 

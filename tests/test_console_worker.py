@@ -4,7 +4,7 @@ import threading
 
 import pytest
 
-from houston.server.console_worker import Busy, ControlWorker
+from houston.server.console.worker import Busy, ControlWorker
 
 
 def test_jobs_run_on_the_worker_thread_one_at_a_time():

@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from houston.perception.datagen import DatagenConfig, generate
 from houston.perception.dataset import load_dataset, read_manifest
+from houston.server.runs.datagen import DatagenConfig, generate
 
 SMALL = DatagenConfig(floating=3, in_gripper=2, window_width=160, window_height=120, seed=7)
 

@@ -9,7 +9,7 @@ import pytest
 
 from houston.control.crops import CROPS, crop_roi, jaw_point
 from houston.control.demos import DemoDataset, OffsetConfig, OperatorLabeller, auto_offsets
-from houston.control.errors import ConfigError
+from houston.core.errors import ConfigError
 from houston.sim.arm import SimArm
 from houston.sim.sim_camera import SimCamera
 from houston.sim.world import SimWorld

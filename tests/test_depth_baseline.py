@@ -2,9 +2,9 @@
 
 import numpy as np
 
-from houston.control.transforms import inv_T
+from houston.core.transforms import inv_T
+from houston.core.windows import stereo_windows
 from houston.perception.depth_baseline import backproject, depth_needle_state
-from houston.perception.windows import stereo_windows, window_info
 from houston.sim.arm import SimArm
 from houston.sim.cable_error import CableErrorConfig
 from houston.sim.stereo_depth import stereo_depth
@@ -12,7 +12,7 @@ from houston.sim.world import SimOptions, SimWorld
 
 
 def test_backprojection_inverts_projection():
-    from houston.control.interfaces import CameraInfo
+    from houston.core.interfaces import CameraInfo
 
     K = np.array([[500.0, 0, 20], [0, 500.0, 10], [0, 0, 1]])
     info = CameraInfo(40, 20, K, np.hstack([K, np.zeros((3, 1))]), "c")
@@ -31,7 +31,7 @@ def test_clean_depth_finds_the_needle_and_sgbm_depth_matches_the_scene():
     T_left_tool = T_left_world @ arm.measured_cp()
     rcm = (T_left_world @ arm.T_world_base)[:3, 3]
     roi, _ = stereo_windows(left.info, right.info, T_left_tool[:3, 3], 256, 192)
-    info = window_info(left.info, roi)
+    info = left.info.window(roi)
     rendered = world.render("stereo_left", roi)
     clean = np.where(rendered.needle_mask, rendered.depth_m, np.nan)
     state = depth_needle_state(clean, info, T_left_tool, rcm, world.needle.radius_m)

@@ -3,8 +3,7 @@
 import numpy as np
 import pytest
 
-from houston.perception.datagen import DatagenConfig, in_gripper_sample
-from houston.perception.dataset import info_from_json
+from houston.core.interfaces import CameraInfo
 from houston.perception.estimator import (
     EstimatorConfig,
     StereoNeedleEstimator,
@@ -12,6 +11,7 @@ from houston.perception.estimator import (
     stereo_cloud,
 )
 from houston.perception.evaluation import needle_errors
+from houston.sim.datagen import DatagenConfig, in_gripper_sample
 from houston.sim.world import SimWorld
 
 CFG = DatagenConfig(window_width=256, window_height=192)
@@ -28,7 +28,7 @@ def renders():
 def test_true_masks_give_the_needle_within_tolerance(renders):
     errs = []
     for _, _, mask_l, mask_r, entry in renders:
-        info_l, info_r = info_from_json(entry["left_info"]), info_from_json(entry["right_info"])
+        info_l, info_r = CameraInfo.from_json(entry["left_info"]), CameraInfo.from_json(entry["right_info"])
         cloud = stereo_cloud(mask_l, mask_r, info_l, info_r, EstimatorConfig())
         state = state_from_cloud(
             cloud, entry["radius_m"], np.array(entry["gripper_left"]), EstimatorConfig(), "left"
@@ -43,7 +43,7 @@ def test_true_masks_give_the_needle_within_tolerance(renders):
 
 def test_empty_images_give_no_needle_not_a_made_up_pose():
     estimator = StereoNeedleEstimator(lambda rgb: np.zeros(rgb.shape[:2], bool))
-    info = info_from_json(
+    info = CameraInfo.from_json(
         {
             "width": 64,
             "height": 48,
@@ -51,7 +51,7 @@ def test_empty_images_give_no_needle_not_a_made_up_pose():
             "P": [[700, 0, 32, 0], [0, 700, 24, 0], [0, 0, 1, 0]],
         }
     )
-    info_r = info_from_json(
+    info_r = CameraInfo.from_json(
         {
             "width": 64,
             "height": 48,
@@ -72,7 +72,7 @@ def test_the_shipped_network_finds_the_needle(renders):
     estimator = StereoNeedleEstimator(Segmenter())
     errs = []
     for left, right, _, _, entry in renders:
-        info_l, info_r = info_from_json(entry["left_info"]), info_from_json(entry["right_info"])
+        info_l, info_r = CameraInfo.from_json(entry["left_info"]), CameraInfo.from_json(entry["right_info"])
         state = estimator.estimate(
             left, right, info_l, info_r, entry["radius_m"], np.array(entry["gripper_left"])
         )

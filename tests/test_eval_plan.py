@@ -2,8 +2,8 @@
 
 import pytest
 
-from houston.control.errors import ConfigError
-from houston.server.eval_plan import MULTI_N_MAX, plan
+from houston.core.errors import ConfigError
+from houston.server.runs.plan import MULTI_N_MAX, plan
 
 
 def test_single_is_every_configuration_both_ways_per_method_and_pass():

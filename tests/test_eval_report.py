@@ -2,7 +2,7 @@
 
 import json
 
-from houston.server.eval_report import faithfulness, table_one, table_two, write_report
+from houston.server.runs.report import faithfulness, table_one, table_two, write_report
 
 
 def _record(method, config_id, giver, success, mode=None, suite="single", needle=1, handovers=1, index=0):

@@ -9,9 +9,9 @@ import time
 
 import pytest
 
-from houston.control.errors import ConfigError
+from houston.core.errors import ConfigError
 from houston.server.cli import main
-from houston.server.eval_run import RESULTS, EvalConfig, ResultStore, RunFile
+from houston.server.runs.evaluate import RESULTS, EvalConfig, ResultStore, RunFile
 
 ARGS = ["single", "--methods", "open_loop", "--configs", "3", "21", "--workers", "1", "--record", "none"]
 

@@ -4,8 +4,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from houston.control.errors import ConfigError
-from houston.server.eval_stats import clopper_pearson, summarize_single
+from houston.core.errors import ConfigError
+from houston.server.runs.stats import clopper_pearson, summarize_single
 
 
 @pytest.mark.parametrize(

@@ -5,7 +5,6 @@ import json
 import numpy as np
 import pytest
 
-from houston.control.errors import ConfigError
 from houston.control.grasp_net import NETWORK_VERSION, Ensemble, GraspNet, SharedGraspNet, shipped_policy
 from houston.control.grasp_policy import (
     GraspPolicyConfig,
@@ -15,6 +14,7 @@ from houston.control.grasp_policy import (
     agreed_direction,
     decayed_steps,
 )
+from houston.core.errors import ConfigError
 from houston.sim.arm import SimArm
 from houston.sim.cable_error import CableErrorConfig
 from houston.sim.sim_camera import SimCamera

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from houston.control.errors import ConfigError
 from houston.control.handover import circle_distance
-from houston.sim.controller_rig import sim_handover_controller, sim_observer
+from houston.core.errors import ConfigError
+from houston.server.runs.rig import sim_handover_controller, sim_observer
 from houston.sim.world import SimWorld
 
 

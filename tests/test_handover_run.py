@@ -4,9 +4,9 @@ import json
 
 import pytest
 
-from houston.control.errors import ConfigError
+from houston.core.errors import ConfigError
 from houston.server.cli import main
-from houston.server.handover_run import METHODS, run_trial
+from houston.server.runs.trial import METHODS, run_trial
 from houston.sim.world import SimWorld
 
 
@@ -44,7 +44,7 @@ def test_the_command_line_offers_exactly_the_registered_methods():
     from typing import get_args
 
     from houston.server.cli import MethodName
-    from houston.server.eval_run import ALL_METHODS
+    from houston.server.runs.evaluate import ALL_METHODS
 
     assert set(get_args(MethodName)) == set(METHODS) == set(ALL_METHODS)
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from houston.control.errors import ConfigError
+from houston.core.errors import ConfigError
 from houston.sim.needle import NEEDLES, NeedleSpec, needle_by_id
 
 

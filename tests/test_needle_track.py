@@ -5,8 +5,8 @@ from types import SimpleNamespace
 import numpy as np
 
 from houston.control.needle_track import TrackingObserver, seen
-from houston.control.transforms import make_T, rot_z
-from houston.perception.needle_state import NeedleState
+from houston.core.needle_state import NeedleState
+from houston.core.transforms import make_T, rot_z
 
 
 def _state(inliers, center=(0.01, 0.02, 0.03)):

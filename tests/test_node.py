@@ -8,13 +8,13 @@ import time
 import numpy as np
 import pytest
 
-from houston.control.errors import ConfigError
-from houston.server import ros_convert as rc
-from houston.server.bus_client import BusArm, BusConnection, BusSimControl
-from houston.server.bus_keys import ARM_KEYS, Direction
-from houston.server.bus_session import client_bus, open_session
-from houston.server.cdr import decode, msg_class
-from houston.sim.config import load_bench_config
+from houston.core.bench import load_bench_config
+from houston.core.errors import ConfigError
+from houston.server.bus import ros_convert as rc
+from houston.server.bus.cdr import decode, msg_class
+from houston.server.bus.client import BusArm, BusConnection, BusSimControl
+from houston.server.bus.keys import ARM_KEYS, Direction
+from houston.server.bus.session import client_bus, open_session
 
 NODE_ARGS = ("--camera-scale", "0.2", "--realtime-factor", "4")
 BENCH = load_bench_config()

@@ -5,8 +5,8 @@ import pytest
 
 from houston.control.needle_observer import needle_frame
 from houston.control.presentation import PresentationConfig, acquire, position_for_handover, present_to_camera
+from houston.server.runs.rig import sim_observer
 from houston.sim.arm import SimArm
-from houston.sim.controller_rig import sim_observer
 from houston.sim.world import SimWorld
 
 

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from houston.control.errors import IKError
-from houston.control.psm import PsmKinematics
-from houston.control.transforms import rotation_angle, so3_log
+from houston.core.errors import IKError
+from houston.core.psm import PsmKinematics
+from houston.core.transforms import rotation_angle, so3_log
 
-# The DH table written out again by hand, independent of houston.control.dh.
+# The DH table written out again by hand, independent of houston.core.dh.
 HP = np.pi / 2
 DH_ROWS = [  # alpha, a, d, theta, prismatic
     (HP, 0.0, 0.0, HP, False),

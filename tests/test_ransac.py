@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from houston.control.errors import ConfigError
+from houston.core.errors import ConfigError
 from houston.perception.ransac import RansacConfig, circle_distances, fit_circle
 
 

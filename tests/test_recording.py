@@ -7,10 +7,9 @@ import pytest
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
-from houston.server import ros_convert as rc
-from houston.server.cdr import decode
-from houston.server.handover_run import run_trial
-from houston.server.recording import (
+from houston.server.bus import ros_convert as rc
+from houston.server.bus.cdr import decode
+from houston.server.runs.recording import (
     CLOUD,
     EVENTS,
     NEEDLE_STATE,
@@ -20,6 +19,7 @@ from houston.server.recording import (
     image_topic,
     pose_topic,
 )
+from houston.server.runs.trial import run_trial
 from houston.sim.world import SimWorld
 
 
@@ -84,7 +84,7 @@ def test_ros2_bag_tooling_reads_the_directory(bag):
 
 
 def test_review_reads_the_scene_at_any_moment(bag):
-    from houston.server.recording_reader import Recording
+    from houston.server.runs.recording_reader import Recording
 
     path, outcome = bag
     recording = Recording(path)

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from houston.control.transforms import make_T, rpy_to_R
-from houston.server import ros_convert as rc
-from houston.server.cdr import decode, encode
+from houston.core.transforms import make_T, rpy_to_R
+from houston.server.bus import ros_convert as rc
+from houston.server.bus.cdr import decode, encode
 
 
 def test_pose_round_trip():

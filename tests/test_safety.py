@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from houston.control.errors import CommandRejected
-from houston.control.safety import (
+from houston.core.errors import CommandRejected
+from houston.core.safety import (
     CommandLimits,
     check_in_workspace,
     check_jaw_command,

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from houston.control.errors import ConfigError
-from houston.sim.config import load_bench_config
+from houston.core.bench import load_bench_config
+from houston.core.errors import ConfigError
 from houston.sim.scene_style import SceneStyle, random_style, table_texture
 from houston.sim.world import SimWorld
 

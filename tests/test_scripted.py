@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
+from houston.server.runs.scripted import Rig, scripted_grid, scripted_handover
 from houston.sim.cable_error import CableErrorConfig
-from houston.sim.scripted import Rig, scripted_grid, scripted_handover
 from houston.sim.world import SimOptions, SimWorld
 
 

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import torch
 
-from houston.control.errors import ConfigError
-from houston.perception.datagen import DatagenConfig, in_gripper_sample
+from houston.core.errors import ConfigError
 from houston.perception.segnet import NO_SIM_WEIGHTS, Segmenter, SegNet, WeightsInfo, shipped_weights
+from houston.sim.datagen import DatagenConfig, in_gripper_sample
 from houston.sim.world import SimWorld
 
 

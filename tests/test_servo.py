@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from houston.control.errors import ConfigError
 from houston.control.servo import FixedPointServo, ServoConfig
+from houston.core.errors import ConfigError
 
 
 def linear_plant(target, gain, noise=0.0, seed=0):

@@ -5,12 +5,12 @@ import threading
 import numpy as np
 import pytest
 
-from houston.control.errors import Stopped
-from houston.control.interfaces import Arm
 from houston.control.stop import StoppableArm, StopSignal
+from houston.core.errors import Stopped
+from houston.core.interfaces import Arm
+from houston.server.runs.rig import sim_handover_controller, sim_observer
 from houston.sim.arm import SimArm
 from houston.sim.cable_error import CableErrorConfig
-from houston.sim.controller_rig import sim_handover_controller, sim_observer
 from houston.sim.world import SimOptions, SimWorld
 
 

@@ -2,9 +2,9 @@
 
 import numpy as np
 
-from houston.control.interfaces import Camera, Roi
 from houston.control.taps import TappedCamera, TappedObserver
-from houston.perception.needle_state import NeedleState
+from houston.core.interfaces import Camera, Roi
+from houston.core.needle_state import NeedleState
 from houston.sim.sim_camera import SimCamera
 from houston.sim.world import SimWorld
 

@@ -7,9 +7,9 @@ import pytest
 import torch
 
 from houston.control.demos import DemoDataset
-from houston.control.errors import ConfigError
 from houston.control.grasp_net import Ensemble
 from houston.control.train_grasp import GraspTrainConfig, mirror_batch, train_grasp
+from houston.core.errors import ConfigError
 
 
 def _crops(n: int, h: int, w: int) -> torch.Tensor:

@@ -4,7 +4,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from houston.control.transforms import (
+from houston.core.transforms import (
     R_to_quat_xyzw,
     R_to_rpy,
     inv_T,

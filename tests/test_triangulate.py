@@ -4,9 +4,10 @@ import cv2
 import numpy as np
 import pytest
 
-from houston.control.interfaces import CameraInfo
+from houston.core.errors import CalibrationError
+from houston.core.interfaces import CameraInfo
 from houston.perception.peaks import row_peaks
-from houston.perception.triangulate import CalibrationError, match_rows, triangulate
+from houston.perception.triangulate import match_rows, triangulate
 
 
 def pair(cx_right=639.5, baseline=0.063, f=700.0):

@@ -7,9 +7,9 @@ import pybullet
 import pytest
 from pybullet_utils.bullet_client import BulletClient
 
-from houston.control.dh import PSM_LND_DH
-from houston.control.psm import PsmKinematics
-from houston.control.urdf import TOOL_TIP_LINK, psm_urdf, psm_urdf_path
+from houston.core.dh import PSM_LND_DH
+from houston.core.psm import PsmKinematics
+from houston.core.urdf import TOOL_TIP_LINK, psm_urdf, psm_urdf_path
 
 
 def test_urdf_joints_and_limits_come_from_the_dh_table():

@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from houston.control.dh import LND_JAW
-from houston.control.transforms import inv_T, make_T
+from houston.core.dh import LND_JAW
+from houston.core.transforms import inv_T, make_T
+from houston.server.runs.scripted import receiver_grasp_pose
 from houston.sim.arm import SimArm
 from houston.sim.cable_error import CableErrorConfig
 from houston.sim.configurations import StartConfiguration, T_jaw_needle
 from houston.sim.scorer import Scorer
-from houston.sim.scripted import receiver_grasp_pose
 from houston.sim.sim_control import InProcessSimControl
 from houston.sim.world import SimOptions, SimWorld
 

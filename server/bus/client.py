@@ -1,0 +1,487 @@
+"""The bus client: the arm, camera and simulator-service interfaces over zenoh.
+
+Every later feature runs unchanged on these or on the in-process simulator. The client
+notices within about a second that the node went away (its liveliness token disappears, or
+its data stops): arms then report DISABLED; zenoh reconnects by itself when the node returns.
+"""
+
+from __future__ import annotations
+
+import struct
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import zenoh
+
+from houston.core.bench import BenchConfig
+from houston.core.errors import BusUnavailable, ConfigError, HoustonError
+from houston.core.interfaces import CameraImage, CameraInfo, CommandResult, OperatingState, Roi
+from houston.core.psm import PsmKinematics
+from houston.core.safety import (
+    JOINT_NAMES,
+    CommandLimits,
+    check_in_workspace,
+    check_jaw_command,
+    check_joint_command,
+    check_pose_command,
+)
+from houston.core.transforms import rotation_angle
+from houston.server.bus import ros_convert as rc
+from houston.server.bus.cdr import BusDecodeError, decode, encode, msg_class
+from houston.server.bus.keys import (
+    CAMERA_INFO,
+    CAMERA_TOPICS,
+    CLOCK,
+    IMAGE,
+    JOINT_STATE,
+    OPERATING_STATE,
+    POSE_STAMPED,
+    SIM_ALIVE_TOKEN,
+)
+from houston.server.bus.session import BusConfig
+from houston.sim.sim_control import GroundTruth
+
+_Sample = tuple[bytes, float, int]  # payload, monotonic receive time, sequence number
+
+
+def header_stamp_s(payload: bytes) -> float:
+    """Stamp (s) of a CDR message whose first field is a std_msgs/Header."""
+    sec, nanosec = struct.unpack_from("<iI", payload, 4)
+    return sec + nanosec * 1e-9
+
+
+class BusConnection:
+    """Latest sample of each subscribed key, the node's liveliness, and publishing/queries."""
+
+    def __init__(
+        self,
+        session: zenoh.Session,
+        bus: BusConfig,
+        expect_sim_token: bool = True,
+        stale_after_s: float = 1.0,
+    ) -> None:
+        self.session = session
+        self.bus = bus
+        self.expect_sim_token = expect_sim_token
+        self.stale_after_s = stale_after_s
+        self._cond = threading.Condition()
+        self._latest: dict[str, _Sample] = {}
+        self._seq: dict[str, int] = {}
+        self._subs: dict[str, zenoh.Subscriber] = {}
+        self._pubs: dict[str, zenoh.Publisher] = {}
+        self._alive = False
+        self._token_sub = session.liveliness().declare_subscriber(
+            bus.key(SIM_ALIVE_TOKEN), self._on_token, history=True
+        )
+
+    def _on_token(self, sample: zenoh.Sample) -> None:
+        with self._cond:
+            self._alive = sample.kind == zenoh.SampleKind.PUT
+            self._cond.notify_all()
+
+    @property
+    def node_alive(self) -> bool:
+        """Whether the simulator node's liveliness token is present (always True for a robot)."""
+        return self._alive or not self.expect_sim_token
+
+    def subscribe(self, name: str) -> None:
+        """Start caching key `name` (idempotent)."""
+        if name in self._subs:
+            return
+
+        def on_sample(sample: zenoh.Sample) -> None:
+            payload = sample.payload.to_bytes()
+            with self._cond:
+                seq = self._seq.get(name, 0) + 1
+                self._seq[name] = seq
+                self._latest[name] = (payload, time.monotonic(), seq)
+                self._cond.notify_all()
+
+        self._subs[name] = self.session.declare_subscriber(self.bus.key(name), on_sample)
+
+    def unsubscribe(self, name: str) -> None:
+        """Stop receiving key `name`."""
+        sub = self._subs.pop(name, None)
+        if sub is not None:
+            sub.undeclare()
+
+    def latest(self, name: str) -> _Sample | None:
+        """The newest sample of `name`, if any."""
+        with self._cond:
+            return self._latest.get(name)
+
+    def seq(self, name: str) -> int:
+        """How many samples of `name` have arrived."""
+        with self._cond:
+            return self._seq.get(name, 0)
+
+    def forget(self, *names: str) -> None:
+        """Drop the cached samples of `names` (after a reset)."""
+        with self._cond:
+            for name in names:
+                self._latest.pop(name, None)
+
+    def fresh(self, name: str) -> bool:
+        """Whether `name` had a sample within `stale_after_s` and the node is alive."""
+        sample = self.latest(name)
+        return self.node_alive and sample is not None and time.monotonic() - sample[1] < self.stale_after_s
+
+    def wait_sample(self, name: str, after_seq: int, timeout_s: float) -> _Sample | None:
+        """The first sample of `name` with sequence number > after_seq, or None on timeout."""
+        end = time.monotonic() + timeout_s
+        with self._cond:
+            while True:
+                sample = self._latest.get(name)
+                if sample is not None and sample[2] > after_seq:
+                    return sample
+                remaining = end - time.monotonic()
+                if remaining <= 0:
+                    return None
+                self._cond.wait(remaining)
+
+    def publish(self, name: str, message: Any) -> None:
+        """Put a message on key `name`."""
+        if name not in self._pubs:
+            self._pubs[name] = self.session.declare_publisher(self.bus.key(name))
+        self._pubs[name].put(encode(message))
+
+    def query(self, name: str, request: Any | None, reply_type: str, timeout_s: float = 5.0) -> Any:
+        """Ask service `name`; the decoded reply, or BusUnavailable."""
+        payload = encode(request) if request is not None else None
+        for reply in self.session.get(self.bus.key(name), payload=payload, timeout=timeout_s):
+            if reply.ok is not None:
+                return decode(reply.ok.payload.to_bytes(), reply_type)
+            raise BusUnavailable(f"{name} failed: {reply.err.payload.to_bytes().decode(errors='replace')}")
+        raise BusUnavailable(f"no answer from {name} within {timeout_s:.1f} s (is `houston sim` running?)")
+
+
+class BusArm:
+    """One PSM over the bus (simulator node or a real dVRK through zenoh-bridge-ros2dds)."""
+
+    def __init__(
+        self,
+        connection: BusConnection,
+        name: str,
+        bench: BenchConfig,
+        kinematics: PsmKinematics | None = None,
+        limits: CommandLimits | None = None,
+        goal_tolerance: float = 1e-6,
+    ) -> None:
+        self.name = name
+        self._conn = connection
+        self._bench = bench
+        self._T_world_base = bench.arm(name).T_world_base
+        self._kin = kinematics or PsmKinematics()
+        self._limits = limits or CommandLimits()
+        self._goal_tolerance = goal_tolerance
+        self._done: Callable[[], bool] = lambda: True
+        for key in self.state_keys():
+            connection.subscribe(key)
+
+    def _key(self, suffix: str) -> str:
+        return f"{self.name}/{suffix}"
+
+    def state_keys(self) -> tuple[str, ...]:
+        """Keys this arm caches."""
+        suffixes = (
+            "measured_js",
+            "setpoint_js",
+            "measured_cp",
+            "setpoint_cp",
+            "jaw/measured_js",
+            "operating_state",
+        )
+        return tuple(self._key(s) for s in suffixes)
+
+    def _msg(self, suffix: str, typename: str) -> Any:
+        sample = self._conn.latest(self._key(suffix))
+        if sample is None:
+            raise BusUnavailable(f"no {self._key(suffix)} received yet")
+        try:
+            return decode(sample[0], typename)
+        except BusDecodeError as exc:
+            # A garbled sample (seen after a peer resumed from a hang) is a transient fault.
+            raise BusUnavailable(f"malformed {self._key(suffix)}: {exc}") from None
+
+    @property
+    def T_world_base(self) -> np.ndarray:
+        return self._T_world_base.copy()
+
+    def operating_state(self) -> OperatingState:
+        if not self._conn.fresh(self._key("measured_js")):
+            return OperatingState.DISABLED
+        sample = self._conn.latest(self._key("operating_state"))
+        if sample is None:
+            return OperatingState.ENABLED
+        try:
+            state = decode(sample[0], OPERATING_STATE).state
+        except BusDecodeError:
+            return OperatingState.FAULT
+        return OperatingState(state) if state in OperatingState.__members__ else OperatingState.FAULT
+
+    def wait_connected(self, timeout_s: float = 5.0) -> bool:
+        """Block until the arm reports fresh state (ENABLED or DISABLED by command)."""
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            if self._conn.fresh(self._key("measured_js")):
+                return True
+            time.sleep(0.02)
+        return False
+
+    def measured_jp(self) -> np.ndarray:
+        return rc.positions_from_joint_state(self._msg("measured_js", JOINT_STATE), 6)
+
+    def setpoint_jp(self) -> np.ndarray:
+        return rc.positions_from_joint_state(self._msg("setpoint_js", JOINT_STATE), 6)
+
+    def measured_cp(self) -> np.ndarray:
+        return rc.T_from_pose(self._msg("measured_cp", POSE_STAMPED).pose)
+
+    def jaw_measured(self) -> float:
+        return float(rc.positions_from_joint_state(self._msg("jaw/measured_js", JOINT_STATE), 1)[0])
+
+    def _send(
+        self, suffix: str, message: Any, sent: np.ndarray | None, done: Callable[[], bool]
+    ) -> CommandResult:
+        if self.operating_state() is not OperatingState.ENABLED:
+            return CommandResult(False, f"{self.name} is {self.operating_state().value}")
+        self._done = done
+        self._conn.publish(self._key(suffix), message)
+        return CommandResult(True, sent=sent)
+
+    def _idle(self) -> bool:
+        return not self._msg("operating_state", OPERATING_STATE).is_busy
+
+    def _workspace(self, p_world: np.ndarray) -> None:
+        w = self._bench.world
+        check_in_workspace(p_world, np.array(w.workspace_min_m), np.array(w.workspace_max_m))
+
+    def _joint(self, suffix: str, q: object, servo: bool) -> CommandResult:
+        try:
+            current = self.setpoint_jp()
+            q_ok = check_joint_command(q, current, self._limits, servo=servo)
+            self._workspace((self._T_world_base @ self._kin.forward(q_ok))[:3, 3])
+        except HoustonError as exc:
+            return CommandResult(False, getattr(exc, "reason", str(exc)))
+
+        def done() -> bool:
+            return self._idle() and bool(np.all(np.abs(self.setpoint_jp() - q_ok) < self._goal_tolerance))
+
+        return self._send(suffix, rc.joint_state_msg(JOINT_NAMES, q_ok, 0.0), q_ok, done)
+
+    def _cartesian(self, suffix: str, T_world_tool: object) -> CommandResult:
+        try:
+            T = check_pose_command(T_world_tool)
+            self._workspace(T[:3, 3])
+        except HoustonError as exc:
+            return CommandResult(False, getattr(exc, "reason", str(exc)))
+
+        def done() -> bool:
+            T_set = rc.T_from_pose(self._msg("setpoint_cp", POSE_STAMPED).pose)
+            close = (
+                np.linalg.norm(T_set[:3, 3] - T[:3, 3]) < 1e-4
+                and rotation_angle(T_set[:3, :3], T[:3, :3]) < 1e-3
+            )
+            return self._idle() and bool(close)
+
+        return self._send(suffix, rc.pose_stamped_msg(T, 0.0, "world"), T, done)
+
+    def servo_jp(self, q: np.ndarray) -> CommandResult:
+        return self._joint("servo_jp", q, servo=True)
+
+    def move_jp(self, q: np.ndarray) -> CommandResult:
+        return self._joint("move_jp", q, servo=False)
+
+    def servo_cp(self, T_world_tool: np.ndarray) -> CommandResult:
+        return self._cartesian("servo_cp", T_world_tool)
+
+    def move_cp(self, T_world_tool: np.ndarray) -> CommandResult:
+        return self._cartesian("move_cp", T_world_tool)
+
+    def jaw_move(self, angle_rad: float) -> CommandResult:
+        try:
+            angle = check_jaw_command(angle_rad, self._limits)
+        except HoustonError as exc:
+            return CommandResult(False, getattr(exc, "reason", str(exc)))
+        before = self.jaw_measured()
+
+        def done() -> bool:
+            # The jaw ends at its goal, or stops early on the wire it grasped.
+            jaw = self.jaw_measured()
+            return self._idle() and (abs(jaw - angle) < 2e-3 or abs(jaw - before) > 2e-3)
+
+        message = rc.joint_state_msg(("jaw",), np.array([angle]), 0.0)
+        return self._send("jaw/move_jp", message, np.array([angle]), done)
+
+    def state_command(self, command: str) -> None:
+        """Send a CRTK state command (`enable`, `disable`, `home`)."""
+        StringStamped = msg_class("crtk_msgs/msg/StringStamped")
+        self._conn.publish(self._key("state_command"), StringStamped(header=rc.header(0.0), string=command))
+
+    def hold(self) -> CommandResult:
+        """CRTK `hold`: the robot stops where it is."""
+        self.state_command("hold")
+        return CommandResult(True)
+
+    def wait(self, timeout_s: float = 10.0) -> bool:
+        """Block until the state shows the last command done: the setpoint at its goal and the
+        arm not busy (wall seconds; False on timeout or if the arm went away)."""
+        key = self._key("operating_state")
+        end = time.monotonic() + timeout_s
+        seq = self._conn.seq(key)
+        while True:
+            if self.operating_state() is not OperatingState.ENABLED:
+                return False
+            try:
+                if self._done():
+                    return self._settle_caches(end)
+            except BusUnavailable:
+                pass
+            sample = self._conn.wait_sample(key, seq, max(0.0, end - time.monotonic()))
+            if sample is None:
+                return False
+            seq = sample[2]
+
+    def _settle_caches(self, end: float) -> bool:
+        # Subscribers' callbacks run on several threads, so another key's cached sample may still
+        # predate the tick that reported the motion done: wait for one newer sample of each.
+        keys = self.state_keys()
+        seqs = [self._conn.seq(k) for k in keys]
+        for key, seq in zip(keys, seqs, strict=True):
+            if self._conn.wait_sample(key, seq, max(0.0, end - time.monotonic())) is None:
+                return False
+        return True
+
+
+class BusCamera:
+    """One camera over the bus; `read` returns the next image that arrives."""
+
+    def __init__(
+        self, connection: BusConnection, name: str, bench: BenchConfig, timeout_s: float = 10.0
+    ) -> None:
+        if name not in CAMERA_TOPICS:
+            raise ConfigError(f"unknown camera {name!r}; expected one of {sorted(CAMERA_TOPICS)}")
+        self.name = name
+        self._conn = connection
+        self._prefix = CAMERA_TOPICS[name]
+        self._timeout_s = timeout_s
+        config = bench.stereo if name.startswith("stereo") else bench.overhead
+        T = config.T_world_camera
+        if name == "stereo_right":
+            T = T.copy()
+            T[:3, 3] += T[:3, 0] * config.baseline_m
+        self._T_world_camera = T
+        connection.subscribe(f"{self._prefix}/camera_info")
+        connection.subscribe(f"{self._prefix}/image_raw")
+
+    @property
+    def info(self) -> CameraInfo:
+        key = f"{self._prefix}/camera_info"
+        sample = self._conn.latest(key) or self._conn.wait_sample(key, 0, self._timeout_s)
+        if sample is None:
+            raise BusUnavailable(f"no {key} received")
+        return rc.camera_info_from_msg(decode(sample[0], CAMERA_INFO))
+
+    @property
+    def T_world_camera(self) -> np.ndarray:
+        return self._T_world_camera.copy()
+
+    def read(self, roi: Roi | None = None) -> CameraImage:
+        key = f"{self._prefix}/image_raw"
+        sample = self._conn.wait_sample(key, self._conn.seq(key), self._timeout_s)
+        if sample is None:
+            raise BusUnavailable(f"no image on {key} within {self._timeout_s:.1f} s")
+        msg = decode(sample[0], IMAGE)
+        rgb = rc.rgb_from_image(msg)
+        h, w = rgb.shape[:2]
+        roi = roi or Roi(0, 0, w, h)
+        if roi.u0 < 0 or roi.v0 < 0 or roi.u0 + roi.width > w or roi.v0 + roi.height > h:
+            raise HoustonError(f"window {roi} lies outside the {w}x{h} image of {self.name}")
+        crop = rgb[roi.v0 : roi.v0 + roi.height, roi.u0 : roi.u0 + roi.width].copy()
+        return CameraImage(crop, rc.stamp_s(msg.header), msg.header.frame_id, roi)
+
+    def close(self) -> None:
+        """Stop receiving images (the simulator then stops rendering them)."""
+        self._conn.unsubscribe(f"{self._prefix}/image_raw")
+
+
+class BusSimControl:
+    """Simulator services over the bus (`sim/` queryables): for the scorer, never the controller."""
+
+    def __init__(
+        self, connection: BusConnection, arms: list[BusArm] | None = None, timeout_s: float = 10.0
+    ) -> None:
+        self._conn = connection
+        self._arms = arms or []
+        self._timeout_s = timeout_s
+        self._reset_window_s = 2.0
+        connection.subscribe(CLOCK.name)
+
+    def reset(self, config_id: int, needle_id: int = 1, seed: int = 0, giver: str = "PSM1") -> None:
+        SimReset = msg_class("houston_msgs/msg/SimReset")
+        request = SimReset(config_id=config_id, needle_id=needle_id, seed=seed, giver=giver)
+        keys = [key for arm in self._arms for key in arm.state_keys()]
+        before = {k: header_stamp_s(s[0]) if (s := self._conn.latest(k)) else float("-inf") for k in keys}
+        reply = self._conn.query("sim/reset", request, "houston_msgs/msg/SimReply", self._timeout_s)
+        if not reply.ok:
+            raise ConfigError(reply.reason)
+        # Samples published before the reset may still be in flight. They are stamped no earlier
+        # than the last one seen before it, and the new trial's clock restarts near zero.
+        newest = float(reply.sim_time_s) + self._reset_window_s
+        for key in keys:
+            seq = self._conn.seq(key)
+            self._conn.forget(key)
+            end = time.monotonic() + self._timeout_s
+            while True:
+                sample = self._conn.wait_sample(key, seq, max(0.0, end - time.monotonic()))
+                if sample is None:
+                    raise BusUnavailable(f"no {key} after reset")
+                stamp = header_stamp_s(sample[0])
+                if stamp < before[key] or stamp <= newest:
+                    break
+                seq = sample[2]
+                self._conn.forget(key)
+
+    def step(self, duration_s: float) -> float:
+        """Advance simulated time by duration_s (s); returns the sim time after."""
+        reply = self._conn.query(
+            "sim/step",
+            msg_class("houston_msgs/msg/SimStep")(duration_s=duration_s),
+            "houston_msgs/msg/SimReply",
+        )
+        if not reply.ok:
+            raise HoustonError(reply.reason)
+        return float(reply.sim_time_s)
+
+    def ground_truth(self) -> GroundTruth:
+        msg = self._conn.query("sim/ground_truth", None, "houston_msgs/msg/SimGroundTruth", self._timeout_s)
+        return GroundTruth(
+            tuple(msg.holders),
+            rc.T_from_pose(msg.needle_pose),
+            {n: rc.T_from_pose(p) for n, p in zip(msg.tool_names, msg.tool_poses, strict=True)},
+            rc.stamp_s(msg.header),
+            int(msg.config_id),
+            int(msg.needle_id),
+        )
+
+    def sim_time_s(self) -> float:
+        """Latest simulated time on the clock key (s)."""
+        sample = self._conn.latest(CLOCK.name) or self._conn.wait_sample(CLOCK.name, 0, self._timeout_s)
+        if sample is None:
+            raise BusUnavailable("no sim clock received")
+        clock = decode(sample[0], CLOCK.msg_type).clock
+        return clock.sec + clock.nanosec * 1e-9
+
+    def settle(self, duration_s: float) -> None:
+        end = self.sim_time_s() + duration_s
+        deadline = time.monotonic() + self._timeout_s + duration_s * 10
+        while self.sim_time_s() < end and time.monotonic() < deadline:
+            self._conn.wait_sample(CLOCK.name, self._conn.seq(CLOCK.name), 1.0)
+
+    def diagnostics(self) -> dict[str, tuple[int, int]]:
+        """Per command key: (accepted, dropped) counts at the node."""
+        msg = self._conn.query("sim/diagnostics", None, "houston_msgs/msg/NodeDiagnostics", self._timeout_s)
+        return {k: (int(a), int(d)) for k, a, d in zip(msg.keys, msg.accepted, msg.dropped, strict=True)}

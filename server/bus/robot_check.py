@@ -1,0 +1,50 @@
+"""`houston robot`: is a dVRK (or a simulator node) on the bus, and what does it report?"""
+
+from __future__ import annotations
+
+import time
+
+from houston.core.bench import ARM_NAMES, BenchConfig
+from houston.core.interfaces import OperatingState
+from houston.server.bus.client import BusArm, BusConnection
+from houston.server.bus.keys import CAMERA_TOPICS
+from houston.server.bus.session import BusConfig, open_session
+
+
+def check_robot(bus: BusConfig, bench: BenchConfig, timeout_s: float) -> tuple[list[str], bool]:
+    """Lines describing each arm and camera topic, and whether at least one arm answered."""
+    session = open_session(bus)
+    try:
+        connection = BusConnection(session, bus, expect_sim_token=False)
+        arms = [BusArm(connection, name, bench) for name in ARM_NAMES]
+        for prefix in CAMERA_TOPICS.values():
+            connection.subscribe(f"{prefix}/camera_info")
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end and not all(connection.fresh(f"{a.name}/measured_js") for a in arms):
+            time.sleep(0.05)
+        info_end = min(end, time.monotonic() + 1.5)  # camera_info comes at about 1 Hz
+        while time.monotonic() < info_end and not all(
+            connection.latest(f"{p}/camera_info") is not None for p in CAMERA_TOPICS.values()
+        ):
+            time.sleep(0.05)
+        lines, any_arm = (
+            [f"bus: {', '.join(bus.connect + bus.listen)} prefix {bus.prefix or '(none)'}"],
+            False,
+        )
+        for arm in arms:
+            state = arm.operating_state()
+            if state is OperatingState.DISABLED and connection.latest(f"{arm.name}/measured_js") is None:
+                lines.append(f"{arm.name}: no {arm.name}/measured_js within {timeout_s:.1f} s")
+                continue
+            any_arm = True
+            p = arm.measured_cp()[:3, 3]
+            lines.append(
+                f"{arm.name}: {state.value}, tool at ({p[0]:+.4f}, {p[1]:+.4f}, {p[2]:+.4f}) m, "
+                f"jaw {arm.jaw_measured():+.3f} rad"
+            )
+        for prefix in CAMERA_TOPICS.values():
+            seen = connection.latest(f"{prefix}/camera_info") is not None
+            lines.append(f"{prefix}/camera_info: {'flowing' if seen else 'not seen'}")
+        return lines, any_arm
+    finally:
+        session.close()

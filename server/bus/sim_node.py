@@ -1,0 +1,333 @@
+"""`houston sim`: the simulator as a bus node speaking the dVRK's CRTK topics in ROS 2 CDR.
+
+One thread does everything (pybullet is not thread-safe): each tick it drains the command
+subscribers and service queryables, advances simulated time to keep pace with the wall clock
+(times `realtime_factor`), and publishes arm state, the sim clock and — for cameras that have
+a subscriber — images. Bad commands are dropped, counted and logged; nothing stops the node.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections import Counter
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import zenoh
+
+from houston.core.errors import ConfigError, HoustonError
+from houston.core.interfaces import CommandResult
+from houston.core.safety import JOINT_NAMES
+from houston.server.bus import ros_convert as rc
+from houston.server.bus.cdr import decode, encode, msg_class
+from houston.server.bus.keys import (
+    ARM_KEYS,
+    CAMERA_TOPICS,
+    CLOCK,
+    JOINT_STATE,
+    POSE_STAMPED,
+    SIM_ALIVE_TOKEN,
+    SIM_KEYS,
+    STRING_STAMPED,
+    Direction,
+)
+from houston.server.bus.session import BusConfig
+from houston.sim.arm import SimArm
+from houston.sim.stereo_depth import stereo_depth
+from houston.sim.world import SimWorld
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class NodeConfig:
+    """Pace and publication rates of the node.
+
+    `realtime_factor`: simulated seconds per wall second (0: paused, only `sim/step` advances
+    time). Rates are in Hz of wall time; camera images are rendered only while subscribed.
+    """
+
+    realtime_factor: float = 1.0
+    state_rate_hz: float = 100.0
+    camera_rate_hz: float = 10.0
+    camera_info_rate_hz: float = 1.0
+    max_catch_up_s: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.realtime_factor) and 0 <= self.realtime_factor <= 100):
+            raise ConfigError(f"node.realtime_factor: must be within 0..100, got {self.realtime_factor}")
+        for name in ("state_rate_hz", "camera_rate_hz", "camera_info_rate_hz", "max_catch_up_s"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ConfigError(f"node.{name}: must be positive, got {value}")
+
+
+def _reply(query: zenoh.Query, message: Any) -> None:
+    query.reply(query.key_expr, encode(message))
+    query.drop()
+
+
+class SimNode:
+    """The simulator on the bus."""
+
+    def __init__(self, world: SimWorld, session: zenoh.Session, bus: BusConfig, config: NodeConfig) -> None:
+        self.world = world
+        self.session = session
+        self.bus = bus
+        self.config = config
+        self.arms = {name: SimArm(world, name) for name in world.arms}
+        self.enabled = dict.fromkeys(self.arms, True)
+        self._busy_pending = dict.fromkeys(self.arms, False)
+        self.accepted: Counter[str] = Counter()
+        self.dropped: Counter[str] = Counter()
+        self.last_reason = ""
+        self._pubs: dict[str, zenoh.Publisher] = {}
+        self._subs: list[tuple[str, str, str, zenoh.Subscriber]] = []
+        for arm in self.arms:
+            for key in ARM_KEYS:
+                name = key.for_arm(arm)
+                if key.direction is Direction.FROM_ROBOT:
+                    self._pubs[name] = session.declare_publisher(bus.key(name))
+                else:
+                    command = key.name.removeprefix("{arm}/")
+                    self._subs.append((name, arm, command, session.declare_subscriber(bus.key(name))))
+        for prefix in CAMERA_TOPICS.values():
+            for suffix in ("image_raw", "camera_info"):
+                self._pubs[f"{prefix}/{suffix}"] = session.declare_publisher(bus.key(f"{prefix}/{suffix}"))
+        self._pubs["stereo/depth"] = session.declare_publisher(bus.key("stereo/depth"))
+        self._pubs[CLOCK.name] = session.declare_publisher(bus.key(CLOCK.name))
+        self._queryables = {k.name: session.declare_queryable(bus.key(k.name)) for k in SIM_KEYS}
+        self._token = session.liveliness().declare_token(bus.key(SIM_ALIVE_TOKEN))
+        self._anchor_wall = time.monotonic()
+        self._anchor_sim = world.time_s
+        self._next_camera = 0.0
+        self._cameras_due: list[tuple[str, ...]] = []
+        self._next_info = 0.0
+
+    # ------------------------------------------------------------------ commands
+    def _drop(self, key: str, reason: str) -> None:
+        self.dropped[key] += 1
+        self.last_reason = f"{key}: {reason}"
+        log.warning("dropped %s: %s", key, reason)
+
+    def _execute(self, arm_name: str, command: str, payload: bytes) -> CommandResult:
+        arm = self.arms[arm_name]
+        if command == "state_command":
+            text = decode(payload, STRING_STAMPED).string
+            if text not in ("enable", "disable", "home", "hold"):
+                return CommandResult(False, f"unknown state command {text!r}")
+            if text == "home":
+                return arm.move_jp(self.world.arms[arm_name].home)
+            if text == "hold":
+                return arm.hold()
+            self.enabled[arm_name] = text == "enable"
+            return CommandResult(True)
+        if not self.enabled[arm_name]:
+            return CommandResult(False, "arm is disabled")
+        if command in ("servo_jp", "move_jp"):
+            q = rc.positions_from_joint_state(decode(payload, JOINT_STATE), 6)
+            return arm.servo_jp(q) if command == "servo_jp" else arm.move_jp(q)
+        if command in ("jaw/servo_jp", "jaw/move_jp"):
+            (angle,) = rc.positions_from_joint_state(decode(payload, JOINT_STATE), 1)
+            return arm.jaw_move(float(angle))
+        msg = decode(payload, POSE_STAMPED)
+        T = rc.T_from_pose(msg.pose)
+        frame = msg.header.frame_id
+        if frame == f"{arm_name}_base":
+            T = arm.T_world_base @ T
+        elif frame not in ("", "world"):
+            return CommandResult(False, f"unknown frame_id {frame!r}; expected world or {arm_name}_base")
+        return arm.servo_cp(T) if command == "servo_cp" else arm.move_cp(T)
+
+    def _poll_commands(self) -> None:
+        for key, arm_name, command, sub in self._subs:
+            while (sample := sub.try_recv()) is not None:
+                try:
+                    result = self._execute(arm_name, command, sample.payload.to_bytes())
+                except HoustonError as exc:
+                    result = CommandResult(False, str(exc))
+                if result.accepted:
+                    self.accepted[key] += 1
+                    self._busy_pending[arm_name] = command != "state_command"
+                else:
+                    self._drop(key, result.reason)
+
+    # ------------------------------------------------------------------ services
+    def _poll_queries(self) -> None:
+        for name, queryable in self._queryables.items():
+            while (query := queryable.try_recv()) is not None:
+                try:
+                    self._serve(name, query)
+                except Exception as exc:  # a bad request must never stop the node
+                    log.warning("service %s failed: %s", name, exc)
+                    query.reply_err(str(exc).encode())
+                    query.drop()
+
+    def _sim_reply(self, ok: bool, reason: str = "") -> Any:
+        return msg_class("houston_msgs/msg/SimReply")(ok=ok, reason=reason, sim_time_s=self.world.time_s)
+
+    def _serve(self, name: str, query: zenoh.Query) -> None:
+        payload = query.payload.to_bytes() if query.payload is not None else b""
+        if name == "sim/reset":
+            try:
+                req = decode(payload, "houston_msgs/msg/SimReset")
+                self.world.reset(
+                    int(req.config_id), needle_id=int(req.needle_id), seed=int(req.seed), giver=req.giver
+                )
+                self._reanchor()
+                self.enabled = dict.fromkeys(self.arms, True)
+                _reply(query, self._sim_reply(True))
+            except HoustonError as exc:
+                _reply(query, self._sim_reply(False, str(exc)))
+            self._publish_state()
+        elif name == "sim/step":
+            try:
+                duration = float(decode(payload, "houston_msgs/msg/SimStep").duration_s)
+                if not (np.isfinite(duration) and 0 <= duration <= 60):
+                    raise HoustonError(f"step duration must be within 0..60 s, got {duration}")
+                self.world.run_until(lambda: False, duration)
+                self._reanchor()
+                _reply(query, self._sim_reply(True))
+            except HoustonError as exc:
+                _reply(query, self._sim_reply(False, str(exc)))
+        elif name == "sim/ground_truth":
+            _reply(query, self._ground_truth_msg())
+        elif name == "sim/diagnostics":
+            keys = sorted(set(self.accepted) | set(self.dropped))
+            _reply(
+                query,
+                msg_class("houston_msgs/msg/NodeDiagnostics")(
+                    header=rc.header(self.world.time_s),
+                    keys=keys,
+                    accepted=np.array([self.accepted[k] for k in keys], dtype=np.uint32),
+                    dropped=np.array([self.dropped[k] for k in keys], dtype=np.uint32),
+                    last_reason=self.last_reason,
+                ),
+            )
+
+    def _ground_truth_msg(self) -> Any:
+        w = self.world
+        names = list(w.arms)
+        return msg_class("houston_msgs/msg/SimGroundTruth")(
+            header=rc.header(w.time_s, "world"),
+            holders=list(w.holders),
+            needle_pose=rc.pose_msg(w.T_world_needle()),
+            tool_names=names,
+            tool_poses=[rc.pose_msg(w.T_world_tool_true(n)) for n in names],
+            config_id=w.configuration.config_id if w.configuration else 0,
+            needle_id=w.needle_id,
+        )
+
+    # ------------------------------------------------------------------ publishing
+    def _put(self, key: str, message: Any) -> None:
+        self._pubs[key].put(encode(message))
+
+    def _publish_state(self) -> None:
+        t = self.world.time_s
+        for name, arm in self.arms.items():
+            q = arm.measured_jp()
+            T_base = self.world.kinematics.forward(q)
+            T_world = arm.T_world_base @ T_base
+            self._put(f"{name}/measured_js", rc.joint_state_msg(JOINT_NAMES, q, t))
+            self._put(f"{name}/setpoint_js", rc.joint_state_msg(JOINT_NAMES, arm.setpoint_jp(), t))
+            self._put(f"{name}/measured_cp", rc.pose_stamped_msg(T_world, t, "world"))
+            self._put(f"{name}/local/measured_cp", rc.pose_stamped_msg(T_base, t, f"{name}_base"))
+            self._put(f"{name}/setpoint_cp", rc.pose_stamped_msg(arm.setpoint_cp(), t, "world"))
+            self._put(
+                f"{name}/jaw/measured_js", rc.joint_state_msg(("jaw",), np.array([arm.jaw_measured()]), t)
+            )
+            busy = arm.is_moving() or self._busy_pending[name]
+            self._busy_pending[name] = False
+            state = "ENABLED" if self.enabled[name] else "DISABLED"
+            self._put(f"{name}/operating_state", rc.operating_state_msg(state, busy, t))
+        Clock = msg_class("rosgraph_msgs/msg/Clock")
+        self._put(CLOCK.name, Clock(clock=rc.header(t).stamp))
+
+    def _publish_cameras(self, now: float) -> None:
+        t = self.world.time_s
+        if now >= self._next_info:
+            self._next_info = now + 1.0 / self.config.camera_info_rate_hz
+            for camera, prefix in CAMERA_TOPICS.items():
+                self._put(f"{prefix}/camera_info", rc.camera_info_msg(self.world.cameras[camera].info, t))
+        if not self._cameras_due:
+            if now < self._next_camera:
+                return
+            self._next_camera = now + 1.0 / self.config.camera_rate_hz
+            self._cameras_due = [("stereo_left", "stereo_right"), ("overhead",)]
+        # One group per tick (the stereo pair together), so state keeps flowing between renders.
+        for camera in self._cameras_due.pop(0):
+            prefix = CAMERA_TOPICS[camera]
+            wants_depth = camera == "stereo_left" and self._pubs["stereo/depth"].matching_status.matching
+            if not (self._pubs[f"{prefix}/image_raw"].matching_status.matching or wants_depth):
+                continue
+            frame = self.world.render(camera)
+            info = self.world.cameras[camera].info
+            self._put(f"{prefix}/image_raw", rc.image_msg(frame.rgb, t, info.frame_id))
+            if wants_depth:
+                # The camera's own depth is block matching on the pair, as a ZED computes it.
+                self._put("stereo/depth", rc.depth_image_msg(stereo_depth(self.world), t, info.frame_id))
+
+    # ------------------------------------------------------------------ time
+    def _reanchor(self) -> None:
+        self._anchor_wall = time.monotonic()
+        self._anchor_sim = self.world.time_s
+
+    def _advance(self, now: float) -> None:
+        if self.config.realtime_factor == 0:
+            return
+        target = self._anchor_sim + (now - self._anchor_wall) * self.config.realtime_factor
+        lag = target - self.world.time_s
+        if lag > self.config.max_catch_up_s:
+            # Rendering or a slow machine put us behind: slow the sim down rather than spiral.
+            lag = self.config.max_catch_up_s
+            self._anchor_sim = self.world.time_s + lag
+            self._anchor_wall = now
+        steps = int(lag / self.world.dt_s)
+        if steps > 0:
+            self.world.step(steps)
+
+    def tick(self) -> None:
+        """One round: commands, services, time, publications."""
+        self._poll_commands()
+        self._poll_queries()
+        now = time.monotonic()
+        self._advance(now)
+        self._publish_state()
+        self._publish_cameras(now)
+
+    def run(self, stop: threading.Event) -> None:
+        """Tick at `state_rate_hz` until `stop` is set."""
+        period = 1.0 / self.config.state_rate_hz
+        self._reanchor()
+        next_tick = time.monotonic()
+        while not stop.is_set():
+            self.tick()
+            next_tick = max(next_tick + period, time.monotonic() - period)
+            stop.wait(max(0.0, next_tick - time.monotonic()))
+
+    def close(self) -> None:
+        """Withdraw the liveliness token and the node's declarations."""
+        self._token.undeclare()
+
+
+def serve_forever(world: SimWorld, bus: BusConfig, config: NodeConfig) -> None:
+    """Open the bus, run a SimNode until SIGINT or SIGTERM, then withdraw from the bus."""
+    import signal
+
+    from houston.server.bus.session import open_session
+
+    session = open_session(bus)
+    node = SimNode(world, session, bus, config)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    where = ", ".join(bus.listen + bus.connect)
+    print(f"houston sim: on {where}, realtime factor {config.realtime_factor:g}; Ctrl-C stops", flush=True)
+    try:
+        node.run(stop)
+    finally:
+        node.close()
+        session.close()

@@ -1,0 +1,1 @@
+"""The operator console (viser): session, control worker, scene, tabs, review, scripted client, launch."""

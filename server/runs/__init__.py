@@ -1,0 +1,1 @@
+"""Runs: trials, evaluation plan / run / stats / report, recordings, demonstration collection, benches."""

@@ -1,0 +1,206 @@
+"""`houston eval`: trials fanned out over worker processes, each with its own simulator;
+results appended durably, one JSON line per finished trial, so a killed run resumes where it
+stopped and no trial is lost or counted twice.
+
+```
+DIR/
+  run.json          the run's base seed; later commands into DIR must use the same
+  results.jsonl     one record per finished trial: its spec, outcome, wall time, recording
+  recordings/       one MCAP file per recorded trial (failures by default)
+```
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import multiprocessing as mp
+import os
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from tqdm import tqdm
+
+from houston.core.errors import ConfigError
+from houston.core.records import JsonlManifest
+from houston.server.runs.plan import TrialSpec, plan
+from houston.server.runs.trial import METHODS
+
+RESULTS = "results.jsonl"
+RUN = "run.json"
+RECORDINGS = "recordings"
+ALL_METHODS = ("houston", "open_loop", "shared_xy", "no_sim_data", "depth_based")
+RecordWhat = Literal["failures", "all", "none"]
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """Suite (single, multi, unseen or all), methods (HOUSTON first), passes K per scene, base
+    seed, worker processes, which trials to record."""
+
+    suite: str = "all"
+    methods: tuple[str, ...] = ALL_METHODS
+    trials: int = 1
+    seed: int = 0
+    workers: int = 2
+    record: RecordWhat = "failures"
+    configs: tuple[int, ...] | None = None
+
+    def __post_init__(self) -> None:
+        unknown = [m for m in self.methods if m not in METHODS]
+        if unknown:
+            raise ConfigError(f"eval: unknown method(s) {unknown}; expected some of {sorted(METHODS)}")
+        if self.workers < 1:
+            raise ConfigError(f"eval: --workers must be >= 1, got {self.workers}")
+        if self.record not in ("failures", "all", "none"):
+            raise ConfigError(f"eval: --record must be failures, all or none, got {self.record!r}")
+        self.trials_to_run()  # validates the suite, passes and configurations
+
+    def trials_to_run(self) -> list[TrialSpec]:
+        return plan(self.suite, self.methods, self.trials, self.seed, self.configs)
+
+    def run_identity(self) -> dict[str, Any]:
+        """What every command adding to one run directory must share: the base seed (trial keys
+        name the scene, the seed makes it). Other suites, methods and passes may be added."""
+        return {"seed": self.seed}
+
+
+class ResultStore:
+    """The durable results of one run directory."""
+
+    def __init__(self, out: Path) -> None:
+        self.out = Path(out)
+        self.manifest = JsonlManifest(self.out / RESULTS)
+
+    def records(self) -> list[dict[str, Any]]:
+        """Finished trials, first record per key (a duplicate could only come from a crash
+        between two appends of one trial, and is ignored)."""
+        seen: dict[str, dict[str, Any]] = {}
+        for r in self.manifest.entries():
+            seen.setdefault(r["key"], r)
+        return list(seen.values())
+
+    def done_keys(self) -> set[str]:
+        return {r["key"] for r in self.records()}
+
+    def append(self, record: dict[str, Any]) -> None:
+        self.manifest.append(record)
+
+
+class RunFile:
+    """DIR/run.json: the base seed every command into DIR must share, and each command's wall
+    time, trials run and workers (updated after every trial, so a killed command counts too)."""
+
+    def __init__(self, out: Path, cfg: EvalConfig) -> None:
+        self.path = Path(out) / RUN
+        identity = cfg.run_identity()
+        if self.path.exists():
+            self.data = json.loads(self.path.read_text())
+            started = {k: self.data.get(k) for k in identity}
+            if started != identity:
+                raise ConfigError(
+                    f"{out} holds a run made with {started}; this command asks for {identity}. "
+                    "Use the same seed or another --out."
+                )
+        else:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.data = identity | {"sessions": []}
+        self.session = {"suite": cfg.suite, "workers": cfg.workers, "elapsed_s": 0.0, "trials_run": 0}
+        self.data["sessions"].append(self.session)
+        self._t0 = time.monotonic()
+        self.save()
+
+    def trial_done(self) -> None:
+        self.session["trials_run"] += 1
+        self.save()
+
+    def save(self) -> None:
+        self.session["elapsed_s"] = round(time.monotonic() - self._t0, 1)
+        tmp = self.path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(self.data, indent=2) + "\n")
+        os.replace(tmp, self.path)
+
+
+@dataclass
+class _Worker:
+    """One worker process's simulator (made once, reused for every trial it runs)."""
+
+    out: Path
+    record: RecordWhat
+    world: Any = field(default=None)
+
+
+_worker: _Worker | None = None
+
+
+def _init_worker(out: str, record: RecordWhat) -> None:
+    global _worker
+    import torch
+
+    from houston.sim.world import SimWorld
+
+    torch.set_num_threads(1)
+    logging.getLogger().setLevel(logging.ERROR)
+    _worker = _Worker(Path(out), record, SimWorld())
+
+
+def run_one(spec: TrialSpec, world: Any, out: Path, record: RecordWhat) -> dict[str, Any]:
+    """Run one trial in `world` and return its result record (writing its recording if due)."""
+    from houston.server.runs.trial import run_trial
+    from houston.server.runs.recording import TrialRecorder
+
+    t0 = time.perf_counter()
+    recorder = TrialRecorder() if record != "none" else None
+    outcome = run_trial(
+        world, spec.config_id, spec.giver, spec.method, spec.needle_id, spec.seed, spec.repeat, recorder
+    )
+    result = spec.to_json() | outcome.to_json() | {"wall_s": round(time.perf_counter() - t0, 2)}
+    if recorder is not None and (record == "all" or not outcome.success):
+        name = f"{RECORDINGS}/{spec.key.replace('/', '_')}.mcap"
+        recorder.write(out / name, verdict=result)
+        result["recording"] = name
+    return result
+
+
+def _run_in_worker(spec: TrialSpec) -> dict[str, Any]:
+    assert _worker is not None
+    return run_one(spec, _worker.world, _worker.out, _worker.record)
+
+
+def _results(todo: list[TrialSpec], cfg: EvalConfig, out: Path) -> Iterator[dict[str, Any]]:
+    if cfg.workers == 1:
+        _init_worker(str(out), cfg.record)
+        yield from map(_run_in_worker, todo)
+        return
+    context = mp.get_context("spawn")
+    with context.Pool(cfg.workers, _init_worker, (str(out), cfg.record)) as pool:
+        yield from pool.imap_unordered(_run_in_worker, todo)
+
+
+def run_eval(cfg: EvalConfig, out: Path, progress: bool = True) -> list[dict[str, Any]]:
+    """Run (or resume) the trials of `cfg` into `out`; returns every finished record."""
+    out = Path(out)
+    run = RunFile(out, cfg)
+    store = ResultStore(out)
+    done = store.done_keys()
+    todo = [t for t in cfg.trials_to_run() if t.key not in done]
+    finished = store.records()
+    successes = sum(bool(r["success"]) for r in finished)
+    bar = tqdm(
+        total=len(todo) + len(done),
+        initial=len(done),
+        desc=f"eval {cfg.suite}",
+        unit="trial",
+        disable=not progress,
+    )
+    for result in _results(todo, cfg, out):
+        store.append(result)
+        run.trial_done()
+        successes += bool(result["success"])
+        bar.update()
+        bar.set_postfix_str(f"success {successes}/{bar.n}")
+    bar.close()
+    return store.records()

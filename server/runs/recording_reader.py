@@ -1,0 +1,120 @@
+"""Reading a trial recording back for review: every message in time order, and the scene as it
+was at any moment (the latest message of each topic at or before that time)."""
+
+from __future__ import annotations
+
+import bisect
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from mcap.reader import make_reader
+
+from houston.core.errors import ConfigError
+from houston.server.bus import ros_convert as rc
+from houston.server.bus.cdr import decode
+from houston.server.runs.recording import CLOUD, EVENTS, NEEDLE_STATE, VERDICT
+
+
+@dataclass(frozen=True)
+class Moment:
+    """The recorded scene at one time: images (RGB) per camera, arm poses (4, 4) and jaws, the
+    last needle estimate (JSON) and cloud (points (N, 3), inlier mask (N,)), the phase event."""
+
+    t_s: float
+    images: dict[str, np.ndarray] = field(default_factory=dict)
+    poses: dict[str, np.ndarray] = field(default_factory=dict)
+    joints: dict[str, np.ndarray] = field(default_factory=dict)
+    jaws: dict[str, float] = field(default_factory=dict)
+    needle: dict[str, Any] | None = None
+    cloud: tuple[np.ndarray, np.ndarray] | None = None
+    event: dict[str, Any] | None = None
+
+
+class Recording:
+    """A trial recording (a ROS 2 bag directory with one .mcap, or the .mcap itself)."""
+
+    def __init__(self, path: Path) -> None:
+        path = Path(path)
+        files = sorted(path.glob("*.mcap")) if path.is_dir() else [path]
+        if not files or not files[0].is_file():
+            raise ConfigError(f"{path}: no MCAP recording there")
+        self.path = files[0]
+        self._by_topic: dict[str, tuple[list[float], list[tuple[str, bytes]]]] = {}
+        with open(self.path, "rb") as f:
+            for schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
+                times, payloads = self._by_topic.setdefault(channel.topic, ([], []))
+                times.append(message.log_time / 1e9)
+                payloads.append((schema.name, message.data))
+        if VERDICT not in self._by_topic:
+            raise ConfigError(f"{self.path}: not a HOUSTON trial recording (no verdict)")
+
+    @property
+    def topics(self) -> list[str]:
+        return sorted(self._by_topic)
+
+    @property
+    def span_s(self) -> tuple[float, float]:
+        """First and last message time (s)."""
+        times = [t for ts, _ in self._by_topic.values() for t in ts]
+        return min(times), max(times)
+
+    def verdict(self) -> dict[str, Any]:
+        """The scorer's verdict written at the end of the trial."""
+        _, payloads = self._by_topic[VERDICT]
+        return json.loads(decode(payloads[-1][1], "std_msgs/msg/String").data)
+
+    def events(self) -> list[tuple[float, dict[str, Any]]]:
+        """Every phase event with its time."""
+        times, payloads = self._by_topic.get(EVENTS, ([], []))
+        return [
+            (t, json.loads(decode(p, "std_msgs/msg/String").data))
+            for t, (_, p) in zip(times, payloads, strict=True)
+        ]
+
+    def _latest(self, topic: str, t_s: float) -> tuple[str, bytes] | None:
+        if topic not in self._by_topic:
+            return None
+        times, payloads = self._by_topic[topic]
+        i = bisect.bisect_right(times, t_s + 1e-9) - 1
+        return payloads[i] if i >= 0 else None
+
+    def at(self, t_s: float) -> Moment:
+        """The scene as it was at time `t_s`."""
+        images, poses, joints, jaws = {}, {}, {}, {}
+        for topic in self._by_topic:
+            latest = self._latest(topic, t_s)
+            if latest is None:
+                continue
+            kind, payload = latest
+            if topic.endswith("/image/compressed"):
+                images[topic.split("/")[1]] = rc.rgb_from_compressed(decode(payload, kind))
+            elif topic.endswith("/measured_cp"):
+                poses[topic.split("/")[1]] = rc.T_from_pose(decode(payload, kind).pose)
+            elif topic.endswith("/jaw/measured_js"):
+                jaws[topic.split("/")[1]] = float(decode(payload, kind).position[0])
+            elif topic.endswith("/measured_js"):
+                joints[topic.split("/")[1]] = np.asarray(decode(payload, kind).position, float)
+        needle = self._latest(NEEDLE_STATE, t_s)
+        cloud = self._latest(CLOUD, t_s)
+        event = self._latest(EVENTS, t_s)
+        return Moment(
+            t_s,
+            images,
+            poses,
+            joints,
+            jaws,
+            json.loads(decode(needle[1], needle[0]).data) if needle else None,
+            rc.cloud_from_msg(decode(cloud[1], cloud[0])) if cloud else None,
+            json.loads(decode(event[1], event[0]).data) if event else None,
+        )
+
+
+def failed_trials(run_dir: Path) -> list[dict[str, Any]]:
+    """The trials of an evaluation run that have a recording, failures first."""
+    from houston.server.runs.evaluate import ResultStore
+
+    records = [r for r in ResultStore(Path(run_dir)).records() if r.get("recording")]
+    return sorted(records, key=lambda r: (bool(r["success"]), r["key"]))

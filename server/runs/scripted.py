@@ -1,0 +1,224 @@
+"""An open-loop scripted handover: the simulator's calibration check, not the controller.
+
+The receiving arm grasps the needle where the giver's *encoder* pose and the known start
+configuration say it is, with no visual correction. Cable-driven error makes this miss about
+as often as open-loop grasping did on the paper's dVRK (half the time). Ground truth then says
+who holds the needle. It runs on any `Rig`: the in-process simulator or the bus.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from houston.core.dh import LND_JAW
+from houston.core.errors import HoustonError, IKError
+from houston.control.grasp_geometry import arc_point, top_down_grasp
+from houston.core.interfaces import Arm, CommandResult
+from houston.control.presentation import flat_pose_ik, handover_target
+from houston.core.psm import PsmKinematics
+from houston.core.transforms import inv_T, make_T
+from houston.sim.arm import SimArm
+from houston.core.bench import ARM_NAMES, BenchConfig
+from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M, StartConfiguration, T_jaw_needle
+from houston.sim.needle import NeedleSpec, needle_by_id
+from houston.sim.scorer import handover_verdict
+from houston.sim.sim_control import GroundTruth, InProcessSimControl, SimControl
+from houston.sim.world import SimWorld
+
+
+@dataclass(frozen=True)
+class ScriptedHandoverConfig:
+    """Geometry of the scripted handover (m, rad)."""
+
+    box_size_m: tuple[float, float, float] = (0.06, 0.06, 0.08)
+    receiver_grasp_angle_rad: float = np.deg2rad(35.0)
+    approach_m: float = 0.01
+    grip_depth_m: float = DEFAULT_GRIP_DEPTH_M
+    motion_timeout_s: float = 15.0
+    lift_m: float = 0.01
+    settle_s: float = 0.3
+
+    def __post_init__(self) -> None:
+        if self.approach_m <= 0 or self.motion_timeout_s <= 0:
+            raise ValueError("ScriptedHandoverConfig: approach_m and motion_timeout_s must be positive")
+
+
+@dataclass
+class Rig:
+    """Two arms, simulator services and the bench they stand on."""
+
+    arms: Mapping[str, Arm]
+    sim: SimControl
+    bench: BenchConfig
+    kinematics: PsmKinematics = field(default_factory=PsmKinematics)
+
+    @staticmethod
+    def in_process(world: SimWorld) -> Rig:
+        """The rig of an in-process SimWorld."""
+        arms = {name: SimArm(world, name) for name in world.arms}
+        return Rig(arms, InProcessSimControl(world), world.bench, world.kinematics)
+
+
+@dataclass(frozen=True)
+class HandoverOutcome:
+    """What happened in one scripted handover."""
+
+    config_id: int
+    label: str
+    giver: str
+    receiver: str
+    success: bool
+    reason: str
+    sim_time_s: float
+    wall_time_s: float
+    lateral_error_mm: float = field(default=float("nan"))
+
+
+def other_arm(name: str) -> str:
+    """The arm that is not `name`."""
+    return ARM_NAMES[1 - ARM_NAMES.index(name)]
+
+
+def presentation_target(bench: BenchConfig, giver: str) -> np.ndarray:
+    """Where the needle should be handed over: centre at the workspace centre, needle plane
+    parallel to the table, tip pointing at the receiver's side. T_world_needle (4, 4)."""
+    toward = np.array([1.0, 0.0, 0.0]) if giver == ARM_NAMES[0] else np.array([-1.0, 0.0, 0.0])
+    return handover_target(np.array(bench.world.workspace_center_m), toward)
+
+
+def receiver_grasp_pose(
+    T_world_needle: np.ndarray,
+    needle: NeedleSpec,
+    angle_rad: float,
+    grip_depth_m: float = DEFAULT_GRIP_DEPTH_M,
+) -> np.ndarray:
+    """Jaw pose T_world_tool (4, 4) that grasps the wire at arc angle `angle_rad` from above."""
+    point, tangent = arc_point(T_world_needle, needle.radius_m, angle_rad)
+    return top_down_grasp(point, tangent, grip_depth_m)
+
+
+def present(rig: Rig, giver: str, T_jaw_n: np.ndarray, cfg: ScriptedHandoverConfig) -> None:
+    """Move the giver so the kinematically computed needle pose lies flat at the workspace
+    centre, trying the needle face up and face down and keeping the smaller rotational error."""
+    arm = rig.arms[giver]
+    try:
+        best, _ = flat_pose_ik(
+            rig.kinematics, arm, presentation_target(rig.bench, giver), T_jaw_n, cfg.box_size_m
+        )
+    except IKError:
+        raise IKError("no presentation pose for the giver") from None
+    _check(arm.move_jp(best.q), "giver")
+    arm.wait(cfg.motion_timeout_s)
+
+
+def lateral_error_m(truth: GroundTruth, receiver: str, needle: NeedleSpec, grasp_angle_rad: float) -> float:
+    """Ground truth: distance (m) along the closing direction from the receiver's jaw mid-plane
+    to the wire point it was sent to grasp."""
+    T = inv_T(truth.T_world_tool[receiver]) @ truth.T_world_needle
+    p = T[:3, :3] @ needle.point(grasp_angle_rad) + T[:3, 3]
+    return float(abs(p[1]))
+
+
+class _Refused(HoustonError):
+    pass
+
+
+def _check(result: CommandResult, who: str) -> None:
+    if not result.accepted:
+        raise _Refused(f"{who} motion refused: {result.reason}")
+
+
+def scripted_handover(
+    rig: Rig,
+    config_id: int,
+    giver_name: str = "PSM1",
+    needle_id: int = 1,
+    seed: int = 0,
+    cfg: ScriptedHandoverConfig | None = None,
+    on_event: Callable[[float, str], None] | None = None,
+) -> HandoverOutcome:
+    """Reset to a configuration and run one open-loop handover; ground truth decides success.
+
+    `on_event(sim_time_s, text)` hears each phase as it starts.
+    """
+    cfg = cfg or ScriptedHandoverConfig()
+    wall = time.perf_counter()
+    configuration = StartConfiguration.from_id(config_id)
+    needle = needle_by_id(needle_id)
+    receiver_name = other_arm(giver_name)
+    rig.sim.reset(config_id, needle_id=needle_id, seed=seed, giver=giver_name)
+    giver, receiver = rig.arms[giver_name], rig.arms[receiver_name]
+    T_jaw_n = T_jaw_needle(configuration, needle, cfg.grip_depth_m)
+    error = float("nan")
+    t_start = rig.sim.ground_truth().sim_time_s
+
+    def event(text: str) -> None:
+        if on_event is not None:
+            on_event(rig.sim.ground_truth().sim_time_s - t_start, text)
+
+    def outcome(success: bool, reason: str) -> HandoverOutcome:
+        return HandoverOutcome(
+            config_id,
+            configuration.label(),
+            giver_name,
+            receiver_name,
+            success,
+            reason,
+            rig.sim.ground_truth().sim_time_s - t_start,
+            time.perf_counter() - wall,
+            error * 1e3,
+        )
+
+    event(
+        f"reset: {giver_name} holds needle {needle_id} in configuration {config_id} ({configuration.label()})"
+    )
+    try:
+        event(f"{giver_name} presents the needle flat at the workspace centre")
+        present(rig, giver_name, T_jaw_n, cfg)
+        T_world_needle_kin = giver.measured_cp() @ T_jaw_n
+        T_grasp = receiver_grasp_pose(
+            T_world_needle_kin, needle, cfg.receiver_grasp_angle_rad, cfg.grip_depth_m
+        )
+        T_pre = T_grasp @ make_T(p=np.array([0.0, 0.0, -cfg.approach_m]))
+        event(f"{receiver_name} approaches the needle where {giver_name}'s encoders put it")
+        _check(receiver.jaw_move(LND_JAW.open_rad), "receiver")
+        _check(receiver.move_cp(T_pre), "receiver")
+        receiver.wait(cfg.motion_timeout_s)
+        _check(receiver.move_cp(T_grasp), "receiver")
+        receiver.wait(cfg.motion_timeout_s)
+        error = lateral_error_m(rig.sim.ground_truth(), receiver_name, needle, cfg.receiver_grasp_angle_rad)
+        event(f"{receiver_name} closes its jaws ({error * 1e3:.2f} mm from the wire, ground truth)")
+        _check(receiver.jaw_move(LND_JAW.closed_rad), "receiver")
+        receiver.wait(cfg.motion_timeout_s)
+        event(f"{giver_name} opens its jaws; {receiver_name} lifts")
+        _check(giver.jaw_move(LND_JAW.open_rad), "giver")
+        giver.wait(cfg.motion_timeout_s)
+        _check(
+            receiver.move_cp(receiver.measured_cp() @ make_T(p=np.array([0.0, 0.0, -cfg.lift_m]))), "receiver"
+        )
+        receiver.wait(cfg.motion_timeout_s)
+        rig.sim.settle(cfg.settle_s)
+    except HoustonError as exc:
+        return outcome(False, str(exc))
+    verdict = handover_verdict(rig.sim.ground_truth(), receiver_name)
+    event(f"scorer: {'success' if verdict.success else 'failure'}: {verdict.reason}")
+    return outcome(verdict.success, verdict.reason)
+
+
+def scripted_grid(
+    rig: Rig,
+    givers: tuple[str, ...] = ARM_NAMES,
+    needle_id: int = 1,
+    seed: int = 0,
+    config_ids: tuple[int, ...] = tuple(range(28)),
+) -> list[HandoverOutcome]:
+    """Run the scripted handover in every configuration and direction."""
+    return [
+        scripted_handover(rig, cid, giver, needle_id, seed + 1000 * gi + cid)
+        for gi, giver in enumerate(givers)
+        for cid in config_ids
+    ]

@@ -1,0 +1,141 @@
+"""The renderer side of `houston datagen`: domain-randomised stereo renders of needles with
+ground-truth masks.
+
+Two sets, as in the paper: *floating* needles (random radius, wire, look and pose, displaced
+stereo camera, random lighting, table texture and distractors) and *in_gripper* needles on the
+actual bench (the paper's hand-labelled real images; here labelled by the renderer). Each
+sample is a window of the full-resolution camera around the needle — the wire keeps its real
+width in pixels — with the window's own calibration, so it is a rectified pair in its own
+right. Every sample is drawn from (seed, set, id) alone, so an interrupted run resumes exactly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from houston.core.bench import ARM_NAMES
+from houston.core.errors import ConfigError
+from houston.core.interfaces import Roi
+from houston.core.transforms import inv_T, look_at_R, make_T, quat_xyzw_to_R
+from houston.core.windows import stereo_windows
+from houston.sim.camera import CameraModel
+from houston.sim.needle import NeedleLook, NeedleSpec
+from houston.sim.scene_style import SceneStyle, random_style
+from houston.sim.world import SimWorld
+
+KINDS = ("floating", "in_gripper")
+
+
+@dataclass(frozen=True)
+class DatagenConfig:
+    """Sizes of the two sets, the window (px) and the seed."""
+
+    floating: int = 2000
+    in_gripper: int = 200
+    window_width: int = 320
+    window_height: int = 240
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.floating < 0 or self.in_gripper < 0:
+            raise ConfigError("datagen: set sizes must be >= 0")
+        if not (32 <= self.window_width <= 1280 and 32 <= self.window_height <= 720):
+            raise ConfigError("datagen: window must be within 32x32 .. 1280x720 px")
+
+
+def _windows(
+    left: CameraModel, right: CameraModel, point_world: np.ndarray, cfg: DatagenConfig, offset_px: np.ndarray
+) -> tuple[Roi, Roi]:
+    point_left = (inv_T(left.T_world_camera) @ np.append(point_world, 1.0))[:3]
+    return stereo_windows(left.info, right.info, point_left, cfg.window_width, cfg.window_height, offset_px)
+
+
+def _random_needle(rng: np.random.Generator) -> NeedleSpec:
+    grey = rng.uniform(0.35, 0.8)
+    look = NeedleLook(
+        rgba=(grey, grey, grey + rng.uniform(0, 0.04), 1.0), specular=float(rng.uniform(0.3, 1.0))
+    )
+    return NeedleSpec(
+        radius_m=float(rng.uniform(0.006, 0.02)),
+        wire_diameter_m=float(rng.uniform(0.0006, 0.001)),
+        arc_fraction=float(rng.uniform(0.3, 0.5)),
+        look=look,
+    )
+
+
+def _random_rotation(rng: np.random.Generator) -> np.ndarray:
+    q = rng.normal(size=4)
+    return quat_xyzw_to_R(q / np.linalg.norm(q))
+
+
+def _displaced_stereo(world: SimWorld, rng: np.random.Generator) -> tuple[CameraModel, CameraModel]:
+    left, right = world.cameras["stereo_left"], world.cameras["stereo_right"]
+    eye = left.T_world_camera[:3, 3] + rng.uniform(-0.03, 0.03, 3)
+    target = np.array(world.bench.world.workspace_center_m) + rng.uniform(-0.02, 0.02, 3)
+    T_left = make_T(look_at_R(eye, target, np.array([0.0, 0.0, 1.0])), eye)
+    T_left_right = inv_T(left.T_world_camera) @ right.T_world_camera
+    fields = {k: getattr(left, k) for k in ("width", "height", "fx", "fy", "cx", "cy", "near_m", "far_m")}
+    return (
+        CameraModel(left.name, T_world_camera=T_left, **fields),
+        CameraModel(right.name, T_world_camera=T_left @ T_left_right, tx_m=right.tx_m, **fields),
+    )
+
+
+def _entry(kind: str, left: CameraModel, right: CameraModel, rois: tuple[Roi, Roi], world: SimWorld) -> dict:
+    T_left_needle = inv_T(left.T_world_camera) @ world.T_world_needle()
+    needle = world.needle
+    return {
+        "kind": kind,
+        "left_info": left.info.window(rois[0]).to_json(),
+        "right_info": right.info.window(rois[1]).to_json(),
+        "T_left_needle": T_left_needle.tolist(),
+        "radius_m": needle.radius_m,
+        "wire_diameter_m": needle.wire_diameter_m,
+        "arc_rad": needle.arc_rad,
+    }
+
+
+def floating_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenConfig) -> tuple:
+    """One floating-needle sample: (left rgb, right rgb, left mask, right mask, entry)."""
+    world.reset(int(rng.integers(28)), seed=int(rng.integers(1 << 30)), style=random_style(rng))
+    for name in ARM_NAMES:  # arms in random poses: sometimes in view, as clutter
+        home = world.arms[name].home
+        world.teleport_arm(name, home + rng.uniform(-1, 1, 6) * np.array([0.5, 0.4, 0.05, 2.0, 1.0, 1.0]))
+    world.set_needle(_random_needle(rng))
+    centre = np.array(world.bench.world.workspace_center_m) + rng.uniform(
+        [-0.04, -0.04, -0.025], [0.04, 0.04, 0.04]
+    )
+    world.place_needle(make_T(_random_rotation(rng), centre))
+    left, right = _displaced_stereo(world, rng)
+    centroid = world.needle_points_world().mean(axis=0)
+    jitter = rng.uniform(-0.25, 0.25, 2) * np.array([cfg.window_width, cfg.window_height])
+    rois = _windows(left, right, centroid, cfg, jitter)
+    a, b = world.render_model(left, rois[0]), world.render_model(right, rois[1])
+    return a.rgb, b.rgb, a.needle_mask, b.needle_mask, _entry("floating", left, right, rois, world)
+
+
+def in_gripper_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenConfig) -> tuple:
+    """One bench sample: the needle in a gripper at a random start configuration and pose."""
+    giver = ARM_NAMES[int(rng.integers(2))]
+    light = SceneStyle(light_direction=tuple(float(v) for v in rng.normal(size=3) * 0.5 + [0, 0, 1]))
+    needle_id = int(rng.choice([1, 2, 3, 4], p=[0.7, 0.1, 0.1, 0.1]))
+    world.reset(
+        int(rng.integers(28)), needle_id=needle_id, seed=int(rng.integers(1 << 30)), giver=giver, style=light
+    )
+    home = world.arms[giver].home
+    world.teleport_arm(giver, home + rng.uniform(-1, 1, 6) * np.array([0.25, 0.2, 0.015, np.pi, 0.9, 0.9]))
+    left, right = world.cameras["stereo_left"], world.cameras["stereo_right"]
+    tool = world.T_world_tool_true(giver)[:3, 3]
+    focus = 0.5 * (tool + world.needle_points_world().mean(axis=0))
+    jitter = rng.uniform(-0.15, 0.15, 2) * np.array([cfg.window_width, cfg.window_height])
+    rois = _windows(left, right, focus, cfg, jitter)
+    a, b = world.render_model(left, rois[0]), world.render_model(right, rois[1])
+    entry = _entry("in_gripper", left, right, rois, world)
+    entry["gripper_left"] = (inv_T(left.T_world_camera) @ np.append(tool, 1.0))[:3].tolist()
+    entry["giver"] = giver
+    return a.rgb, b.rgb, a.needle_mask, b.needle_mask, entry
+
+
+SAMPLERS = {"floating": floating_sample, "in_gripper": in_gripper_sample}
