@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from houston.server.bus import ros_convert as rc
-from houston.server.bus.session import client_bus, node_bus, open_session
 from houston.server.bus.cdr import decode, encode
+from houston.server.bus.session import client_bus, node_bus, open_session
 
 STREAMS: dict[str, tuple[int, int]] = {
     "stereo/left/image_raw": (1280, 720),

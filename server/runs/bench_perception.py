@@ -14,13 +14,13 @@ from dataclasses import dataclass
 import numpy as np
 from tqdm import tqdm
 
+from houston.core.bench import ARM_NAMES
 from houston.core.transforms import inv_T
+from houston.core.windows import stereo_windows
 from houston.perception.depth_baseline import depth_needle_state
 from houston.perception.estimator import StereoNeedleEstimator
 from houston.perception.evaluation import needle_errors, summarize
-from houston.core.windows import stereo_windows
 from houston.sim.arm import SimArm
-from houston.core.bench import ARM_NAMES
 from houston.sim.stereo_depth import stereo_depth
 from houston.sim.world import SimWorld
 

@@ -6,8 +6,8 @@ import statistics
 import time
 from dataclasses import dataclass
 
-from houston.sim.arm import SimArm
 from houston.server.runs.scripted import Rig, scripted_handover
+from houston.sim.arm import SimArm
 from houston.sim.world import SimWorld
 
 

@@ -20,15 +20,15 @@ import numpy as np
 from tqdm import tqdm
 
 from houston.control.demos import COLLECT_MANIFEST, DemoDataset, OffsetConfig, auto_offsets
-from houston.core.dh import LND_JAW
 from houston.control.needle_observer import NeedleObserver
 from houston.control.presentation import PresentationConfig, acquire, position_for_handover, present_to_camera
-from houston.core.transforms import make_T, rot_z
-from houston.sim.arm import SimArm
 from houston.core.bench import ARM_NAMES
-from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M
+from houston.core.dh import LND_JAW
+from houston.core.transforms import make_T, rot_z
 from houston.server.runs.rig import sim_observer
 from houston.server.runs.scripted import Rig, other_arm, receiver_grasp_pose
+from houston.sim.arm import SimArm
+from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M
 from houston.sim.sim_camera import SimCamera
 from houston.sim.world import SimWorld
 

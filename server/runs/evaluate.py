@@ -149,8 +149,8 @@ def _init_worker(out: str, record: RecordWhat) -> None:
 
 def run_one(spec: TrialSpec, world: Any, out: Path, record: RecordWhat) -> dict[str, Any]:
     """Run one trial in `world` and return its result record (writing its recording if due)."""
-    from houston.server.runs.trial import run_trial
     from houston.server.runs.recording import TrialRecorder
+    from houston.server.runs.trial import run_trial
 
     t0 = time.perf_counter()
     recorder = TrialRecorder() if record != "none" else None

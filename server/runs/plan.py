@@ -14,8 +14,8 @@ from __future__ import annotations
 import zlib
 from dataclasses import asdict, dataclass
 
-from houston.core.errors import ConfigError
 from houston.core.bench import ARM_NAMES
+from houston.core.errors import ConfigError
 from houston.sim.configurations import N_CONFIGURATIONS
 
 SUITES = ("single", "multi", "unseen")

@@ -20,11 +20,11 @@ import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from houston.control.handover import HandoverEvent
-from houston.core.interfaces import Arm, Camera, CameraImage
 from houston.control.needle_observer import Observer, needle_frame
-from houston.core.safety import JOINT_NAMES
 from houston.control.taps import TappedCamera, TappedObserver
+from houston.core.interfaces import Arm, Camera, CameraImage
 from houston.core.needle_state import NeedleState
+from houston.core.safety import JOINT_NAMES
 from houston.server.bus import ros_convert as rc
 from houston.server.bus.cdr import typestore
 

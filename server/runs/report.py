@@ -15,9 +15,9 @@ from typing import Any
 
 import numpy as np
 
+from houston.core.bench import ARM_NAMES
 from houston.server.runs.plan import MULTI_CONFIGS
 from houston.server.runs.stats import FAILURE_MODES, SuccessSummary, summarize_single
-from houston.core.bench import ARM_NAMES
 from houston.sim.configurations import N_CONFIGURATIONS
 
 PAPER_OPEN_LOOP = 0.50

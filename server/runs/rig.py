@@ -7,8 +7,8 @@ from collections.abc import Callable, Mapping
 import numpy as np
 
 from houston.control.handover import GraspCorrection, HandoverController, HandoverEvent
-from houston.core.interfaces import Camera
 from houston.control.needle_observer import NeedleObserver, Observer
+from houston.core.interfaces import Camera
 from houston.perception.estimator import StereoNeedleEstimator
 from houston.perception.segnet import Segmenter
 from houston.sim.arm import SimArm

@@ -14,15 +14,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from houston.control.grasp_geometry import arc_point, top_down_grasp
+from houston.control.presentation import flat_pose_ik, handover_target
+from houston.core.bench import ARM_NAMES, BenchConfig
 from houston.core.dh import LND_JAW
 from houston.core.errors import HoustonError, IKError
-from houston.control.grasp_geometry import arc_point, top_down_grasp
 from houston.core.interfaces import Arm, CommandResult
-from houston.control.presentation import flat_pose_ik, handover_target
 from houston.core.psm import PsmKinematics
 from houston.core.transforms import inv_T, make_T
 from houston.sim.arm import SimArm
-from houston.core.bench import ARM_NAMES, BenchConfig
 from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M, StartConfiguration, T_jaw_needle
 from houston.sim.needle import NeedleSpec, needle_by_id
 from houston.sim.scorer import handover_verdict

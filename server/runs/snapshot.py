@@ -7,9 +7,9 @@ from pathlib import Path
 import cv2
 
 from houston.core.errors import HoustonError
-from houston.sim.configurations import StartConfiguration, T_jaw_needle
 from houston.server.runs.scripted import Rig, ScriptedHandoverConfig
 from houston.server.runs.scripted import present as present_needle
+from houston.sim.configurations import StartConfiguration, T_jaw_needle
 from houston.sim.world import SimWorld
 
 

@@ -14,15 +14,15 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from houston.control.depth_observer import DepthNeedleObserver
-from houston.core.errors import ConfigError
 from houston.control.grasp_policy import LearnedCorrection, SharedCorrection
 from houston.control.handover import GraspCorrection, HandoverEvent, OpenLoop
-from houston.core.interfaces import Camera
 from houston.control.needle_observer import NeedleObserver, Observer
+from houston.core.errors import ConfigError
+from houston.core.interfaces import Camera
 from houston.perception.segnet import NO_SIM_WEIGHTS, Segmenter, shipped_weights
 from houston.server.runs.recording import TrialRecorder
-from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M
 from houston.server.runs.rig import sim_cameras, sim_handover_controller, sim_observer
+from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M
 from houston.sim.stereo_depth import StereoDepthCamera
 from houston.sim.world import SimWorld
 

@@ -16,6 +16,8 @@ from houston.server.bus.client import BusArm, BusConnection, BusSimControl
 from houston.server.bus.keys import ARM_KEYS, Direction
 from houston.server.bus.session import client_bus, open_session
 
+pytestmark = pytest.mark.bus
+
 NODE_ARGS = ("--camera-scale", "0.2", "--realtime-factor", "4")
 BENCH = load_bench_config()
 JOINTS = ("outer_yaw", "outer_pitch", "outer_insertion", "outer_roll", "outer_wrist_pitch", "outer_wrist_yaw")

@@ -8,8 +8,12 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 from houston.server.console.client import ScriptedConsoleClient
 from tests.conftest import free_port
+
+pytestmark = [pytest.mark.bus, pytest.mark.slow]
 
 
 def _pids_with(text):

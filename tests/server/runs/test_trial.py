@@ -17,6 +17,7 @@ def world():
     w.close()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", sorted(METHODS))
 def test_every_method_runs_a_scored_trial(world, method):
     outcome = run_trial(world, 3, "PSM1", method, seed=3)

@@ -15,6 +15,8 @@ from houston.server.bus.session import client_bus, open_session
 from houston.server.runs.scripted import Rig, scripted_handover
 from houston.sim.world import SimWorld
 
+pytestmark = pytest.mark.bus
+
 NODE_ARGS = ("--camera-scale", "0.2", "--realtime-factor", "4", "--camera-rate-hz", "20")
 BENCH = load_bench_config()
 

@@ -61,6 +61,7 @@ def test_format_grid_table():
     assert lines[-1].startswith("open-loop success: 1/2 = 50.0%")
 
 
+@pytest.mark.slow
 def test_console_script_runs():
     result = subprocess.run(
         [sys.executable, "-m", "houston.server.cli", "demo", "--config", "1"], capture_output=True, text=True
@@ -70,6 +71,7 @@ def test_console_script_runs():
     assert "pybullet build time" not in result.stdout + result.stderr
 
 
+@pytest.mark.bus
 def test_bench_bus_prints_figures(capsys):
     from tests.conftest import free_port
 
@@ -157,6 +159,7 @@ def test_estimate_bad_input_exits_2(pair_on_disk, tmp_path, capsys):
     assert '"found": false' in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_bench_perception_prints_the_table(capsys):
     assert main(["bench", "perception", "--scenes", "2"]) == 0
     out = capsys.readouterr().out

@@ -1,6 +1,7 @@
 """Joint motion never exceeds the velocity limits and arrives."""
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -9,6 +10,7 @@ from houston.sim.motion import JointMotion
 LIMITS = np.array([1.0, 1.0, 0.1, 3.0, 3.0, 3.0])
 
 
+@pytest.mark.slow
 @settings(max_examples=100, deadline=None)
 @given(st.lists(st.floats(-2, 2), min_size=6, max_size=6), st.floats(1e-3, 0.05))
 def test_speed_is_limited_and_goal_reached(goal, dt):

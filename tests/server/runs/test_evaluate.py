@@ -20,6 +20,7 @@ def _lines(path):
     return path.read_text().splitlines() if path.exists() else []
 
 
+@pytest.mark.slow
 def test_a_killed_run_resumes_without_losing_or_repeating_trials(tmp_path):
     out = tmp_path / "run"
     proc = subprocess.Popen(

@@ -13,6 +13,8 @@ from houston.server.runs.scripted import Rig
 from houston.sim.world import SimWorld
 from tests.conftest import free_port
 
+pytestmark = pytest.mark.browser
+
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 pytestmark = pytest.mark.skipif(
     shutil.which("chromium") is None, reason="Debian's chromium is not installed (.ci/run installs it)"

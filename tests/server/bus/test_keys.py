@@ -43,5 +43,5 @@ def test_markdown_table_lists_every_entry():
 def test_docs_carry_the_current_table():
     from pathlib import Path
 
-    docs = Path(__file__).resolve().parents[1] / "docs" / "bus.md"
+    docs = Path(__file__).resolve().parents[3] / "docs" / "bus.md"
     assert key_table_markdown() in docs.read_text()

@@ -45,6 +45,7 @@ def _jaw_and_wire(rng: np.random.Generator, offset_px: int) -> np.ndarray:
     return crop
 
 
+@pytest.mark.slow
 def test_a_tiny_training_learns_which_side_of_the_wire_the_jaw_is(tmp_path):
     rng = np.random.default_rng(0)
     dataset = DemoDataset(tmp_path / "demos")

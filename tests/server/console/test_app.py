@@ -78,6 +78,7 @@ def test_share_links_are_refused(app):
         app.server.request_share_url()
 
 
+@pytest.mark.slow
 def test_a_recorded_trial_is_reviewed_from_the_browser(app, tmp_path):
     from houston.server.console.review import ReviewSession
     from houston.server.runs.evaluate import ResultStore, run_one

@@ -8,6 +8,7 @@ from houston.sim.cable_error import CableErrorConfig
 from houston.sim.world import SimOptions, SimWorld
 
 
+@pytest.mark.slow
 def test_without_cable_error_every_configuration_hands_over():
     world = SimWorld(options=SimOptions(cable=CableErrorConfig().scaled(0.0)))
     outcomes = scripted_grid(Rig.in_process(world))
@@ -17,6 +18,7 @@ def test_without_cable_error_every_configuration_hands_over():
     assert max(o.lateral_error_mm for o in outcomes) < 0.1
 
 
+@pytest.mark.slow
 def test_cable_error_makes_open_loop_grasping_miss_often():
     world = SimWorld()
     outcomes = scripted_grid(Rig.in_process(world), seed=0)

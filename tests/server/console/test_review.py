@@ -24,6 +24,7 @@ def runs(tmp_path_factory):
     return root
 
 
+@pytest.mark.slow
 def test_runs_and_trials_failures_first(runs):
     review = ReviewSession(runs)
     assert review.runs() == ["eval-1"]

@@ -32,6 +32,7 @@ def test_a_handover_from_perception_and_its_verdict_agree_with_ground_truth(benc
     assert phases.index("acquire") < phases.index("grasp") < phases.index("release") < phases.index("check")
 
 
+@pytest.mark.slow
 def test_roles_swap_between_handovers(bench):
     world, controller, _ = bench
     world.reset(3, seed=3)
@@ -41,6 +42,7 @@ def test_roles_swap_between_handovers(bench):
         assert results[1].giver == "PSM2" and results[1].receiver == "PSM1"
 
 
+@pytest.mark.slow
 def test_the_phases_one_by_one_do_what_the_full_handover_does(bench):
     world, controller, _ = bench
     world.reset(5, seed=5)
