@@ -1,13 +1,23 @@
-"""Checks every robot command passes before it is executed: finite, within limits, small steps."""
+"""The command safety layer: the checks every robot command passes before it is executed
+(finite, within limits, inside the workspace, small steps) and `SafeArm`, the one wrapper that
+applies them to any arm."""
 
 from __future__ import annotations
 
+import logging
+from collections import Counter
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
+from houston.core.bench import BenchConfig
 from houston.core.dh import LND_JAW, PSM_LND_DH
-from houston.core.errors import CommandRejected
+from houston.core.errors import CommandRejected, HoustonError
+from houston.core.interfaces import Arm, CommandResult, OperatingState
+from houston.core.psm import PsmKinematics
+
+log = logging.getLogger(__name__)
 
 JOINT_NAMES = tuple(j.name for j in PSM_LND_DH)
 
@@ -117,3 +127,141 @@ def check_in_workspace(p_world: np.ndarray, lower_m: np.ndarray, upper_m: np.nda
             f"target tool position ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m is outside the workspace "
             f"box ({lo}) .. ({hi})"
         )
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """The box (m, world frame) the tool's control point must stay in."""
+
+    lower_m: np.ndarray
+    upper_m: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in ("lower_m", "upper_m"):
+            value = np.asarray(getattr(self, name), dtype=float)
+            if value.shape != (3,) or not np.all(np.isfinite(value)):
+                raise ValueError(f"Workspace.{name}: expected 3 finite values (m)")
+            object.__setattr__(self, name, value)
+        if np.any(self.lower_m >= self.upper_m):
+            raise ValueError("Workspace: lower corner must be below the upper corner")
+
+    def check(self, p_world: np.ndarray) -> None:
+        """Raise CommandRejected if a tool position (3,) lies outside the box."""
+        check_in_workspace(p_world, self.lower_m, self.upper_m)
+
+
+class SafeArm:
+    """An arm whose every command passes the safety checks before it reaches the arm: finite,
+    within the joint and jaw limits, inside the workspace box, servo steps within the step bound.
+
+    The one safety layer for every arm, simulated or on the bus. A refused command is not sent:
+    it returns `CommandResult(False, reason)`, is logged and counted in `rejected`; an accepted
+    one is sent clipped into the limits, and the result says what was sent. State queries, `hold`
+    and `wait` pass through.
+    """
+
+    def __init__(
+        self,
+        arm: Arm,
+        kinematics: PsmKinematics,
+        workspace: Workspace,
+        limits: CommandLimits | None = None,
+    ) -> None:
+        self._arm = arm
+        self.kinematics = kinematics
+        self.workspace = workspace
+        self.limits = limits or CommandLimits()
+        self.rejected: Counter[str] = Counter()
+
+    @classmethod
+    def on_bench(
+        cls,
+        arm: Arm,
+        bench: BenchConfig,
+        kinematics: PsmKinematics | None = None,
+        limits: CommandLimits | None = None,
+    ) -> SafeArm:
+        """`arm` behind the checks, inside the bench's workspace box."""
+        box = Workspace(np.array(bench.world.workspace_min_m), np.array(bench.world.workspace_max_m))
+        return cls(arm, kinematics or PsmKinematics(), box, limits)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._arm, name)
+
+    @property
+    def inner(self) -> Arm:
+        """The wrapped arm."""
+        return self._arm
+
+    @property
+    def name(self) -> str:
+        return self._arm.name
+
+    @property
+    def T_world_base(self) -> np.ndarray:
+        return self._arm.T_world_base
+
+    def _refuse(self, command: str, reason: str) -> CommandResult:
+        self.rejected[command] += 1
+        log.warning("%s %s refused: %s", self._arm.name, command, reason)
+        return CommandResult(False, reason)
+
+    def _joint(self, command: str, q: object, servo: bool) -> np.ndarray | CommandResult:
+        try:
+            q_ok = check_joint_command(q, self._arm.setpoint_jp(), self.limits, servo=servo)
+            self.workspace.check((self._arm.T_world_base @ self.kinematics.forward(q_ok))[:3, 3])
+        except HoustonError as exc:
+            return self._refuse(command, getattr(exc, "reason", str(exc)))
+        return q_ok
+
+    def _pose(self, command: str, T_world_tool: object) -> np.ndarray | CommandResult:
+        try:
+            T = check_pose_command(T_world_tool)
+            self.workspace.check(T[:3, 3])
+        except HoustonError as exc:
+            return self._refuse(command, getattr(exc, "reason", str(exc)))
+        return T
+
+    def servo_jp(self, q: np.ndarray) -> CommandResult:
+        checked = self._joint("servo_jp", q, servo=True)
+        return checked if isinstance(checked, CommandResult) else self._arm.servo_jp(checked)
+
+    def move_jp(self, q: np.ndarray) -> CommandResult:
+        checked = self._joint("move_jp", q, servo=False)
+        return checked if isinstance(checked, CommandResult) else self._arm.move_jp(checked)
+
+    def servo_cp(self, T_world_tool: np.ndarray) -> CommandResult:
+        checked = self._pose("servo_cp", T_world_tool)
+        return checked if isinstance(checked, CommandResult) else self._arm.servo_cp(checked)
+
+    def move_cp(self, T_world_tool: np.ndarray) -> CommandResult:
+        checked = self._pose("move_cp", T_world_tool)
+        return checked if isinstance(checked, CommandResult) else self._arm.move_cp(checked)
+
+    def jaw_move(self, angle_rad: float) -> CommandResult:
+        try:
+            angle = check_jaw_command(angle_rad, self.limits)
+        except CommandRejected as exc:
+            return self._refuse("jaw_move", exc.reason)
+        return self._arm.jaw_move(angle)
+
+    def hold(self) -> CommandResult:
+        return self._arm.hold()
+
+    def wait(self, timeout_s: float = 10.0) -> bool:
+        return self._arm.wait(timeout_s)
+
+    def operating_state(self) -> OperatingState:
+        return self._arm.operating_state()
+
+    def measured_jp(self) -> np.ndarray:
+        return self._arm.measured_jp()
+
+    def setpoint_jp(self) -> np.ndarray:
+        return self._arm.setpoint_jp()
+
+    def measured_cp(self) -> np.ndarray:
+        return self._arm.measured_cp()
+
+    def jaw_measured(self) -> float:
+        return self._arm.jaw_measured()

@@ -1,28 +1,24 @@
-"""`SimArm`: the arm interface on the in-process simulator (commands go through the safety checks)."""
+"""`SimArm`: the arm interface on the in-process simulator, and `sim_arms`, the world's arms
+behind the one safety layer (`houston.core.safety.SafeArm`)."""
 
 from __future__ import annotations
-
-import logging
-from collections import Counter
 
 import numpy as np
 
 from houston.core.errors import CommandRejected, IKError
 from houston.core.interfaces import CommandResult, OperatingState
-from houston.core.safety import (
-    check_in_workspace,
-    check_jaw_command,
-    check_joint_command,
-    check_pose_command,
-)
+from houston.core.safety import SafeArm, check_joint_command
 from houston.core.transforms import inv_T
 from houston.sim.world import SimWorld
 
-log = logging.getLogger(__name__)
-
 
 class SimArm:
-    """One simulated PSM. Motion happens in simulated time: `wait` advances the world."""
+    """One simulated PSM. Motion happens in simulated time: `wait` advances the world.
+
+    It executes what it is given; wrap it in `SafeArm` (`sim_arms` does) for the command checks.
+    Like the dVRK's own controller, it refuses a Cartesian goal its inverse kinematics cannot
+    reach within the joint limits (or, for servo_cp, within one servo step).
+    """
 
     def __init__(self, world: SimWorld, name: str) -> None:
         if name not in world.arms:
@@ -30,7 +26,6 @@ class SimArm:
         self.world = world
         self.name = name
         self._state = world.arms[name]
-        self.rejected: Counter[str] = Counter()
 
     @property
     def T_world_base(self) -> np.ndarray:
@@ -59,54 +54,36 @@ class SimArm:
     def jaw_measured(self) -> float:
         return float(self._state.jaw.q[0])
 
-    def _refuse(self, command: str, reason: str) -> CommandResult:
-        self.rejected[command] += 1
-        log.warning("%s %s refused: %s", self.name, command, reason)
-        return CommandResult(False, reason)
-
-    def _joint(self, command: str, q: object, servo: bool) -> CommandResult:
-        try:
-            q_ok = check_joint_command(q, self.setpoint_jp(), self.world.options.limits, servo=servo)
-            world = self.world.bench.world
-            T_world_tool = self._state.T_world_base @ self.world.kinematics.forward(q_ok)
-            check_in_workspace(
-                T_world_tool[:3, 3], np.array(world.workspace_min_m), np.array(world.workspace_max_m)
-            )
-        except CommandRejected as exc:
-            return self._refuse(command, exc.reason)
+    def _joint(self, q: object) -> CommandResult:
+        q_ok = np.asarray(q, dtype=float)
         self._state.motion.set_goal(q_ok)
         return CommandResult(True, sent=q_ok)
 
-    def _cartesian(self, command: str, T_world_tool: object, servo: bool) -> CommandResult:
+    def _cartesian(self, T_world_tool: np.ndarray, servo: bool) -> CommandResult:
         try:
-            T = check_pose_command(T_world_tool)
-            world = self.world.bench.world
-            check_in_workspace(T[:3, 3], np.array(world.workspace_min_m), np.array(world.workspace_max_m))
-        except CommandRejected as exc:
-            return self._refuse(command, exc.reason)
-        try:
+            T = np.asarray(T_world_tool, dtype=float)
             q = self.world.kinematics.inverse(inv_T(self._state.T_world_base) @ T, self.goal_jp())
+            q_ok = check_joint_command(q, self.setpoint_jp(), self.world.options.limits, servo=servo)
         except IKError as exc:
-            return self._refuse(command, f"pose unreachable: {exc}")
-        return self._joint(command, q, servo)
+            return CommandResult(False, f"pose unreachable: {exc}")
+        except CommandRejected as exc:
+            return CommandResult(False, exc.reason)
+        return self._joint(q_ok)
 
     def servo_jp(self, q: np.ndarray) -> CommandResult:
-        return self._joint("servo_jp", q, servo=True)
+        return self._joint(q)
 
     def move_jp(self, q: np.ndarray) -> CommandResult:
-        return self._joint("move_jp", q, servo=False)
+        return self._joint(q)
 
     def servo_cp(self, T_world_tool: np.ndarray) -> CommandResult:
-        return self._cartesian("servo_cp", T_world_tool, servo=True)
+        return self._cartesian(T_world_tool, servo=True)
 
     def move_cp(self, T_world_tool: np.ndarray) -> CommandResult:
-        return self._cartesian("move_cp", T_world_tool, servo=False)
+        return self._cartesian(T_world_tool, servo=False)
 
     def jaw_move(self, angle_rad: float) -> CommandResult:
-        try:
-            angle = check_jaw_command(angle_rad, self.world.options.limits)
-        except CommandRejected as exc:
-            return self._refuse("jaw_move", exc.reason)
+        angle = float(angle_rad)
         self._state.jaw.set_goal(np.array([angle]))
         return CommandResult(True, sent=np.array([angle]))
 
@@ -124,3 +101,13 @@ class SimArm:
 
     def wait(self, timeout_s: float = 10.0) -> bool:
         return self.world.run_until(lambda: not self.is_moving(), timeout_s)
+
+
+def sim_arm(world: SimWorld, name: str) -> SafeArm:
+    """One of the world's arms behind the safety layer (the world's limits and workspace)."""
+    return SafeArm.on_bench(SimArm(world, name), world.bench, world.kinematics, world.options.limits)
+
+
+def sim_arms(world: SimWorld) -> dict[str, SafeArm]:
+    """Every arm of the world behind the safety layer, by name."""
+    return {name: sim_arm(world, name) for name in world.arms}

@@ -20,14 +20,7 @@ from houston.core.bench import BenchConfig
 from houston.core.errors import BusUnavailable, ConfigError, HoustonError
 from houston.core.interfaces import CameraImage, CameraInfo, CommandResult, OperatingState, Roi
 from houston.core.psm import PsmKinematics
-from houston.core.safety import (
-    JOINT_NAMES,
-    CommandLimits,
-    check_in_workspace,
-    check_jaw_command,
-    check_joint_command,
-    check_pose_command,
-)
+from houston.core.safety import JOINT_NAMES, CommandLimits, SafeArm
 from houston.core.transforms import rotation_angle
 from houston.server.bus import ros_convert as rc
 from houston.server.bus.cdr import BusDecodeError, decode, encode, msg_class
@@ -159,23 +152,21 @@ class BusConnection:
 
 
 class BusArm:
-    """One PSM over the bus (simulator node or a real dVRK through zenoh-bridge-ros2dds)."""
+    """One PSM over the bus (simulator node or a real dVRK through zenoh-bridge-ros2dds).
+
+    It sends what it is given; `bus_arm` wraps it in the safety layer (`SafeArm`)."""
 
     def __init__(
         self,
         connection: BusConnection,
         name: str,
         bench: BenchConfig,
-        kinematics: PsmKinematics | None = None,
-        limits: CommandLimits | None = None,
         goal_tolerance: float = 1e-6,
     ) -> None:
         self.name = name
         self._conn = connection
         self._bench = bench
         self._T_world_base = bench.arm(name).T_world_base
-        self._kin = kinematics or PsmKinematics()
-        self._limits = limits or CommandLimits()
         self._goal_tolerance = goal_tolerance
         self._done: Callable[[], bool] = lambda: True
         for key in self.state_keys():
@@ -255,29 +246,16 @@ class BusArm:
     def _idle(self) -> bool:
         return not self._msg("operating_state", OPERATING_STATE).is_busy
 
-    def _workspace(self, p_world: np.ndarray) -> None:
-        w = self._bench.world
-        check_in_workspace(p_world, np.array(w.workspace_min_m), np.array(w.workspace_max_m))
-
-    def _joint(self, suffix: str, q: object, servo: bool) -> CommandResult:
-        try:
-            current = self.setpoint_jp()
-            q_ok = check_joint_command(q, current, self._limits, servo=servo)
-            self._workspace((self._T_world_base @ self._kin.forward(q_ok))[:3, 3])
-        except HoustonError as exc:
-            return CommandResult(False, getattr(exc, "reason", str(exc)))
+    def _joint(self, suffix: str, q: np.ndarray) -> CommandResult:
+        q_ok = np.asarray(q, dtype=float)
 
         def done() -> bool:
             return self._idle() and bool(np.all(np.abs(self.setpoint_jp() - q_ok) < self._goal_tolerance))
 
         return self._send(suffix, rc.joint_state_msg(JOINT_NAMES, q_ok, 0.0), q_ok, done)
 
-    def _cartesian(self, suffix: str, T_world_tool: object) -> CommandResult:
-        try:
-            T = check_pose_command(T_world_tool)
-            self._workspace(T[:3, 3])
-        except HoustonError as exc:
-            return CommandResult(False, getattr(exc, "reason", str(exc)))
+    def _cartesian(self, suffix: str, T_world_tool: np.ndarray) -> CommandResult:
+        T = np.asarray(T_world_tool, dtype=float)
 
         def done() -> bool:
             T_set = rc.T_from_pose(self._msg("setpoint_cp", POSE_STAMPED).pose)
@@ -290,10 +268,10 @@ class BusArm:
         return self._send(suffix, rc.pose_stamped_msg(T, 0.0, "world"), T, done)
 
     def servo_jp(self, q: np.ndarray) -> CommandResult:
-        return self._joint("servo_jp", q, servo=True)
+        return self._joint("servo_jp", q)
 
     def move_jp(self, q: np.ndarray) -> CommandResult:
-        return self._joint("move_jp", q, servo=False)
+        return self._joint("move_jp", q)
 
     def servo_cp(self, T_world_tool: np.ndarray) -> CommandResult:
         return self._cartesian("servo_cp", T_world_tool)
@@ -302,10 +280,7 @@ class BusArm:
         return self._cartesian("move_cp", T_world_tool)
 
     def jaw_move(self, angle_rad: float) -> CommandResult:
-        try:
-            angle = check_jaw_command(angle_rad, self._limits)
-        except HoustonError as exc:
-            return CommandResult(False, getattr(exc, "reason", str(exc)))
+        angle = float(angle_rad)
         before = self.jaw_measured()
 
         def done() -> bool:
@@ -354,6 +329,17 @@ class BusArm:
             if self._conn.wait_sample(key, seq, max(0.0, end - time.monotonic())) is None:
                 return False
         return True
+
+
+def bus_arm(
+    connection: BusConnection,
+    name: str,
+    bench: BenchConfig,
+    kinematics: PsmKinematics | None = None,
+    limits: CommandLimits | None = None,
+) -> SafeArm:
+    """One PSM over the bus behind the safety layer, inside the bench's workspace box."""
+    return SafeArm.on_bench(BusArm(connection, name, bench), bench, kinematics, limits)
 
 
 class BusCamera:

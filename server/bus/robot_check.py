@@ -6,7 +6,7 @@ import time
 
 from houston.core.bench import ARM_NAMES, BenchConfig
 from houston.core.interfaces import OperatingState
-from houston.server.bus.client import BusArm, BusConnection
+from houston.server.bus.client import BusConnection, bus_arm
 from houston.server.bus.keys import CAMERA_TOPICS
 from houston.server.bus.session import BusConfig, open_session
 
@@ -16,7 +16,7 @@ def check_robot(bus: BusConfig, bench: BenchConfig, timeout_s: float) -> tuple[l
     session = open_session(bus)
     try:
         connection = BusConnection(session, bus, expect_sim_token=False)
-        arms = [BusArm(connection, name, bench) for name in ARM_NAMES]
+        arms = [bus_arm(connection, name, bench) for name in ARM_NAMES]
         for prefix in CAMERA_TOPICS.values():
             connection.subscribe(f"{prefix}/camera_info")
         end = time.monotonic() + timeout_s

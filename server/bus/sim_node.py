@@ -35,7 +35,7 @@ from houston.server.bus.keys import (
     Direction,
 )
 from houston.server.bus.session import BusConfig
-from houston.sim.arm import SimArm
+from houston.sim.arm import sim_arms
 from houston.sim.stereo_depth import stereo_depth
 from houston.sim.world import SimWorld
 
@@ -78,7 +78,7 @@ class SimNode:
         self.session = session
         self.bus = bus
         self.config = config
-        self.arms = {name: SimArm(world, name) for name in world.arms}
+        self.arms = sim_arms(world)
         self.enabled = dict.fromkeys(self.arms, True)
         self._busy_pending = dict.fromkeys(self.arms, False)
         self.accepted: Counter[str] = Counter()

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from houston.core.bench import ARM_NAMES, BenchConfig
 from houston.core.errors import BusUnavailable
-from houston.server.bus.client import BusArm, BusCamera, BusConnection, BusSimControl
+from houston.server.bus.client import BusCamera, BusConnection, BusSimControl, bus_arm
 from houston.server.bus.session import client_bus, open_session
 from houston.server.runs.scripted import Rig
 
@@ -62,7 +62,7 @@ def connect_bus_rig(
     """Connect to a simulator node or a robot at `endpoint` and wait until both arms report."""
     bus = client_bus(endpoint)
     connection = BusConnection(open_session(bus), bus, expect_sim_token=simulator)
-    arms = {name: BusArm(connection, name, bench) for name in ARM_NAMES}
+    arms = {name: bus_arm(connection, name, bench) for name in ARM_NAMES}
     deadline = time.monotonic() + timeout_s
     for arm in arms.values():
         while not arm.wait_connected(1.0):

@@ -20,7 +20,7 @@ from houston.core.windows import stereo_windows
 from houston.perception.depth_baseline import depth_needle_state
 from houston.perception.estimator import StereoNeedleEstimator
 from houston.perception.evaluation import needle_errors, summarize
-from houston.sim.arm import SimArm
+from houston.sim.arm import sim_arm
 from houston.sim.stereo_depth import stereo_depth
 from houston.sim.world import SimWorld
 
@@ -85,7 +85,7 @@ def bench_perception(
     timings: list[dict[str, float]] = []
     for _ in tqdm(range(scenes), desc="bench perception", disable=not progress, unit="scene"):
         giver = _scene(world, rng)
-        arm = SimArm(world, giver)
+        arm = sim_arm(world, giver)
         T_left_tool = T_left_world @ arm.measured_cp()
         rcm_left = (T_left_world @ arm.T_world_base)[:3, 3]
         roi_l, roi_r = stereo_windows(left.info, right.info, T_left_tool[:3, 3], *window)

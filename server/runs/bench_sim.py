@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import statistics
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 from houston.server.runs.scripted import Rig, scripted_handover
-from houston.sim.arm import SimArm
+from houston.sim.arm import sim_arm
 from houston.sim.world import SimWorld
 
 
@@ -38,11 +40,11 @@ class SimBenchResult:
         return out
 
 
-def _median_ms(fn: object, repeats: int) -> float:
+def _median_ms(fn: Callable[[], object], repeats: int) -> float:
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        fn()  # type: ignore[operator]
+        fn()
         times.append((time.perf_counter() - t0) * 1e3)
     return statistics.median(times)
 
@@ -50,11 +52,11 @@ def _median_ms(fn: object, repeats: int) -> float:
 def bench_sim(world: SimWorld, repeats: int = 3, steps: int = 2000) -> SimBenchResult:
     """Measure the simulator on `world` (its camera resolutions as configured)."""
     world.reset(0)
-    render_ms = {name: _median_ms(lambda n=name: world.render(n), repeats) for name in world.cameras}
+    render_ms = {name: _median_ms(partial(world.render, name), repeats) for name in world.cameras}
     t0 = time.perf_counter()
     world.step(steps)
     held = steps / (time.perf_counter() - t0)
-    SimArm(world, "PSM1").jaw_move(1.0)
+    sim_arm(world, "PSM1").jaw_move(1.0)
     world.step(100)
     t0 = time.perf_counter()
     world.step(steps)

@@ -24,16 +24,16 @@ from houston.control.needle_observer import NeedleObserver
 from houston.control.presentation import PresentationConfig, acquire, position_for_handover, present_to_camera
 from houston.core.bench import ARM_NAMES
 from houston.core.dh import LND_JAW
+from houston.core.interfaces import Arm
 from houston.core.transforms import make_T, rot_z
 from houston.server.runs.rig import sim_observer
 from houston.server.runs.scripted import Rig, other_arm, receiver_grasp_pose
-from houston.sim.arm import SimArm
 from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M
 from houston.sim.sim_camera import SimCamera
 from houston.sim.world import SimWorld
 
 
-def place_truly(world: SimWorld, arm: SimArm, T_target: np.ndarray, iterations: int = 4) -> None:
+def place_truly(world: SimWorld, arm: Arm, T_target: np.ndarray, iterations: int = 4) -> None:
     """Command the arm until its *true* tool position is at the target (ground truth loop)."""
     T_cmd = T_target.copy()
     for _ in range(iterations):
@@ -61,7 +61,7 @@ def far_end_frame(world: SimWorld, giver: str) -> np.ndarray:
     return T @ make_T(rot_z(span)) @ make_T(np.diag([1.0, -1.0, -1.0]))
 
 
-def pre_handover(world: SimWorld, giver: SimArm, receiver: SimArm, observer: NeedleObserver) -> bool:
+def pre_handover(world: SimWorld, giver: Arm, receiver: Arm, observer: NeedleObserver) -> bool:
     """The controller's acquisition, presentation and positioning; whether the needle was seen."""
     cfg = PresentationConfig()
     state = acquire(giver, world.arms[giver.name].home, observer, cfg)
@@ -116,7 +116,7 @@ def collect_demonstrations(
             place_truly(world, receiver, T_pre)
             correct = T_pre[:3, 3] + T_pre[:3, 2] * DEFAULT_GRIP_DEPTH_M
 
-            def true_offset(receiver: SimArm = receiver, correct: np.ndarray = correct) -> np.ndarray:
+            def true_offset(receiver: Arm = receiver, correct: np.ndarray = correct) -> np.ndarray:
                 T = world.T_world_tool_true(receiver.name)
                 return T[:3, 3] + T[:3, 2] * DEFAULT_GRIP_DEPTH_M - correct
 

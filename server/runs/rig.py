@@ -11,7 +11,7 @@ from houston.control.needle_observer import NeedleObserver, Observer
 from houston.core.interfaces import Camera
 from houston.perception.estimator import StereoNeedleEstimator
 from houston.perception.segnet import Segmenter
-from houston.sim.arm import SimArm
+from houston.sim.arm import sim_arms
 from houston.sim.sim_camera import SimCamera
 from houston.sim.world import SimWorld
 
@@ -43,7 +43,7 @@ def sim_handover_controller(
 ) -> HandoverController:
     """A handover controller on the world's two arms (the controller sees only interfaces)."""
     return HandoverController(
-        {name: SimArm(world, name) for name in world.arms},
+        sim_arms(world),
         {name: world.arms[name].home for name in world.arms},
         observer,
         world.kinematics,

@@ -22,7 +22,7 @@ from houston.core.errors import HoustonError, IKError
 from houston.core.interfaces import Arm, CommandResult
 from houston.core.psm import PsmKinematics
 from houston.core.transforms import inv_T, make_T
-from houston.sim.arm import SimArm
+from houston.sim.arm import sim_arms
 from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M, StartConfiguration, T_jaw_needle
 from houston.sim.needle import NeedleSpec, needle_by_id
 from houston.sim.scorer import handover_verdict
@@ -59,7 +59,7 @@ class Rig:
     @staticmethod
     def in_process(world: SimWorld) -> Rig:
         """The rig of an in-process SimWorld."""
-        arms = {name: SimArm(world, name) for name in world.arms}
+        arms = sim_arms(world)
         return Rig(arms, InProcessSimControl(world), world.bench, world.kinematics)
 
 

@@ -1,11 +1,11 @@
-"""SimArm: the arm interface, its safety checks and velocity limits."""
+"""The simulated arm behind the safety layer: the arm interface, refusals and velocity limits."""
 
 import numpy as np
 import pytest
 
 from houston.core.interfaces import Arm
 from houston.core.transforms import make_T
-from houston.sim.arm import SimArm
+from houston.sim.arm import sim_arm
 from houston.sim.cable_error import CableErrorConfig
 from houston.sim.world import SimOptions, SimWorld
 
@@ -14,7 +14,7 @@ from houston.sim.world import SimOptions, SimWorld
 def arm():
     world = SimWorld(options=SimOptions(cable=CableErrorConfig().scaled(0.0)))
     world.reset(0)
-    yield SimArm(world, "PSM2")
+    yield sim_arm(world, "PSM2")
     world.close()
 
 

@@ -10,7 +10,7 @@ from houston.core.bench import load_bench_config
 from houston.core.errors import BusUnavailable
 from houston.core.interfaces import Arm, Camera, OperatingState
 from houston.core.transforms import make_T
-from houston.server.bus.client import BusArm, BusCamera, BusConnection, BusSimControl
+from houston.server.bus.client import BusCamera, BusConnection, BusSimControl, bus_arm
 from houston.server.bus.session import client_bus, open_session
 from houston.server.runs.scripted import Rig, scripted_handover
 from houston.sim.world import SimWorld
@@ -30,7 +30,7 @@ def client():
         session = open_session(bus)
         sessions.append(session)
         connection = BusConnection(session, bus)
-        arms = {name: BusArm(connection, name, BENCH) for name in ("PSM1", "PSM2")}
+        arms = {name: bus_arm(connection, name, BENCH) for name in ("PSM1", "PSM2")}
         assert all(arm.wait_connected(30) for arm in arms.values()), "node did not come up"
         return connection, arms
 
@@ -118,7 +118,7 @@ def test_garbled_state_is_a_fault_not_a_crash():
     session = open_session(bus)
     try:
         connection = BusConnection(session, bus, expect_sim_token=False)
-        arm = BusArm(connection, "PSM1", BENCH)
+        arm = bus_arm(connection, "PSM1", BENCH)
         time.sleep(0.5)
         joints = encode(rc.joint_state_msg(tuple("abcdef"), np.zeros(6), 0.0))
         assert wait_for(
