@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from houston.core.dh import LND_JAW
 from houston.core.interfaces import Arm, Camera, Roi
 from houston.core.transforms import inv_T
 
@@ -31,10 +32,10 @@ class CropSpec:
 CROPS: dict[str, CropSpec] = {"x": CropSpec("stereo_left", 140, 200), "y": CropSpec("overhead", 200, 70)}
 
 
-def jaw_point(arm: Arm, grip_depth_m: float) -> np.ndarray:
+def jaw_point(arm: Arm) -> np.ndarray:
     """Where the encoders put the middle of the jaws (world, m)."""
     T = arm.measured_cp()
-    return T[:3, 3] + T[:3, 2] * grip_depth_m
+    return T[:3, 3] + T[:3, 2] * LND_JAW.grip_depth_m
 
 
 def crop_roi(camera: Camera, point_world: np.ndarray, spec: CropSpec) -> Roi:
@@ -47,6 +48,6 @@ def crop_roi(camera: Camera, point_world: np.ndarray, spec: CropSpec) -> Roi:
     return Roi(u0, v0, spec.width, spec.height)
 
 
-def ego_crop(camera: Camera, arm: Arm, spec: CropSpec, grip_depth_m: float) -> np.ndarray:
+def ego_crop(camera: Camera, arm: Arm, spec: CropSpec) -> np.ndarray:
     """The (H, W, 3) uint8 crop around the arm's jaws."""
-    return camera.read(crop_roi(camera, jaw_point(arm, grip_depth_m), spec)).rgb
+    return camera.read(crop_roi(camera, jaw_point(arm), spec)).rgb

@@ -17,7 +17,7 @@ that the label undoes: along the axis, across the wire where its direction was g
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -112,9 +112,8 @@ class OperatorLabeller:
 
     dataset: DemoDataset
     arm: Arm
-    cameras: dict[str, Camera]
+    cameras: Mapping[str, Camera]
     step_m: float = 0.001
-    grip_depth_m: float = 0.006
 
     def press(self, axis: str, direction: int) -> int:
         """Label the current view `direction` (+1/-1) along `axis`, then move; the sample id."""
@@ -123,7 +122,7 @@ class OperatorLabeller:
                 f"arrow: axis must be x or y and direction +1 or -1, got {axis!r}, {direction!r}"
             )
         spec = CROPS[axis]
-        crop = ego_crop(self.cameras[spec.camera], self.arm, spec, self.grip_depth_m)
+        crop = ego_crop(self.cameras[spec.camera], self.arm, spec)
         sample_id = self.dataset.append(self.arm.name, axis, crop, direction, "operator")
         translate(self.arm, direction * self.step_m * axis_vector(axis))
         return sample_id
@@ -170,11 +169,10 @@ def _across_wire(tangent: np.ndarray | None) -> dict[str, np.ndarray]:
 def auto_offsets(
     dataset: DemoDataset,
     arm: Arm,
-    cameras: dict[str, Camera],
+    cameras: Mapping[str, Camera],
     true_offset: Callable[[], np.ndarray],
     rng: np.random.Generator,
     cfg: OffsetConfig | None = None,
-    grip_depth_m: float = 0.006,
     timeout_s: float = 5.0,
     wire_tangent: np.ndarray | None = None,
     **meta: Any,
@@ -199,7 +197,7 @@ def auto_offsets(
         arm.wait(timeout_s)
         actual = np.asarray(true_offset(), float)
         shift = np.append(rng.uniform(-cfg.window_shift_mm, cfg.window_shift_mm, 2), 0.0) * 1e-3
-        centre = jaw_point(arm, grip_depth_m) + shift
+        centre = jaw_point(arm) + shift
         for axis in AXES:
             along = float(actual @ across[axis])
             if abs(along) * 1e3 < cfg.min_offset_mm:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import pickle
+from collections.abc import Sequence
 from functools import cache
 from importlib import resources
 from pathlib import Path
@@ -31,7 +32,7 @@ def _trunk(width: int, crop_hw: tuple[int, int]) -> nn.Sequential:
     pooling, because a thin wire survives it and fades under averaging; no global pooling,
     because the answer is where the jaws are relative to the wire, which a global average
     erases. Batch normalisation, because without it the same networks underfit their own
-    training crops (0.73 against 0.84 held-out accuracy on PSM2's x demonstrations, 8 epochs)."""
+    training crops (the measurement is in docs/calibration.md)."""
     return nn.Sequential(
         nn.Conv2d(3, width, 5, stride=2, padding=2),
         nn.BatchNorm2d(width),
@@ -107,7 +108,7 @@ def crop_tensor(crops: list[np.ndarray]) -> torch.Tensor:
 class Ensemble:
     """Five (or more) networks of one kind voting on the direction along each of their outputs."""
 
-    def __init__(self, nets: list[GraspNet] | list[SharedGraspNet]) -> None:
+    def __init__(self, nets: Sequence[GraspNet | SharedGraspNet]) -> None:
         if not nets:
             raise ConfigError("an ensemble needs at least one network")
         self.nets = [n.eval() for n in nets]
@@ -165,7 +166,7 @@ class Ensemble:
                 f" this is {NETWORK_VERSION}); retrain it"
             )
         for member in state["members"]:
-            net = net_type(int(state["width"]), *(tuple(int(v) for v in hw) for hw in state["crop_hw"]))
+            net = net_type(int(state["width"]), *((int(hw[0]), int(hw[1])) for hw in state["crop_hw"]))
             try:
                 net.load_state_dict(member)
             except RuntimeError as exc:

@@ -60,14 +60,15 @@ def across_wire(axis: str, wire_direction: np.ndarray) -> float:
     norm = float(np.linalg.norm(t))
     if norm < 1e-9:
         return 1.0
-    return float(np.sqrt(max(0.0, 1.0 - (axis_vector(axis) @ (t / norm)) ** 2)))
+    return float(np.sqrt(max(0.0, 1.0 - float(axis_vector(axis) @ (t / norm)) ** 2)))
 
 
 @dataclass(frozen=True)
 class GraspPolicyConfig:
-    """Initial step (m), decay β, stop threshold (m), iteration cap per axis, grip depth (m), the
-    largest total correction per axis (m: more than the arm's positioning error can explain
-    means the policy is wrong, so the axis stops there), the fraction of ensemble members that
+    """Initial step (m), decay β, stop threshold (m), iteration cap per axis, grip depth (m: the
+    jaw point the crops are centred on, as in the demonstrations), the largest total correction
+    per axis (m: more than the arm's positioning error can explain means the policy is wrong, so
+    the axis stops there), the fraction of ensemble members that
     must agree for a step, and the least part of an axis that must run across the wire for the
     axis to be corrected at all."""
 
@@ -75,7 +76,6 @@ class GraspPolicyConfig:
     beta: float = 0.5
     min_step_m: float = 0.0002
     max_iterations: int = 25
-    grip_depth_m: float = 0.006
     max_correction_m: float = 0.008
     min_agreement: float = 1.0
     min_across_wire: float = 0.5
@@ -153,7 +153,7 @@ class LearnedCorrection:
 
     def _crop(self, receiver: Arm, axis: str) -> np.ndarray:
         spec = CROPS[axis]
-        return ego_crop(self.cameras[spec.camera], receiver, spec, self.config.grip_depth_m)
+        return ego_crop(self.cameras[spec.camera], receiver, spec)
 
     def _axes(self, receiver: Arm) -> list[str]:
         """The axes worth correcting: the jaws' x axis was aimed along the perceived wire."""

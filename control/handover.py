@@ -19,9 +19,11 @@ from houston.control.needle_observer import Observer, needle_frame
 from houston.control.needle_track import TrackingObserver, seen
 from houston.control.presentation import PresentationConfig, acquire, position_for_handover, present_to_camera
 from houston.control.stop import StoppableArm, StopSignal
+from houston.core.bench import other_arm
 from houston.core.dh import LND_JAW
 from houston.core.errors import ConfigError, Stopped
 from houston.core.interfaces import Arm
+from houston.core.needle_state import MIN_INLIERS
 from houston.core.psm import PsmKinematics
 from houston.core.transforms import make_T, rot_z
 
@@ -57,12 +59,12 @@ class HandoverConfig:
     10.2 mm jaws that closes on a wire, so an arm's height error of up to about 4.5 mm either
     way still catches it), how close (m) the fitted needle circle must pass to the receiver's
     jaws to count as held (the arm's positioning error: the encoders' jaws are up to that far
-    from the real ones; its 90th percentile is 5.3 mm), N_max."""
+    from the real ones; its 90th percentile is 5.3 mm), N_max. How the grip depth and the hold
+    distance were set: docs/calibration.md."""
 
     presentation: PresentationConfig = field(default_factory=PresentationConfig)
     grasp_angle_rad: float = np.deg2rad(35.0)
     approach_m: float = 0.01
-    grip_depth_m: float = 0.0055
     lift_m: float = 0.01
     hold_distance_m: float = 0.008
     n_max: int = 50
@@ -128,7 +130,7 @@ class HandoverController:
         self.arms: dict[str, Arm] = {name: StoppableArm(arm, self.stop) for name, arm in arms.items()}
         self.home_jp = home_jp
         self.config = config or HandoverConfig()
-        self.observer = TrackingObserver(observer, self.config.presentation.min_inliers)
+        self.observer = TrackingObserver(observer)
         self.hold_observer = hold_observer or observer
         self.kinematics = kinematics
         self.center_world = np.asarray(center_world, float)
@@ -138,7 +140,7 @@ class HandoverController:
 
     def _emit(self, phase: str, arm: str, **fields: object) -> None:
         if self._on_event is not None:
-            self._on_event(HandoverEvent(phase, arm, **fields))  # type: ignore[arg-type]
+            self._on_event(HandoverEvent(phase, arm, **fields))  # type: ignore[arg-type]  # fields are HandoverEvent's
 
     def _hook(self, arm: str) -> Callable[[str, dict], None]:
         def hook(phase: str, data: dict) -> None:
@@ -163,6 +165,10 @@ class HandoverController:
     def handover(self, giver_name: str) -> HandoverResult:
         """One handover from `giver_name` to the other arm (`stopped` if a stop is requested)."""
         return self._run_phases(giver_name, PHASES)
+
+    def prepare(self, giver_name: str) -> HandoverResult:
+        """Everything before the grasp: acquire, present and position the needle."""
+        return self._run_phases(giver_name, PHASES[:-1])
 
     def phase(self, name: str, giver_name: str) -> HandoverResult:
         """One phase alone (acquire, present, position, grasp), as the console's buttons run
@@ -192,7 +198,7 @@ class HandoverController:
 
     def other(self, arm_name: str) -> str:
         """The name of the other arm."""
-        return next(n for n in self.arms if n != arm_name)
+        return other_arm(arm_name)
 
     def _acquire(self, giver: Arm, receiver: Arm) -> None:
         cfg = self.config
@@ -203,7 +209,7 @@ class HandoverController:
         state = acquire(
             giver, self.home_jp[giver.name], self.observer, cfg.presentation, self._hook(giver.name)
         )
-        if not state.found or state.inliers < cfg.presentation.min_inliers:
+        if not state.found or state.inliers < MIN_INLIERS:
             raise _PhaseFailed("acquire", state.reason or "too few inliers")
 
     def _present(self, giver: Arm, receiver: Arm) -> None:
@@ -227,7 +233,7 @@ class HandoverController:
     def _grasp(self, giver: Arm, receiver: Arm) -> None:
         cfg = self.config
         state = self.observer.observe(giver)
-        if not seen(state, cfg.presentation.min_inliers):
+        if not seen(state):
             carried = self.observer.carried(giver)
             if carried is None:
                 raise _PhaseFailed("position", state.reason or "needle lost after positioning")
@@ -235,7 +241,7 @@ class HandoverController:
             state = carried
         T_needle = counter_clockwise_frame(state, needle_frame(state))
         point, tangent = arc_point(T_needle, self.observer.radius_m, cfg.grasp_angle_rad)
-        T_grasp = top_down_grasp(point, tangent, cfg.grip_depth_m)
+        T_grasp = top_down_grasp(point, tangent, LND_JAW.grip_depth_m)
         # The two jaws are alike: turned half a turn about the approach they grasp the same
         # wire, which the wrist may reach when it cannot reach the first.
         for T_jaws in (T_grasp, T_grasp @ make_T(rot_z(np.pi))):
@@ -278,7 +284,7 @@ class HandoverController:
         the receiver looks as a giver does in acquisition (home, then turns until RANSAC has
         enough inliers), where it starts the next handover anyway."""
         state = self.hold_observer.observe(receiver)
-        if not seen(state, self.config.presentation.min_inliers):
+        if not seen(state):
             state = acquire(
                 receiver, self.home_jp[receiver.name], self.hold_observer, self.config.presentation
             )

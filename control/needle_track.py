@@ -14,28 +14,27 @@ import numpy as np
 
 from houston.control.needle_observer import Observer
 from houston.core.interfaces import Arm
-from houston.core.needle_state import NeedleState
+from houston.core.needle_state import MIN_INLIERS, NeedleState
 from houston.core.transforms import inv_T
 
 
-def seen(state: NeedleState, min_inliers: int) -> bool:
-    """Whether a state is a full estimate: found, with a tip and at least `min_inliers`."""
-    return state.found and state.inliers >= min_inliers and state.tip is not None
+def seen(state: NeedleState) -> bool:
+    """Whether a state is a full estimate: found, with a tip and at least `MIN_INLIERS`."""
+    return state.found and state.inliers >= MIN_INLIERS and state.tip is not None
 
 
 class TrackingObserver:
     """An observer that remembers, per arm, the last state it saw in full and the arm's
     measured pose (T_world_tool) at that moment."""
 
-    def __init__(self, observer: Observer, min_inliers: int) -> None:
+    def __init__(self, observer: Observer) -> None:
         self.observer = observer
         self.radius_m = observer.radius_m
-        self.min_inliers = min_inliers
         self._last: dict[str, tuple[NeedleState, np.ndarray]] = {}
 
     def observe(self, holder: Arm) -> NeedleState:
         state = self.observer.observe(holder)
-        if seen(state, self.min_inliers):
+        if seen(state):
             self._last[holder.name] = (state, holder.measured_cp())
         return state
 

@@ -1,7 +1,7 @@
 """Phase 1 of the paper, active needle presentation: acquisition, then Algorithm 1 twice.
 
 1. Acquisition: home pose, then rotations of the gripper about world z and x until RANSAC sees
-   at least `min_inliers` points on the needle.
+   at least `MIN_INLIERS` points on the needle.
 2. Presentation: servo c_n toward the left stereo camera, rotating about c_n x (p_cam - c_p).
 3. Handover positioning: tolerance-box IK putting c_p at the workspace centre, c_t toward the
    other gripper and c_n orthogonal to the table (trying the needle face up and face down and
@@ -29,10 +29,9 @@ Event = Callable[[str, dict], None]
 
 @dataclass(frozen=True)
 class PresentationConfig:
-    """The paper's parameters: n_thresh, acquisition rotations, servo N_max / tolerance (rad),
+    """The paper's parameters: acquisition rotations, servo N_max / tolerance (rad),
     the IK tolerance box (m) and the largest rotation one servo update may ask for (rad)."""
 
-    min_inliers: int = 20
     acquisition_step_rad: float = np.deg2rad(30.0)
     acquisition_rotations: int = 8
     servo: ServoConfig = field(
@@ -67,7 +66,7 @@ def acquire(
     state = observer.observe(arm)
     emit("acquire", {"iteration": 0, "inliers": state.inliers})
     for k in range(cfg.acquisition_rotations):
-        if seen(state, cfg.min_inliers):
+        if seen(state):
             break
         R = (rot_z if k % 2 == 0 else rot_x)(cfg.acquisition_step_rad)
         _rotate_tool(arm, R, arm.measured_cp()[:3, 3], cfg.motion_timeout_s)
@@ -97,7 +96,7 @@ def _rotation_servo(
 
     def estimate() -> NeedleState | None:
         state = observer.observe(arm)
-        return state if seen(state, cfg.min_inliers) else None
+        return state if seen(state) else None
 
     def clipped(state: NeedleState) -> Rotation:
         rotvec, pivot = distance(state)
@@ -190,7 +189,7 @@ def position_for_handover(
     """IK to the handover pose from the current estimate, then Algorithm 1 on the remainder."""
     emit = on_event or (lambda *_: None)
     state = observer.observe(arm)
-    if not seen(state, cfg.min_inliers):
+    if not seen(state):
         return ServoResult(False, (), "needle not seen before positioning")
     target = handover_target(center_world, other.measured_cp()[:3, 3] - center_world)
     T_tool_needle = inv_T(arm.measured_cp()) @ needle_frame(state)

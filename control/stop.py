@@ -11,7 +11,7 @@ import threading
 import numpy as np
 
 from houston.core.errors import Stopped
-from houston.core.interfaces import Arm, CommandResult
+from houston.core.interfaces import Arm, ArmWrapper, CommandResult
 
 
 class StopSignal:
@@ -36,21 +36,13 @@ class StopSignal:
             raise Stopped("stop requested")
 
 
-class StoppableArm:
+class StoppableArm(ArmWrapper):
     """An arm whose commands and waits honour a stop signal; state queries pass through."""
 
     def __init__(self, arm: Arm, signal: StopSignal, poll_s: float = 0.05) -> None:
-        self._arm = arm
+        super().__init__(arm)
         self.signal = signal
         self.poll_s = poll_s
-
-    def __getattr__(self, name: str) -> object:
-        return getattr(self._arm, name)
-
-    @property
-    def inner(self) -> Arm:
-        """The wrapped arm."""
-        return self._arm
 
     def _halt(self) -> None:
         self._arm.hold()
@@ -79,9 +71,6 @@ class StoppableArm:
     def jaw_move(self, angle_rad: float) -> CommandResult:
         self._command()
         return self._arm.jaw_move(angle_rad)
-
-    def hold(self) -> CommandResult:
-        return self._arm.hold()
 
     def wait(self, timeout_s: float = 10.0) -> bool:
         """Wait in slices of `poll_s`, halting as soon as a stop is requested."""

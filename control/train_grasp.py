@@ -23,7 +23,7 @@ from tqdm import tqdm
 
 from houston.control.crops import AXES
 from houston.control.demos import COLLECT_MANIFEST, DemoDataset
-from houston.control.grasp_net import NETS, Ensemble
+from houston.control.grasp_net import NETS, Ensemble, GraspNet, SharedGraspNet
 from houston.core.bench import ARM_NAMES
 from houston.core.errors import ConfigError
 
@@ -34,7 +34,8 @@ class GraspTrainConfig:
     warm up, then anneal to near zero), weight decay, held-out fraction of the demonstrations,
     network width, whether to mirror crops (see `mirror_batch`), seed, CPU threads, whether to
     train the Shared baseline, and which ensembles to train (names like `PSM1_x`, `PSM2_xy`;
-    empty: all)."""
+    empty: all). The shipped ensembles' settings are in their manifests (`control/weights/`);
+    docs/calibration.md says how the defaults were chosen."""
 
     members: int = 5
     epochs: int = 10
@@ -96,12 +97,12 @@ def train_member(
     cfg: GraspTrainConfig,
     seed: int,
     axes: tuple[str, ...],
-) -> nn.Module:
+) -> GraspNet | SharedGraspNet:
     """One network of `kind` on a bootstrap sample: inputs are (N, 3, H, W) uint8 per crop,
     labels (N, outputs) of +1/-1, `axes` the axis of each crop."""
     rng = np.random.default_rng(seed)
     torch.manual_seed(seed)
-    net = NETS[kind](cfg.width, *(tuple(x.shape[2:]) for x in inputs))
+    net = NETS[kind](cfg.width, *((x.shape[2], x.shape[3]) for x in inputs))
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     idx = rng.integers(len(labels), size=len(labels))
     batches = -(-len(idx) // cfg.batch_size)

@@ -20,6 +20,13 @@ DEFAULT_BENCH_FILE = "bench.toml"
 ARM_NAMES = ("PSM1", "PSM2")
 
 
+def other_arm(name: str) -> str:
+    """The arm of the pair that is not `name`."""
+    if name not in ARM_NAMES:
+        raise ConfigError(f"no arm {name!r}; expected one of {', '.join(ARM_NAMES)}")
+    return ARM_NAMES[1 - ARM_NAMES.index(name)]
+
+
 def _vec(where: str, value: Any, n: int) -> tuple[float, ...]:
     try:
         out = tuple(float(v) for v in value)
@@ -199,7 +206,7 @@ def parse_bench_config(data: dict[str, Any]) -> BenchConfig:
     unknown = sorted(set(data) - {"world", "arms", "cameras"})
     if unknown:
         raise ConfigError(f"unknown section(s) {', '.join(unknown)}")
-    return BenchConfig(world, arms, stereo, overhead)  # type: ignore[arg-type]
+    return BenchConfig(world, arms, stereo, overhead)
 
 
 def load_bench_config(path: str | Path | None = None) -> BenchConfig:

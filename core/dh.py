@@ -58,7 +58,10 @@ TOOLTIP_R = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]])
 
 @dataclass(frozen=True)
 class JawSpec:
-    """The Large Needle Driver's jaws: angle limits (rad), length and width (m), speed (rad/s)."""
+    """The Large Needle Driver's jaws: angle limits (rad), length and width (m), speed (rad/s), and
+    the grip depth (m along the jaws from the control point) where a grasp holds the wire: the
+    start configurations put it there, the handover aims it there and the grasp policies' crops
+    centre on it."""
 
     lower_rad: float = -0.698
     upper_rad: float = 1.396
@@ -66,6 +69,7 @@ class JawSpec:
     closed_rad: float = np.deg2rad(-20.0)
     length_m: float = 0.0102
     width_m: float = 0.0025
+    grip_depth_m: float = 0.006
     velocity_limit: float = 2.0
 
 

@@ -193,7 +193,8 @@ class DepthCamera(Protocol):
 class Arm(Protocol):
     """One PSM: encoder state, motion commands (with safety checks) and the jaw."""
 
-    name: str
+    @property
+    def name(self) -> str: ...
 
     @property
     def T_world_base(self) -> np.ndarray: ...
@@ -243,3 +244,63 @@ class Arm(Protocol):
     def hold(self) -> CommandResult:
         """Stop any motion of the arm and the jaw at once and hold where they are."""
         ...
+
+
+class ArmWrapper:
+    """An arm around another: every Arm method, and any other attribute, passes through to the
+    wrapped arm; a subclass overrides the commands it guards (`SafeArm`, `StoppableArm`)."""
+
+    def __init__(self, arm: Arm) -> None:
+        self._arm = arm
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._arm, name)
+
+    @property
+    def inner(self) -> Arm:
+        """The wrapped arm."""
+        return self._arm
+
+    @property
+    def name(self) -> str:
+        return self._arm.name
+
+    @property
+    def T_world_base(self) -> np.ndarray:
+        return self._arm.T_world_base
+
+    def operating_state(self) -> OperatingState:
+        return self._arm.operating_state()
+
+    def measured_jp(self) -> np.ndarray:
+        return self._arm.measured_jp()
+
+    def setpoint_jp(self) -> np.ndarray:
+        return self._arm.setpoint_jp()
+
+    def measured_cp(self) -> np.ndarray:
+        return self._arm.measured_cp()
+
+    def jaw_measured(self) -> float:
+        return self._arm.jaw_measured()
+
+    def servo_jp(self, q: np.ndarray) -> CommandResult:
+        return self._arm.servo_jp(q)
+
+    def move_jp(self, q: np.ndarray) -> CommandResult:
+        return self._arm.move_jp(q)
+
+    def servo_cp(self, T_world_tool: np.ndarray) -> CommandResult:
+        return self._arm.servo_cp(T_world_tool)
+
+    def move_cp(self, T_world_tool: np.ndarray) -> CommandResult:
+        return self._arm.move_cp(T_world_tool)
+
+    def jaw_move(self, angle_rad: float) -> CommandResult:
+        return self._arm.jaw_move(angle_rad)
+
+    def wait(self, timeout_s: float = 10.0) -> bool:
+        return self._arm.wait(timeout_s)
+
+    def hold(self) -> CommandResult:
+        return self._arm.hold()

@@ -7,6 +7,10 @@ from typing import Any
 
 import numpy as np
 
+MIN_INLIERS = 20
+"""RANSAC inliers (points on the fitted circle) below which the needle counts as not seen: the
+paper's n_thresh. Perception reports no needle below it; the controller acts on none below it."""
+
 
 @dataclass(frozen=True)
 class NeedleState:

@@ -7,14 +7,13 @@ from __future__ import annotations
 import logging
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
 from houston.core.bench import BenchConfig
 from houston.core.dh import LND_JAW, PSM_LND_DH
 from houston.core.errors import CommandRejected, HoustonError
-from houston.core.interfaces import Arm, CommandResult, OperatingState
+from houston.core.interfaces import Arm, ArmWrapper, CommandResult
 from houston.core.psm import PsmKinematics
 
 log = logging.getLogger(__name__)
@@ -104,7 +103,7 @@ def check_pose_command(T: object) -> np.ndarray:
 def check_jaw_command(angle_rad: object, limits: CommandLimits) -> float:
     """The jaw angle to execute (rad); raises CommandRejected if not finite or out of limits."""
     try:
-        angle = float(angle_rad)  # type: ignore[arg-type]
+        angle = float(angle_rad)  # type: ignore[arg-type]  # any input: float() says what is not a number
     except (TypeError, ValueError):
         raise CommandRejected(f"jaw command is not a number: {angle_rad!r}") from None
     if not np.isfinite(angle):
@@ -150,14 +149,14 @@ class Workspace:
         check_in_workspace(p_world, self.lower_m, self.upper_m)
 
 
-class SafeArm:
+class SafeArm(ArmWrapper):
     """An arm whose every command passes the safety checks before it reaches the arm: finite,
     within the joint and jaw limits, inside the workspace box, servo steps within the step bound.
 
     The one safety layer for every arm, simulated or on the bus. A refused command is not sent:
     it returns `CommandResult(False, reason)`, is logged and counted in `rejected`; an accepted
     one is sent clipped into the limits, and the result says what was sent. State queries, `hold`
-    and `wait` pass through.
+    and `wait` pass through (`ArmWrapper`).
     """
 
     def __init__(
@@ -167,7 +166,7 @@ class SafeArm:
         workspace: Workspace,
         limits: CommandLimits | None = None,
     ) -> None:
-        self._arm = arm
+        super().__init__(arm)
         self.kinematics = kinematics
         self.workspace = workspace
         self.limits = limits or CommandLimits()
@@ -184,22 +183,6 @@ class SafeArm:
         """`arm` behind the checks, inside the bench's workspace box."""
         box = Workspace(np.array(bench.world.workspace_min_m), np.array(bench.world.workspace_max_m))
         return cls(arm, kinematics or PsmKinematics(), box, limits)
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._arm, name)
-
-    @property
-    def inner(self) -> Arm:
-        """The wrapped arm."""
-        return self._arm
-
-    @property
-    def name(self) -> str:
-        return self._arm.name
-
-    @property
-    def T_world_base(self) -> np.ndarray:
-        return self._arm.T_world_base
 
     def _refuse(self, command: str, reason: str) -> CommandResult:
         self.rejected[command] += 1
@@ -244,24 +227,3 @@ class SafeArm:
         except CommandRejected as exc:
             return self._refuse("jaw_move", exc.reason)
         return self._arm.jaw_move(angle)
-
-    def hold(self) -> CommandResult:
-        return self._arm.hold()
-
-    def wait(self, timeout_s: float = 10.0) -> bool:
-        return self._arm.wait(timeout_s)
-
-    def operating_state(self) -> OperatingState:
-        return self._arm.operating_state()
-
-    def measured_jp(self) -> np.ndarray:
-        return self._arm.measured_jp()
-
-    def setpoint_jp(self) -> np.ndarray:
-        return self._arm.setpoint_jp()
-
-    def measured_cp(self) -> np.ndarray:
-        return self._arm.measured_cp()
-
-    def jaw_measured(self) -> float:
-        return self._arm.jaw_measured()

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from houston.core.interfaces import CameraInfo
-from houston.core.needle_state import NeedleState
+from houston.core.needle_state import MIN_INLIERS, NeedleState
 from houston.perception.peaks import row_peaks
 from houston.perception.ransac import CircleFit, RansacConfig, fit_circle
 from houston.perception.triangulate import match_rows, triangulate
@@ -23,7 +23,7 @@ class EstimatorConfig:
     n_thresh = 20), plausible depths (m), and the needle's arc (rad) for the confidence."""
 
     ransac: RansacConfig = field(default_factory=RansacConfig)
-    min_inliers: int = 20
+    min_inliers: int = MIN_INLIERS
     min_depth_m: float = 0.05
     max_depth_m: float = 1.0
     arc_rad: float = 2 * np.pi * 3 / 8

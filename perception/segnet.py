@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import pickle
 from dataclasses import dataclass
+from functools import cache
 from importlib import resources
 from pathlib import Path
 
@@ -123,3 +124,10 @@ class Segmenter:
 
     def __call__(self, rgb: np.ndarray) -> np.ndarray:
         return self.probabilities(rgb)[0] > self.threshold
+
+
+@cache
+def shipped_segmenter(name: str = DEFAULT_WEIGHTS) -> Segmenter:
+    """The shipped segmenter `name` (segnet.pt, or NO_SIM_WEIGHTS for the ablation), read from
+    disk once per process (inference is stateless, so every trial can share it)."""
+    return Segmenter(shipped_weights(name))

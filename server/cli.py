@@ -3,26 +3,60 @@
 from __future__ import annotations
 
 import logging
+import re
 import sys
 import time
-from dataclasses import replace
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal, Union
 
 import numpy as np
 import tyro
 
+from houston.control.methods import METHOD_NAMES
 from houston.core.bench import load_bench_config
 from houston.core.errors import BusUnavailable, HoustonError
 from houston.core.urdf import psm_urdf
 from houston.server.bus.keys import key_table_markdown
 from houston.server.bus.session import DEFAULT_ENDPOINT, client_bus, node_bus
 from houston.server.bus.sim_node import NodeConfig
-from houston.server.runs.scripted import HandoverOutcome, Rig, scripted_grid, scripted_handover
+from houston.server.runs.scripted import HandoverOutcome, scripted_grid, scripted_handover
 from houston.sim.cable_error import CableErrorConfig
+from houston.sim.configurations import N_CONFIGURATIONS, StartConfiguration
+from houston.sim.needle import needle_by_id
+from houston.sim.rig import sim_rig
 from houston.sim.world import SimOptions, SimWorld
 
+# Every option's help is one line of its command's docstring (Args section) and gives the
+# range or format; the checks below hold each option to it, as one HoustonError line.
+
 ArmName = Literal["PSM1", "PSM2"]
+
+_ENDPOINT = re.compile(r"[a-z][a-z0-9-]*/(?P<host>[^/]+):(?P<port>[0-9]{1,5})")
+
+
+def _at_least(option: str, value: int, low: int) -> None:
+    if value < low:
+        raise HoustonError(f"--{option} must be >= {low}, got {value}")
+
+
+def _positive(option: str, value: float) -> None:
+    if not (np.isfinite(value) and value > 0):
+        raise HoustonError(f"--{option} must be a positive number, got {value}")
+
+
+def _endpoint(option: str, value: str) -> None:
+    match = _ENDPOINT.fullmatch(value)
+    if match is None or not 1 <= int(match["port"]) <= 65535:
+        raise HoustonError(f"--{option} must be a zenoh endpoint tcp/HOST:PORT, got {value!r}")
+
+
+def _scene(config: int = 0, needle: int = 1, seed: int = 0) -> None:
+    """Check `--config`, `--needle` and `--seed` before anything is built."""
+    StartConfiguration.from_id(config)
+    needle_by_id(needle)
+    _at_least("seed", seed, 0)
 
 
 def _world(bench: Path | None, cable_scale: float = 1.0, camera_scale: float = 1.0) -> SimWorld:
@@ -44,10 +78,19 @@ def demo(
     seed: int = 0,
     bench: Path | None = None,
 ) -> None:
-    """Run one open-loop scripted handover in the simulator (headless) and print what happened."""
+    """Run one open-loop scripted handover in the simulator (headless) and print what happened.
+
+    Args:
+        config: start configuration id, 0..27
+        giver: the arm that presents the needle, PSM1 or PSM2
+        needle: needle id, 1..4 (1: the training needle)
+        seed: random seed, an integer >= 0
+        bench: file path of a bench TOML; none: the shipped core/bench.toml
+    """
+    _scene(config, needle, seed)
     world = _world(bench)
     outcome = scripted_handover(
-        Rig.in_process(world),
+        sim_rig(world),
         config,
         giver,
         needle,
@@ -92,55 +135,87 @@ def grid(
     cable_scale: float = 1.0,
     bench: Path | None = None,
 ) -> None:
-    """Open-loop scripted handover in all 28 configurations, both directions; prints success."""
+    """Open-loop scripted handover in all 28 configurations, both directions; prints success.
+
+    Args:
+        needle: needle id, 1..4 (1: the training needle)
+        seed: random seed, an integer >= 0
+        cable_scale: factor on the simulated cable-driven error, >= 0 (0: none)
+        bench: file path of a bench TOML; none: the shipped core/bench.toml
+    """
+    _scene(needle=needle, seed=seed)
     world = _world(bench, cable_scale)
-    for line in format_grid(scripted_grid(Rig.in_process(world), needle_id=needle, seed=seed)):
+    for line in format_grid(scripted_grid(sim_rig(world), needle_id=needle, seed=seed)):
         print(line)
 
 
-def bench(
-    target: Annotated[Literal["sim", "bus", "perception"], tyro.conf.arg(help="what to benchmark")],
-    /,
+def bench_sim(
     repeats: int = 3,
     camera_scale: float = 1.0,
-    duration_s: float = 10.0,
+    bench_file: Path | None = None,
+) -> None:
+    """Render, physics, reset and handover speed of the simulator; cameras at their configured
+    resolutions unless `--camera-scale`.
+
+    Args:
+        repeats: timed runs per figure, >= 1
+        camera_scale: factor on every camera's resolution, in (0, 4]
+        bench_file: file path of a bench TOML; none: the shipped core/bench.toml
+    """
+    from houston.server.runs.bench_sim import bench_sim as run_bench_sim
+
+    _at_least("repeats", repeats, 1)
+    world = _world(bench_file, camera_scale=camera_scale)
+    for line in run_bench_sim(world, repeats=repeats).lines(world):
+        print(line)
+
+
+def bench_bus(
     endpoint: str = "tcp/127.0.0.1:7450",
+    duration_s: float = 10.0,
+) -> None:
+    """Camera streams at 30 Hz between two processes over the bus, and CDR encode/decode times.
+
+    Args:
+        endpoint: endpoint the two local processes meet on, tcp/HOST:PORT (keep it loopback)
+        duration_s: seconds of streaming, > 0
+    """
+    from houston.server.runs.bench_bus import bench_bus as run_bench_bus
+
+    _endpoint("endpoint", endpoint)
+    _positive("duration-s", duration_s)
+    for line in run_bench_bus(endpoint, duration_s).lines():
+        print(line)
+
+
+def bench_perception(
     scenes: int = 40,
     seed: int = 0,
     weights: Path | None = None,
     bench_file: Path | None = None,
 ) -> None:
-    """Print performance figures: `houston bench sim` (render, physics, reset, handover speed;
-    cameras at their configured resolutions unless `--camera-scale`), `houston bench bus`
-    (camera streams at 30 Hz between two processes, CDR encode/decode times) or
-    `houston bench perception` (stereo RGB estimator and depth baseline on fresh renders)."""
-    if repeats < 1 or duration_s <= 0 or scenes < 1:
-        raise HoustonError("--repeats and --scenes must be >= 1 and --duration-s positive")
-    if target == "perception":
-        from houston.perception.estimator import StereoNeedleEstimator
-        from houston.perception.segnet import NO_SIM_WEIGHTS, Segmenter, shipped_weights
-        from houston.server.runs.bench_perception import bench_perception
+    """The stereo RGB estimator and the depth baseline on fresh renders.
 
-        world = _world(bench_file)
-        estimators = {"stereo RGB": StereoNeedleEstimator(Segmenter(weights, threads=2))}
-        if weights is None:
-            estimators["stereo RGB, No-Sim-Data"] = StereoNeedleEstimator(
-                Segmenter(shipped_weights(NO_SIM_WEIGHTS))
-            )
-        result = bench_perception(world, estimators, scenes, seed)
-        for line in result.lines():
-            print(line)
-        return
-    if target == "bus":
-        from houston.server.runs.bench_bus import bench_bus
+    Args:
+        scenes: fresh bench scenes to render, >= 1
+        seed: random seed, an integer >= 0
+        weights: file path of segmentation weights (.pt); none: the shipped ones, and No-Sim-Data's too
+        bench_file: file path of a bench TOML; none: the shipped core/bench.toml
+    """
+    from houston.perception.estimator import StereoNeedleEstimator
+    from houston.perception.segnet import NO_SIM_WEIGHTS, Segmenter, shipped_weights
+    from houston.server.runs.bench_perception import bench_perception as run_bench_perception
 
-        for line in bench_bus(endpoint, duration_s).lines():
-            print(line)
-        return
-    from houston.server.runs.bench_sim import bench_sim
-
-    world = _world(bench_file, camera_scale=camera_scale)
-    for line in bench_sim(world, repeats=repeats).lines(world):
+    _at_least("scenes", scenes, 1)
+    _at_least("seed", seed, 0)
+    world = _world(bench_file)
+    estimators = {"stereo RGB": StereoNeedleEstimator(Segmenter(weights, threads=2))}
+    if weights is None:
+        estimators["stereo RGB, No-Sim-Data"] = StereoNeedleEstimator(
+            Segmenter(shipped_weights(NO_SIM_WEIGHTS))
+        )
+    result = run_bench_perception(world, estimators, scenes, seed)
+    for line in result.lines():
         print(line)
 
 
@@ -153,9 +228,20 @@ def snapshot(
     present: bool = True,
     bench: Path | None = None,
 ) -> None:
-    """Render one camera of the bench to a PNG, after the giver presents the needle."""
+    """Render one camera of the bench to a PNG, after the giver presents the needle.
+
+    Args:
+        out: file path of the PNG to write
+        camera: the camera, stereo_left, stereo_right or overhead
+        config: start configuration id, 0..27
+        giver: the arm that presents the needle, PSM1 or PSM2
+        needle: needle id, 1..4 (1: the training needle)
+        present: present the needle first; --no-present: the start pose
+        bench: file path of a bench TOML; none: the shipped core/bench.toml
+    """
     from houston.server.runs.snapshot import render_snapshot
 
+    _scene(config, needle)
     world = _world(bench)
     render_snapshot(world, out, camera, config, giver, needle, present)
     print(f"wrote {out}")
@@ -173,9 +259,28 @@ def sim(
     seed: int = 0,
     bench: Path | None = None,
 ) -> None:
-    """Run the simulator as a bus node (dVRK CRTK topics, ROS 2 CDR over zenoh) until Ctrl-C."""
+    """Run the simulator as a bus node (dVRK CRTK topics, ROS 2 CDR over zenoh) until Ctrl-C.
+
+    Args:
+        listen: endpoint the node listens on, tcp/HOST:PORT
+        connect: further endpoints to connect to, tcp/HOST:PORT each
+        realtime_factor: simulated s per wall s, 0..100 (0: paused; only sim/step advances time)
+        camera_rate_hz: camera publication rate in Hz, > 0
+        camera_scale: factor on every camera's resolution, in (0, 4]
+        config: start configuration id, 0..27
+        giver: the arm that presents the needle, PSM1 or PSM2
+        needle: needle id, 1..4 (1: the training needle)
+        seed: random seed, an integer >= 0
+        bench: file path of a bench TOML; none: the shipped core/bench.toml
+    """
     from houston.server.bus.sim_node import serve_forever
 
+    for option, endpoint in (("listen", listen), *(("connect", c) for c in connect)):
+        _endpoint(option, endpoint)
+    if not (np.isfinite(realtime_factor) and 0 <= realtime_factor <= 100):
+        raise HoustonError(f"--realtime-factor must be in 0..100, got {realtime_factor}")
+    _positive("camera-rate-hz", camera_rate_hz)
+    _scene(config, needle, seed)
     world = _world(bench, camera_scale=camera_scale)
     world.reset(config, needle_id=needle, seed=seed, giver=giver)
     serve_forever(
@@ -190,9 +295,18 @@ def robot(
     bench: Path | None = None,
 ) -> None:
     """Check a dVRK (through zenoh-bridge-ros2dds) or a simulator node on the bus: print each
-    arm's state and tool position, and which camera topics are flowing."""
+    arm's state and tool position, and which camera topics are flowing.
+
+    Args:
+        connect: endpoint of the bridge or the simulator node, tcp/HOST:PORT
+        prefix: key prefix, the bridge's namespace without '/' at either end (e.g. dvrk); empty: none
+        timeout_s: seconds to wait for the arms, > 0
+        bench: file path of a bench TOML; none: the shipped core/bench.toml
+    """
     from houston.server.bus.robot_check import check_robot
 
+    _endpoint("connect", connect)
+    _positive("timeout-s", timeout_s)
     lines, ok = check_robot(client_bus(connect, prefix=prefix), load_bench_config(bench), timeout_s)
     for line in lines:
         print(line)
@@ -207,47 +321,87 @@ def datagen(
     seed: int = 0,
     bench: Path | None = None,
 ) -> None:
-    """Render the segmentation data sets (floating and in-gripper needles) into OUT; resumes."""
+    """Render the segmentation data sets (floating and in-gripper needles) into OUT; resumes.
+
+    Args:
+        out: folder to write the two sets into (what is there already is kept)
+        floating: floating-needle stereo pairs, >= 0
+        in_gripper: in-gripper needle stereo pairs, >= 0
+        seed: random seed, an integer >= 0
+        bench: file path of a bench TOML; none: the shipped core/bench.toml
+    """
     from houston.server.runs.datagen import DatagenConfig, generate
 
+    _at_least("floating", floating, 0)
+    _at_least("in-gripper", in_gripper, 0)
+    _at_least("seed", seed, 0)
     sizes = generate(out, DatagenConfig(floating=floating, in_gripper=in_gripper, seed=seed), _world(bench))
     print(", ".join(f"{kind}: {n} pairs" for kind, n in sizes.items()) + f" in {out}")
 
 
-def train(
-    what: Annotated[Literal["segmentation", "grasp"], tyro.conf.arg(help="what to train")],
-    /,
+def train_segmentation(
     data: Path,
     out: Path,
     pretrain_epochs: int = 4,
     finetune_epochs: int = 20,
     seed: int = 0,
     no_sim: bool = False,
+) -> None:
+    """Train the segmentation network: pre-train on floating needles, fine-tune on in-gripper
+    ones; OUT is the weights file.
+
+    Args:
+        data: folder made by `houston datagen` (floating/ and in_gripper/)
+        out: file path of the weights to write (.pt)
+        pretrain_epochs: epochs on the floating set, >= 0
+        finetune_epochs: epochs on the in-gripper set, >= 0
+        seed: random seed, an integer >= 0
+        no_sim: the No-Sim-Data ablation: in-gripper needles only, for as many steps
+    """
+    from houston.perception.train_seg import TrainConfig
+    from houston.perception.train_seg import train_segmentation as run_train_segmentation
+
+    _at_least("pretrain-epochs", pretrain_epochs, 0)
+    _at_least("finetune-epochs", finetune_epochs, 0)
+    _at_least("seed", seed, 0)
+    config = TrainConfig(
+        pretrain_epochs=pretrain_epochs, finetune_epochs=finetune_epochs, seed=seed, no_sim=no_sim
+    )
+    manifest = run_train_segmentation(data, out, config)
+    print(f"wrote {out}: held-out in-gripper IoU {manifest['iou_in_gripper_val']:.3f}")
+
+
+def train_grasp(
+    data: Path,
+    out: Path,
+    seed: int = 0,
     only: tuple[str, ...] = (),
     threads: int = 2,
     grasp_epochs: int | None = None,
 ) -> None:
-    """Train the segmentation network (`segmentation`: pre-train on floating, fine-tune on
-    in-gripper needles, `--no-sim` for the No-Sim-Data ablation; OUT is the weights file) or
-    the grasp-policy ensembles (`grasp`: OUT is the folder for grasp_{arm}_{axis}.pt; `--only
-    PSM1_x PSM2_xy ...` trains some of them, e.g. one arm per process; `--grasp-epochs`
-    overrides GraspTrainConfig's)."""
-    if what == "grasp":
-        from houston.control.train_grasp import GraspTrainConfig, train_grasp
+    """Train the grasp-policy ensembles and the Shared baseline; OUT is the folder for
+    grasp_{arm}_{axis}.pt. `--only` trains some of them, e.g. one arm per process.
 
-        config = GraspTrainConfig(seed=seed, only=only, threads=threads)
-        if grasp_epochs is not None:
-            config = replace(config, epochs=grasp_epochs)
-        for name, m in train_grasp(data, out, config).items():
-            print(f"{name}: {m['train_samples']} demonstrations, held-out accuracy {m['val_accuracy']:.3f}")
-        return
-    from houston.perception.train_seg import TrainConfig, train_segmentation
+    Args:
+        data: folder of demonstrations (`houston collect` or the console's labels)
+        out: folder to write the ensembles into
+        seed: random seed, an integer >= 0
+        only: ensembles to train, names ARM_AXIS (PSM1_x, PSM1_y, PSM1_xy, PSM2_x, ...); empty: all
+        threads: CPU threads, >= 1
+        grasp_epochs: epochs per ensemble member, >= 1; none: GraspTrainConfig's default
+    """
+    from houston.control.train_grasp import GraspTrainConfig
+    from houston.control.train_grasp import train_grasp as run_train_grasp
 
-    config = TrainConfig(
-        pretrain_epochs=pretrain_epochs, finetune_epochs=finetune_epochs, seed=seed, no_sim=no_sim
-    )
-    manifest = train_segmentation(data, out, config)
-    print(f"wrote {out}: held-out in-gripper IoU {manifest['iou_in_gripper_val']:.3f}")
+    _at_least("seed", seed, 0)
+    _at_least("threads", threads, 1)
+    if grasp_epochs is not None:
+        _at_least("grasp-epochs", grasp_epochs, 1)
+    config = GraspTrainConfig(seed=seed, only=only, threads=threads)
+    if grasp_epochs is not None:
+        config = replace(config, epochs=grasp_epochs)
+    for name, m in run_train_grasp(data, out, config).items():
+        print(f"{name}: {m['train_samples']} demonstrations, held-out accuracy {m['val_accuracy']:.3f}")
 
 
 def collect(
@@ -259,14 +413,27 @@ def collect(
 ) -> None:
     """Collect grasp demonstrations in the simulator (automatic offsets from a correct grasp
     position) into OUT, with each of `--arms` receiving (one arm per process and folder runs
-    them side by side); resumes."""
+    them side by side); resumes.
+
+    Args:
+        out: folder of the demonstration dataset (what is there already is kept)
+        demos: demonstrations per receiving arm, >= 1
+        seed: random seed, an integer >= 0
+        bench: file path of a bench TOML; none: the shipped core/bench.toml
+        arms: the receiving arms, one or both of PSM1 PSM2
+    """
     from houston.server.runs.collect import collect_demonstrations
 
+    _at_least("demos", demos, 1)
+    _at_least("seed", seed, 0)
+    if not arms:
+        raise HoustonError("--arms must name at least one of PSM1 PSM2")
     counts = collect_demonstrations(_world(bench), out, demos_per_arm=demos, seed=seed, receivers=arms)
     print(", ".join(f"{arm}: {n} labelled crops" for arm, n in sorted(counts.items())) + f" in {out}")
 
 
-MethodName = Literal["houston", "open_loop", "shared_xy", "no_sim_data", "depth_based"]
+# tyro needs the choices as a type; they are the registry's names, so a new method is offered at once.
+MethodName = Literal[METHOD_NAMES]  # type: ignore[valid-type]  # built from the methods registry
 
 
 def handover(
@@ -280,15 +447,24 @@ def handover(
     bench: Path | None = None,
 ) -> None:
     """Run handovers headless in the simulator from perception and print the scored outcome.
-    Methods: houston (learned x/y grasp correction), open_loop, shared_xy (one network for both
-    axes), no_sim_data (segmentation trained without the floating set), depth_based
-    (presentation from stereo depth)."""
+    Methods: see `houston.control.methods.METHODS` (houston: learned x/y grasp correction).
+
+    Args:
+        config: start configuration id, 0..27
+        from_: the giving arm, left (PSM1) or right (PSM2)
+        needle: needle id, 1..4 (1: the training needle)
+        method: the method, a name of the methods registry
+        seed: random seed, an integer >= 0
+        repeat: handovers in the trial, >= 1
+        json: print the outcome as one JSON object
+        bench: file path of a bench TOML; none: the shipped core/bench.toml
+    """
     import json as json_module
 
     from houston.server.runs.trial import run_trial
 
-    if repeat < 1:
-        raise HoustonError(f"--repeat must be >= 1, got {repeat}")
+    _at_least("repeat", repeat, 1)
+    _scene(config, needle, seed)
     giver = "PSM1" if from_ == "left" else "PSM2"
     outcome = run_trial(_world(bench), config, giver, method, needle, seed, repeat)
     if json:
@@ -317,7 +493,18 @@ def estimate(
     json: bool = False,
 ) -> None:
     """Estimate the needle from a rectified stereo pair and ROS camera_info YAML files; prints
-    centre, normal and tip in the left camera's optical frame (m)."""
+    centre, normal and tip in the left camera's optical frame (m).
+
+    Args:
+        left: file path of the rectified left image (PNG)
+        right: file path of the rectified right image (PNG), the left one's size
+        left_info: file path of a ROS camera_info YAML of the left camera
+        right_info: file path of a ROS camera_info YAML of the right camera
+        radius: needle radius in metres, 0.001..0.05
+        gripper: gripper position in the left optical frame, X,Y,Z in metres (picks the tip); none: no hint
+        weights: file path of segmentation weights (.pt); none: the shipped ones
+        json: print the result as one JSON object
+    """
     import json as json_module
 
     from houston.perception.estimate_files import estimate_files, parse_point
@@ -339,17 +526,21 @@ def keys() -> None:
 
 
 def urdf(out: Path) -> None:
-    """Write the PSM URDF generated from the DH table."""
+    """Write the PSM URDF generated from the DH table.
+
+    Args:
+        out: file path of the URDF to write
+    """
     out.write_text(psm_urdf())
     print(f"wrote {out}")
 
 
 def evaluate(
-    suite: Annotated[Literal["single", "multi", "unseen", "all"], tyro.conf.arg(help="which experiments")],
+    suite: Literal["single", "multi", "unseen", "all"],
     /,
     out: Path,
     workers: int = 2,
-    methods: tuple[MethodName, ...] = ("houston", "open_loop", "shared_xy", "no_sim_data", "depth_based"),
+    methods: tuple[MethodName, ...] = METHOD_NAMES,
     trials: int = 1,
     seed: int = 0,
     record: Literal["failures", "all", "none"] = "failures",
@@ -357,12 +548,24 @@ def evaluate(
 ) -> None:
     """Run the paper's experiments in simulation into OUT (resumable: run the same command again
     after a kill) and write OUT/report.md, OUT/results.json and plots. Multi and unseen run the
-    first method (HOUSTON by default); `--trials` is K passes over the 28 configurations."""
+    first method (HOUSTON by default); `--trials` is K passes over the 28 configurations.
+
+    Args:
+        suite: which experiments, single, multi, unseen or all
+        out: folder of the trials and the report (run again to resume)
+        workers: worker processes, >= 1
+        methods: methods to compare, one or more names of the methods registry (multi, unseen: the first)
+        trials: passes K over the configurations, >= 1
+        seed: random seed, an integer >= 0
+        record: which trials to record (MCAP), failures, all or none
+        configs: configuration ids for single and unseen, each 0..27; none: all 28
+    """
     import json as json_module
 
     from houston.server.runs.evaluate import RUN, EvalConfig, run_eval
     from houston.server.runs.report import write_report
 
+    _at_least("seed", seed, 0)
     cfg = EvalConfig(suite, tuple(methods), trials, seed, workers, record, configs)
     records = run_eval(cfg, out)
     command = (
@@ -377,13 +580,23 @@ def console(
     connect: str = "",
     host: str = "127.0.0.1",
     port: int = 8080,
-    correction: Literal["houston", "open_loop"] = "houston",
+    method: MethodName = "houston",
     demos: Path = Path("demos"),
     bench: Path | None = None,
 ) -> None:
     """The operator console in the browser. By default it starts the simulator as a bus node and
     serves http://127.0.0.1:8080; `--robot` connects to a dVRK on the bus (`--connect`) instead.
-    Labelled demonstrations go to DEMOS. There is no authentication: keep `--host` on loopback."""
+    Labelled demonstrations go to DEMOS. There is no authentication: keep `--host` on loopback.
+
+    Args:
+        robot: connect to a dVRK on the bus instead of starting the simulator
+        connect: bus endpoint, tcp/HOST:PORT; empty: tcp/127.0.0.1:7447 with --robot, else a free local port
+        host: address to serve on, an IP address or host name (no authentication: keep it loopback)
+        port: TCP port to serve on, 1..65535
+        method: the method the console starts with, a name of the methods registry (the Run tab changes it)
+        demos: folder of the demonstration dataset that labels go to
+        bench: file path of a bench TOML; none: the shipped core/bench.toml
+    """
     import signal
     import threading
 
@@ -391,6 +604,10 @@ def console(
     from houston.server.console.launch import connect_bus_rig, free_local_port, start_sim_node
     from houston.server.console.session import ConsoleConfig, ConsoleSession
 
+    if connect:
+        _endpoint("connect", connect)
+    if not 1 <= port <= 65535:
+        raise HoustonError(f"--port must be in 1..65535, got {port}")
     if host not in ("127.0.0.1", "localhost", "::1"):
         print(f"warning: listening on {host}: anyone who can reach it can move the arms (no authentication)")
     bench_config = load_bench_config(bench)
@@ -402,7 +619,7 @@ def console(
         node = start_sim_node(endpoint, bench)
     print(f"connecting to {'the robot' if robot else 'the simulator'} on {endpoint} ...", flush=True)
     bus_rig = connect_bus_rig(endpoint, bench_config, simulator=not robot, node=node)
-    session = ConsoleSession(bus_rig.rig, bus_rig.cameras, ConsoleConfig(correction, demos))
+    session = ConsoleSession(bus_rig.rig, ConsoleConfig(method, demos))
     app = ConsoleApp(session, host, port)
     print(f"HOUSTON console on {app.url} (Ctrl-C to stop)", flush=True)
     stop = threading.Event()
@@ -417,37 +634,58 @@ def console(
         bus_rig.close()
 
 
+DRIVE_BUTTONS = {
+    "reset": "Reset",
+    "acquire": "Acquire",
+    "present": "Present",
+    "position": "Position",
+    "grasp": "Grasp",
+    "handover": "Full handover",
+    "stop": "Stop",
+}
+
+
+def _drive_action(action: str) -> tuple[str, int | None]:
+    """`reset[:CONFIG]` or another button name, checked before the console is touched."""
+    name, colon, arg = action.partition(":")
+    if name not in DRIVE_BUTTONS:
+        raise HoustonError(f"unknown action {name!r}; expected one of {', '.join(DRIVE_BUTTONS)}")
+    if not colon:
+        return name, None
+    if name != "reset" or not arg.isdigit() or int(arg) >= N_CONFIGURATIONS:
+        raise HoustonError(f"action {action!r}: CONFIG must be a configuration id 0..27, after reset only")
+    return name, int(arg)
+
+
 def drive(
-    actions: Annotated[tuple[str, ...], tyro.conf.arg(help="e.g. reset:15 acquire present position grasp")],
+    actions: tuple[str, ...],
     /,
     url: str = "http://127.0.0.1:8080",
     timeout_s: float = 300.0,
 ) -> None:
     """Drive a running console from a script, as a browser would: take control, then press the
     buttons in order (reset[:CONFIG], acquire, present, position, grasp, handover, stop),
-    waiting for each to finish; prints the status after each."""
+    waiting for each to finish; prints the status after each.
+
+    Args:
+        actions: buttons in order: reset[:CONFIG 0..27], acquire, present, position, grasp, handover, stop
+        url: the console's address, http://HOST:PORT
+        timeout_s: seconds to wait for each action to finish, > 0
+    """
     from houston.server.console.client import ScriptedConsoleClient
 
-    labels = {
-        "reset": "Reset",
-        "acquire": "Acquire",
-        "present": "Present",
-        "position": "Position",
-        "grasp": "Grasp",
-        "handover": "Full handover",
-        "stop": "Stop",
-    }
+    steps = [_drive_action(action) for action in actions]
+    if not url.startswith(("http://", "https://")):
+        raise HoustonError(f"--url must be http://HOST:PORT, got {url!r}")
+    _positive("timeout-s", timeout_s)
     client = ScriptedConsoleClient(url)
     try:
         client.click("Take control")
         client.wait_for_text("control: browser")
-        for action in actions:
-            name, _, arg = action.partition(":")
-            if name not in labels:
-                raise HoustonError(f"unknown action {name!r}; expected one of {', '.join(labels)}")
-            if name == "reset" and arg:
-                client.set("Configuration", int(arg))
-            client.click(labels[name])
+        for action, (name, config) in zip(actions, steps, strict=True):
+            if config is not None:
+                client.set("Configuration", config)
+            client.click(DRIVE_BUTTONS[name])
             time.sleep(0.5)
             client.wait_for(
                 lambda: any(m.startswith("**idle**") for m in client.markdown()),
@@ -460,7 +698,15 @@ def drive(
         client.close()
 
 
-COMMANDS = {
+@dataclass(frozen=True)
+class Group:
+    """A command with subcommands of its own, e.g. `houston bench sim`."""
+
+    help: str
+    commands: dict[str, Callable[..., Any]]
+
+
+COMMANDS: dict[str, Callable[..., Any] | Group] = {
     "console": console,
     "demo": demo,
     "grid": grid,
@@ -468,16 +714,42 @@ COMMANDS = {
     "robot": robot,
     "keys": keys,
     "datagen": datagen,
-    "train": train,
+    "train": Group(
+        "Train the segmentation network or the grasp-policy ensembles.",
+        {"segmentation": train_segmentation, "grasp": train_grasp},
+    ),
     "collect": collect,
     "handover": handover,
     "eval": evaluate,
     "drive": drive,
     "estimate": estimate,
-    "bench": bench,
+    "bench": Group(
+        "Print performance figures of the simulator, the bus or perception.",
+        {"sim": bench_sim, "bus": bench_bus, "perception": bench_perception},
+    ),
     "snapshot": snapshot,
     "urdf": urdf,
 }
+
+
+def _constant(value: Any) -> Callable[[], Any]:
+    """A factory that always gives `value` (a nested group's subcommand type)."""
+    return lambda: value
+
+
+def _subcommands(commands: Mapping[str, Callable[..., Any] | Group]) -> Any:
+    """The Union type tyro turns into `commands` as subcommands, groups nested."""
+    arms: list[Any] = []
+    for name, target in commands.items():
+        if isinstance(target, Group):
+            nested = _subcommands(target.commands)
+            marker = tyro.conf.subcommand(
+                name, description=target.help, constructor_factory=_constant(nested)
+            )
+        else:
+            marker = tyro.conf.subcommand(name, constructor=target)
+        arms.append(Annotated[Any, marker])
+    return Union[tuple(arms)]  # noqa: UP007 (a Union built at run time)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -485,7 +757,7 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     code = 0
     try:
-        tyro.extras.subcommand_cli_from_dict(COMMANDS, args=argv, prog="houston")
+        tyro.cli(_subcommands(COMMANDS), args=argv, prog="houston")
     except HoustonError as exc:
         print(f"houston: error: {exc}", file=sys.stderr)
         code = 2

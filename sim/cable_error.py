@@ -7,13 +7,11 @@ Magnitudes (defaults): bias up to 0.036 rad on the outer yaw/pitch, 4.4 mm on in
 4.1 deg on roll and 4.9 deg on the wrist joints, backlash bands half as wide, encoder noise of
 0.014-0.07 deg. At the tool tip that is a median error of 3.6 mm and 4.2 deg (90th percentile
 5.3 mm, 6.2 deg) over the bench workspace: the "few millimetres and degrees" reported for the
-dVRK. Why these: they are scaled until the paper's Open Loop baseline (perception, geometry
-and IK, no visual correction of the grasp; `houston eval single --methods open_loop`)
-succeeds about as often as on the real robot, 50% in the paper. First calibrated to 0.8x
-these values when presentation still lost the needle in 12 of 56 scenes; once it lost only 4,
-Open Loop succeeded in 71% and the error was raised 1.25x, to 27/56 (48%).
-Success falls steeply with the error, because the jaws capture the wire only within a few
-millimetres.
+dVRK. Why these: at this scale the paper's Open Loop baseline (perception, geometry and IK,
+no visual correction of the grasp; `houston eval single --methods open_loop`) succeeds about
+as often as on the real robot, 50% in the paper. Success falls steeply with the error, because
+the jaws capture the wire only within a few millimetres. The runs that set the scale are in
+docs/calibration.md.
 The bias field is fixed per robot (`robot_seed`): the same configuration has the same bias on
 every trial, as on a real arm; backlash state and noise come from the trial seed.
 """

@@ -27,7 +27,6 @@ INWARD_ANGLE_RAD = np.deg2rad(30.0)
 END_MARGIN_M = 0.0015
 # Depth (m) along the jaws at which grasps hold the wire: the start configurations and the
 # scripted handover both use it.
-DEFAULT_GRIP_DEPTH_M = 0.006
 
 
 class Curve(Enum):

@@ -22,7 +22,7 @@ from houston.core.transforms import inv_T, look_at_R, make_T, quat_xyzw_to_R
 from houston.core.windows import stereo_windows
 from houston.sim.camera import CameraModel
 from houston.sim.needle import NeedleLook, NeedleSpec
-from houston.sim.scene_style import SceneStyle, random_style
+from houston.sim.scene_style import SceneStyle, float3, random_style
 from houston.sim.world import SimWorld
 
 KINDS = ("floating", "in_gripper")
@@ -119,7 +119,7 @@ def floating_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenConfi
 def in_gripper_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenConfig) -> tuple:
     """One bench sample: the needle in a gripper at a random start configuration and pose."""
     giver = ARM_NAMES[int(rng.integers(2))]
-    light = SceneStyle(light_direction=tuple(float(v) for v in rng.normal(size=3) * 0.5 + [0, 0, 1]))
+    light = SceneStyle(light_direction=float3(rng.normal(size=3) * 0.5 + [0, 0, 1]))
     needle_id = int(rng.choice([1, 2, 3, 4], p=[0.7, 0.1, 0.1, 0.1]))
     world.reset(
         int(rng.integers(28)), needle_id=needle_id, seed=int(rng.integers(1 << 30)), giver=giver, style=light

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import cv2
@@ -44,20 +45,26 @@ class SceneStyle:
             raise ConfigError("style.light_distance_m: must be positive")
 
 
+def float3(values: Iterable[float]) -> tuple[float, float, float]:
+    """Three numbers (an array of shape (3,), say) as a tuple of Python floats."""
+    x, y, z = (float(v) for v in values)
+    return x, y, z
+
+
 def random_style(rng: np.random.Generator, max_distractors: int = 6) -> SceneStyle:
     """A domain-randomised style: light position/colour/intensity, textured table, distractors."""
     direction = rng.normal(size=3)
     direction[2] = abs(direction[2]) + 0.3
     tint = 1.0 - 0.25 * rng.random(3)
     return SceneStyle(
-        light_direction=tuple(float(v) for v in direction),
-        light_color=tuple(float(v) for v in tint),
+        light_direction=float3(direction),
+        light_color=float3(tint),
         light_distance_m=float(rng.uniform(0.5, 3.0)),
         ambient=float(rng.uniform(0.3, 0.8)),
         diffuse=float(rng.uniform(0.2, 0.9)),
         specular=float(rng.uniform(0.2, 1.0)),
         shadows=bool(rng.random() < 0.3),
-        table_rgb=tuple(float(v) for v in rng.uniform(0.15, 0.85, size=3)),
+        table_rgb=float3(rng.uniform(0.15, 0.85, size=3)),
         texture_seed=int(rng.integers(1 << 30)),
         texture_contrast=float(rng.uniform(0.05, 0.5)),
         distractors=int(rng.integers(0, max_distractors + 1)),

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houston.sim.sim_control import GroundTruth, SimControl
+from houston.core.rig import GroundTruth, SimControl
 
 
 @dataclass(frozen=True)

@@ -34,7 +34,7 @@ class StereoDepthConfig:
 
 def sgbm_disparity(left_rgb: np.ndarray, right_rgb: np.ndarray, cfg: StereoDepthConfig) -> np.ndarray:
     """Disparity (H, W) float32 px of the left image, NaN where matching failed."""
-    matcher = cv2.StereoSGBM_create(
+    matcher = cv2.StereoSGBM.create(
         minDisparity=cfg.min_disparity,
         numDisparities=cfg.num_disparities,
         blockSize=cfg.block_size,

@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import logging
 import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -35,7 +36,7 @@ from houston.core.transforms import R_to_quat_xyzw, inv_T, make_T, quat_xyzw_to_
 from houston.core.urdf import JAW_JOINTS, psm_urdf_path
 from houston.sim.cable_error import CableErrorConfig, CableErrorModel
 from houston.sim.camera import CameraModel, camera_from_config, stereo_pair_from_config
-from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M, StartConfiguration, T_jaw_needle
+from houston.sim.configurations import StartConfiguration, T_jaw_needle
 from houston.sim.grasp import GraspRule, caught_points, grasp_offset
 from houston.sim.motion import JointMotion
 from houston.sim.needle import NeedleSpec, needle_by_id
@@ -55,7 +56,6 @@ class SimOptions:
     cable: CableErrorConfig = field(default_factory=CableErrorConfig)
     grasp: GraspRule = field(default_factory=GraspRule)
     limits: CommandLimits = field(default_factory=CommandLimits)
-    grip_depth_m: float = DEFAULT_GRIP_DEPTH_M
 
 
 @dataclass(frozen=True)
@@ -241,7 +241,7 @@ class SimWorld:
             angle = self.options.grasp.contact_angle_rad if holding else LND_JAW.open_rad
             arm.jaw.reset(np.array([angle]))
             arm.jaw_peak = angle
-        self.holders = {giver: T_jaw_needle(configuration, needle, self.options.grip_depth_m)}
+        self.holders = {giver: T_jaw_needle(configuration, needle, LND_JAW.grip_depth_m)}
         self._sync_needle_body()
 
     @property
@@ -343,10 +343,10 @@ class SimWorld:
             self._sync_needle_body()
             log.debug("%s grasped the needle (%d points between the jaws)", name, int(caught.sum()))
 
-    def run_until(self, done: object, timeout_s: float) -> bool:
+    def run_until(self, done: Callable[[], object], timeout_s: float) -> bool:
         """Step until `done()` is true (True) or `timeout_s` of simulated time passed (False)."""
         end = self.time_s + timeout_s
-        while not done():  # type: ignore[operator]
+        while not done():
             if self.time_s >= end:
                 return False
             self.step()

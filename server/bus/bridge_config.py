@@ -1,7 +1,7 @@
 """The `zenoh-bridge-ros2dds` configuration that puts a real dVRK on HOUSTON's bus.
 
 Generated from the key table so the two cannot drift apart; the shipped copy is
-`server/bridge/zenoh-bridge-ros2dds.json5` (`houston robot` documentation in the README).
+`server/bus/bridge/zenoh-bridge-ros2dds.json5` (`houston robot` documentation in the README).
 """
 
 from __future__ import annotations

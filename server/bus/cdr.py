@@ -2,7 +2,7 @@
 
 Payloads are byte-for-byte what a ROS 2 node publishes: a 4-byte encapsulation header
 (`00 01 00 00`, little-endian CDR) followed by the CDR body. Project and CRTK types are declared
-once as `.msg` text in `server/msg/` (file name `package__Type.msg`) and registered here.
+once as `.msg` text in `server/bus/msg/` (file name `package__Type.msg`) and registered here.
 """
 
 from __future__ import annotations

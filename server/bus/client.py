@@ -1,8 +1,9 @@
 """The bus client: the arm, camera and simulator-service interfaces over zenoh.
 
-Every later feature runs unchanged on these or on the in-process simulator. The client
-notices within about a second that the node went away (its liveliness token disappears, or
-its data stops): arms then report DISABLED; zenoh reconnects by itself when the node returns.
+The controller, the console and the runners work unchanged on these or on the in-process
+simulator. The client notices within about a second that the node went away (its liveliness
+token disappears, or its data stops): arms then report DISABLED; zenoh reconnects by itself
+when the node returns.
 """
 
 from __future__ import annotations
@@ -10,16 +11,17 @@ from __future__ import annotations
 import struct
 import threading
 import time
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Sequence
+from typing import Any, Protocol
 
 import numpy as np
 import zenoh
 
 from houston.core.bench import BenchConfig
 from houston.core.errors import BusUnavailable, ConfigError, HoustonError
-from houston.core.interfaces import CameraImage, CameraInfo, CommandResult, OperatingState, Roi
+from houston.core.interfaces import CameraImage, CameraInfo, CommandResult, DepthImage, OperatingState, Roi
 from houston.core.psm import PsmKinematics
+from houston.core.rig import GroundTruth
 from houston.core.safety import JOINT_NAMES, CommandLimits, SafeArm
 from houston.core.transforms import rotation_angle
 from houston.server.bus import ros_convert as rc
@@ -29,13 +31,26 @@ from houston.server.bus.keys import (
     CAMERA_TOPICS,
     CLOCK,
     IMAGE,
-    JOINT_STATE,
+    JAW_MEASURED_JS,
+    JAW_MOVE_JP,
+    MEASURED_CP,
+    MEASURED_JS,
+    MOVE_CP,
+    MOVE_JP,
     OPERATING_STATE,
-    POSE_STAMPED,
+    OPERATING_STATE_KEY,
+    SERVO_CP,
+    SERVO_JP,
+    SETPOINT_CP,
+    SETPOINT_JS,
     SIM_ALIVE_TOKEN,
+    STATE_COMMAND,
+    STEREO_DEPTH,
+    BusKey,
+    image_key,
+    info_key,
 )
 from houston.server.bus.session import BusConfig
-from houston.sim.sim_control import GroundTruth
 
 _Sample = tuple[bytes, float, int]  # payload, monotonic receive time, sequence number
 
@@ -147,7 +162,8 @@ class BusConnection:
         for reply in self.session.get(self.bus.key(name), payload=payload, timeout=timeout_s):
             if reply.ok is not None:
                 return decode(reply.ok.payload.to_bytes(), reply_type)
-            raise BusUnavailable(f"{name} failed: {reply.err.payload.to_bytes().decode(errors='replace')}")
+            error = reply.err.payload.to_bytes().decode(errors="replace") if reply.err is not None else ""
+            raise BusUnavailable(f"{name} failed: {error}")
         raise BusUnavailable(f"no answer from {name} within {timeout_s:.1f} s (is `houston sim` running?)")
 
 
@@ -172,39 +188,33 @@ class BusArm:
         for key in self.state_keys():
             connection.subscribe(key)
 
-    def _key(self, suffix: str) -> str:
-        return f"{self.name}/{suffix}"
+    def _key(self, key: BusKey) -> str:
+        return key.for_arm(self.name)
 
     def state_keys(self) -> tuple[str, ...]:
         """Keys this arm caches."""
-        suffixes = (
-            "measured_js",
-            "setpoint_js",
-            "measured_cp",
-            "setpoint_cp",
-            "jaw/measured_js",
-            "operating_state",
-        )
-        return tuple(self._key(s) for s in suffixes)
+        cached = (MEASURED_JS, SETPOINT_JS, MEASURED_CP, SETPOINT_CP, JAW_MEASURED_JS, OPERATING_STATE_KEY)
+        return tuple(self._key(k) for k in cached)
 
-    def _msg(self, suffix: str, typename: str) -> Any:
-        sample = self._conn.latest(self._key(suffix))
+    def _msg(self, key: BusKey) -> Any:
+        name = self._key(key)
+        sample = self._conn.latest(name)
         if sample is None:
-            raise BusUnavailable(f"no {self._key(suffix)} received yet")
+            raise BusUnavailable(f"no {name} received yet")
         try:
-            return decode(sample[0], typename)
+            return decode(sample[0], key.msg_type)
         except BusDecodeError as exc:
             # A garbled sample (seen after a peer resumed from a hang) is a transient fault.
-            raise BusUnavailable(f"malformed {self._key(suffix)}: {exc}") from None
+            raise BusUnavailable(f"malformed {name}: {exc}") from None
 
     @property
     def T_world_base(self) -> np.ndarray:
         return self._T_world_base.copy()
 
     def operating_state(self) -> OperatingState:
-        if not self._conn.fresh(self._key("measured_js")):
+        if not self._conn.fresh(self._key(MEASURED_JS)):
             return OperatingState.DISABLED
-        sample = self._conn.latest(self._key("operating_state"))
+        sample = self._conn.latest(self._key(OPERATING_STATE_KEY))
         if sample is None:
             return OperatingState.ENABLED
         try:
@@ -217,67 +227,67 @@ class BusArm:
         """Block until the arm reports fresh state (ENABLED or DISABLED by command)."""
         end = time.monotonic() + timeout_s
         while time.monotonic() < end:
-            if self._conn.fresh(self._key("measured_js")):
+            if self._conn.fresh(self._key(MEASURED_JS)):
                 return True
             time.sleep(0.02)
         return False
 
     def measured_jp(self) -> np.ndarray:
-        return rc.positions_from_joint_state(self._msg("measured_js", JOINT_STATE), 6)
+        return rc.positions_from_joint_state(self._msg(MEASURED_JS), 6)
 
     def setpoint_jp(self) -> np.ndarray:
-        return rc.positions_from_joint_state(self._msg("setpoint_js", JOINT_STATE), 6)
+        return rc.positions_from_joint_state(self._msg(SETPOINT_JS), 6)
 
     def measured_cp(self) -> np.ndarray:
-        return rc.T_from_pose(self._msg("measured_cp", POSE_STAMPED).pose)
+        return rc.T_from_pose(self._msg(MEASURED_CP).pose)
 
     def jaw_measured(self) -> float:
-        return float(rc.positions_from_joint_state(self._msg("jaw/measured_js", JOINT_STATE), 1)[0])
+        return float(rc.positions_from_joint_state(self._msg(JAW_MEASURED_JS), 1)[0])
 
     def _send(
-        self, suffix: str, message: Any, sent: np.ndarray | None, done: Callable[[], bool]
+        self, key: BusKey, message: Any, sent: np.ndarray | None, done: Callable[[], bool]
     ) -> CommandResult:
         if self.operating_state() is not OperatingState.ENABLED:
             return CommandResult(False, f"{self.name} is {self.operating_state().value}")
         self._done = done
-        self._conn.publish(self._key(suffix), message)
+        self._conn.publish(self._key(key), message)
         return CommandResult(True, sent=sent)
 
     def _idle(self) -> bool:
-        return not self._msg("operating_state", OPERATING_STATE).is_busy
+        return not self._msg(OPERATING_STATE_KEY).is_busy
 
-    def _joint(self, suffix: str, q: np.ndarray) -> CommandResult:
+    def _joint(self, key: BusKey, q: np.ndarray) -> CommandResult:
         q_ok = np.asarray(q, dtype=float)
 
         def done() -> bool:
             return self._idle() and bool(np.all(np.abs(self.setpoint_jp() - q_ok) < self._goal_tolerance))
 
-        return self._send(suffix, rc.joint_state_msg(JOINT_NAMES, q_ok, 0.0), q_ok, done)
+        return self._send(key, rc.joint_state_msg(JOINT_NAMES, q_ok, 0.0), q_ok, done)
 
-    def _cartesian(self, suffix: str, T_world_tool: np.ndarray) -> CommandResult:
+    def _cartesian(self, key: BusKey, T_world_tool: np.ndarray) -> CommandResult:
         T = np.asarray(T_world_tool, dtype=float)
 
         def done() -> bool:
-            T_set = rc.T_from_pose(self._msg("setpoint_cp", POSE_STAMPED).pose)
+            T_set = rc.T_from_pose(self._msg(SETPOINT_CP).pose)
             close = (
                 np.linalg.norm(T_set[:3, 3] - T[:3, 3]) < 1e-4
                 and rotation_angle(T_set[:3, :3], T[:3, :3]) < 1e-3
             )
             return self._idle() and bool(close)
 
-        return self._send(suffix, rc.pose_stamped_msg(T, 0.0, "world"), T, done)
+        return self._send(key, rc.pose_stamped_msg(T, 0.0, "world"), T, done)
 
     def servo_jp(self, q: np.ndarray) -> CommandResult:
-        return self._joint("servo_jp", q)
+        return self._joint(SERVO_JP, q)
 
     def move_jp(self, q: np.ndarray) -> CommandResult:
-        return self._joint("move_jp", q)
+        return self._joint(MOVE_JP, q)
 
     def servo_cp(self, T_world_tool: np.ndarray) -> CommandResult:
-        return self._cartesian("servo_cp", T_world_tool)
+        return self._cartesian(SERVO_CP, T_world_tool)
 
     def move_cp(self, T_world_tool: np.ndarray) -> CommandResult:
-        return self._cartesian("move_cp", T_world_tool)
+        return self._cartesian(MOVE_CP, T_world_tool)
 
     def jaw_move(self, angle_rad: float) -> CommandResult:
         angle = float(angle_rad)
@@ -289,12 +299,12 @@ class BusArm:
             return self._idle() and (abs(jaw - angle) < 2e-3 or abs(jaw - before) > 2e-3)
 
         message = rc.joint_state_msg(("jaw",), np.array([angle]), 0.0)
-        return self._send("jaw/move_jp", message, np.array([angle]), done)
+        return self._send(JAW_MOVE_JP, message, np.array([angle]), done)
 
     def state_command(self, command: str) -> None:
         """Send a CRTK state command (`enable`, `disable`, `home`)."""
         StringStamped = msg_class("crtk_msgs/msg/StringStamped")
-        self._conn.publish(self._key("state_command"), StringStamped(header=rc.header(0.0), string=command))
+        self._conn.publish(self._key(STATE_COMMAND), StringStamped(header=rc.header(0.0), string=command))
 
     def hold(self) -> CommandResult:
         """CRTK `hold`: the robot stops where it is."""
@@ -304,7 +314,7 @@ class BusArm:
     def wait(self, timeout_s: float = 10.0) -> bool:
         """Block until the state shows the last command done: the setpoint at its goal and the
         arm not busy (wall seconds; False on timeout or if the arm went away)."""
-        key = self._key("operating_state")
+        key = self._key(OPERATING_STATE_KEY)
         end = time.monotonic() + timeout_s
         seq = self._conn.seq(key)
         while True:
@@ -342,6 +352,16 @@ def bus_arm(
     return SafeArm.on_bench(BusArm(connection, name, bench), bench, kinematics, limits)
 
 
+def _window(image: np.ndarray, roi: Roi | None, what: str) -> tuple[np.ndarray, Roi]:
+    """The window `roi` of an (H, W, ...) image (all of it if None), copied; HoustonError if the
+    window leaves the image."""
+    h, w = image.shape[:2]
+    roi = roi or Roi(0, 0, w, h)
+    if roi.u0 < 0 or roi.v0 < 0 or roi.u0 + roi.width > w or roi.v0 + roi.height > h:
+        raise HoustonError(f"window {roi} lies outside the {w}x{h} {what}")
+    return image[roi.v0 : roi.v0 + roi.height, roi.u0 : roi.u0 + roi.width].copy(), roi
+
+
 class BusCamera:
     """One camera over the bus; `read` returns the next image that arrives."""
 
@@ -352,7 +372,7 @@ class BusCamera:
             raise ConfigError(f"unknown camera {name!r}; expected one of {sorted(CAMERA_TOPICS)}")
         self.name = name
         self._conn = connection
-        self._prefix = CAMERA_TOPICS[name]
+        self._image_key, self._info_key = image_key(name), info_key(name)
         self._timeout_s = timeout_s
         config = bench.stereo if name.startswith("stereo") else bench.overhead
         T = config.T_world_camera
@@ -360,12 +380,12 @@ class BusCamera:
             T = T.copy()
             T[:3, 3] += T[:3, 0] * config.baseline_m
         self._T_world_camera = T
-        connection.subscribe(f"{self._prefix}/camera_info")
-        connection.subscribe(f"{self._prefix}/image_raw")
+        connection.subscribe(self._info_key)
+        connection.subscribe(self._image_key)
 
     @property
     def info(self) -> CameraInfo:
-        key = f"{self._prefix}/camera_info"
+        key = self._info_key
         sample = self._conn.latest(key) or self._conn.wait_sample(key, 0, self._timeout_s)
         if sample is None:
             raise BusUnavailable(f"no {key} received")
@@ -376,32 +396,69 @@ class BusCamera:
         return self._T_world_camera.copy()
 
     def read(self, roi: Roi | None = None) -> CameraImage:
-        key = f"{self._prefix}/image_raw"
+        key = self._image_key
         sample = self._conn.wait_sample(key, self._conn.seq(key), self._timeout_s)
         if sample is None:
             raise BusUnavailable(f"no image on {key} within {self._timeout_s:.1f} s")
         msg = decode(sample[0], IMAGE)
-        rgb = rc.rgb_from_image(msg)
-        h, w = rgb.shape[:2]
-        roi = roi or Roi(0, 0, w, h)
-        if roi.u0 < 0 or roi.v0 < 0 or roi.u0 + roi.width > w or roi.v0 + roi.height > h:
-            raise HoustonError(f"window {roi} lies outside the {w}x{h} image of {self.name}")
-        crop = rgb[roi.v0 : roi.v0 + roi.height, roi.u0 : roi.u0 + roi.width].copy()
+        crop, roi = _window(rc.rgb_from_image(msg), roi, f"image of {self.name}")
         return CameraImage(crop, rc.stamp_s(msg.header), msg.header.frame_id, roi)
 
     def close(self) -> None:
         """Stop receiving images (the simulator then stops rendering them)."""
-        self._conn.unsubscribe(f"{self._prefix}/image_raw")
+        self._conn.unsubscribe(self._image_key)
+
+
+class BusDepthCamera:
+    """The stereo camera's own depth over the bus (`stereo/depth`, 32FC1 in the left camera's
+    frame); subscribed at the first read, since producing it costs the camera side a matcher run
+    per frame."""
+
+    name = "stereo_depth"
+    KEY = STEREO_DEPTH.name
+
+    def __init__(self, connection: BusConnection, left: BusCamera, timeout_s: float = 10.0) -> None:
+        self._conn, self._left, self._timeout_s = connection, left, timeout_s
+        self._subscribed = False
+
+    @property
+    def info(self) -> CameraInfo:
+        return self._left.info
+
+    @property
+    def T_world_camera(self) -> np.ndarray:
+        return self._left.T_world_camera
+
+    def read_depth(self, roi: Roi | None = None) -> DepthImage:
+        if not self._subscribed:
+            self._conn.subscribe(self.KEY)
+            self._subscribed = True
+        sample = self._conn.wait_sample(self.KEY, self._conn.seq(self.KEY), self._timeout_s)
+        if sample is None:
+            raise BusUnavailable(f"no depth on {self.KEY} within {self._timeout_s:.1f} s")
+        msg = decode(sample[0], IMAGE)
+        crop, roi = _window(rc.depth_from_image(msg), roi, "depth image")
+        return DepthImage(crop, rc.stamp_s(msg.header), msg.header.frame_id, roi)
+
+    def close(self) -> None:
+        """Stop receiving depth."""
+        if self._subscribed:
+            self._conn.unsubscribe(self.KEY)
+            self._subscribed = False
+
+
+class _StateKeys(Protocol):
+    def state_keys(self) -> tuple[str, ...]: ...
 
 
 class BusSimControl:
     """Simulator services over the bus (`sim/` queryables): for the scorer, never the controller."""
 
     def __init__(
-        self, connection: BusConnection, arms: list[BusArm] | None = None, timeout_s: float = 10.0
+        self, connection: BusConnection, arms: Sequence[_StateKeys] = (), timeout_s: float = 10.0
     ) -> None:
         self._conn = connection
-        self._arms = arms or []
+        self._arms = list(arms)
         self._timeout_s = timeout_s
         self._reset_window_s = 2.0
         connection.subscribe(CLOCK.name)

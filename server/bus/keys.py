@@ -42,27 +42,46 @@ CAMERA_INFO = "sensor_msgs/msg/CameraInfo"
 OPERATING_STATE = "crtk_msgs/msg/OperatingState"
 STRING_STAMPED = "crtk_msgs/msg/StringStamped"
 
+MEASURED_JS = BusKey("{arm}/measured_js", JOINT_STATE, Direction.FROM_ROBOT, 100, "encoder joints (6)")
+SETPOINT_JS = BusKey("{arm}/setpoint_js", JOINT_STATE, Direction.FROM_ROBOT, 100, "commanded joints (6)")
+MEASURED_CP = BusKey(
+    "{arm}/measured_cp", POSE_STAMPED, Direction.FROM_ROBOT, 100, "encoder tool pose, world frame"
+)
+LOCAL_MEASURED_CP = BusKey(
+    "{arm}/local/measured_cp", POSE_STAMPED, Direction.FROM_ROBOT, 100, "encoder tool pose, PSM base frame"
+)
+SETPOINT_CP = BusKey(
+    "{arm}/setpoint_cp", POSE_STAMPED, Direction.FROM_ROBOT, 100, "commanded tool pose, world frame"
+)
+JAW_MEASURED_JS = BusKey("{arm}/jaw/measured_js", JOINT_STATE, Direction.FROM_ROBOT, 100, "jaw opening (1)")
+OPERATING_STATE_KEY = BusKey(
+    "{arm}/operating_state", OPERATING_STATE, Direction.FROM_ROBOT, 100, "state and is_busy"
+)
+SERVO_JP = BusKey("{arm}/servo_jp", JOINT_STATE, Direction.TO_ROBOT, None, "small joint step")
+MOVE_JP = BusKey("{arm}/move_jp", JOINT_STATE, Direction.TO_ROBOT, None, "joint trajectory")
+SERVO_CP = BusKey("{arm}/servo_cp", POSE_STAMPED, Direction.TO_ROBOT, None, "small Cartesian step")
+MOVE_CP = BusKey("{arm}/move_cp", POSE_STAMPED, Direction.TO_ROBOT, None, "Cartesian trajectory")
+JAW_SERVO_JP = BusKey("{arm}/jaw/servo_jp", JOINT_STATE, Direction.TO_ROBOT, None, "jaw step")
+JAW_MOVE_JP = BusKey("{arm}/jaw/move_jp", JOINT_STATE, Direction.TO_ROBOT, None, "jaw trajectory")
+STATE_COMMAND = BusKey(
+    "{arm}/state_command", STRING_STAMPED, Direction.TO_ROBOT, None, "enable / disable / home / hold"
+)
+
 ARM_KEYS: tuple[BusKey, ...] = (
-    BusKey("{arm}/measured_js", JOINT_STATE, Direction.FROM_ROBOT, 100, "encoder joints (6)"),
-    BusKey("{arm}/setpoint_js", JOINT_STATE, Direction.FROM_ROBOT, 100, "commanded joints (6)"),
-    BusKey("{arm}/measured_cp", POSE_STAMPED, Direction.FROM_ROBOT, 100, "encoder tool pose, world frame"),
-    BusKey(
-        "{arm}/local/measured_cp",
-        POSE_STAMPED,
-        Direction.FROM_ROBOT,
-        100,
-        "encoder tool pose, PSM base frame",
-    ),
-    BusKey("{arm}/setpoint_cp", POSE_STAMPED, Direction.FROM_ROBOT, 100, "commanded tool pose, world frame"),
-    BusKey("{arm}/jaw/measured_js", JOINT_STATE, Direction.FROM_ROBOT, 100, "jaw opening (1)"),
-    BusKey("{arm}/operating_state", OPERATING_STATE, Direction.FROM_ROBOT, 100, "state and is_busy"),
-    BusKey("{arm}/servo_jp", JOINT_STATE, Direction.TO_ROBOT, None, "small joint step"),
-    BusKey("{arm}/move_jp", JOINT_STATE, Direction.TO_ROBOT, None, "joint trajectory"),
-    BusKey("{arm}/servo_cp", POSE_STAMPED, Direction.TO_ROBOT, None, "small Cartesian step"),
-    BusKey("{arm}/move_cp", POSE_STAMPED, Direction.TO_ROBOT, None, "Cartesian trajectory"),
-    BusKey("{arm}/jaw/servo_jp", JOINT_STATE, Direction.TO_ROBOT, None, "jaw step"),
-    BusKey("{arm}/jaw/move_jp", JOINT_STATE, Direction.TO_ROBOT, None, "jaw trajectory"),
-    BusKey("{arm}/state_command", STRING_STAMPED, Direction.TO_ROBOT, None, "enable / disable / home / hold"),
+    MEASURED_JS,
+    SETPOINT_JS,
+    MEASURED_CP,
+    LOCAL_MEASURED_CP,
+    SETPOINT_CP,
+    JAW_MEASURED_JS,
+    OPERATING_STATE_KEY,
+    SERVO_JP,
+    MOVE_JP,
+    SERVO_CP,
+    MOVE_CP,
+    JAW_SERVO_JP,
+    JAW_MOVE_JP,
+    STATE_COMMAND,
 )
 
 # Camera name in HOUSTON -> topic prefix on the bus.
@@ -72,16 +91,36 @@ CAMERA_TOPICS: dict[str, str] = {
     "overhead": "overhead",
 }
 
+
+def image_key(camera: str) -> str:
+    """The image key of a camera (`stereo_left` -> `stereo/left/image_raw`)."""
+    return f"{CAMERA_TOPICS[camera]}/image_raw"
+
+
+def info_key(camera: str) -> str:
+    """The calibration key of a camera (`stereo_left` -> `stereo/left/camera_info`)."""
+    return f"{CAMERA_TOPICS[camera]}/camera_info"
+
+
+def arm_suffix(key: BusKey) -> str:
+    """An arm key's name below the arm (`{arm}/jaw/move_jp` -> `jaw/move_jp`)."""
+    return key.name.removeprefix("{arm}/")
+
+
+STEREO_DEPTH = BusKey(
+    "stereo/depth", IMAGE, Direction.FROM_ROBOT, 30, "stereo depth of the left camera (32FC1, m)"
+)
+
 CAMERA_KEYS: tuple[BusKey, ...] = (
     *(
         key
-        for prefix in CAMERA_TOPICS.values()
+        for camera in CAMERA_TOPICS
         for key in (
-            BusKey(f"{prefix}/image_raw", IMAGE, Direction.FROM_ROBOT, 30, "rectified RGB image (rgb8)"),
-            BusKey(f"{prefix}/camera_info", CAMERA_INFO, Direction.FROM_ROBOT, 1, "calibration"),
+            BusKey(image_key(camera), IMAGE, Direction.FROM_ROBOT, 30, "rectified RGB image (rgb8)"),
+            BusKey(info_key(camera), CAMERA_INFO, Direction.FROM_ROBOT, 1, "calibration"),
         )
     ),
-    BusKey("stereo/depth", IMAGE, Direction.FROM_ROBOT, 30, "stereo depth of the left camera (32FC1, m)"),
+    STEREO_DEPTH,
 )
 
 CLOCK = BusKey("clock", "rosgraph_msgs/msg/Clock", Direction.FROM_ROBOT, 100, "simulated time")

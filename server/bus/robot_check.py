@@ -7,7 +7,7 @@ import time
 from houston.core.bench import ARM_NAMES, BenchConfig
 from houston.core.interfaces import OperatingState
 from houston.server.bus.client import BusConnection, bus_arm
-from houston.server.bus.keys import CAMERA_TOPICS
+from houston.server.bus.keys import CAMERA_TOPICS, MEASURED_JS, info_key
 from houston.server.bus.session import BusConfig, open_session
 
 
@@ -17,14 +17,14 @@ def check_robot(bus: BusConfig, bench: BenchConfig, timeout_s: float) -> tuple[l
     try:
         connection = BusConnection(session, bus, expect_sim_token=False)
         arms = [bus_arm(connection, name, bench) for name in ARM_NAMES]
-        for prefix in CAMERA_TOPICS.values():
-            connection.subscribe(f"{prefix}/camera_info")
+        for camera in CAMERA_TOPICS:
+            connection.subscribe(info_key(camera))
         end = time.monotonic() + timeout_s
-        while time.monotonic() < end and not all(connection.fresh(f"{a.name}/measured_js") for a in arms):
+        while time.monotonic() < end and not all(connection.fresh(MEASURED_JS.for_arm(a.name)) for a in arms):
             time.sleep(0.05)
         info_end = min(end, time.monotonic() + 1.5)  # camera_info comes at about 1 Hz
         while time.monotonic() < info_end and not all(
-            connection.latest(f"{p}/camera_info") is not None for p in CAMERA_TOPICS.values()
+            connection.latest(info_key(camera)) is not None for camera in CAMERA_TOPICS
         ):
             time.sleep(0.05)
         lines, any_arm = (
@@ -33,8 +33,9 @@ def check_robot(bus: BusConfig, bench: BenchConfig, timeout_s: float) -> tuple[l
         )
         for arm in arms:
             state = arm.operating_state()
-            if state is OperatingState.DISABLED and connection.latest(f"{arm.name}/measured_js") is None:
-                lines.append(f"{arm.name}: no {arm.name}/measured_js within {timeout_s:.1f} s")
+            key = MEASURED_JS.for_arm(arm.name)
+            if state is OperatingState.DISABLED and connection.latest(key) is None:
+                lines.append(f"{arm.name}: no {key} within {timeout_s:.1f} s")
                 continue
             any_arm = True
             p = arm.measured_cp()[:3, 3]
@@ -42,9 +43,9 @@ def check_robot(bus: BusConfig, bench: BenchConfig, timeout_s: float) -> tuple[l
                 f"{arm.name}: {state.value}, tool at ({p[0]:+.4f}, {p[1]:+.4f}, {p[2]:+.4f}) m, "
                 f"jaw {arm.jaw_measured():+.3f} rad"
             )
-        for prefix in CAMERA_TOPICS.values():
-            seen = connection.latest(f"{prefix}/camera_info") is not None
-            lines.append(f"{prefix}/camera_info: {'flowing' if seen else 'not seen'}")
+        for camera in CAMERA_TOPICS:
+            seen = connection.latest(info_key(camera)) is not None
+            lines.append(f"{info_key(camera)}: {'flowing' if seen else 'not seen'}")
         return lines, any_arm
     finally:
         session.close()

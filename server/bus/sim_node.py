@@ -25,14 +25,26 @@ from houston.server.bus import ros_convert as rc
 from houston.server.bus.cdr import decode, encode, msg_class
 from houston.server.bus.keys import (
     ARM_KEYS,
+    CAMERA_KEYS,
     CAMERA_TOPICS,
     CLOCK,
+    JAW_MEASURED_JS,
     JOINT_STATE,
+    LOCAL_MEASURED_CP,
+    MEASURED_CP,
+    MEASURED_JS,
+    OPERATING_STATE_KEY,
     POSE_STAMPED,
+    SETPOINT_CP,
+    SETPOINT_JS,
     SIM_ALIVE_TOKEN,
     SIM_KEYS,
+    STEREO_DEPTH,
     STRING_STAMPED,
     Direction,
+    arm_suffix,
+    image_key,
+    info_key,
 )
 from houston.server.bus.session import BusConfig
 from houston.sim.arm import sim_arms
@@ -70,6 +82,12 @@ def _reply(query: zenoh.Query, message: Any) -> None:
     query.drop()
 
 
+def _matching(publisher: zenoh.Publisher) -> bool:
+    """Whether any subscriber matches the publisher (it renders only what someone reads)."""
+    status = publisher.matching_status
+    return bool(status.matching)  # type: ignore[attr-defined]  # zenoh's stub says bool; it is MatchingStatus
+
+
 class SimNode:
     """The simulator on the bus."""
 
@@ -92,12 +110,10 @@ class SimNode:
                 if key.direction is Direction.FROM_ROBOT:
                     self._pubs[name] = session.declare_publisher(bus.key(name))
                 else:
-                    command = key.name.removeprefix("{arm}/")
+                    command = arm_suffix(key)
                     self._subs.append((name, arm, command, session.declare_subscriber(bus.key(name))))
-        for prefix in CAMERA_TOPICS.values():
-            for suffix in ("image_raw", "camera_info"):
-                self._pubs[f"{prefix}/{suffix}"] = session.declare_publisher(bus.key(f"{prefix}/{suffix}"))
-        self._pubs["stereo/depth"] = session.declare_publisher(bus.key("stereo/depth"))
+        for key in CAMERA_KEYS:
+            self._pubs[key.name] = session.declare_publisher(bus.key(key.name))
         self._pubs[CLOCK.name] = session.declare_publisher(bus.key(CLOCK.name))
         self._queryables = {k.name: session.declare_queryable(bus.key(k.name)) for k in SIM_KEYS}
         self._token = session.liveliness().declare_token(bus.key(SIM_ALIVE_TOKEN))
@@ -231,18 +247,17 @@ class SimNode:
             q = arm.measured_jp()
             T_base = self.world.kinematics.forward(q)
             T_world = arm.T_world_base @ T_base
-            self._put(f"{name}/measured_js", rc.joint_state_msg(JOINT_NAMES, q, t))
-            self._put(f"{name}/setpoint_js", rc.joint_state_msg(JOINT_NAMES, arm.setpoint_jp(), t))
-            self._put(f"{name}/measured_cp", rc.pose_stamped_msg(T_world, t, "world"))
-            self._put(f"{name}/local/measured_cp", rc.pose_stamped_msg(T_base, t, f"{name}_base"))
-            self._put(f"{name}/setpoint_cp", rc.pose_stamped_msg(arm.setpoint_cp(), t, "world"))
-            self._put(
-                f"{name}/jaw/measured_js", rc.joint_state_msg(("jaw",), np.array([arm.jaw_measured()]), t)
-            )
+            self._put(MEASURED_JS.for_arm(name), rc.joint_state_msg(JOINT_NAMES, q, t))
+            self._put(SETPOINT_JS.for_arm(name), rc.joint_state_msg(JOINT_NAMES, arm.setpoint_jp(), t))
+            self._put(MEASURED_CP.for_arm(name), rc.pose_stamped_msg(T_world, t, "world"))
+            self._put(LOCAL_MEASURED_CP.for_arm(name), rc.pose_stamped_msg(T_base, t, f"{name}_base"))
+            self._put(SETPOINT_CP.for_arm(name), rc.pose_stamped_msg(arm.setpoint_cp(), t, "world"))
+            jaw = rc.joint_state_msg(("jaw",), np.array([arm.jaw_measured()]), t)
+            self._put(JAW_MEASURED_JS.for_arm(name), jaw)
             busy = arm.is_moving() or self._busy_pending[name]
             self._busy_pending[name] = False
             state = "ENABLED" if self.enabled[name] else "DISABLED"
-            self._put(f"{name}/operating_state", rc.operating_state_msg(state, busy, t))
+            self._put(OPERATING_STATE_KEY.for_arm(name), rc.operating_state_msg(state, busy, t))
         Clock = msg_class("rosgraph_msgs/msg/Clock")
         self._put(CLOCK.name, Clock(clock=rc.header(t).stamp))
 
@@ -250,8 +265,8 @@ class SimNode:
         t = self.world.time_s
         if now >= self._next_info:
             self._next_info = now + 1.0 / self.config.camera_info_rate_hz
-            for camera, prefix in CAMERA_TOPICS.items():
-                self._put(f"{prefix}/camera_info", rc.camera_info_msg(self.world.cameras[camera].info, t))
+            for camera in CAMERA_TOPICS:
+                self._put(info_key(camera), rc.camera_info_msg(self.world.cameras[camera].info, t))
         if not self._cameras_due:
             if now < self._next_camera:
                 return
@@ -259,16 +274,16 @@ class SimNode:
             self._cameras_due = [("stereo_left", "stereo_right"), ("overhead",)]
         # One group per tick (the stereo pair together), so state keeps flowing between renders.
         for camera in self._cameras_due.pop(0):
-            prefix = CAMERA_TOPICS[camera]
-            wants_depth = camera == "stereo_left" and self._pubs["stereo/depth"].matching_status.matching
-            if not (self._pubs[f"{prefix}/image_raw"].matching_status.matching or wants_depth):
+            wants_depth = camera == "stereo_left" and _matching(self._pubs[STEREO_DEPTH.name])
+            if not (_matching(self._pubs[image_key(camera)]) or wants_depth):
                 continue
             frame = self.world.render(camera)
             info = self.world.cameras[camera].info
-            self._put(f"{prefix}/image_raw", rc.image_msg(frame.rgb, t, info.frame_id))
+            self._put(image_key(camera), rc.image_msg(frame.rgb, t, info.frame_id))
             if wants_depth:
                 # The camera's own depth is block matching on the pair, as a ZED computes it.
-                self._put("stereo/depth", rc.depth_image_msg(stereo_depth(self.world), t, info.frame_id))
+                depth = rc.depth_image_msg(stereo_depth(self.world), t, info.frame_id)
+                self._put(STEREO_DEPTH.name, depth)
 
     # ------------------------------------------------------------------ time
     def _reanchor(self) -> None:

@@ -7,11 +7,13 @@ enqueue actions on the session's control worker; the view refreshes on its own t
 `update_hz` and never waits for the control loop. One browser holds control at a time
 (take / release); the others watch. Stop works from every browser. There is no
 authentication: the console listens on 127.0.0.1 unless told otherwise, and the Share button
-is hidden and share requests refused.
+is hidden and share requests refused. Brand (title, colour, logo), the Help tab's text and its
+evaluation report page come from `web_assets/` (see `assets.py`).
 """
 
 from __future__ import annotations
 
+import functools
 import logging
 import threading
 from collections.abc import Callable
@@ -24,11 +26,13 @@ import viser
 from viser.extras import ViserUrdf
 
 from houston.control.crops import AXES, CROPS, crop_roi, jaw_point
+from houston.control.methods import METHOD_NAMES, METHODS
 from houston.core.errors import HoustonError
 from houston.core.interfaces import CameraInfo, Roi
 from houston.core.needle_state import NeedleState
 from houston.core.transforms import inv_T
 from houston.core.urdf import psm_urdf_path
+from houston.server.console.assets import load_assets, report_page
 from houston.server.console.review import ReviewSession
 from houston.server.console.scene import (
     INLIER_RGB,
@@ -40,7 +44,6 @@ from houston.server.console.scene import (
     viser_pose,
 )
 from houston.server.console.session import ConsoleSession
-from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M
 
 log = logging.getLogger(__name__)
 ACTIONS = {"Acquire": "acquire", "Present": "present", "Position": "position", "Grasp": "grasp"}
@@ -70,6 +73,9 @@ class ControlLock:
 
     def allows(self, client_id: int | None) -> bool:
         return client_id is not None and self.holder == client_id
+
+
+METHOD_HINT = "; ".join(f"{m.name}: {m.description}" for m in METHODS.values())
 
 
 def draw_circle(
@@ -105,9 +111,17 @@ class ConsoleApp:
         self._reviewing = False
         self._playing = False
         self.lock = ControlLock()
-        self.server = viser.ViserServer(host=host, port=port, verbose=False)
-        self.server.gui.configure_theme(show_share_button=False, control_width="large")
-        self.server.request_share_url = self._refuse_share  # type: ignore[method-assign]
+        self.assets = load_assets()  # web_assets/: brand, logo, help (a bad brand file: ConfigError)
+        self.server = viser.ViserServer(host=host, port=port, label=self.assets.title, verbose=False)
+        self.server.gui.configure_theme(
+            titlebar_content=self.assets.titlebar(),
+            control_width="large",
+            dark_mode=self.assets.dark_mode,
+            show_logo=False,
+            show_share_button=False,
+            brand_color=self.assets.brand_rgb,
+        )
+        self.server.request_share_url = self._refuse_share  # type: ignore[method-assign]  # share links stay off
         self.host = host
         self._period_s = 1.0 / update_hz
         self._running = True
@@ -129,9 +143,9 @@ class ConsoleApp:
     def _build_scene(self) -> None:
         scene, rig = self.server.scene, self.session.rig
         scene.set_up_direction("+z")
-        camera = self.server.initial_camera  # over the bench, from the stereo camera's side
-        camera.position, camera.look_at, camera.up = (0.05, -0.38, 0.32), (0.0, 0.0, 0.05), (0.0, 0.0, 1.0)
-        camera.near = 0.01
+        view = self.server.initial_camera  # over the bench, from the stereo camera's side
+        view.position, view.look_at, view.up = (0.05, -0.38, 0.32), (0.0, 0.0, 0.05), (0.0, 0.0, 1.0)
+        view.near = 0.01
         world = rig.bench.world
         lo, hi = np.array(world.workspace_min_m), np.array(world.workspace_max_m)
         scene.add_box(
@@ -183,6 +197,10 @@ class ConsoleApp:
             self.needle_id = gui.add_dropdown("Needle", ("1", "2", "3", "4"), initial_value="1")
             self.seed = gui.add_number("Seed", 0, min=0, step=1)
             self.giver = gui.add_dropdown("Giver", tuple(self.session.rig.arms), initial_value="PSM1")
+            self.method = gui.add_dropdown(
+                "Method", METHOD_NAMES, initial_value=self.session.status().method, hint=METHOD_HINT
+            )
+            self.method.on_update(self._on_method)
             self.action_buttons = [gui.add_button("Reset")]
             self.action_buttons[0].on_click(
                 self._on(
@@ -196,7 +214,7 @@ class ConsoleApp:
             )
             for label, phase in ACTIONS.items():
                 button = gui.add_button(label)
-                button.on_click(self._on(lambda phase=phase: self.session.run_phase(phase)))
+                button.on_click(self._on(functools.partial(self.session.run_phase, phase)))
                 self.action_buttons.append(button)
             full = gui.add_button("Full handover")
             full.on_click(self._on(lambda: self.session.handover(1)))
@@ -210,8 +228,8 @@ class ConsoleApp:
             self.action_buttons += [full, many, grid]
             self.image_left = gui.add_image(np.zeros((192, 256, 3), np.uint8), label="stereo left")
             self.image_overhead = gui.add_image(np.zeros((200, 70, 3), np.uint8), label="overhead")
-        label = tabs.add_tab("Label")
-        with label:
+        label_tab = tabs.add_tab("Label")
+        with label_tab:
             self.label_md = gui.add_markdown("")
             self.arrows = gui.add_button_group("Move the receiver and label", tuple(ARROWS))
             self.arrows.on_click(self._on_arrow)
@@ -247,11 +265,31 @@ class ConsoleApp:
             live = gui.add_button("Back to live")
             live.on_click(lambda e: self._back_to_live())
             self._refresh_trials()
+        with tabs.add_tab("Help"):
+            self.help_md = gui.add_markdown(self.assets.help_md)
+            with gui.add_folder("Evaluation report", expand_by_default=False):
+                # report_page inlines every image; an image_root only keeps viser from warning
+                self.report_md = gui.add_markdown(report_page(self.review.root), image_root=self.review.root)
+                reload = gui.add_button("Reload report")
+                reload.on_click(lambda e: self._reload_report())
         for key, arrow in HOTKEYS.items():
-            command = gui.add_command(f"label {arrow}", hotkey=key)  # type: ignore[arg-type]
-            command.on_trigger(lambda e, arrow=arrow: self._arrow(e.client_id, e.client, arrow))
+            command = gui.add_command(f"label {arrow}", hotkey=key)  # type: ignore[arg-type]  # viser types hotkeys narrower than it accepts
+            command.on_trigger(functools.partial(self._on_hotkey, arrow))
+
+    def _on_hotkey(self, arrow: str, event: viser.GuiEvent) -> None:
+        self._arrow(event.client_id, event.client, arrow)
+
+    def _reload_report(self) -> None:
+        self.report_md.content = report_page(self.review.root)
 
     # ------------------------------------------------------------------ review
+    def _on_method(self, event: viser.GuiEvent) -> None:
+        name = self.method.value
+        if name != self.session.status().method and not self._act(
+            event.client_id, lambda: self.session.set_method(name)
+        ):
+            self.method.value = self.session.status().method  # type: ignore[misc]  # viser defines value's setter apart
+
     def _guard(self, client_id: int | None, action: Callable[[], object]) -> None:
         try:
             action()
@@ -271,7 +309,7 @@ class ConsoleApp:
         recording = self.review.load(self.run_choice.value, self.trial_choice.value)
         t0, t1 = recording.span_s
         self.time_slider.min, self.time_slider.max = t0, max(t1, t0 + 0.01)
-        self.time_slider.value = t0
+        self.time_slider.value = t0  # type: ignore[misc]  # viser defines value's setter apart
         self._reviewing = True
         self._seek(t0)
 
@@ -304,7 +342,9 @@ class ConsoleApp:
     def _back_to_live(self) -> None:
         self._reviewing = self._playing = False
 
-    def _toggle_control(self, client_id: int) -> None:
+    def _toggle_control(self, client_id: int | None) -> None:
+        if client_id is None:
+            return
         if self.lock.holder == client_id:
             self.lock.release(client_id)
         elif not self.lock.take(client_id):
@@ -355,7 +395,7 @@ class ConsoleApp:
                 t = self.review.t_s + self._period_s
                 if t >= self.review.recording.span_s[1]:
                     self._playing = False
-                self.time_slider.value = t
+                self.time_slider.value = t  # type: ignore[misc]  # viser defines value's setter apart
                 self._seek(t)
             self._status_text()
             return
@@ -373,9 +413,9 @@ class ConsoleApp:
             if len(points):
                 self.cloud.points, self.cloud.colors = points, colors
             ring = circle_points(state, radius)
-            self.circle.points = circle_segments(ring) if len(ring) else np.zeros((1, 2, 3))
+            self.circle.points = circle_segments(ring) if len(ring) else np.zeros((1, 2, 3), np.float32)
             normal = normal_segment(state)
-            self.normal.points = normal if len(normal) else np.zeros((1, 2, 3))
+            self.normal.points = normal if len(normal) else np.zeros((1, 2, 3), np.float32)
         self._images(state, radius)
         target = session.seen.target
         if target is not None:
@@ -426,7 +466,7 @@ class ConsoleApp:
             arm = session.rig.arms[session.receiver]
             for spec in CROPS.values():
                 if spec.camera == camera_name:
-                    roi = crop_roi(session.cameras[camera_name], jaw_point(arm, DEFAULT_GRIP_DEPTH_M), spec)
+                    roi = crop_roi(session.cameras[camera_name], jaw_point(arm), spec)
                     u, v = roi.u0 - window.u0, roi.v0 - window.v0
                     cv2.rectangle(rgb, (u, v), (u + roi.width - 1, v + roi.height - 1), (250, 160, 30), 1)
         except HoustonError:

@@ -15,6 +15,7 @@ import viser
 import websockets
 import zstandard
 from viser import _messages as messages
+from websockets.typing import Subprotocol
 
 from houston.core.errors import HoustonError
 
@@ -50,7 +51,7 @@ class ScriptedConsoleClient:
 
     async def _run(self) -> None:
         async with websockets.connect(
-            self.url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None
+            self.url, subprotocols=[Subprotocol(f"viser-v{viser.__version__}")], max_size=None
         ) as ws:
             self._ws = ws
             camera = messages.ViewerCameraMessage(

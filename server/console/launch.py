@@ -12,9 +12,9 @@ from pathlib import Path
 
 from houston.core.bench import ARM_NAMES, BenchConfig
 from houston.core.errors import BusUnavailable
-from houston.server.bus.client import BusCamera, BusConnection, BusSimControl, bus_arm
+from houston.core.rig import Rig
+from houston.server.bus.client import BusCamera, BusConnection, BusDepthCamera, BusSimControl, bus_arm
 from houston.server.bus.session import client_bus, open_session
-from houston.server.runs.scripted import Rig
 
 CAMERAS = ("stereo_left", "stereo_right", "overhead")
 
@@ -40,12 +40,14 @@ class BusRig:
 
     rig: Rig
     cameras: dict[str, BusCamera]
+    depth: BusDepthCamera
     connection: BusConnection
     node: subprocess.Popen | None = None
 
     def close(self) -> None:
         for camera in self.cameras.values():
             camera.close()
+        self.depth.close()
         self.connection.session.close()
         if self.node is not None and self.node.poll() is None:
             self.node.terminate()
@@ -67,9 +69,12 @@ def connect_bus_rig(
     for arm in arms.values():
         while not arm.wait_connected(1.0):
             if node is not None and node.poll() is not None:
-                raise BusUnavailable(f"the simulator node exited: {node.stderr.read().decode()[-500:]}")
+                err = node.stderr.read().decode()[-500:] if node.stderr is not None else ""
+                raise BusUnavailable(f"the simulator node exited: {err}")
             if time.monotonic() > deadline:
                 raise BusUnavailable(f"{arm.name} did not appear on {endpoint} within {timeout_s:.0f} s")
     sim = BusSimControl(connection, list(arms.values())) if simulator else None
     cameras = {name: BusCamera(connection, name, bench) for name in CAMERAS}
-    return BusRig(Rig(arms, sim, bench), cameras, connection, node)  # type: ignore[arg-type]
+    depth = BusDepthCamera(connection, cameras["stereo_left"])
+    rig = Rig(arms, cameras, bench, depth=depth, sim=sim)
+    return BusRig(rig, cameras, depth, connection, node)

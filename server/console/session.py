@@ -7,51 +7,39 @@ from __future__ import annotations
 
 import threading
 from collections import deque
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Literal
 
 import numpy as np
 
 from houston.control.crops import AXES, CROPS, crop_roi, jaw_point
 from houston.control.demos import DemoDataset, OperatorLabeller
-from houston.control.grasp_policy import LearnedCorrection
-from houston.control.handover import (
-    PHASES,
-    GraspCorrection,
-    HandoverConfig,
-    HandoverController,
-    HandoverEvent,
-    OpenLoop,
-)
-from houston.control.needle_observer import NeedleObserver
+from houston.control.handover import PHASES, HandoverConfig, HandoverController, HandoverEvent
+from houston.control.methods import build_controller, method
+from houston.control.needle_observer import Observer
 from houston.control.taps import TappedCamera, TappedObserver
 from houston.core.errors import ConfigError
 from houston.core.interfaces import Camera, CameraImage
 from houston.core.needle_state import NeedleState
-from houston.perception.estimator import StereoNeedleEstimator
-from houston.perception.segnet import Segmenter
+from houston.core.rig import Rig
 from houston.server.console.worker import ControlWorker
-from houston.server.runs.scripted import Rig
-from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M, N_CONFIGURATIONS
+from houston.sim.configurations import N_CONFIGURATIONS
 from houston.sim.needle import needle_by_id
-
-Correction = Literal["houston", "open_loop"]
 
 
 @dataclass(frozen=True)
 class ConsoleConfig:
-    """Grasp correction in use, where labelled demonstrations go, the arrow step (m), N_max."""
+    """The method first in use (a name of `houston.control.methods.METHODS`), where labelled
+    demonstrations go, the arrow step (m), N_max."""
 
-    correction: Correction = "houston"
+    method: str = "houston"
     demos: Path = Path("demos")
     label_step_m: float = 0.001
     n_max: int = 50
 
     def __post_init__(self) -> None:
-        if self.correction not in ("houston", "open_loop"):
-            raise ConfigError(f"console.correction: houston or open_loop, got {self.correction!r}")
+        method(self.method)
         if not 0 < self.label_step_m <= 0.005:
             raise ConfigError(f"console.label_step_m: must be in (0, 5 mm], got {self.label_step_m}")
 
@@ -68,6 +56,7 @@ class ConsoleStatus:
     inliers: int = 0
     handovers: int = 0
     giver: str = "PSM1"
+    method: str = "houston"
     needle_id: int = 1
     config_id: int | None = None
     last_failure: str = ""
@@ -90,28 +79,24 @@ class ConsoleSession:
     def __init__(
         self,
         rig: Rig,
-        cameras: Mapping[str, Camera],
         config: ConsoleConfig | None = None,
         on_notify: Callable[[str, str], None] | None = None,
     ) -> None:
-        self.rig = rig
         self.config = config or ConsoleConfig()
         self.seen = _Seen()
-        self.cameras = {
+        self.cameras: dict[str, Camera] = {
             name: TappedCamera(name, cam, lambda n, _, image: self.seen.images.__setitem__(n, image))
-            for name, cam in cameras.items()
+            for name, cam in rig.cameras.items()
         }
-        self._status = ConsoleStatus()
+        self.rig = replace(rig, cameras=self.cameras)
+        self._status = ConsoleStatus(method=self.config.method)
         self._lock = threading.Lock()
         self._notify = on_notify
         self.worker = ControlWorker(self._job_done)
         self.dataset = DemoDataset(self.config.demos)
         self._counts: dict[tuple[str, str], int] | None = None
-        self._segmenter = Segmenter()
-        self._correction: GraspCorrection = (
-            LearnedCorrection.shipped(self.cameras) if self.config.correction == "houston" else OpenLoop()
-        )
-        self.controller = self._make_controller(needle_by_id(1).radius_m)
+        self._radius_m = needle_by_id(1).radius_m
+        self.controller = self._make_controller()
 
     # ------------------------------------------------------------------ state
     def status(self) -> ConsoleStatus:
@@ -120,7 +105,7 @@ class ConsoleSession:
 
     def _update(self, **fields: object) -> None:
         with self._lock:
-            self._status = replace(self._status, **fields)  # type: ignore[arg-type]
+            self._status = replace(self._status, **fields)  # type: ignore[arg-type]  # fields are ConsoleStatus's
 
     def _job_done(self, name: str, error: BaseException | None) -> None:
         if error is not None:
@@ -141,26 +126,28 @@ class ConsoleSession:
             fields["last_failure"] = e.text
         self._update(**fields)
 
-    def _make_controller(self, radius_m: float) -> HandoverController:
-        rig, cams = self.rig, self.cameras
-        observer = TappedObserver(
-            NeedleObserver(
-                cams["stereo_left"], cams["stereo_right"], StereoNeedleEstimator(self._segmenter), radius_m
-            ),
-            lambda state: setattr(self.seen, "needle", state),
-        )
-        bench = rig.bench
-        return HandoverController(
-            rig.arms,
-            {name: np.asarray(bench.arm(name).home_jp, float) for name in rig.arms},
-            observer,  # type: ignore[arg-type]
-            rig.kinematics,
-            np.array(bench.world.workspace_center_m),
-            cams["stereo_left"].T_world_camera[:3, 3],
-            self._correction,
-            HandoverConfig(n_max=self.config.n_max),
+    def _tap(self, observer: Observer) -> Observer:
+        return TappedObserver(observer, lambda state: setattr(self.seen, "needle", state))
+
+    def _make_controller(self) -> HandoverController:
+        return build_controller(
+            self.rig,
+            self.status().method,
+            self._radius_m,
+            config=HandoverConfig(n_max=self.config.n_max),
             on_event=self._on_event,
+            wrap_observer=self._tap,
         )
+
+    def set_method(self, name: str) -> None:
+        """Use method `name` (a key of `houston.control.methods.METHODS`) from the next action."""
+        method(name)
+
+        def job() -> None:
+            self._update(method=name, message=f"method {name}")
+            self.controller = self._make_controller()
+
+        self._submit(f"method {name}", job)
 
     @property
     def receiver(self) -> str:
@@ -178,15 +165,17 @@ class ConsoleSession:
 
     def reset(self, config_id: int = 0, needle_id: int = 1, seed: int = 0, giver: str = "PSM1") -> None:
         """Put the needle in `giver`'s jaws in one of the 28 start configurations (simulator)."""
-        if self.rig.sim is None:
+        sim = self.rig.sim
+        if sim is None:
             raise ConfigError("reset needs the simulator; on a robot, place the needle by hand")
         if not 0 <= config_id < N_CONFIGURATIONS or giver not in self.rig.arms:
             raise ConfigError(f"reset: configuration 0..{N_CONFIGURATIONS - 1} and giver PSM1/PSM2")
         radius = needle_by_id(needle_id).radius_m
 
         def job() -> None:
-            self.rig.sim.reset(config_id, needle_id, seed, giver)
-            self.controller = self._make_controller(radius)
+            sim.reset(config_id, needle_id, seed, giver)
+            self._radius_m = radius
+            self.controller = self._make_controller()
             self.seen.needle = None
             self._update(
                 giver=giver,
@@ -231,16 +220,19 @@ class ConsoleSession:
 
     def grid(self, needle_id: int = 1, seed: int = 0) -> None:
         """One handover in every configuration, both directions (simulator)."""
-        if self.rig.sim is None:
+        sim = self.rig.sim
+        if sim is None:
             raise ConfigError("the grid needs the simulator")
 
         def job() -> None:
+            self._radius_m = needle_by_id(needle_id).radius_m
+            self.controller = self._make_controller()
             done = successes = 0
             for giver in self.rig.arms:
                 for config_id in range(N_CONFIGURATIONS):
                     if self.controller.stop.requested:
                         return
-                    self.rig.sim.reset(config_id, needle_id, seed, giver)
+                    sim.reset(config_id, needle_id, seed, giver)
                     self._update(giver=giver, config_id=config_id, needle_id=needle_id)
                     successes += self.controller.handover(giver).success
                     done += 1
@@ -304,7 +296,7 @@ class ConsoleSession:
             for axis in AXES:
                 spec = CROPS[axis]
                 camera = self.cameras[spec.camera]
-                camera.read(crop_roi(camera, jaw_point(arm, DEFAULT_GRIP_DEPTH_M), spec))
+                camera.read(crop_roi(camera, jaw_point(arm), spec))
 
         self._submit("refresh", job)
 

@@ -8,8 +8,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 
-from houston.server.runs.scripted import Rig, scripted_handover
+from houston.server.runs.scripted import scripted_handover
 from houston.sim.arm import sim_arm
+from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
 
 
@@ -63,6 +64,6 @@ def bench_sim(world: SimWorld, repeats: int = 3, steps: int = 2000) -> SimBenchR
     falling = steps / (time.perf_counter() - t0)
     reset_ms = _median_ms(lambda: world.reset(3, seed=1), repeats)
     t0 = time.perf_counter()
-    outcome = scripted_handover(Rig.in_process(world), 0, seed=2)
+    outcome = scripted_handover(sim_rig(world), 0, seed=2)
     wall = time.perf_counter() - t0
     return SimBenchResult(render_ms, held, falling, reset_ms, outcome.sim_time_s / wall, outcome.sim_time_s)

@@ -20,16 +20,14 @@ import numpy as np
 from tqdm import tqdm
 
 from houston.control.demos import COLLECT_MANIFEST, DemoDataset, OffsetConfig, auto_offsets
-from houston.control.needle_observer import NeedleObserver
-from houston.control.presentation import PresentationConfig, acquire, position_for_handover, present_to_camera
-from houston.core.bench import ARM_NAMES
+from houston.control.methods import build_controller
+from houston.core.bench import ARM_NAMES, other_arm
 from houston.core.dh import LND_JAW
 from houston.core.interfaces import Arm
+from houston.core.rig import Rig
 from houston.core.transforms import make_T, rot_z
-from houston.server.runs.rig import sim_observer
-from houston.server.runs.scripted import Rig, other_arm, receiver_grasp_pose
-from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M
-from houston.sim.sim_camera import SimCamera
+from houston.server.runs.scripted import receiver_grasp_pose
+from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
 
 
@@ -55,22 +53,18 @@ def far_end_frame(world: SimWorld, giver: str) -> np.ndarray:
     tip = T[:3, :3] @ np.array([r, 0.0, 0.0]) + T[:3, 3]
     tail = T[:3, :3] @ np.array([r * np.cos(span), r * np.sin(span), 0.0]) + T[:3, 3]
     T_jaw = world.T_world_tool_true(giver)
-    jaw = T_jaw[:3, 3] + T_jaw[:3, 2] * DEFAULT_GRIP_DEPTH_M
+    jaw = T_jaw[:3, 3] + T_jaw[:3, 2] * LND_JAW.grip_depth_m
     if np.linalg.norm(tip - jaw) >= np.linalg.norm(tail - jaw):
         return T
     return T @ make_T(rot_z(span)) @ make_T(np.diag([1.0, -1.0, -1.0]))
 
 
-def pre_handover(world: SimWorld, giver: Arm, receiver: Arm, observer: NeedleObserver) -> bool:
-    """The controller's acquisition, presentation and positioning; whether the needle was seen."""
-    cfg = PresentationConfig()
-    state = acquire(giver, world.arms[giver.name].home, observer, cfg)
-    if not state.found:
-        return False
-    present_to_camera(giver, observer, world.cameras["stereo_left"].T_world_camera[:3, 3], cfg)
-    center = np.array(world.bench.world.workspace_center_m)
-    position_for_handover(giver, receiver, observer, world.kinematics, center, cfg)
-    return bool(world.holders)
+def pre_handover(world: SimWorld, rig: Rig, giver_name: str) -> bool:
+    """The controller's own acquisition, presentation and positioning (the Open Loop method's,
+    whose correction is never reached); whether the needle was seen and is still held."""
+    controller = build_controller(rig, "open_loop", world.needle.radius_m)
+    result = controller.prepare(giver_name)
+    return result.phase != "acquire" and bool(world.holders)
 
 
 def collect_demonstrations(
@@ -93,10 +87,8 @@ def collect_demonstrations(
         "offsets": asdict(offsets or OffsetConfig()),
     }
     (Path(out) / COLLECT_MANIFEST).write_text(json.dumps(made_by, indent=2) + "\n")
-    cameras = {name: SimCamera(world, name) for name in ("stereo_left", "overhead")}
+    rig = sim_rig(world)
     done = {(e["arm"], e["demo"]) for e in dataset.entries() if "demo" in e}
-    rig = Rig.in_process(world)
-    observer = sim_observer(world)
     for a, receiver_name in enumerate(ARM_NAMES):
         if receiver_name not in receivers:
             continue
@@ -106,24 +98,24 @@ def collect_demonstrations(
             rng = np.random.default_rng([seed, a, k])
             config_id = int(rng.integers(28))
             world.reset(config_id, seed=int(rng.integers(1 << 30)), giver=giver_name)
-            giver, receiver = rig.arms[giver_name], rig.arms[receiver_name]
-            if not pre_handover(world, giver, receiver, observer):
+            receiver = rig.arms[receiver_name]
+            if not pre_handover(world, rig, giver_name):
                 continue
             receiver.jaw_move(LND_JAW.open_rad)
             T_grasp = receiver_grasp_pose(far_end_frame(world, giver_name), world.needle, grasp_angle_rad)
             tangent = T_grasp[:3, 0]  # the jaw axis lies along the wire
             T_pre = T_grasp @ make_T(p=np.array([0.0, 0.0, -0.01]))
             place_truly(world, receiver, T_pre)
-            correct = T_pre[:3, 3] + T_pre[:3, 2] * DEFAULT_GRIP_DEPTH_M
+            correct = T_pre[:3, 3] + T_pre[:3, 2] * LND_JAW.grip_depth_m
 
             def true_offset(receiver: Arm = receiver, correct: np.ndarray = correct) -> np.ndarray:
                 T = world.T_world_tool_true(receiver.name)
-                return T[:3, 3] + T[:3, 2] * DEFAULT_GRIP_DEPTH_M - correct
+                return T[:3, 3] + T[:3, 2] * LND_JAW.grip_depth_m - correct
 
             auto_offsets(
                 dataset,
                 receiver,
-                cameras,
+                rig.cameras,
                 true_offset,
                 rng,
                 offsets,

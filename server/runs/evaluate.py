@@ -24,15 +24,14 @@ from typing import Any, Literal
 
 from tqdm import tqdm
 
+from houston.control.methods import METHOD_NAMES, METHODS
 from houston.core.errors import ConfigError
 from houston.core.records import JsonlManifest
 from houston.server.runs.plan import TrialSpec, plan
-from houston.server.runs.trial import METHODS
 
 RESULTS = "results.jsonl"
 RUN = "run.json"
 RECORDINGS = "recordings"
-ALL_METHODS = ("houston", "open_loop", "shared_xy", "no_sim_data", "depth_based")
 RecordWhat = Literal["failures", "all", "none"]
 
 
@@ -42,7 +41,7 @@ class EvalConfig:
     seed, worker processes, which trials to record."""
 
     suite: str = "all"
-    methods: tuple[str, ...] = ALL_METHODS
+    methods: tuple[str, ...] = METHOD_NAMES
     trials: int = 1
     seed: int = 0
     workers: int = 2
@@ -52,7 +51,8 @@ class EvalConfig:
     def __post_init__(self) -> None:
         unknown = [m for m in self.methods if m not in METHODS]
         if unknown:
-            raise ConfigError(f"eval: unknown method(s) {unknown}; expected some of {sorted(METHODS)}")
+            choices = ", ".join(METHOD_NAMES)
+            raise ConfigError(f"eval: unknown method(s) {unknown}; expected some of {choices}")
         if self.workers < 1:
             raise ConfigError(f"eval: --workers must be >= 1, got {self.workers}")
         if self.record not in ("failures", "all", "none"):
@@ -108,7 +108,12 @@ class RunFile:
         else:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self.data = identity | {"sessions": []}
-        self.session = {"suite": cfg.suite, "workers": cfg.workers, "elapsed_s": 0.0, "trials_run": 0}
+        self.session: dict[str, Any] = {
+            "suite": cfg.suite,
+            "workers": cfg.workers,
+            "elapsed_s": 0.0,
+            "trials_run": 0,
+        }
         self.data["sessions"].append(self.session)
         self._t0 = time.monotonic()
         self.save()

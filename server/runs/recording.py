@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -27,29 +28,32 @@ from houston.core.needle_state import NeedleState
 from houston.core.safety import JOINT_NAMES
 from houston.server.bus import ros_convert as rc
 from houston.server.bus.cdr import typestore
+from houston.server.bus.keys import JAW_MEASURED_JS, MEASURED_CP, MEASURED_JS, image_key, info_key
 
 EVENTS, VERDICT, NEEDLE_STATE = "/houston/events", "/houston/verdict", "/houston/needle_state"
 CLOUD, NEEDLE_POSE, TRUE_NEEDLE = "/houston/needle/cloud", "/houston/needle/pose", "/truth/needle"
 
 
 def image_topic(camera: str) -> str:
-    return f"/{camera}/image/compressed"
+    """The recorded (JPEG) image of a camera: its bus image key, ROS's compressed transport."""
+    return f"/{image_key(camera)}/compressed"
 
 
 def info_topic(camera: str) -> str:
-    return f"/{camera}/camera_info"
+    """The recorded calibration of the window a camera's image shows."""
+    return f"/{info_key(camera)}"
 
 
 def pose_topic(arm: str) -> str:
-    return f"/{arm}/measured_cp"
+    return f"/{MEASURED_CP.for_arm(arm)}"
 
 
 def joints_topic(arm: str) -> str:
-    return f"/{arm}/measured_js"
+    return f"/{MEASURED_JS.for_arm(arm)}"
 
 
 def jaw_topic(arm: str) -> str:
-    return f"/{arm}/jaw/measured_js"
+    return f"/{JAW_MEASURED_JS.for_arm(arm)}"
 
 
 def true_tool_topic(arm: str) -> str:
@@ -144,7 +148,7 @@ class TrialRecorder:
         self._add(EVENTS, rc.string_msg(json.dumps(fields)))
         self._arm_states()
 
-    def wrap_cameras(self, cameras: dict[str, Camera]) -> dict[str, Camera]:
+    def wrap_cameras(self, cameras: Mapping[str, Camera]) -> dict[str, Camera]:
         """The cameras, each recording what it reads."""
         return {name: TappedCamera(name, camera, self.image) for name, camera in cameras.items()}
 

@@ -12,10 +12,21 @@ from typing import Any
 import numpy as np
 from mcap.reader import make_reader
 
+from houston.core.bench import ARM_NAMES
 from houston.core.errors import ConfigError
 from houston.server.bus import ros_convert as rc
 from houston.server.bus.cdr import decode
-from houston.server.runs.recording import CLOUD, EVENTS, NEEDLE_STATE, VERDICT
+from houston.server.bus.keys import CAMERA_TOPICS
+from houston.server.runs.recording import (
+    CLOUD,
+    EVENTS,
+    NEEDLE_STATE,
+    VERDICT,
+    image_topic,
+    jaw_topic,
+    joints_topic,
+    pose_topic,
+)
 
 
 @dataclass(frozen=True)
@@ -45,6 +56,8 @@ class Recording:
         self._by_topic: dict[str, tuple[list[float], list[tuple[str, bytes]]]] = {}
         with open(self.path, "rb") as f:
             for schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
+                if schema is None:
+                    raise ConfigError(f"{self.path}: {channel.topic} has no message schema")
                 times, payloads = self._by_topic.setdefault(channel.topic, ([], []))
                 times.append(message.log_time / 1e9)
                 payloads.append((schema.name, message.data))
@@ -84,19 +97,16 @@ class Recording:
     def at(self, t_s: float) -> Moment:
         """The scene as it was at time `t_s`."""
         images, poses, joints, jaws = {}, {}, {}, {}
-        for topic in self._by_topic:
-            latest = self._latest(topic, t_s)
-            if latest is None:
-                continue
-            kind, payload = latest
-            if topic.endswith("/image/compressed"):
-                images[topic.split("/")[1]] = rc.rgb_from_compressed(decode(payload, kind))
-            elif topic.endswith("/measured_cp"):
-                poses[topic.split("/")[1]] = rc.T_from_pose(decode(payload, kind).pose)
-            elif topic.endswith("/jaw/measured_js"):
-                jaws[topic.split("/")[1]] = float(decode(payload, kind).position[0])
-            elif topic.endswith("/measured_js"):
-                joints[topic.split("/")[1]] = np.asarray(decode(payload, kind).position, float)
+        for camera in CAMERA_TOPICS:
+            if (latest := self._latest(image_topic(camera), t_s)) is not None:
+                images[camera] = rc.rgb_from_compressed(decode(latest[1], latest[0]))
+        for arm in ARM_NAMES:
+            if (latest := self._latest(pose_topic(arm), t_s)) is not None:
+                poses[arm] = rc.T_from_pose(decode(latest[1], latest[0]).pose)
+            if (latest := self._latest(jaw_topic(arm), t_s)) is not None:
+                jaws[arm] = float(decode(latest[1], latest[0]).position[0])
+            if (latest := self._latest(joints_topic(arm), t_s)) is not None:
+                joints[arm] = np.asarray(decode(latest[1], latest[0]).position, float)
         needle = self._latest(NEEDLE_STATE, t_s)
         cloud = self._latest(CLOUD, t_s)
         event = self._latest(EVENTS, t_s)

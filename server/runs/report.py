@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from houston.control.methods import METHODS
 from houston.core.bench import ARM_NAMES
 from houston.server.runs.plan import MULTI_CONFIGS
 from houston.server.runs.stats import FAILURE_MODES, SuccessSummary, summarize_single
@@ -22,13 +23,7 @@ from houston.sim.configurations import N_CONFIGURATIONS
 
 PAPER_OPEN_LOOP = 0.50
 FAITHFUL_OPEN_LOOP_MAX = 0.65
-METHOD_LABELS = {
-    "houston": "HOUSTON",
-    "open_loop": "Open Loop",
-    "shared_xy": "Shared (x, y) Grasp Policy",
-    "no_sim_data": "No Sim Data",
-    "depth_based": "Depth-Based Presentation",
-}
+METHOD_LABELS = {name: m.label for name, m in METHODS.items()}
 DIRECTION = {ARM_NAMES[0]: "Left to Right", ARM_NAMES[1]: "Right to Left"}
 PHASE_GROUPS = {
     "presentation": ("start", "acquire", "present", "position"),
@@ -80,7 +75,9 @@ def table_two(records: list[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
 
 
 def faithfulness(records: list[dict[str, Any]]) -> str:
-    """The sim check: Open Loop should succeed about as often as on the real robot (50%)."""
+    """The sim check: Open Loop should succeed about as often as on the real robot (50%,
+    `PAPER_OPEN_LOOP`); above `FAITHFUL_OPEN_LOOP_MAX` the simulated arm is too precise and its
+    cable error must be raised (docs/calibration.md)."""
     ol = [r for r in records if r["suite"] == "single" and r["method"] == "open_loop"]
     if not ol:
         return "No Open Loop trials in this run, so the simulator's cable-error model was not checked."

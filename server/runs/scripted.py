@@ -1,33 +1,31 @@
 """An open-loop scripted handover: the simulator's calibration check, not the controller.
 
 The receiving arm grasps the needle where the giver's *encoder* pose and the known start
-configuration say it is, with no visual correction. Cable-driven error makes this miss about
-as often as open-loop grasping did on the paper's dVRK (half the time). Ground truth then says
+configuration say it is, with no visual correction, so the giver's cable-driven error adds to
+the receiver's and it misses more often than the Open Loop baseline, which the cable error is
+calibrated on (docs/calibration.md); with the error off it never misses. Ground truth then says
 who holds the needle. It runs on any `Rig`: the in-process simulator or the bus.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from houston.control.grasp_geometry import arc_point, top_down_grasp
 from houston.control.presentation import flat_pose_ik, handover_target
-from houston.core.bench import ARM_NAMES, BenchConfig
+from houston.core.bench import ARM_NAMES, BenchConfig, other_arm
 from houston.core.dh import LND_JAW
-from houston.core.errors import HoustonError, IKError
-from houston.core.interfaces import Arm, CommandResult
-from houston.core.psm import PsmKinematics
+from houston.core.errors import ConfigError, HoustonError, IKError
+from houston.core.interfaces import CommandResult
+from houston.core.rig import GroundTruth, Rig, SimControl
 from houston.core.transforms import inv_T, make_T
-from houston.sim.arm import sim_arms
-from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M, StartConfiguration, T_jaw_needle
+from houston.sim.configurations import StartConfiguration, T_jaw_needle
 from houston.sim.needle import NeedleSpec, needle_by_id
 from houston.sim.scorer import handover_verdict
-from houston.sim.sim_control import GroundTruth, InProcessSimControl, SimControl
-from houston.sim.world import SimWorld
 
 
 @dataclass(frozen=True)
@@ -37,7 +35,6 @@ class ScriptedHandoverConfig:
     box_size_m: tuple[float, float, float] = (0.06, 0.06, 0.08)
     receiver_grasp_angle_rad: float = np.deg2rad(35.0)
     approach_m: float = 0.01
-    grip_depth_m: float = DEFAULT_GRIP_DEPTH_M
     motion_timeout_s: float = 15.0
     lift_m: float = 0.01
     settle_s: float = 0.3
@@ -45,22 +42,6 @@ class ScriptedHandoverConfig:
     def __post_init__(self) -> None:
         if self.approach_m <= 0 or self.motion_timeout_s <= 0:
             raise ValueError("ScriptedHandoverConfig: approach_m and motion_timeout_s must be positive")
-
-
-@dataclass
-class Rig:
-    """Two arms, simulator services and the bench they stand on."""
-
-    arms: Mapping[str, Arm]
-    sim: SimControl
-    bench: BenchConfig
-    kinematics: PsmKinematics = field(default_factory=PsmKinematics)
-
-    @staticmethod
-    def in_process(world: SimWorld) -> Rig:
-        """The rig of an in-process SimWorld."""
-        arms = sim_arms(world)
-        return Rig(arms, InProcessSimControl(world), world.bench, world.kinematics)
 
 
 @dataclass(frozen=True)
@@ -78,11 +59,6 @@ class HandoverOutcome:
     lateral_error_mm: float = field(default=float("nan"))
 
 
-def other_arm(name: str) -> str:
-    """The arm that is not `name`."""
-    return ARM_NAMES[1 - ARM_NAMES.index(name)]
-
-
 def presentation_target(bench: BenchConfig, giver: str) -> np.ndarray:
     """Where the needle should be handed over: centre at the workspace centre, needle plane
     parallel to the table, tip pointing at the receiver's side. T_world_needle (4, 4)."""
@@ -94,11 +70,10 @@ def receiver_grasp_pose(
     T_world_needle: np.ndarray,
     needle: NeedleSpec,
     angle_rad: float,
-    grip_depth_m: float = DEFAULT_GRIP_DEPTH_M,
 ) -> np.ndarray:
     """Jaw pose T_world_tool (4, 4) that grasps the wire at arc angle `angle_rad` from above."""
     point, tangent = arc_point(T_world_needle, needle.radius_m, angle_rad)
-    return top_down_grasp(point, tangent, grip_depth_m)
+    return top_down_grasp(point, tangent, LND_JAW.grip_depth_m)
 
 
 def present(rig: Rig, giver: str, T_jaw_n: np.ndarray, cfg: ScriptedHandoverConfig) -> None:
@@ -132,6 +107,13 @@ def _check(result: CommandResult, who: str) -> None:
         raise _Refused(f"{who} motion refused: {result.reason}")
 
 
+def services(rig: Rig) -> SimControl:
+    """The rig's simulator services; ConfigError on a robot (the script reads ground truth)."""
+    if rig.sim is None:
+        raise ConfigError("the scripted handover needs the simulator's ground truth; this rig is a robot")
+    return rig.sim
+
+
 def scripted_handover(
     rig: Rig,
     config_id: int,
@@ -146,19 +128,20 @@ def scripted_handover(
     `on_event(sim_time_s, text)` hears each phase as it starts.
     """
     cfg = cfg or ScriptedHandoverConfig()
+    sim = services(rig)
     wall = time.perf_counter()
     configuration = StartConfiguration.from_id(config_id)
     needle = needle_by_id(needle_id)
     receiver_name = other_arm(giver_name)
-    rig.sim.reset(config_id, needle_id=needle_id, seed=seed, giver=giver_name)
+    sim.reset(config_id, needle_id=needle_id, seed=seed, giver=giver_name)
     giver, receiver = rig.arms[giver_name], rig.arms[receiver_name]
-    T_jaw_n = T_jaw_needle(configuration, needle, cfg.grip_depth_m)
+    T_jaw_n = T_jaw_needle(configuration, needle, LND_JAW.grip_depth_m)
     error = float("nan")
-    t_start = rig.sim.ground_truth().sim_time_s
+    t_start = sim.ground_truth().sim_time_s
 
     def event(text: str) -> None:
         if on_event is not None:
-            on_event(rig.sim.ground_truth().sim_time_s - t_start, text)
+            on_event(sim.ground_truth().sim_time_s - t_start, text)
 
     def outcome(success: bool, reason: str) -> HandoverOutcome:
         return HandoverOutcome(
@@ -168,7 +151,7 @@ def scripted_handover(
             receiver_name,
             success,
             reason,
-            rig.sim.ground_truth().sim_time_s - t_start,
+            sim.ground_truth().sim_time_s - t_start,
             time.perf_counter() - wall,
             error * 1e3,
         )
@@ -180,9 +163,7 @@ def scripted_handover(
         event(f"{giver_name} presents the needle flat at the workspace centre")
         present(rig, giver_name, T_jaw_n, cfg)
         T_world_needle_kin = giver.measured_cp() @ T_jaw_n
-        T_grasp = receiver_grasp_pose(
-            T_world_needle_kin, needle, cfg.receiver_grasp_angle_rad, cfg.grip_depth_m
-        )
+        T_grasp = receiver_grasp_pose(T_world_needle_kin, needle, cfg.receiver_grasp_angle_rad)
         T_pre = T_grasp @ make_T(p=np.array([0.0, 0.0, -cfg.approach_m]))
         event(f"{receiver_name} approaches the needle where {giver_name}'s encoders put it")
         _check(receiver.jaw_move(LND_JAW.open_rad), "receiver")
@@ -190,7 +171,7 @@ def scripted_handover(
         receiver.wait(cfg.motion_timeout_s)
         _check(receiver.move_cp(T_grasp), "receiver")
         receiver.wait(cfg.motion_timeout_s)
-        error = lateral_error_m(rig.sim.ground_truth(), receiver_name, needle, cfg.receiver_grasp_angle_rad)
+        error = lateral_error_m(sim.ground_truth(), receiver_name, needle, cfg.receiver_grasp_angle_rad)
         event(f"{receiver_name} closes its jaws ({error * 1e3:.2f} mm from the wire, ground truth)")
         _check(receiver.jaw_move(LND_JAW.closed_rad), "receiver")
         receiver.wait(cfg.motion_timeout_s)
@@ -201,10 +182,10 @@ def scripted_handover(
             receiver.move_cp(receiver.measured_cp() @ make_T(p=np.array([0.0, 0.0, -cfg.lift_m]))), "receiver"
         )
         receiver.wait(cfg.motion_timeout_s)
-        rig.sim.settle(cfg.settle_s)
+        sim.settle(cfg.settle_s)
     except HoustonError as exc:
         return outcome(False, str(exc))
-    verdict = handover_verdict(rig.sim.ground_truth(), receiver_name)
+    verdict = handover_verdict(sim.ground_truth(), receiver_name)
     event(f"scorer: {'success' if verdict.success else 'failure'}: {verdict.reason}")
     return outcome(verdict.success, verdict.reason)
 

@@ -8,69 +8,19 @@ presented for a grasp), X or Y (grasp positioning along that axis).
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from houston.control.depth_observer import DepthNeedleObserver
-from houston.control.grasp_policy import LearnedCorrection, SharedCorrection
-from houston.control.handover import GraspCorrection, HandoverEvent, OpenLoop
-from houston.control.needle_observer import NeedleObserver, Observer
-from houston.core.errors import ConfigError
-from houston.core.interfaces import Camera
-from houston.perception.segnet import NO_SIM_WEIGHTS, Segmenter, shipped_weights
+from houston.control.handover import HandoverEvent
+from houston.control.methods import build_controller, method
+from houston.core.bench import other_arm
+from houston.core.dh import LND_JAW
 from houston.server.runs.recording import TrialRecorder
-from houston.server.runs.rig import sim_cameras, sim_handover_controller, sim_observer
-from houston.sim.configurations import DEFAULT_GRIP_DEPTH_M
-from houston.sim.stereo_depth import StereoDepthCamera
+from houston.sim.rig import sim_rig
+from houston.sim.scorer import Scorer
+from houston.sim.sim_control import InProcessSimControl
 from houston.sim.world import SimWorld
-
-Cameras = dict[str, Camera]
-
-
-def _rgb(world: SimWorld, cameras: Cameras) -> Observer:
-    return sim_observer(world, cameras)
-
-
-def _rgb_no_sim(world: SimWorld, cameras: Cameras) -> Observer:
-    return sim_observer(world, cameras, Segmenter(shipped_weights(NO_SIM_WEIGHTS)))
-
-
-def _depth(world: SimWorld, cameras: Cameras) -> Observer:
-    left, right = cameras["stereo_left"], cameras["stereo_right"]
-    return DepthNeedleObserver(left, right, StereoDepthCamera(left, right), world.needle.radius_m)
-
-
-def _learned(cameras: Cameras) -> GraspCorrection:
-    return LearnedCorrection.shipped(cameras)
-
-
-def _shared(cameras: Cameras) -> GraspCorrection:
-    return SharedCorrection.shipped(cameras)
-
-
-@dataclass(frozen=True)
-class Method:
-    """A named method: how it sees the needle to present and position it, and how it corrects
-    the grasp. Whether the receiver holds the needle is always checked with stereo RGB."""
-
-    description: str
-    observer: Callable[[SimWorld, Cameras], Observer]
-    correction: Callable[[Cameras], GraspCorrection]
-
-
-METHODS: dict[str, Method] = {
-    "houston": Method("stereo RGB perception, learned pi_x then pi_y", _rgb, _learned),
-    "open_loop": Method(
-        "stereo RGB perception, geometry + IK, no correction", _rgb, lambda cameras: OpenLoop()
-    ),
-    "shared_xy": Method("stereo RGB perception, one network for both axes", _rgb, _shared),
-    "no_sim_data": Method(
-        "segmentation trained without the floating set, learned pi_x, pi_y", _rgb_no_sim, _learned
-    ),
-    "depth_based": Method("presentation from stereo depth, learned pi_x, pi_y", _depth, _learned),
-}
 
 
 @dataclass(frozen=True)
@@ -96,7 +46,7 @@ class TrialOutcome:
 def jaw_offset_from_wire(world: SimWorld, arm: str) -> np.ndarray:
     """Ground truth: world vector (3,) from the nearest wire point to the middle of the jaws."""
     T = world.T_world_tool_true(arm)
-    jaw = T[:3, 3] + T[:3, 2] * DEFAULT_GRIP_DEPTH_M
+    jaw = T[:3, 3] + T[:3, 2] * LND_JAW.grip_depth_m
     wire = world.needle_points_world()
     return jaw - wire[int(np.argmin(np.linalg.norm(wire - jaw, axis=1)))]
 
@@ -105,47 +55,48 @@ def run_trial(
     world: SimWorld,
     config_id: int,
     giver: str,
-    method: str,
+    method_name: str,
     needle_id: int = 1,
     seed: int = 0,
     repeat: int = 1,
     recorder: TrialRecorder | None = None,
 ) -> TrialOutcome:
     """Reset and run up to `repeat` handovers with a named method."""
-    if method not in METHODS:
-        raise ConfigError(f"unknown method {method!r}; expected one of {sorted(METHODS)}")
+    method(method_name)
     world.reset(config_id, needle_id=needle_id, seed=seed, giver=giver)
-    cameras: dict[str, Camera] = dict(sim_cameras(world))
-    if recorder is not None:
-        cameras = recorder.wrap_cameras(cameras)
-    spec = METHODS[method]
-    observer = spec.observer(world, cameras)
-    hold_observer = observer if isinstance(observer, NeedleObserver) else sim_observer(world, cameras)
-    if recorder is not None:
-        observer, hold_observer = recorder.wrap_observer(observer), recorder.wrap_observer(hold_observer)
+    wrap = None if recorder is None else recorder.wrap_cameras
+    rig = sim_rig(world, wrap)
+    scorer = Scorer(InProcessSimControl(world))
     offsets: list[np.ndarray] = []
     log: list[str] = []
     phase_s: dict[str, float] = {}
-    last = ["start", 0.0]
+    last_phase, last_t = "start", 0.0
 
     def on_event(e: HandoverEvent) -> None:
+        nonlocal last_phase, last_t
         log.append(f"{world.time_s:7.2f} s {e.arm} {e.phase} {e.text}".rstrip())
-        phase_s[str(last[0])] = round(phase_s.get(str(last[0]), 0.0) + world.time_s - float(last[1]), 3)
-        last[:] = [e.phase, world.time_s]
+        phase_s[last_phase] = round(phase_s.get(last_phase, 0.0) + world.time_s - last_t, 3)
+        last_phase, last_t = e.phase, world.time_s
         if e.phase == "close":
             offsets.append(jaw_offset_from_wire(world, e.arm))
         if recorder is not None:
             recorder.event(e)
 
-    controller = sim_handover_controller(world, observer, spec.correction(cameras), on_event, hold_observer)
+    controller = build_controller(
+        rig,
+        method_name,
+        world.needle.radius_m,
+        on_event=on_event,
+        wrap_observer=None if recorder is None else recorder.wrap_observer,
+    )
     if recorder is not None:
         recorder.attach(world, controller.arms)
     done, current, mode, phase, perceived = 0, giver, None, None, True
     for _ in range(repeat):
         n_offsets = len(offsets)
-        receiver = next(n for n in world.arms if n != current)
+        receiver = other_arm(current)
         result = controller.handover(current)
-        truly = tuple(world.holders) == (receiver,)
+        truly = scorer.verdict(receiver).success
         if not truly:
             phase = result.phase
             if len(offsets) == n_offsets:
@@ -163,7 +114,7 @@ def run_trial(
     return TrialOutcome(
         config_id,
         giver,
-        method,
+        method_name,
         done,
         done == repeat,
         mode,

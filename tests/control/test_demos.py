@@ -116,7 +116,7 @@ def test_auto_offset_crops_follow_the_encoder_jaws_with_a_random_shift(sim, tmp_
             self.info, self.T_world_camera = camera.info, camera.T_world_camera
 
         def read(self, roi=None):
-            seen.append((roi, crop_roi(self.camera, jaw_point(arm, 0.006), CROPS["x"])))
+            seen.append((roi, crop_roi(self.camera, jaw_point(arm), CROPS["x"])))
             return self.camera.read(roi)
 
     def run(shift_mm):

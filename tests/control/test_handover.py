@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from houston.control.handover import circle_distance
+from houston.control.methods import build_controller
 from houston.core.errors import ConfigError
-from houston.server.runs.rig import sim_handover_controller, sim_observer
+from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
 
 
@@ -13,7 +14,7 @@ from houston.sim.world import SimWorld
 def bench(gentle_sim_options):
     world = SimWorld(options=gentle_sim_options)
     events = []
-    controller = sim_handover_controller(world, sim_observer(world), on_event=events.append)
+    controller = build_controller(sim_rig(world), "open_loop", world.needle.radius_m, on_event=events.append)
     yield world, controller, events
     world.close()
 
@@ -74,7 +75,9 @@ class _SidestepCorrection:
 def test_a_missed_grasp_is_caught_by_the_hold_check():
     world = SimWorld()
     try:
-        controller = sim_handover_controller(world, sim_observer(world), _SidestepCorrection())
+        controller = build_controller(
+            sim_rig(world), "open_loop", world.needle.radius_m, correction=_SidestepCorrection()
+        )
         world.reset(5, seed=5)
         result = controller.handover("PSM1")
         assert "PSM2" not in world.holders

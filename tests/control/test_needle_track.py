@@ -36,12 +36,12 @@ class _Script:
 def test_the_last_full_view_moves_with_the_holder_and_marginal_views_do_not_replace_it():
     arm = SimpleNamespace(name="PSM1", T=make_T(p=np.array([0.0, 0.0, 0.05])))
     arm.measured_cp = lambda: arm.T
-    tracker = TrackingObserver(_Script([_state(30), _state(12, center=(0.5, 0.5, 0.5))]), min_inliers=20)
+    tracker = TrackingObserver(_Script([_state(30), _state(12, center=(0.5, 0.5, 0.5))]))
     assert tracker.carried(arm) is None
-    assert seen(tracker.observe(arm), 20)
+    assert seen(tracker.observe(arm))
     motion = make_T(rot_z(np.pi / 2), np.array([0.001, 0.0, 0.0]))
     arm.T = motion @ arm.T
-    assert not seen(tracker.observe(arm), 20)
+    assert not seen(tracker.observe(arm))
     carried = tracker.carried(arm)
     expected = motion[:3, :3] @ [0.01, 0.02, 0.03] + motion[:3, 3]
     np.testing.assert_allclose(carried.center, expected, atol=1e-12)
@@ -54,6 +54,6 @@ def test_the_last_full_view_moves_with_the_holder_and_marginal_views_do_not_repl
 def test_states_are_remembered_per_arm():
     a = SimpleNamespace(name="PSM1", measured_cp=lambda: np.eye(4))
     b = SimpleNamespace(name="PSM2", measured_cp=lambda: np.eye(4))
-    tracker = TrackingObserver(_Script([_state(25)]), min_inliers=20)
+    tracker = TrackingObserver(_Script([_state(25)]))
     tracker.observe(a)
     assert tracker.carried(b) is None and tracker.carried(a) is not None

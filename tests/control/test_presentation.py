@@ -3,17 +3,18 @@
 import numpy as np
 import pytest
 
+from houston.control.methods import rgb_observer
 from houston.control.needle_observer import needle_frame
 from houston.control.presentation import PresentationConfig, acquire, position_for_handover, present_to_camera
-from houston.server.runs.rig import sim_observer
 from houston.sim.arm import SimArm
+from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
 
 
 @pytest.fixture(scope="module")
 def rig():
     world = SimWorld()
-    yield world, sim_observer(world)
+    yield world, rgb_observer(sim_rig(world), world.needle.radius_m)
     world.close()
 
 

@@ -5,12 +5,13 @@ import threading
 import numpy as np
 import pytest
 
+from houston.control.methods import build_controller
 from houston.control.stop import StoppableArm, StopSignal
 from houston.core.errors import Stopped
 from houston.core.interfaces import Arm
-from houston.server.runs.rig import sim_handover_controller, sim_observer
 from houston.sim.arm import SimArm
 from houston.sim.cable_error import CableErrorConfig
+from houston.sim.rig import sim_rig
 from houston.sim.world import SimOptions, SimWorld
 
 
@@ -71,7 +72,7 @@ def test_a_stop_from_another_thread_ends_the_handover_as_stopped():
         if e.phase == "present":
             threading.Thread(target=controller.request_stop).start()
 
-    controller = sim_handover_controller(world, sim_observer(world), on_event=on_event)
+    controller = build_controller(sim_rig(world), "open_loop", world.needle.radius_m, on_event=on_event)
     result = controller.handover("PSM1")
     assert (result.success, result.phase) == (False, "stopped")
     assert seen[-1] == "stopped" and "grasp" not in seen and "close" not in seen

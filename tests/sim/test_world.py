@@ -33,7 +33,7 @@ def cable_world():
 def test_reset_puts_the_needle_in_the_givers_jaw(cable_world):
     cable_world.reset(9, seed=4, giver="PSM2")
     expected = cable_world.T_world_tool_true("PSM2") @ T_jaw_needle(
-        StartConfiguration.from_id(9), cable_world.needle, cable_world.options.grip_depth_m
+        StartConfiguration.from_id(9), cable_world.needle, LND_JAW.grip_depth_m
     )
     np.testing.assert_allclose(cable_world.T_world_needle(), expected, atol=1e-12)
     assert Scorer(InProcessSimControl(cable_world)).holders() == ("PSM2",)

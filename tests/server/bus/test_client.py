@@ -7,12 +7,14 @@ import numpy as np
 import pytest
 
 from houston.core.bench import load_bench_config
-from houston.core.errors import BusUnavailable
+from houston.core.errors import BusUnavailable, HoustonError
 from houston.core.interfaces import Arm, Camera, OperatingState
+from houston.core.rig import Rig
 from houston.core.transforms import make_T
 from houston.server.bus.client import BusCamera, BusConnection, BusSimControl, bus_arm
 from houston.server.bus.session import client_bus, open_session
-from houston.server.runs.scripted import Rig, scripted_handover
+from houston.server.runs.scripted import scripted_handover
+from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
 
 pytestmark = pytest.mark.bus
@@ -95,8 +97,8 @@ def test_hung_node_is_noticed_within_about_a_second(sim_node, client):
 
 def test_same_handover_in_process_and_over_the_bus(sim_node, client):
     connection, arms = client(sim_node(*NODE_ARGS))
-    bus_rig = Rig(arms, BusSimControl(connection, list(arms.values())), BENCH)
-    local_rig = Rig.in_process(SimWorld(BENCH))
+    bus_rig = Rig(arms, {}, BENCH, sim=BusSimControl(connection, list(arms.values())))
+    local_rig = sim_rig(SimWorld(BENCH))
     for config_id, giver, seed in ((4, "PSM1", 2), (0, "PSM1", 0)):
         remote = scripted_handover(bus_rig, config_id, giver, seed=seed)
         local = scripted_handover(local_rig, config_id, giver, seed=seed)
@@ -131,3 +133,24 @@ def test_garbled_state_is_a_fault_not_a_crash():
     finally:
         session.close()
         robot.close()
+
+
+@pytest.mark.slow
+def test_the_stereo_cameras_own_depth_reads_as_a_depth_camera(sim_node, client):
+    from houston.core.interfaces import DepthCamera, Roi
+    from houston.server.bus.client import BusDepthCamera
+
+    # full resolution: the matcher's disparity range is set for the real camera's pixels
+    connection, _ = client(sim_node("--realtime-factor", "4", "--camera-rate-hz", "5"))
+    left = BusCamera(connection, "stereo_left", BENCH)
+    depth = BusDepthCamera(connection, left)
+    assert isinstance(depth, DepthCamera)
+    info = left.info
+    roi = Roi(info.width // 4, info.height // 4, info.width // 2, info.height // 2)
+    image = depth.read_depth(roi)
+    assert image.depth_m.shape == (roi.height, roi.width) and image.roi == roi
+    valid = image.depth_m[np.isfinite(image.depth_m)]
+    assert valid.size > 0 and np.all((valid > 0.05) & (valid < 2.0))  # the drape, tens of cm away
+    with pytest.raises(HoustonError, match="outside"):
+        depth.read_depth(Roi(info.width - 5, 0, 10, 10))
+    depth.close()

@@ -6,8 +6,7 @@ import pytest
 from houston.server.console.app import ConsoleApp, ShareRefused
 from houston.server.console.client import ScriptedConsoleClient
 from houston.server.console.session import ConsoleConfig, ConsoleSession
-from houston.server.runs.rig import sim_cameras
-from houston.server.runs.scripted import Rig
+from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
 from tests.conftest import free_port
 
@@ -16,9 +15,8 @@ from tests.conftest import free_port
 def app(tmp_path_factory):
     world = SimWorld()
     session = ConsoleSession(
-        Rig.in_process(world),
-        sim_cameras(world),
-        ConsoleConfig(correction="open_loop", demos=tmp_path_factory.mktemp("demos")),
+        sim_rig(world),
+        ConsoleConfig(method="open_loop", demos=tmp_path_factory.mktemp("demos")),
     )
     app = ConsoleApp(session, port=free_port())
     yield app
@@ -69,6 +67,19 @@ def test_the_page_lists_every_control(app):
         ):
             client.wait_for(lambda label=label: client.has(label), f"the {label!r} button")
             assert client.element(label)["type"] == "GuiButtonMessage"
+    finally:
+        client.close()
+
+
+def test_the_method_picker_offers_every_registered_method(app):
+    from houston.control.methods import METHOD_NAMES
+
+    client = ScriptedConsoleClient(app.url)
+    try:
+        client.wait_for(lambda: client.has("Method"), "the method picker")
+        picker = client.element("Method")
+        assert picker["type"] == "GuiDropdownMessage"
+        assert tuple(picker["options"]) == METHOD_NAMES
     finally:
         client.close()
 

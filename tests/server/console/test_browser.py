@@ -8,17 +8,17 @@ import pytest
 
 from houston.server.console.app import ConsoleApp
 from houston.server.console.session import ConsoleConfig, ConsoleSession
-from houston.server.runs.rig import sim_cameras
-from houston.server.runs.scripted import Rig
+from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
 from tests.conftest import free_port
 
-pytestmark = pytest.mark.browser
-
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-pytestmark = pytest.mark.skipif(
-    shutil.which("chromium") is None, reason="Debian's chromium is not installed (.ci/run installs it)"
-)
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(
+        shutil.which("chromium") is None, reason="Debian's chromium is not installed (.ci/run installs it)"
+    ),
+]
 
 
 def test_acquire_and_label_from_the_browser(tmp_path):
@@ -27,9 +27,8 @@ def test_acquire_and_label_from_the_browser(tmp_path):
     world = SimWorld()
     world.reset(15, seed=15)
     session = ConsoleSession(
-        Rig.in_process(world),
-        sim_cameras(world),
-        ConsoleConfig(correction="open_loop", demos=tmp_path / "demos"),
+        sim_rig(world),
+        ConsoleConfig(method="open_loop", demos=tmp_path / "demos"),
     )
     app = ConsoleApp(session, port=free_port())
     try:

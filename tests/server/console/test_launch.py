@@ -48,7 +48,7 @@ def test_the_console_command_brings_up_the_simulator_and_the_page(tmp_path):
             "console",
             "--port",
             str(port),
-            "--correction",
+            "--method",
             "open_loop",
             "--demos",
             str(tmp_path / "demos"),

@@ -1,6 +1,7 @@
 """The console's headless core: actions on one control worker, status, stop, labelling."""
 
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -8,8 +9,7 @@ import pytest
 from houston.core.errors import ConfigError, HoustonError
 from houston.server.console.session import ConsoleConfig, ConsoleSession
 from houston.server.console.worker import Busy
-from houston.server.runs.rig import sim_cameras
-from houston.server.runs.scripted import Rig
+from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
 
 
@@ -24,9 +24,8 @@ def world(gentle_sim_options):
 def session(world, tmp_path):
     notes = []
     s = ConsoleSession(
-        Rig.in_process(world),
-        sim_cameras(world),
-        ConsoleConfig(correction="open_loop", demos=tmp_path / "demos"),
+        sim_rig(world),
+        ConsoleConfig(method="open_loop", demos=tmp_path / "demos"),
         on_notify=lambda title, body: notes.append((title, body)),
     )
     s.notes = notes
@@ -108,9 +107,24 @@ def test_a_failing_action_becomes_a_notification(session):
 
 
 def test_reset_needs_a_simulator(world, tmp_path):
-    rig = Rig.in_process(world)
-    rig.sim = None
-    s = ConsoleSession(rig, sim_cameras(world), ConsoleConfig(correction="open_loop", demos=tmp_path))
+    rig = replace(sim_rig(world), sim=None)
+    s = ConsoleSession(rig, ConsoleConfig(method="open_loop", demos=tmp_path))
     with pytest.raises(ConfigError, match="simulator"):
         s.reset(0)
     s.close()
+
+
+def test_every_registered_method_can_be_picked(session):
+    from houston.control.grasp_policy import LearnedCorrection, SharedCorrection
+    from houston.control.handover import OpenLoop
+    from houston.control.methods import METHOD_NAMES
+
+    corrections = {"houston": LearnedCorrection, "open_loop": OpenLoop, "shared_xy": SharedCorrection}
+    for name in METHOD_NAMES:
+        session.set_method(name)
+        _idle(session)
+        assert session.status().method == name
+        if name in corrections:
+            assert isinstance(session.controller.correction, corrections[name])
+    with pytest.raises(ConfigError, match="unknown method"):
+        session.set_method("telepathy")

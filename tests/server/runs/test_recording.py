@@ -52,7 +52,7 @@ def test_an_mcap_reader_sees_standard_ros2_topics(bag):
     assert types[CLOUD] == "sensor_msgs/msg/PointCloud2"
     assert types[pose_topic("PSM1")] == types[TRUE_NEEDLE] == "geometry_msgs/msg/PoseStamped"
     assert types["/PSM2/jaw/measured_js"] == "sensor_msgs/msg/JointState"
-    assert types["/stereo_left/camera_info"] == "sensor_msgs/msg/CameraInfo"
+    assert types["/stereo/left/camera_info"] == "sensor_msgs/msg/CameraInfo"
     assert counts[VERDICT] == 1 and counts[EVENTS] >= 5 and counts[NEEDLE_STATE] >= 3
 
 

@@ -4,9 +4,10 @@ import json
 
 import pytest
 
+from houston.control.methods import METHOD_NAMES, METHODS
 from houston.core.errors import ConfigError
 from houston.server.cli import main
-from houston.server.runs.trial import METHODS, run_trial
+from houston.server.runs.trial import run_trial
 from houston.sim.world import SimWorld
 
 
@@ -45,9 +46,11 @@ def test_the_command_line_offers_exactly_the_registered_methods():
     from typing import get_args
 
     from houston.server.cli import MethodName
-    from houston.server.runs.evaluate import ALL_METHODS
+    from houston.server.runs.evaluate import EvalConfig
+    from houston.server.runs.report import METHOD_LABELS
 
-    assert set(get_args(MethodName)) == set(METHODS) == set(ALL_METHODS)
+    assert get_args(MethodName) == METHOD_NAMES == tuple(METHODS) == EvalConfig().methods
+    assert METHOD_LABELS == {name: m.label for name, m in METHODS.items()}
 
 
 def test_phase_times_add_up_to_the_trial(world):

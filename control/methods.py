@@ -1,0 +1,168 @@
+"""The methods registry and the one builder of a handover controller.
+
+A method is how the controller sees the needle to present and position it (its observer) and
+how it corrects the grasp; whether the receiver holds the needle is always checked with stereo
+RGB. The CLI's choices, the trial runner, the report's labels and the console's picker all read
+`METHODS`; the console, the runner and demonstration collection all call `build_controller`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from houston.control.depth_observer import DepthNeedleObserver
+from houston.control.handover import (
+    GraspCorrection,
+    HandoverConfig,
+    HandoverController,
+    HandoverEvent,
+    OpenLoop,
+)
+from houston.control.needle_observer import NeedleObserver, Observer
+from houston.core.errors import ConfigError
+from houston.core.interfaces import Camera
+from houston.core.rig import Rig
+
+# The networks' modules import torch (about 1.5 s): they are imported when a method is built,
+# so reading the registry (the CLI's choices) stays fast.
+
+ObserverFactory = Callable[[Rig, float], Observer]
+CorrectionFactory = Callable[[Mapping[str, Camera]], GraspCorrection]
+
+
+def rgb_observer(rig: Rig, radius_m: float, no_sim: bool = False) -> NeedleObserver:
+    """The stereo RGB observer on the rig's pair with the shipped segmentation weights (those
+    trained without the floating set if `no_sim`)."""
+    from houston.perception.estimator import StereoNeedleEstimator
+    from houston.perception.segnet import DEFAULT_WEIGHTS, NO_SIM_WEIGHTS, shipped_segmenter
+
+    estimator = StereoNeedleEstimator(shipped_segmenter(NO_SIM_WEIGHTS if no_sim else DEFAULT_WEIGHTS))
+    return NeedleObserver(rig.cameras["stereo_left"], rig.cameras["stereo_right"], estimator, radius_m)
+
+
+def _rgb_no_sim(rig: Rig, radius_m: float) -> Observer:
+    return rgb_observer(rig, radius_m, no_sim=True)
+
+
+def _depth(rig: Rig, radius_m: float) -> Observer:
+    if rig.depth is None:
+        raise ConfigError("method depth_based needs a depth camera; this rig has none")
+    left, right = rig.cameras["stereo_left"], rig.cameras["stereo_right"]
+    return DepthNeedleObserver(left, right, rig.depth, radius_m)
+
+
+def _open_loop(cameras: Mapping[str, Camera]) -> GraspCorrection:
+    return OpenLoop()
+
+
+def _learned(cameras: Mapping[str, Camera]) -> GraspCorrection:
+    from houston.control.grasp_policy import LearnedCorrection
+
+    return LearnedCorrection.shipped(cameras)
+
+
+def _shared(cameras: Mapping[str, Camera]) -> GraspCorrection:
+    from houston.control.grasp_policy import SharedCorrection
+
+    return SharedCorrection.shipped(cameras)
+
+
+@dataclass(frozen=True)
+class Method:
+    """A named method: its report label, a one-line description, and its parts."""
+
+    name: str
+    label: str
+    description: str
+    observer: ObserverFactory
+    correction: CorrectionFactory
+
+
+METHODS: dict[str, Method] = {
+    m.name: m
+    for m in (
+        Method(
+            "houston",
+            "HOUSTON",
+            "stereo RGB perception, learned pi_x then pi_y",
+            rgb_observer,
+            _learned,
+        ),
+        Method(
+            "open_loop",
+            "Open Loop",
+            "stereo RGB perception, geometry + IK, no correction",
+            rgb_observer,
+            _open_loop,
+        ),
+        Method(
+            "shared_xy",
+            "Shared (x, y) Grasp Policy",
+            "stereo RGB perception, one network for both axes",
+            rgb_observer,
+            _shared,
+        ),
+        Method(
+            "no_sim_data",
+            "No Sim Data",
+            "segmentation trained without the floating set, learned pi_x, pi_y",
+            _rgb_no_sim,
+            _learned,
+        ),
+        Method(
+            "depth_based",
+            "Depth-Based Presentation",
+            "presentation from stereo depth, learned pi_x, pi_y",
+            _depth,
+            _learned,
+        ),
+    )
+}
+METHOD_NAMES: tuple[str, ...] = tuple(METHODS)
+
+
+def method(name: str) -> Method:
+    """The registered method `name`; ConfigError naming the choices otherwise."""
+    if name not in METHODS:
+        raise ConfigError(f"unknown method {name!r}; expected one of {', '.join(METHOD_NAMES)}")
+    return METHODS[name]
+
+
+ObserverWrap = Callable[[Observer], Observer]
+
+
+def build_controller(
+    rig: Rig,
+    method_name: str,
+    radius_m: float,
+    *,
+    config: HandoverConfig | None = None,
+    on_event: Callable[[HandoverEvent], None] | None = None,
+    wrap_observer: ObserverWrap | None = None,
+    correction: GraspCorrection | None = None,
+) -> HandoverController:
+    """The handover controller of method `method_name` on the rig's arms and cameras, for a
+    needle of radius `radius_m`; `wrap_observer` (a recorder's, a console's tap) sees every
+    estimate, the hold check's included; `correction` replaces the method's (experiments)."""
+    spec = method(method_name)
+    observer = spec.observer(rig, radius_m)
+    hold_observer: Observer = (
+        observer if isinstance(observer, NeedleObserver) else rgb_observer(rig, radius_m)
+    )
+    if wrap_observer is not None:
+        observer, hold_observer = wrap_observer(observer), wrap_observer(hold_observer)
+    return HandoverController(
+        rig.arms,
+        rig.home_jp(),
+        observer,
+        rig.kinematics,
+        np.array(rig.bench.world.workspace_center_m),
+        rig.cameras["stereo_left"].T_world_camera[:3, 3],
+        correction or spec.correction(rig.cameras),
+        config,
+        on_event=on_event,
+        hold_observer=hold_observer,
+    )

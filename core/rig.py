@@ -1,0 +1,63 @@
+"""The rig: what a controller is given to work with — two arms, the cameras (and a depth camera
+where there is one), the bench they stand on — and, on a simulator only, its services (reset,
+ground truth) behind one interface, for the scorer, the runner and demonstration generation.
+The controller never reads the services."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from houston.core.bench import BenchConfig
+from houston.core.interfaces import Arm, Camera, DepthCamera
+from houston.core.psm import PsmKinematics
+
+
+@dataclass(frozen=True)
+class GroundTruth:
+    """What really is: who holds the needle, the needle's and tools' true poses (4, 4, world)."""
+
+    holders: tuple[str, ...]
+    T_world_needle: np.ndarray
+    T_world_tool: dict[str, np.ndarray]
+    sim_time_s: float
+    config_id: int
+    needle_id: int
+
+
+@runtime_checkable
+class SimControl(Protocol):
+    """Services only a simulator offers."""
+
+    def reset(self, config_id: int, needle_id: int = 1, seed: int = 0, giver: str = "PSM1") -> None:
+        """Start a trial in configuration `config_id` with `giver` holding needle `needle_id`."""
+        ...
+
+    def ground_truth(self) -> GroundTruth:
+        """The simulator's ground truth now (for scoring only)."""
+        ...
+
+    def settle(self, duration_s: float) -> None:
+        """Let `duration_s` of simulated time pass with no new commands."""
+        ...
+
+
+@dataclass(frozen=True)
+class Rig:
+    """Arms and cameras by name (`PSM1`, `PSM2`; `stereo_left`, `stereo_right`, `overhead`),
+    the stereo camera's depth if it has one, the bench, and the simulator's services (None on a
+    robot)."""
+
+    arms: Mapping[str, Arm]
+    cameras: Mapping[str, Camera]
+    bench: BenchConfig
+    kinematics: PsmKinematics = field(default_factory=PsmKinematics)
+    depth: DepthCamera | None = None
+    sim: SimControl | None = None
+
+    def home_jp(self) -> dict[str, np.ndarray]:
+        """Each arm's home joints (6,) from the bench."""
+        return {name: np.asarray(self.bench.arm(name).home_jp, dtype=float) for name in self.arms}
