@@ -9,11 +9,14 @@ enqueue actions on the session's control worker; the view refreshes on its own t
 authentication: the console listens on 127.0.0.1 unless told otherwise, and the Share button
 is hidden and share requests refused. Brand (title, colour, logo), the Help tab's text and its
 evaluation report page come from `web_assets/` (see `assets.py`).
+
+This module holds the server, theme, control lock, scene and refresh loop, and composes the
+tabs, one module each: `tab_run.py`, `tab_label.py`, `tab_review.py`, `tab_help.py`; they act
+through the `Actions` (`actions.py`) the app gives them.
 """
 
 from __future__ import annotations
 
-import functools
 import logging
 import threading
 from collections.abc import Callable
@@ -25,14 +28,14 @@ import numpy as np
 import viser
 from viser.extras import ViserUrdf
 
-from houston.control.crops import AXES, CROPS, crop_roi, jaw_point
-from houston.control.methods import METHOD_NAMES, METHODS
+from houston.control.crops import CROPS, crop_roi, jaw_point
 from houston.core.errors import HoustonError
 from houston.core.interfaces import CameraInfo, Roi
 from houston.core.needle_state import NeedleState
 from houston.core.transforms import inv_T
 from houston.core.urdf import psm_urdf_path
-from houston.server.console.assets import load_assets, report_page
+from houston.server.console.actions import Actions
+from houston.server.console.assets import load_assets
 from houston.server.console.review import ReviewSession
 from houston.server.console.scene import (
     INLIER_RGB,
@@ -44,11 +47,13 @@ from houston.server.console.scene import (
     viser_pose,
 )
 from houston.server.console.session import ConsoleSession
+from houston.server.console.tab_help import HelpTab
+from houston.server.console.tab_label import LabelTab
+from houston.server.console.tab_review import ReviewTab
+from houston.server.console.tab_run import RunTab
+from houston.server.runs.recording_reader import Moment
 
 log = logging.getLogger(__name__)
-ACTIONS = {"Acquire": "acquire", "Present": "present", "Position": "position", "Grasp": "grasp"}
-ARROWS = {"←": ("x", -1), "→": ("x", 1), "↑": ("y", 1), "↓": ("y", -1)}
-HOTKEYS = {"arrowleft": "←", "arrowright": "→", "arrowup": "↑", "arrowdown": "↓"}
 
 
 class ShareRefused(HoustonError):
@@ -73,9 +78,6 @@ class ControlLock:
 
     def allows(self, client_id: int | None) -> bool:
         return client_id is not None and self.holder == client_id
-
-
-METHOD_HINT = "; ".join(f"{m.name}: {m.description}" for m in METHODS.values())
 
 
 def draw_circle(
@@ -107,9 +109,6 @@ class ConsoleApp:
         review: ReviewSession | None = None,
     ):
         self.session = session
-        self.review = review or ReviewSession(Path("runs"))
-        self._reviewing = False
-        self._playing = False
         self.lock = ControlLock()
         self.assets = load_assets()  # web_assets/: brand, logo, help (a bad brand file: ConfigError)
         self.server = viser.ViserServer(host=host, port=port, label=self.assets.title, verbose=False)
@@ -127,7 +126,7 @@ class ConsoleApp:
         self._running = True
         self._shown_images: dict[str, int] = {}
         self._build_scene()
-        self._build_gui()
+        self._build_gui(review or ReviewSession(Path("runs")))
         self.server.on_client_disconnect(lambda client: self.lock.release(client.client_id))
         self._thread = threading.Thread(target=self._loop, name="houston-console-view", daemon=True)
         self._thread.start()
@@ -182,151 +181,8 @@ class ConsoleApp:
             "/needle/normal", np.zeros((1, 2, 3)), (60, 120, 250), thickness=2.0, thickness_units="screen"
         )
 
-    # ------------------------------------------------------------------ GUI
-    def _build_gui(self) -> None:
-        gui = self.server.gui
-        self.status_md = gui.add_markdown("**idle**")
-        self.control_button = gui.add_button("Take control")
-        self.control_button.on_click(lambda e: self._toggle_control(e.client_id))
-        self.stop_button = gui.add_button("Stop", color="red", icon=None)
-        self.stop_button.on_click(lambda e: self.session.stop())
-        tabs = gui.add_tab_group()
-        run = tabs.add_tab("Run")
-        with run:
-            self.config_id = gui.add_number("Configuration", 0, min=0, max=27, step=1)
-            self.needle_id = gui.add_dropdown("Needle", ("1", "2", "3", "4"), initial_value="1")
-            self.seed = gui.add_number("Seed", 0, min=0, step=1)
-            self.giver = gui.add_dropdown("Giver", tuple(self.session.rig.arms), initial_value="PSM1")
-            self.method = gui.add_dropdown(
-                "Method", METHOD_NAMES, initial_value=self.session.status().method, hint=METHOD_HINT
-            )
-            self.method.on_update(self._on_method)
-            self.action_buttons = [gui.add_button("Reset")]
-            self.action_buttons[0].on_click(
-                self._on(
-                    lambda: self.session.reset(
-                        int(self.config_id.value),
-                        int(self.needle_id.value),
-                        int(self.seed.value),
-                        self.giver.value,
-                    )
-                )
-            )
-            for label, phase in ACTIONS.items():
-                button = gui.add_button(label)
-                button.on_click(self._on(functools.partial(self.session.run_phase, phase)))
-                self.action_buttons.append(button)
-            full = gui.add_button("Full handover")
-            full.on_click(self._on(lambda: self.session.handover(1)))
-            self.count = gui.add_number("Handovers", 10, min=1, max=50, step=1)
-            many = gui.add_button("Run N handovers")
-            many.on_click(self._on(lambda: self.session.handover(int(self.count.value))))
-            grid = gui.add_button("Run grid")
-            grid.on_click(
-                self._on(lambda: self.session.grid(int(self.needle_id.value), int(self.seed.value)))
-            )
-            self.action_buttons += [full, many, grid]
-            self.image_left = gui.add_image(np.zeros((192, 256, 3), np.uint8), label="stereo left")
-            self.image_overhead = gui.add_image(np.zeros((200, 70, 3), np.uint8), label="overhead")
-        label_tab = tabs.add_tab("Label")
-        with label_tab:
-            self.label_md = gui.add_markdown("")
-            self.arrows = gui.add_button_group("Move the receiver and label", tuple(ARROWS))
-            self.arrows.on_click(self._on_arrow)
-            undo = gui.add_button("Undo last label")
-            undo.on_click(self._on(self.session.undo_label))
-            refresh = gui.add_button("Show the receiver's crops")
-            refresh.on_click(self._on(self.session.refresh_crops))
-            self.crop_images = {
-                axis: gui.add_image(np.zeros((20, 20, 3), np.uint8), label=f"crop {axis}") for axis in AXES
-            }
-            self.action_buttons += [undo, refresh]
-        review = tabs.add_tab("Review")
-        with review:
-            runs = self.review.runs()
-            self.run_choice = gui.add_dropdown("Run", tuple(runs) or ("(none)",))
-            refresh_runs = gui.add_button("Refresh runs")
-            refresh_runs.on_click(lambda e: self._refresh_runs())
-            self.trial_choice = gui.add_dropdown("Trial", ("(none)",))
-            self.run_choice.on_update(lambda e: self._refresh_trials())
-            load = gui.add_button("Load")
-            load.on_click(lambda e: self._guard(e.client_id, self._load_trial))
-            self.time_slider = gui.add_slider("Time (s)", 0.0, 1.0, 0.01, 0.0)
-            self.time_slider.on_update(
-                lambda e: self._guard(e.client_id, lambda: self._seek(self.time_slider.value))
-            )
-            play = gui.add_button("Play / pause")
-            play.on_click(lambda e: self._toggle_play())
-            self.review_md = gui.add_markdown("no trial loaded")
-            self.review_images = {
-                name: gui.add_image(np.zeros((20, 20, 3), np.uint8), label=f"review {name}")
-                for name in ("stereo_left", "overhead")
-            }
-            live = gui.add_button("Back to live")
-            live.on_click(lambda e: self._back_to_live())
-            self._refresh_trials()
-        with tabs.add_tab("Help"):
-            self.help_md = gui.add_markdown(self.assets.help_md)
-            with gui.add_folder("Evaluation report", expand_by_default=False):
-                # report_page inlines every image; an image_root only keeps viser from warning
-                self.report_md = gui.add_markdown(report_page(self.review.root), image_root=self.review.root)
-                reload = gui.add_button("Reload report")
-                reload.on_click(lambda e: self._reload_report())
-        for key, arrow in HOTKEYS.items():
-            command = gui.add_command(f"label {arrow}", hotkey=key)  # type: ignore[arg-type]  # viser types hotkeys narrower than it accepts
-            command.on_trigger(functools.partial(self._on_hotkey, arrow))
-
-    def _on_hotkey(self, arrow: str, event: viser.GuiEvent) -> None:
-        self._arrow(event.client_id, event.client, arrow)
-
-    def _reload_report(self) -> None:
-        self.report_md.content = report_page(self.review.root)
-
-    # ------------------------------------------------------------------ review
-    def _on_method(self, event: viser.GuiEvent) -> None:
-        name = self.method.value
-        if name != self.session.status().method and not self._act(
-            event.client_id, lambda: self.session.set_method(name)
-        ):
-            self.method.value = self.session.status().method  # type: ignore[misc]  # viser defines value's setter apart
-
-    def _guard(self, client_id: int | None, action: Callable[[], object]) -> None:
-        try:
-            action()
-        except HoustonError as exc:
-            self._tell(client_id, "Review", str(exc))
-
-    def _refresh_runs(self) -> None:
-        self.run_choice.options = tuple(self.review.runs()) or ("(none)",)
-        self._refresh_trials()
-
-    def _refresh_trials(self) -> None:
-        run = self.run_choice.value
-        trials = self.review.trials(run) if run != "(none)" else []
-        self.trial_choice.options = tuple(t["key"] for t in trials) or ("(none)",)
-
-    def _load_trial(self) -> None:
-        recording = self.review.load(self.run_choice.value, self.trial_choice.value)
-        t0, t1 = recording.span_s
-        self.time_slider.min, self.time_slider.max = t0, max(t1, t0 + 0.01)
-        self.time_slider.value = t0  # type: ignore[misc]  # viser defines value's setter apart
-        self._reviewing = True
-        self._seek(t0)
-
-    def _seek(self, t_s: float) -> None:
-        if self.review.recording is None:
-            return
-        moment = self.review.seek(t_s)
-        self._reviewing = True
-        for name, handle in self.review_images.items():
-            if name in moment.images:
-                handle.image = moment.images[name]
-        phase = moment.event["phase"] if moment.event else "-"
-        needle = moment.needle or {}
-        self.review_md.content = (
-            f"{self.review.verdict_text()}\n\nt = {moment.t_s:.2f} s · phase `{phase}` · "
-            f"needle {'found' if needle.get('found') else 'not found'}, inliers {needle.get('inliers', 0)}"
-        )
+    def _show_moment(self, moment: Moment) -> None:
+        """A recorded moment in the 3D view: the arms at their joints and jaws, the needle cloud."""
         for name, q in moment.joints.items():
             if name in self.urdfs:
                 jaw = moment.jaws.get(name, 0.0)
@@ -336,12 +192,37 @@ class ConsoleApp:
             self.cloud.points = points.astype(np.float32)
             self.cloud.colors = np.where(inlier[:, None], INLIER_RGB, OUTLIER_RGB).astype(np.uint8)
 
-    def _toggle_play(self) -> None:
-        self._playing = not self._playing and self.review.recording is not None
+    # ------------------------------------------------------------------ GUI
+    def _build_gui(self, review: ReviewSession) -> None:
+        gui = self.server.gui
+        self.status_md = gui.add_markdown("**idle**")
+        self.control_button = gui.add_button("Take control")
+        self.control_button.on_click(lambda e: self._toggle_control(e.client_id))
+        self.stop_button = gui.add_button("Stop", color="red", icon=None)
+        self.stop_button.on_click(lambda e: self.session.stop())
+        actions = Actions(act=self._act, tell=self._tell)
+        tabs = gui.add_tab_group()
+        with tabs.add_tab("Run"):
+            self.run_tab = RunTab(gui, self.session, actions)
+        with tabs.add_tab("Label"):
+            self.label_tab = LabelTab(gui, self.session, actions)
+        with tabs.add_tab("Review"):
+            self.review_tab = ReviewTab(gui, review, actions, self._show_moment)
+        with tabs.add_tab("Help"):
+            self.help_tab = HelpTab(gui, self.assets.help_md, lambda: self.review.root)
+        self.label_tab.bind_hotkeys(gui)
+        self.action_buttons = self.run_tab.action_buttons + self.label_tab.action_buttons  # off while busy
 
-    def _back_to_live(self) -> None:
-        self._reviewing = self._playing = False
+    @property
+    def review(self) -> ReviewSession:
+        """The Review tab's session (runs under its root; the Help tab's report comes from there)."""
+        return self.review_tab.review
 
+    @review.setter
+    def review(self, review: ReviewSession) -> None:
+        self.review_tab.review = review
+
+    # ------------------------------------------------------------------ control
     def _toggle_control(self, client_id: int | None) -> None:
         if client_id is None:
             return
@@ -355,12 +236,6 @@ class ConsoleApp:
         if client is not None:
             client.add_notification(title, body, auto_close_seconds=5.0, color="red")
 
-    def _on(self, action: Callable[[], object]) -> Callable[[viser.GuiEvent], None]:
-        def callback(event: viser.GuiEvent) -> None:
-            self._act(event.client_id, action)
-
-        return callback
-
     def _act(self, client_id: int | None, action: Callable[[], object]) -> bool:
         if not self.lock.allows(client_id):
             self._tell(client_id, "Read-only", "take control first")
@@ -371,13 +246,6 @@ class ConsoleApp:
             self._tell(client_id, "Not now", str(exc))
             return False
         return True
-
-    def _on_arrow(self, event: viser.GuiEvent) -> None:
-        self._arrow(event.client_id, event.client, self.arrows.value)
-
-    def _arrow(self, client_id: int | None, client: object, arrow: str) -> None:
-        axis, direction = ARROWS[arrow]
-        self._act(client_id, lambda: self.session.label(axis, direction))
 
     # ------------------------------------------------------------------ refresh
     def _loop(self) -> None:
@@ -390,13 +258,8 @@ class ConsoleApp:
 
     def refresh(self) -> None:
         """Push the current state to every browser (called at update_hz)."""
-        if self._reviewing:
-            if self._playing and self.review.recording is not None:
-                t = self.review.t_s + self._period_s
-                if t >= self.review.recording.span_s[1]:
-                    self._playing = False
-                self.time_slider.value = t  # type: ignore[misc]  # viser defines value's setter apart
-                self._seek(t)
+        if self.review_tab.reviewing:
+            self.review_tab.advance(self._period_s)
             self._status_text()
             return
         session = self.session
@@ -438,15 +301,14 @@ class ConsoleApp:
             f"control: {holder}"
         )
         counts = session.label_counts()
-        self.label_md.content = "labels: " + ", ".join(
-            f"{a} {x}: {n}" for (a, x), n in sorted(counts.items())
-        )
-        self.label_md.content += f"\n\nreceiver: {session.receiver} (arrow keys or the buttons)"
+        label_md = self.label_tab.label_md
+        label_md.content = "labels: " + ", ".join(f"{a} {x}: {n}" for (a, x), n in sorted(counts.items()))
+        label_md.content += f"\n\nreceiver: {session.receiver} (arrow keys or the buttons)"
 
     def _images(self, state: NeedleState | None, radius: float) -> None:
         seen = self.session.seen.images
         ring = circle_points(state, radius) if state is not None else np.zeros((0, 3))
-        for name, handle in (("stereo_left", self.image_left), ("overhead", self.image_overhead)):
+        for name, handle in self.run_tab.camera_images.items():
             image = seen.get(name)
             if image is None or self._shown_images.get(name) == id(image):
                 continue
@@ -455,7 +317,7 @@ class ConsoleApp:
             shown = draw_circle(image.rgb, ring, camera.info, camera.T_world_camera, image.roi)
             handle.image = self._draw_crop(shown, name, image.roi)
             self.frustums[name].image = image.rgb
-            for axis, crop_handle in self.crop_images.items():
+            for axis, crop_handle in self.label_tab.crop_images.items():
                 if (image.roi.width, image.roi.height) == (CROPS[axis].width, CROPS[axis].height):
                     crop_handle.image = image.rgb
 
