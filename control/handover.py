@@ -41,7 +41,8 @@ class HandoverEvent:
     """One event for the console and the recorder: phase, arm, servo iteration, update size
     (rad or m), RANSAC inliers, text, and the target of this step where it has one
     (T_world_target: the receiver's approach pose, or the needle pose handover positioning aims
-    for)."""
+    for); the approach also carries the planned grasp point (p_world_grasp, m: the point on the
+    perceived wire where the middle of the receiver's jaws is aimed, before any correction)."""
 
     phase: str
     arm: str
@@ -50,6 +51,7 @@ class HandoverEvent:
     inliers: int = 0
     text: str = ""
     T_world_target: np.ndarray | None = None
+    p_world_grasp: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -246,7 +248,7 @@ class HandoverController:
         # wire, which the wrist may reach when it cannot reach the first.
         for T_jaws in (T_grasp, T_grasp @ make_T(rot_z(np.pi))):
             T_pre = T_jaws @ make_T(p=np.array([0.0, 0.0, -cfg.approach_m]))
-            self._emit("grasp", receiver.name, text="approach", T_world_target=T_pre)
+            self._emit("grasp", receiver.name, text="approach", T_world_target=T_pre, p_world_grasp=point)
             command = receiver.move_cp(T_pre)
             if command.accepted:
                 break

@@ -4,6 +4,10 @@ A method is how the controller sees the needle to present and position it (its o
 how it corrects the grasp; whether the receiver holds the needle is always checked with stereo
 RGB. The CLI's choices, the trial runner, the report's labels and the console's picker all read
 `METHODS`; the console, the runner and demonstration collection all call `build_controller`.
+
+Where the rig has a clock, `build_controller` counts every look of the controller on it
+(`houston.control.looks`): the camera's frame interval at each read, the perception latency
+(`houston.core.clock.LatencyModel`) after each estimate and after each grasp-policy crop.
 """
 
 from __future__ import annotations
@@ -21,7 +25,9 @@ from houston.control.handover import (
     HandoverEvent,
     OpenLoop,
 )
+from houston.control.looks import Looks
 from houston.control.needle_observer import NeedleObserver, Observer
+from houston.core.clock import LatencyModel
 from houston.core.errors import ConfigError
 from houston.core.interfaces import Camera
 from houston.core.rig import Rig
@@ -143,15 +149,31 @@ def build_controller(
     on_event: Callable[[HandoverEvent], None] | None = None,
     wrap_observer: ObserverWrap | None = None,
     correction: GraspCorrection | None = None,
+    latency: LatencyModel | None = None,
 ) -> HandoverController:
     """The handover controller of method `method_name` on the rig's arms and cameras, for a
     needle of radius `radius_m`; `wrap_observer` (a recorder's, a console's tap) sees every
-    estimate, the hold check's included; `correction` replaces the method's (experiments)."""
+    estimate, the hold check's included; `correction` replaces the method's (experiments; it
+    reads the cameras it was built with, so its crops are counted only if those count them).
+    With a clock on the rig, every look costs time on it: a frame interval per read and the
+    perception latency of `latency` (default `LatencyModel()`) per estimate and per crop."""
     spec = method(method_name)
-    observer = spec.observer(rig, radius_m)
+    looks = None if rig.clock is None else Looks(rig, rig.clock, latency or LatencyModel())
+    seen = rig if looks is None else looks.rig
+    observer = spec.observer(seen, radius_m)
     hold_observer: Observer = (
-        observer if isinstance(observer, NeedleObserver) else rgb_observer(rig, radius_m)
+        observer if isinstance(observer, NeedleObserver) else rgb_observer(seen, radius_m)
     )
+    if looks is not None:
+        counted = looks.observer(hold_observer, looks.latency.stereo_rgb_s)
+        if observer is hold_observer:
+            observer = counted
+        else:
+            depth = isinstance(observer, DepthNeedleObserver)
+            observer = looks.observer(
+                observer, looks.latency.stereo_depth_s if depth else looks.latency.stereo_rgb_s
+            )
+        hold_observer = counted
     if wrap_observer is not None:
         observer, hold_observer = wrap_observer(observer), wrap_observer(hold_observer)
     return HandoverController(
@@ -161,7 +183,7 @@ def build_controller(
         rig.kinematics,
         np.array(rig.bench.world.workspace_center_m),
         rig.cameras["stereo_left"].T_world_camera[:3, 3],
-        correction or spec.correction(rig.cameras),
+        correction or spec.correction(rig.cameras if looks is None else looks.correction_cameras),
         config,
         on_event=on_event,
         hold_observer=hold_observer,

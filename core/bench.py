@@ -95,7 +95,10 @@ class CameraConfig:
     """A pinhole camera: optical-frame pose by eye/target/up (m), image size (px), focal (px).
 
     `baseline_m` > 0 makes it a rectified stereo pair whose right camera sits `baseline_m`
-    along the left camera's x axis.
+    along the left camera's x axis. `frame_rate_hz` is how often it delivers a frame (both
+    cameras of a pair at once); a look waits one frame interval, 1 / frame_rate_hz
+    (`houston.core.clock`). 30 Hz when the bench does not say: the rate the dVRK setup's
+    cameras stream at.
     """
 
     name: str
@@ -109,6 +112,7 @@ class CameraConfig:
     near_m: float = 0.02
     far_m: float = 2.0
     baseline_m: float = 0.0
+    frame_rate_hz: float = 30.0
 
     def __post_init__(self) -> None:
         where = f"cameras.{self.name}"
@@ -118,7 +122,7 @@ class CameraConfig:
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value <= 0:
                 raise ConfigError(f"{where}.{name}: must be a positive integer, got {value!r}")
-        for name in ("fx", "fy", "near_m", "far_m"):
+        for name in ("fx", "fy", "near_m", "far_m", "frame_rate_hz"):
             _positive(f"{where}.{name}", getattr(self, name))
         if self.far_m <= self.near_m:
             raise ConfigError(f"{where}.far_m: must exceed near_m")

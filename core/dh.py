@@ -19,7 +19,8 @@ class JointType(Enum):
 
 @dataclass(frozen=True)
 class DhJoint:
-    """One modified-DH row with its joint limits (rad or m) and velocity limit (rad/s or m/s)."""
+    """One modified-DH row with its joint limits (rad or m) and the dVRK trajectory generator's
+    velocity (rad/s or m/s) and acceleration (rad/s² or m/s²) limits."""
 
     name: str
     joint_type: JointType
@@ -30,24 +31,51 @@ class DhJoint:
     lower: float
     upper: float
     velocity_limit: float
+    acceleration_limit: float
 
     def __post_init__(self) -> None:
         if not self.lower < self.upper:
             raise ValueError(f"{self.name}: lower limit {self.lower} must be below upper {self.upper}")
-        if self.velocity_limit <= 0:
-            raise ValueError(f"{self.name}: velocity_limit must be positive")
+        if self.velocity_limit <= 0 or self.acceleration_limit <= 0:
+            raise ValueError(f"{self.name}: velocity and acceleration limits must be positive")
 
 
 HALF_PI = np.pi / 2
+TURN = 2 * np.pi
 
-# Velocity limits are the dVRK's default trajectory limits for the PSM (rad/s, m/s).
+# Trajectory limits are the dVRK PSM's defaults (sawIntuitiveResearchKit,
+# `mtsIntuitiveResearchKitPSM::Init`, `m_trajectory_j`, trajectory ratio 1): outer yaw and pitch
+# 90°/s and 90°/s², insertion 0.2 m/s and 0.2 m/s², roll and wrist 3 turns/s and 2 turns/s².
+WRIST = (3 * TURN, 2 * TURN)  # roll, wrist pitch and yaw: velocity, acceleration
 PSM_LND_DH: tuple[DhJoint, ...] = (
-    DhJoint("outer_yaw", JointType.REVOLUTE, HALF_PI, 0.0, 0.0, HALF_PI, -1.588, 1.588, 1.0),
-    DhJoint("outer_pitch", JointType.REVOLUTE, -HALF_PI, 0.0, 0.0, -HALF_PI, -0.925, 0.925, 1.0),
-    DhJoint("outer_insertion", JointType.PRISMATIC, HALF_PI, 0.0, -0.4318, 0.0, 0.0, 0.24, 0.1),
-    DhJoint("outer_roll", JointType.REVOLUTE, 0.0, 0.0, 0.4162, 0.0, -4.538, 4.538, 3.0),
-    DhJoint("outer_wrist_pitch", JointType.REVOLUTE, -HALF_PI, 0.0, 0.0, -HALF_PI, -1.396, 1.396, 3.0),
-    DhJoint("outer_wrist_yaw", JointType.REVOLUTE, -HALF_PI, 0.0091, 0.0, -HALF_PI, -1.396, 1.396, 3.0),
+    DhJoint("outer_yaw", JointType.REVOLUTE, HALF_PI, 0.0, 0.0, HALF_PI, -1.588, 1.588, HALF_PI, HALF_PI),
+    DhJoint("outer_pitch", JointType.REVOLUTE, -HALF_PI, 0.0, 0.0, -HALF_PI, -0.925, 0.925, HALF_PI, HALF_PI),
+    DhJoint("outer_insertion", JointType.PRISMATIC, HALF_PI, 0.0, -0.4318, 0.0, 0.0, 0.24, 0.2, 0.2),
+    DhJoint("outer_roll", JointType.REVOLUTE, 0.0, 0.0, 0.4162, 0.0, -4.538, 4.538, *WRIST),
+    DhJoint(
+        "outer_wrist_pitch",
+        JointType.REVOLUTE,
+        -HALF_PI,
+        0.0,
+        0.0,
+        -HALF_PI,
+        -1.396,
+        1.396,
+        3 * TURN,
+        2 * TURN,
+    ),
+    DhJoint(
+        "outer_wrist_yaw",
+        JointType.REVOLUTE,
+        -HALF_PI,
+        0.0091,
+        0.0,
+        -HALF_PI,
+        -1.396,
+        1.396,
+        3 * TURN,
+        2 * TURN,
+    ),
 )
 
 # Rotation from the last DH frame to the dVRK control point (on the wrist-yaw axis).
@@ -70,7 +98,8 @@ class JawSpec:
     length_m: float = 0.0102
     width_m: float = 0.0025
     grip_depth_m: float = 0.006
-    velocity_limit: float = 2.0
+    velocity_limit: float = 3 * TURN
+    acceleration_limit: float = 2 * TURN
 
 
 LND_JAW = JawSpec()

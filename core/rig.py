@@ -1,7 +1,7 @@
 """The rig: what a controller is given to work with — two arms, the cameras (and a depth camera
-where there is one), the bench they stand on — and, on a simulator only, its services (reset,
-ground truth) behind one interface, for the scorer, the runner and demonstration generation.
-The controller never reads the services."""
+where there is one), the bench they stand on, the clock its looks are counted on — and, on a
+simulator only, its services (reset, ground truth) behind one interface, for the scorer, the
+runner and demonstration generation. The controller never reads the services."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from houston.core.bench import BenchConfig
+from houston.core.clock import Clock
 from houston.core.interfaces import Arm, Camera, DepthCamera
 from houston.core.psm import PsmKinematics
 
@@ -48,8 +49,10 @@ class SimControl(Protocol):
 @dataclass(frozen=True)
 class Rig:
     """Arms and cameras by name (`PSM1`, `PSM2`; `stereo_left`, `stereo_right`, `overhead`),
-    the stereo camera's depth if it has one, the bench, and the simulator's services (None on a
-    robot)."""
+    the stereo camera's depth if it has one, the bench, the simulator's services (None on a
+    robot), and the clock that perception's time is counted on (`houston.core.clock`): None
+    where time passes by itself (a robot, a simulator node running in real time), so looks
+    add nothing; the in-process simulator's, whose looks step the world."""
 
     arms: Mapping[str, Arm]
     cameras: Mapping[str, Camera]
@@ -57,6 +60,7 @@ class Rig:
     kinematics: PsmKinematics = field(default_factory=PsmKinematics)
     depth: DepthCamera | None = None
     sim: SimControl | None = None
+    clock: Clock | None = None
 
     def home_jp(self) -> dict[str, np.ndarray]:
         """Each arm's home joints (6,) from the bench."""

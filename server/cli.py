@@ -21,7 +21,7 @@ from houston.core.urdf import psm_urdf
 from houston.server.bus.keys import key_table_markdown
 from houston.server.bus.session import DEFAULT_ENDPOINT, client_bus, node_bus
 from houston.server.bus.sim_node import NodeConfig
-from houston.server.runs.scripted import HandoverOutcome, scripted_grid, scripted_handover
+from houston.server.runs.scripted import HandoverOutcome, scripted_grid
 from houston.sim.cable_error import CableErrorConfig
 from houston.sim.configurations import N_CONFIGURATIONS, StartConfiguration
 from houston.sim.needle import needle_by_id
@@ -78,7 +78,9 @@ def demo(
     seed: int = 0,
     bench: Path | None = None,
 ) -> None:
-    """Run one open-loop scripted handover in the simulator (headless) and print what happened.
+    """Run one full HOUSTON handover headless in the simulator (stereo perception, presentation,
+    learned grasp correction), print each phase event as it happens and a summary of what it
+    did. `houston grid` is the open-loop calibration check.
 
     Args:
         config: start configuration id, 0..27
@@ -87,23 +89,82 @@ def demo(
         seed: random seed, an integer >= 0
         bench: file path of a bench TOML; none: the shipped core/bench.toml
     """
+    from collections.abc import Mapping as MappingType
+
+    from houston.control.handover import HandoverEvent
+    from houston.control.methods import METHODS
+    from houston.control.needle_observer import Observer
+    from houston.core.bench import other_arm
+    from houston.core.interfaces import Camera
+    from houston.server.runs.recording import TrialRecorder
+    from houston.server.runs.trial import run_trial
+
+    method = "houston"
+    side = {"PSM1": "left", "PSM2": "right"}
+    doing = {
+        "acquire": "looks for the needle (acquisition)",
+        "present": "turns the needle toward the stereo camera (presentation)",
+        "position": "moves the needle to the handover pose (positioning)",
+        "grasp": "grasp:",
+        "correct": "corrects its grasp along",
+        "close": "closes its jaws on the needle",
+        "release": "opens its jaws and lets go",
+        "check": "checks the hold:",
+        "failed": "FAILED:",
+        "stopped": "stopped:",
+    }
+    modes = {
+        "P": "presentation: the needle was not presented for a grasp",
+        "X": "grasp positioning: the receiver's jaws missed the wire along x",
+        "Y": "grasp positioning: the receiver's jaws missed the wire along y",
+    }
+
+    def event_line(t: float, e: HandoverEvent) -> str:
+        details = [f"step {e.iteration}"] if e.iteration else []
+        if np.isfinite(e.update_size):
+            unit = "mm" if e.phase == "correct" else "rad"
+            size = 1000 * e.update_size if unit == "mm" else e.update_size
+            details.append(f"update {size:.3g} {unit}")
+        if e.inliers:
+            details.append(f"{e.inliers} inliers")
+        text = f"{e.arm} {doing.get(e.phase, e.phase)} {e.text}".rstrip()
+        return f"[{t:6.2f} s] {text}" + (f" ({', '.join(details)})" if details else "")
+
+    class LiveEvents(TrialRecorder):
+        """Prints each phase event as the trial runs (and records nothing)."""
+
+        def wrap_cameras(self, cameras: MappingType[str, Camera]) -> dict[str, Camera]:
+            return dict(cameras)
+
+        def wrap_observer(self, observer: Observer) -> Observer:
+            return observer
+
+        def event(self, e: HandoverEvent) -> None:
+            print(event_line(self.now_s, e), flush=True)
+
     _scene(config, needle, seed)
+    start = time.perf_counter()
     world = _world(bench)
-    outcome = scripted_handover(
-        sim_rig(world),
-        config,
-        giver,
-        needle,
-        seed,
-        on_event=lambda t, text: print(f"[{t:6.2f} s] {text}"),
-    )
+    receiver = other_arm(giver)
+    label = StartConfiguration.from_id(config).label()
+    print(f"HOUSTON demo: configuration {config} ({label}), needle {needle}, {giver} -> {receiver}")
+    t0 = time.perf_counter()
+    outcome = run_trial(world, config, giver, method, needle, seed, 1, LiveEvents())
+    wall_s, total_s = time.perf_counter() - t0, time.perf_counter() - start
+    radius_mm = 1000 * needle_by_id(needle).radius_m
+    if outcome.success:
+        verdict = f"SUCCESS: {receiver} holds the needle"
+    else:
+        mode = outcome.failure_mode or "?"
+        verdict = f"FAILURE: mode {mode} ({modes.get(mode, 'unknown')}), in the {outcome.failure_phase} phase"
+    perceived = "saw the handover succeed" if outcome.perceived_success else "saw it fail"
+    print(f"{verdict} (scorer: ground truth); the controller {perceived}.")
     print(
-        f"{'SUCCESS' if outcome.success else 'FAILURE'}: {outcome.reason} "
-        f"({outcome.sim_time_s:.2f} simulated s in {outcome.wall_time_s:.2f} wall s)"
-    )
-    print(
-        "open loop: the receiver grasps where the giver's encoders put the needle, with no visual "
-        "correction, so cable-driven error makes most of these miss (see `houston grid`)"
+        f"What it did: in start configuration {config} ({label}; seed {seed}), {giver} ({side[giver]} arm) "
+        f"handed needle {needle} (radius {radius_mm:.2f} mm) to {receiver} ({side[receiver]} arm) with "
+        f"method {METHODS[method].label} ({METHODS[method].description}). It took "
+        f"{outcome.sim_s_per_handover:.2f} simulated s in {wall_s:.2f} wall s "
+        f"({total_s:.2f} wall s with the simulator's start-up)."
     )
 
 
@@ -536,42 +597,58 @@ def urdf(out: Path) -> None:
 
 
 def evaluate(
-    suite: Literal["single", "multi", "unseen", "all"],
+    suite: Literal["single", "multi", "unseen", "all", "report"],
     /,
     out: Path,
     workers: int = 2,
     methods: tuple[MethodName, ...] = METHOD_NAMES,
-    trials: int = 1,
+    trials: int | None = None,
     seed: int = 0,
     record: Literal["failures", "all", "none"] = "failures",
     configs: tuple[int, ...] | None = None,
+    compare: Path | None = None,
 ) -> None:
     """Run the paper's experiments in simulation into OUT (resumable: run the same command again
-    after a kill) and write OUT/report.md, OUT/results.json and plots. Multi and unseen run the
-    first method (HOUSTON by default); `--trials` is K passes over the 28 configurations.
+    after a kill) and write OUT/report.md, OUT/results.json and plots. By default the paper's
+    trial counts (HOUSTON 224, Open Loop and No Sim Data 56, Shared and Depth-Based 28, unseen
+    needles 28 each, multi 5 + 5); multi and unseen run the first method (HOUSTON by default).
+    `houston eval report --out DIR --compare DIR2` runs nothing and rewrites DIR's report with a
+    second run (another seed) beside it.
 
     Args:
-        suite: which experiments, single, multi, unseen or all
+        suite: which experiments, single, multi, unseen or all; report: run nothing, write the report
         out: folder of the trials and the report (run again to resume)
         workers: worker processes, >= 1
         methods: methods to compare, one or more names of the methods registry (multi, unseen: the first)
-        trials: passes K over the configurations, >= 1
+        trials: passes K over the 28 configurations for every method, >= 1 (quick); none: the paper's counts
         seed: random seed, an integer >= 0
         record: which trials to record (MCAP), failures, all or none
         configs: configuration ids for single and unseen, each 0..27; none: all 28
+        compare: folder of a second run (e.g. another --seed) to show beside this one; none: no second run
     """
     import json as json_module
 
-    from houston.server.runs.evaluate import RUN, EvalConfig, run_eval
-    from houston.server.runs.report import write_report
+    from houston.server.runs.evaluate import RUN, EvalConfig, ResultStore, run_eval
+    from houston.server.runs.report import load_run, write_report
 
     _at_least("seed", seed, 0)
-    cfg = EvalConfig(suite, tuple(methods), trials, seed, workers, record, configs)
-    records = run_eval(cfg, out)
+    if trials is not None:
+        _at_least("trials", trials, 1)
+    if compare is not None:
+        load_run(compare)  # refuse a folder that holds no run before running anything
+    if suite == "report":
+        records = ResultStore(out).records()
+        if not records or not (out / RUN).exists():
+            raise HoustonError(
+                f"eval report: {out} holds no finished trials; run `houston eval` into it first"
+            )
+    else:
+        records = run_eval(EvalConfig(suite, tuple(methods), trials, seed, workers, record, configs), out)
     command = (
         "houston eval " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["eval"] else f"houston eval {suite}"
     )
-    report = write_report(out, records, json_module.loads((out / RUN).read_text()), command)
+    run = json_module.loads((out / RUN).read_text())
+    report = write_report(out, records, run, command, compare)
     print(f"{len(records)} trials in {out}; report: {report}")
 
 

@@ -1,5 +1,5 @@
 """The in-process simulator as a rig: its arms behind the safety layer, its cameras, the stereo
-camera's own depth and the simulator's services."""
+camera's own depth, the simulator's services and its clock (looks step the world)."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ from collections.abc import Callable, Mapping
 from houston.core.interfaces import Camera
 from houston.core.rig import Rig
 from houston.sim.arm import sim_arms
+from houston.sim.clock import SimClock
 from houston.sim.sim_camera import SimCamera
 from houston.sim.sim_control import InProcessSimControl
 from houston.sim.stereo_depth import StereoDepthCamera
@@ -28,4 +29,12 @@ def sim_rig(world: SimWorld, wrap_cameras: CameraWrap | None = None) -> Rig:
     if wrap_cameras is not None:
         cameras = wrap_cameras(cameras)
     depth = StereoDepthCamera(cameras["stereo_left"], cameras["stereo_right"])
-    return Rig(sim_arms(world), cameras, world.bench, world.kinematics, depth, InProcessSimControl(world))
+    return Rig(
+        sim_arms(world),
+        cameras,
+        world.bench,
+        world.kinematics,
+        depth,
+        InProcessSimControl(world),
+        clock=SimClock(world),
+    )

@@ -24,7 +24,8 @@ class SimCamera:
 
     @property
     def T_world_camera(self) -> np.ndarray:
-        return self._model.T_world_camera.copy()
+        """The calibrated pose (where the camera was calibrated to be), not the true one."""
+        return self.world.calibrated_T_world_camera[self.name].copy()
 
     def read(self, roi: Roi | None = None) -> CameraImage:
         result = self.world.render(self.name, roi)

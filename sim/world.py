@@ -11,7 +11,7 @@ import hashlib
 import logging
 import tempfile
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import cv2
@@ -36,9 +36,10 @@ from houston.core.transforms import R_to_quat_xyzw, inv_T, make_T, quat_xyzw_to_
 from houston.core.urdf import JAW_JOINTS, psm_urdf_path
 from houston.sim.cable_error import CableErrorConfig, CableErrorModel
 from houston.sim.camera import CameraModel, camera_from_config, stereo_pair_from_config
+from houston.sim.camera_calibration import CameraCalibrationError
 from houston.sim.configurations import StartConfiguration, T_jaw_needle
 from houston.sim.grasp import GraspRule, caught_points, grasp_offset
-from houston.sim.motion import JointMotion
+from houston.sim.motion import JointMotion, TrajectoryLimits
 from houston.sim.needle import NeedleSpec, needle_by_id
 from houston.sim.scene_style import SceneStyle, table_texture
 
@@ -51,11 +52,14 @@ NEEDLE_COLLISION_SEGMENTS = 12
 
 @dataclass(frozen=True)
 class SimOptions:
-    """Simulator settings beyond the bench geometry."""
+    """Simulator settings beyond the bench geometry (`trajectory`: the dVRK's trajectory limits,
+    which every arm and jaw motion follows, `houston.sim.motion`)."""
 
     cable: CableErrorConfig = field(default_factory=CableErrorConfig)
     grasp: GraspRule = field(default_factory=GraspRule)
     limits: CommandLimits = field(default_factory=CommandLimits)
+    trajectory: TrajectoryLimits = field(default_factory=TrajectoryLimits)
+    camera_calibration: CameraCalibrationError = field(default_factory=CameraCalibrationError)
 
 
 @dataclass(frozen=True)
@@ -76,8 +80,11 @@ class _ArmState:
         self.T_world_base = mount_T
         self.home = home
         self.uid = uid
-        self.motion = JointMotion(home, world.kinematics.velocity_limit)
-        self.jaw = JointMotion(np.array([LND_JAW.open_rad]), np.array([LND_JAW.velocity_limit]))
+        traj = world.options.trajectory
+        self.motion = JointMotion(home, np.array(traj.velocity), np.array(traj.acceleration))
+        self.jaw = JointMotion(
+            np.array([LND_JAW.open_rad]), np.array([traj.jaw_velocity]), np.array([traj.jaw_acceleration])
+        )
         self.cable = CableErrorModel(world.options.cable, index, 0)
         self.q_true = home.copy()
         self.jaw_peak = LND_JAW.open_rad
@@ -115,7 +122,19 @@ class SimWorld:
             self.arms[name] = _ArmState(i, T, np.array(mount.home_jp), uid, self)
         left, right = stereo_pair_from_config(self.bench.stereo)
         overhead = camera_from_config(self.bench.overhead)
-        self.cameras: dict[str, CameraModel] = {c.name: c for c in (left, right, overhead)}
+        calibrated = (left, right, overhead)
+        self.calibrated_T_world_camera = {c.name: c.T_world_camera.copy() for c in calibrated}
+        # Rendering happens where the cameras really are: the calibrated pose moved by the
+        # calibration error, one rigid offset per rig (the stereo pair moves as one).
+        E_stereo = self.options.camera_calibration.T_calibrated_true(0)
+        E_overhead = self.options.camera_calibration.T_calibrated_true(1)
+        T_left_right = make_T(p=np.array([self.bench.stereo.baseline_m, 0.0, 0.0]))
+        true_left = left.T_world_camera @ E_stereo
+        self.cameras: dict[str, CameraModel] = {
+            left.name: replace(left, T_world_camera=true_left),
+            right.name: replace(right, T_world_camera=true_left @ T_left_right),
+            overhead.name: replace(overhead, T_world_camera=overhead.T_world_camera @ E_overhead),
+        }
         self.needle: NeedleSpec = needle_by_id(1)
         self._needle_uid: int | None = None
         self._needle_com: np.ndarray = np.eye(4)

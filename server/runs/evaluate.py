@@ -37,12 +37,13 @@ RecordWhat = Literal["failures", "all", "none"]
 
 @dataclass(frozen=True)
 class EvalConfig:
-    """Suite (single, multi, unseen or all), methods (HOUSTON first), passes K per scene, base
-    seed, worker processes, which trials to record."""
+    """Suite (single, multi, unseen or all), methods (HOUSTON first), passes K per scene (none:
+    the paper's counts, `plan.PAPER_SINGLE`), base seed, worker processes, which trials to
+    record."""
 
     suite: str = "all"
     methods: tuple[str, ...] = METHOD_NAMES
-    trials: int = 1
+    trials: int | None = None
     seed: int = 0
     workers: int = 2
     record: RecordWhat = "failures"
@@ -110,6 +111,7 @@ class RunFile:
             self.data = identity | {"sessions": []}
         self.session: dict[str, Any] = {
             "suite": cfg.suite,
+            "trials": cfg.trials,  # passes per method; None: the paper's counts
             "workers": cfg.workers,
             "elapsed_s": 0.0,
             "trials_run": 0,

@@ -1,12 +1,19 @@
 """What `houston eval` runs: the paper's experiments as a list of trial specifications.
 
-- single: the 28 configurations x both directions x K passes, for every method;
+By default the paper's protocol (`PAPER_SINGLE`, `PAPER_UNSEEN`, `MULTI_TRIALS`: Section V and
+Tables I-II of the paper), and at least its counts:
+
+- single: per method, K passes over the 28 configurations in the paper's directions
+  (HOUSTON 4 passes both ways = 224 trials, Open Loop and No-Sim-Data 56, Shared (x, y) and
+  Depth-Based 28 left to right);
 - multi: N_max = 50 handovers, 5 trials each in the Towards (id 0) and Away (id 14)
   configurations, needle visible in the left gripper at the start;
-- unseen: needles 2, 3 and 4, the 28 configurations right to left x K passes, HOUSTON.
+- unseen: needles 2, 3 and 4, the 28 configurations right to left, HOUSTON.
 
-A trial's seed depends on the scene only (configuration, direction, needle, pass), so every
-method meets the same scenes and the comparison is paired.
+`passes` overrides the passes (K for every method and every unseen needle; the directions stay
+the paper's) for quick runs. A trial's seed depends on the scene only (configuration,
+direction, needle, pass), so every method meets the same scenes and the comparison is paired;
+the trials are ordered pass by pass, so a run stopped early holds whole paired passes.
 """
 
 from __future__ import annotations
@@ -23,6 +30,45 @@ MULTI_CONFIGS = {"towards": 0, "away": 14}
 MULTI_TRIALS = 5
 MULTI_N_MAX = 50
 UNSEEN_NEEDLES = (2, 3, 4)
+LEFT_TO_RIGHT, RIGHT_TO_LEFT = (ARM_NAMES[0],), (ARM_NAMES[1],)  # the giver: PSM1 is the left arm
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """How a method was run: passes over the 28 configurations, in each direction named by
+    its giver."""
+
+    passes: int
+    givers: tuple[str, ...] = ARM_NAMES
+
+    @property
+    def trials(self) -> int:
+        return self.passes * len(self.givers) * N_CONFIGURATIONS
+
+
+# The paper's counts (Table I), keyed by method name (`houston.control.methods.METHOD_NAMES`).
+# HOUSTON: 108/112 per direction = 4 passes x 28 both ways. Open Loop 28/56 and No Sim Data
+# 53/56: 56 = 28 configurations x both directions. Shared (x, y) 2/28 and Depth-Based 6/28:
+# one pass of 28; the paper names no direction for them, and only a split of whole passes
+# keeps every configuration tried once, so left to right: "each trial starts with the needle
+# in the left gripper" (Section III, problem statement).
+PAPER_SINGLE: dict[str, Protocol] = {
+    "houston": Protocol(4),
+    "open_loop": Protocol(1),
+    "shared_xy": Protocol(1, LEFT_TO_RIGHT),
+    "no_sim_data": Protocol(1),
+    "depth_based": Protocol(1, LEFT_TO_RIGHT),
+}
+# A method the paper did not run: one pass, both directions.
+OTHER_METHOD = Protocol(1)
+# Needles unseen in training (Table I, lower part): 28 each, "Right to Left".
+PAPER_UNSEEN = Protocol(1, RIGHT_TO_LEFT)
+
+
+def protocol(method: str, passes: int | None = None) -> Protocol:
+    """The paper's protocol of a single-handover method, with `passes` overriding its passes."""
+    paper = PAPER_SINGLE.get(method, OTHER_METHOD)
+    return paper if passes is None else Protocol(passes, paper.givers)
 
 
 @dataclass(frozen=True)
@@ -73,29 +119,32 @@ def _trial(
 def plan(
     suite: str,
     methods: tuple[str, ...],
-    passes: int = 1,
+    passes: int | None = None,
     seed: int = 0,
     configs: tuple[int, ...] | None = None,
 ) -> list[TrialSpec]:
-    """The trials of one suite (`single`, `multi`, `unseen`) or of `all` of them; multi and
+    """The trials of one suite (`single`, `multi`, `unseen`) or of `all` of them: the paper's
+    protocol, or `passes` passes for every method (and unseen needle) if given; multi and
     unseen run HOUSTON (the first method given). `configs` limits single and unseen to some of
     the 28 configurations."""
     if suite == "all":
         return [t for s in SUITES for t in plan(s, methods, passes, seed, configs)]
     if suite not in SUITES:
         raise ConfigError(f"unknown suite {suite!r}; expected one of {', '.join(SUITES)} or all")
-    if passes < 1 or not methods:
+    if (passes is not None and passes < 1) or not methods:
         raise ConfigError("eval: need --trials >= 1 and at least one method")
     configs = tuple(range(N_CONFIGURATIONS)) if configs is None else configs
     bad = [c for c in configs if not 0 <= c < N_CONFIGURATIONS]
     if bad or not configs:
         raise ConfigError(f"eval: --configs must be ids in 0..{N_CONFIGURATIONS - 1}, got {list(configs)}")
     if suite == "single":
+        runs = {m: protocol(m, passes) for m in methods}
         return [
             _trial(suite, m, c, g, 1, 1, k, seed)
-            for m in methods
-            for k in range(passes)
-            for g in ARM_NAMES
+            for k in range(max(p.passes for p in runs.values()))
+            for m, p in runs.items()
+            if k < p.passes
+            for g in p.givers
             for c in configs
         ]
     main = methods[0]
@@ -105,9 +154,11 @@ def plan(
             for c in MULTI_CONFIGS.values()
             for k in range(MULTI_TRIALS)
         ]
+    unseen = PAPER_UNSEEN if passes is None else Protocol(passes, PAPER_UNSEEN.givers)
     return [
-        _trial(suite, main, c, ARM_NAMES[1], n, 1, k, seed)
+        _trial(suite, main, c, g, n, 1, k, seed)
+        for k in range(unseen.passes)
         for n in UNSEEN_NEEDLES
-        for k in range(passes)
+        for g in unseen.givers
         for c in configs
     ]

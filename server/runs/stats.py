@@ -27,7 +27,8 @@ def clopper_pearson(successes: int, total: int, confidence: float = 0.95) -> tup
 
 @dataclass(frozen=True)
 class SuccessSummary:
-    """One row of Table I: successes/total, interval, completion time (simulated s), failures."""
+    """One row of Table I: successes/total, interval, completion time (simulated s), failures,
+    and the wall seconds the same (successful) trials took."""
 
     label: str
     successes: int
@@ -37,6 +38,7 @@ class SuccessSummary:
     time_mean_s: float
     time_std_s: float
     failures: dict[str, int]
+    wall_mean_s: float = float("nan")
 
     @property
     def rate(self) -> float:
@@ -44,8 +46,9 @@ class SuccessSummary:
 
 
 def summarize_single(label: str, records: Iterable[dict]) -> SuccessSummary:
-    """Table I row from trial records (`success`, `failure_mode`, `sim_s_per_handover`); the
-    completion time averages the successful trials, as in the paper."""
+    """Table I row from trial records (`success`, `failure_mode`, `sim_s_per_handover`, and
+    `wall_s` where recorded); the completion time (and wall time) averages the successful
+    trials, as in the paper."""
     rows = list(records)
     if not rows:
         raise ConfigError(f"no trials for {label}")
@@ -53,6 +56,7 @@ def summarize_single(label: str, records: Iterable[dict]) -> SuccessSummary:
     low, high = clopper_pearson(successes, len(rows))
     times = np.array([r["sim_s_per_handover"] for r in rows if r["success"]], float)
     failures = {m: sum(r.get("failure_mode") == m for r in rows) for m in FAILURE_MODES}
+    walls = np.array([r["wall_s"] for r in rows if r["success"] and "wall_s" in r], float)
     return SuccessSummary(
         label,
         successes,
@@ -62,4 +66,32 @@ def summarize_single(label: str, records: Iterable[dict]) -> SuccessSummary:
         float(times.mean()) if len(times) else float("nan"),
         float(times.std(ddof=1)) if len(times) > 1 else float("nan"),
         failures,
+        float(walls.mean()) if len(walls) else float("nan"),
     )
+
+
+@dataclass(frozen=True)
+class ChainSummary:
+    """Multiple handovers in one start configuration: handovers done, the chains that ended in
+    a failure, and the per-handover success rate with its exact interval (each handover a
+    Bernoulli trial; a chain stopped at N_max adds successes only)."""
+
+    handovers: int
+    failures: int
+    low: float
+    high: float
+
+    @property
+    def attempts(self) -> int:
+        return self.handovers + self.failures
+
+    @property
+    def rate(self) -> float:
+        return self.handovers / self.attempts if self.attempts else float("nan")
+
+
+def summarize_chains(handovers: Iterable[int], failed: Iterable[bool]) -> ChainSummary:
+    """Per-handover success of a set of chains: handovers done per chain, whether it failed."""
+    done, fails = sum(int(h) for h in handovers), sum(bool(f) for f in failed)
+    low, high = clopper_pearson(done, done + fails) if done + fails else (float("nan"), float("nan"))
+    return ChainSummary(done, fails, low, high)

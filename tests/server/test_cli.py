@@ -9,11 +9,18 @@ from houston.server.cli import format_grid, main
 from houston.server.runs.scripted import HandoverOutcome
 
 
-def test_demo_prints_what_happened(capsys):
+@pytest.mark.slow  # one full HOUSTON trial: about 10 s
+def test_demo_runs_houston_and_says_what_happened(capsys):
     assert main(["demo", "--config", "4", "--seed", "2"]) == 0
-    out = capsys.readouterr().out
-    assert "presents the needle" in out
-    assert any(line.split(":")[0] in ("SUCCESS", "FAILURE") for line in out.splitlines())
+    lines = capsys.readouterr().out.splitlines()
+    events = [line for line in lines if line.startswith("[")]
+    assert events and "PSM1 looks for the needle (acquisition)" in events[0]  # each event as it happens
+    verdicts = [line for line in lines if line.split(":")[0] in ("SUCCESS", "FAILURE")]
+    assert len(verdicts) == 1 and (verdicts[0].startswith("SUCCESS") or " phase (scorer" in verdicts[0])
+    summary = lines[-1]
+    assert summary.startswith("What it did: in start configuration 4 (toward/end/120deg; seed 2)")
+    assert "PSM1 (left arm) handed needle 1" in summary and "to PSM2 (right arm)" in summary
+    assert "method HOUSTON" in summary and "simulated s in" in summary and "wall s" in summary
 
 
 @pytest.mark.parametrize(

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from houston.core.bench import load_bench_config
+from houston.core.dh import PSM_LND_DH
 from houston.core.errors import ConfigError
 from houston.server.bus import ros_convert as rc
 from houston.server.bus.cdr import decode, msg_class
@@ -125,13 +126,13 @@ def test_a_flood_of_servo_commands_cannot_beat_the_velocity_limit(bus):
             msg = decode(sample[0], "sensor_msgs/msg/JointState")
             samples.append((rc.stamp_s(msg.header), np.asarray(msg.position)))
         time.sleep(0.002)
-    limit = np.array([1.0, 1.0, 0.1, 3.0, 3.0, 3.0])
+    limit = np.array([j.velocity_limit for j in PSM_LND_DH])
     moved = False
     for (t0, q0), (t1, q1) in itertools.pairwise(samples):
         if t1 > t0:
             speed = np.abs(q1 - q0) / (t1 - t0)
             assert np.all(speed <= limit * 1.01 + 1e-6), (speed, t1 - t0)
-            moved |= bool(np.any(speed > 0.1 * limit))
+            moved |= bool(np.any(np.abs(q1 - q0) > 1e-4))
     assert moved
 
 

@@ -69,3 +69,53 @@ def test_bad_eval_arguments_are_named():
         EvalConfig(methods=("magic",))
     with pytest.raises(ConfigError, match="--workers"):
         EvalConfig(workers=0)
+
+
+def test_the_default_is_the_papers_protocol_and_trials_overrides_it():
+    assert len(EvalConfig(suite="single").trials_to_run()) == 224 + 56 + 56 + 28 + 28
+    assert len(EvalConfig(suite="single", trials=1).trials_to_run()) == 56 + 56 + 56 + 28 + 28
+    assert len(EvalConfig(suite="unseen").trials_to_run()) == 3 * 28
+    assert len(EvalConfig(suite="multi").trials_to_run()) == 10
+    with pytest.raises(ConfigError, match="--trials"):
+        EvalConfig(trials=0)
+
+
+def _write_run(out, seed, successes):
+    store = ResultStore(out)
+    for c in range(28):
+        ok = c < successes
+        store.append(
+            {
+                "key": f"single/open_loop/c{c:02d}/PSM1/n1/p0",
+                "suite": "single",
+                "method": "open_loop",
+                "config_id": c,
+                "giver": "PSM1",
+                "needle_id": 1,
+                "index": 0,
+                "repeat": 1,
+                "success": ok,
+                "failure_mode": None if ok else "Y",
+                "failure_phase": None if ok else "check",
+                "handovers": int(ok),
+                "sim_s_per_handover": 4.0,
+                "wall_s": 2.0,
+            }
+        )
+    (out / "run.json").write_text(json.dumps({"seed": seed, "sessions": []}))
+
+
+def test_eval_report_rewrites_the_report_beside_a_second_run_without_running(tmp_path, capsys):
+    first, second = tmp_path / "seed0", tmp_path / "seed1"
+    _write_run(first, 0, 14)
+    _write_run(second, 1, 17)
+    assert main(["eval", "report", "--out", str(first), "--compare", str(second)]) == 0
+    assert "28 trials in" in capsys.readouterr().out
+    report = (first / "report.md").read_text()
+    assert "| Open Loop | sim | 14/28 | 50.0 |" in report
+    assert "| Open Loop | 14/28 | 50.0 | 17/28 | 60.7 | +3 | +10.7 | ✓ |" in report
+    assert len(_lines(first / RESULTS)) == 28  # nothing ran
+    assert main(["eval", "report", "--out", str(first), "--compare", str(tmp_path / "none")]) == 2
+    assert "not a run directory" in capsys.readouterr().err
+    assert main(["eval", "report", "--out", str(tmp_path / "empty")]) == 2
+    assert "holds no finished trials" in capsys.readouterr().err

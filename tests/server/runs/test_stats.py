@@ -1,11 +1,12 @@
 """Evaluation statistics: exact intervals against published values and their invariants."""
 
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
 from houston.core.errors import ConfigError
-from houston.server.runs.stats import clopper_pearson, summarize_single
+from houston.server.runs.stats import clopper_pearson, summarize_chains, summarize_single
 
 
 @pytest.mark.parametrize(
@@ -57,3 +58,25 @@ def test_summary_counts_failure_modes_and_times_successes_only():
     assert (s.successes, s.total, s.rate) == (2, 4, 0.5)
     assert s.failures == {"P": 1, "X": 0, "Y": 1}
     assert s.time_mean_s == 12.0 and s.time_std_s == pytest.approx(2.8284, abs=1e-3)
+
+
+def test_summary_averages_wall_seconds_of_the_same_trials():
+    rows = [
+        {"success": True, "failure_mode": None, "sim_s_per_handover": 10.0, "wall_s": 4.0},
+        {"success": True, "failure_mode": None, "sim_s_per_handover": 14.0, "wall_s": 6.0},
+        {"success": False, "failure_mode": "Y", "sim_s_per_handover": 99.0, "wall_s": 50.0},
+    ]
+    assert summarize_single("m", rows).wall_mean_s == 5.0
+    assert np.isnan(summarize_single("m", [{"success": True, "sim_s_per_handover": 1.0}]).wall_mean_s)
+
+
+def test_chains_count_each_handover_as_a_trial():
+    # The paper's Away chains: 12, 45, 23, 35, 16 handovers, each ended by a failure.
+    away = summarize_chains([12, 45, 23, 35, 16], [True] * 5)
+    assert (away.handovers, away.attempts) == (131, 136) and away.rate == pytest.approx(131 / 136)
+    assert (away.low, away.high) == clopper_pearson(131, 136)
+    # A chain stopped at N_max adds successes only.
+    towards = summarize_chains([50, 50, 50, 20, 23], [False, False, False, True, True])
+    assert towards.attempts == 195
+    empty = summarize_chains([], [])
+    assert empty.attempts == 0 and np.isnan(empty.rate) and np.isnan(empty.low)
