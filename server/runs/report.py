@@ -492,8 +492,10 @@ def write_report(
         "",
         *table_one_markdown(lines_one),
         "",
-        "Failure modes as the paper defines them, decided by the scorer from ground truth: P (the needle was"
-        " not presented for a grasp), X / Y (the receiver's jaws missed the wire along world x / y).",
+        "Failure modes as the paper defines them, decided by the scorer from ground truth"
+        " (`houston.server.runs.failure_mode.classify`): P (the needle was lost, never grasped, or"
+        " presented beyond the correction's reach of the planned grasp point), X / Y (the correction"
+        " still needed across the wire at the close lies mostly along world x, pi_x's axis / y, pi_y's).",
         "",
     ]
     if any(multi.values()):
