@@ -5,28 +5,19 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-import numpy as np
-
 from houston.control.needle_observer import Observer
-from houston.core.interfaces import Arm, Camera, CameraImage, CameraInfo, Roi
+from houston.core.interfaces import Arm, Camera, CameraImage, CameraWrapper, Roi
 from houston.core.needle_state import NeedleState
 
 
-class TappedCamera:
+class TappedCamera(CameraWrapper):
     """A camera whose every read is passed to `on_read(name, camera, image)`."""
 
     def __init__(
         self, name: str, camera: Camera, on_read: Callable[[str, Camera, CameraImage], None]
     ) -> None:
-        self.name, self._camera, self._on_read = name, camera, on_read
-
-    @property
-    def info(self) -> CameraInfo:
-        return self._camera.info
-
-    @property
-    def T_world_camera(self) -> np.ndarray:
-        return self._camera.T_world_camera
+        super().__init__(camera)
+        self.name, self._on_read = name, on_read
 
     def read(self, roi: Roi | None = None) -> CameraImage:
         image = self._camera.read(roi)

@@ -32,7 +32,15 @@ import numpy as np
 
 from houston.core.bench import BenchConfig
 from houston.core.errors import ConfigError
-from houston.core.interfaces import Camera, CameraImage, CameraInfo, DepthCamera, DepthImage, Roi
+from houston.core.interfaces import (
+    Camera,
+    CameraImage,
+    CameraInfo,
+    CameraWrapper,
+    DepthCamera,
+    DepthImage,
+    Roi,
+)
 
 DEFAULT_FRAME_RATE_HZ = 30.0
 """Frames per second of a camera the bench does not describe (the dVRK setup's cameras)."""
@@ -150,32 +158,15 @@ def camera_group(name: str) -> str:
     return "stereo" if name.startswith("stereo") else name
 
 
-class ClockedCamera:
+class ClockedCamera(CameraWrapper):
     """A camera whose reads are looks on a clock: each waits for its frame (`FrameClock`), then
     reads, then lets `after_read_s` pass (the inference that reads its images, where the camera
     feeds one); everything else passes through."""
 
     def __init__(self, camera: Camera, frames: FrameClock, after_read_s: float = 0.0) -> None:
-        self._camera = camera
+        super().__init__(camera)
         self.frames = frames
         self.after_read_s = check_duration(after_read_s)
-        self.name = camera.name
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._camera, name)
-
-    @property
-    def inner(self) -> Camera:
-        """The camera read."""
-        return self._camera
-
-    @property
-    def info(self) -> CameraInfo:
-        return self._camera.info
-
-    @property
-    def T_world_camera(self) -> np.ndarray:
-        return self._camera.T_world_camera
 
     def read(self, roi: Roi | None = None) -> CameraImage:
         self.frames.next_frame()

@@ -246,6 +246,34 @@ class Arm(Protocol):
         ...
 
 
+class CameraWrapper:
+    """A camera around another: its name, calibration, pose and any other attribute pass through
+    to the wrapped camera; a subclass overrides `read` (`TappedCamera`, `ClockedCamera`)."""
+
+    def __init__(self, camera: Camera) -> None:
+        self._camera = camera
+        self.name = camera.name
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._camera, name)
+
+    @property
+    def inner(self) -> Camera:
+        """The wrapped camera."""
+        return self._camera
+
+    @property
+    def info(self) -> CameraInfo:
+        return self._camera.info
+
+    @property
+    def T_world_camera(self) -> np.ndarray:
+        return self._camera.T_world_camera
+
+    def read(self, roi: Roi | None = None) -> CameraImage:
+        return self._camera.read(roi)
+
+
 class ArmWrapper:
     """An arm around another: every Arm method, and any other attribute, passes through to the
     wrapped arm; a subclass overrides the commands it guards (`SafeArm`, `StoppableArm`)."""
