@@ -34,8 +34,7 @@ CROPS: dict[str, CropSpec] = {"x": CropSpec("stereo_left", 140, 200), "y": CropS
 
 def jaw_point(arm: Arm) -> np.ndarray:
     """Where the encoders put the middle of the jaws (world, m)."""
-    T = arm.measured_cp()
-    return T[:3, 3] + T[:3, 2] * LND_JAW.grip_depth_m
+    return LND_JAW.grip_point(arm.measured_cp())
 
 
 def crop_roi(camera: Camera, point_world: np.ndarray, spec: CropSpec) -> Roi:

@@ -24,9 +24,9 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, fields
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 
@@ -41,6 +41,8 @@ from houston.core.interfaces import (
     DepthImage,
     Roi,
 )
+
+T = TypeVar("T")
 
 DEFAULT_FRAME_RATE_HZ = 30.0
 """Frames per second of a camera the bench does not describe (the dVRK setup's cameras)."""
@@ -143,6 +145,15 @@ class FrameClock:
         self.clock.elapse(self.frame_interval_s)
         self._frame_at = self.clock.now_s()
 
+    def read(self, read: Callable[[], T]) -> T:
+        """`read()` (a camera read) once its frame has come, its wall time added to
+        `read_wall_s`."""
+        self.next_frame()
+        start = time.perf_counter()
+        result = read()
+        self.read_wall_s += time.perf_counter() - start
+        return result
+
 
 def frame_interval_s(bench: BenchConfig, group: str) -> float:
     """A camera group's frame interval (s) from the bench: `stereo` or `overhead`; any other
@@ -169,10 +180,7 @@ class ClockedCamera(CameraWrapper):
         self.after_read_s = check_duration(after_read_s)
 
     def read(self, roi: Roi | None = None) -> CameraImage:
-        self.frames.next_frame()
-        start = time.perf_counter()
-        image = self._camera.read(roi)
-        self.frames.read_wall_s += time.perf_counter() - start
+        image = self.frames.read(lambda: self._camera.read(roi))
         if self.after_read_s:
             self.frames.clock.elapse(self.after_read_s)
         return image
@@ -199,11 +207,7 @@ class ClockedDepthCamera:
         return self._camera.T_world_camera
 
     def read_depth(self, roi: Roi | None = None) -> DepthImage:
-        self.frames.next_frame()
-        start = time.perf_counter()
-        image = self._camera.read_depth(roi)
-        self.frames.read_wall_s += time.perf_counter() - start
-        return image
+        return self.frames.read(lambda: self._camera.read_depth(roi))
 
 
 def frame_clocks(bench: BenchConfig, clock: Clock, names: Mapping[str, object]) -> dict[str, FrameClock]:

@@ -101,5 +101,10 @@ class JawSpec:
     velocity_limit: float = 3 * TURN
     acceleration_limit: float = 2 * TURN
 
+    def grip_point(self, T_world_tool: np.ndarray) -> np.ndarray:
+        """Where a grasp holds the wire (world, m, (3,)) for jaws at T_world_tool (4, 4): the grip
+        depth along the jaws from the control point."""
+        return T_world_tool[:3, 3] + T_world_tool[:3, 2] * self.grip_depth_m
+
 
 LND_JAW = JawSpec()

@@ -53,7 +53,7 @@ def far_end_frame(world: SimWorld, giver: str) -> np.ndarray:
     tip = T[:3, :3] @ np.array([r, 0.0, 0.0]) + T[:3, 3]
     tail = T[:3, :3] @ np.array([r * np.cos(span), r * np.sin(span), 0.0]) + T[:3, 3]
     T_jaw = world.T_world_tool_true(giver)
-    jaw = T_jaw[:3, 3] + T_jaw[:3, 2] * LND_JAW.grip_depth_m
+    jaw = LND_JAW.grip_point(T_jaw)
     if np.linalg.norm(tip - jaw) >= np.linalg.norm(tail - jaw):
         return T
     return T @ make_T(rot_z(span)) @ make_T(np.diag([1.0, -1.0, -1.0]))
@@ -106,11 +106,10 @@ def collect_demonstrations(
             tangent = T_grasp[:3, 0]  # the jaw axis lies along the wire
             T_pre = T_grasp @ make_T(p=np.array([0.0, 0.0, -0.01]))
             place_truly(world, receiver, T_pre)
-            correct = T_pre[:3, 3] + T_pre[:3, 2] * LND_JAW.grip_depth_m
+            correct = LND_JAW.grip_point(T_pre)
 
             def true_offset(receiver: Arm = receiver, correct: np.ndarray = correct) -> np.ndarray:
-                T = world.T_world_tool_true(receiver.name)
-                return T[:3, 3] + T[:3, 2] * LND_JAW.grip_depth_m - correct
+                return LND_JAW.grip_point(world.T_world_tool_true(receiver.name)) - correct
 
             auto_offsets(
                 dataset,

@@ -23,7 +23,6 @@ from houston.server.runs.failure_mode import FailureClassification, classify
 from houston.server.runs.recording import TrialRecorder
 from houston.sim.rig import sim_rig
 from houston.sim.scorer import Scorer
-from houston.sim.sim_control import InProcessSimControl
 from houston.sim.world import SimWorld
 
 
@@ -55,15 +54,7 @@ class TrialOutcome:
 
 def jaw_point_true(world: SimWorld, arm: str) -> np.ndarray:
     """Ground truth: the middle of an arm's jaws (world, m, (3,))."""
-    T = world.T_world_tool_true(arm)
-    return T[:3, 3] + T[:3, 2] * LND_JAW.grip_depth_m
-
-
-def jaw_offset_from_wire(world: SimWorld, arm: str) -> np.ndarray:
-    """Ground truth: world vector (3,) from the nearest wire point to the middle of the jaws."""
-    jaw = jaw_point_true(world, arm)
-    wire = world.needle_points_world()
-    return jaw - wire[int(np.argmin(np.linalg.norm(wire - jaw, axis=1)))]
+    return LND_JAW.grip_point(world.T_world_tool_true(arm))
 
 
 @dataclass
@@ -101,7 +92,8 @@ def run_trial(
     world.reset(config_id, needle_id=needle_id, seed=seed, giver=giver)
     wrap = None if recorder is None else recorder.wrap_cameras
     rig = sim_rig(world, wrap)
-    scorer = Scorer(InProcessSimControl(world))
+    assert rig.sim is not None  # an in-process world always offers its services
+    scorer = Scorer(rig.sim)
     max_correction_m = GraspPolicyConfig().max_correction_m
     truth = _GraspTruth(giver)
     log: list[str] = []
