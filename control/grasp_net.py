@@ -135,11 +135,15 @@ class Ensemble:
         return int(self.directions(crop)[0])
 
     def save(self, path: Path, manifest: dict) -> None:
-        """Write the ensemble (.pt) and its manifest (.json)."""
+        """Write the ensemble (.pt, its weights in half precision: the votes' signs do not need
+        more, and every retrain stays in git history) and its manifest (.json)."""
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         torch.save(
             {
-                "members": [n.state_dict() for n in self.nets],
+                "members": [
+                    {k: v.half() if v.is_floating_point() else v for k, v in n.state_dict().items()}
+                    for n in self.nets
+                ],
                 "width": self.nets[0].width,
                 "crop_hw": [list(hw) for hw in self.nets[0].crop_hw],
                 "kind": self.kind,

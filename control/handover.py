@@ -56,7 +56,9 @@ class HandoverEvent:
 
 @dataclass(frozen=True)
 class HandoverConfig:
-    """Where on the arc the receiver grasps (rad from the tip), approach height (m), grip depth
+    """Where on the arc the receiver grasps (rad from the tip); the turns of the jaws about the
+    approach the receiver may try when its wrist cannot reach the grasp square to the wire (steps
+    of `approach_yaw_step_rad`, up to `approach_yaw_steps` each way); approach height (m), grip depth
     (m: how far from the jaws' hinge the wire is aimed; 5.5 mm is the middle of the part of the
     10.2 mm jaws that closes on a wire, so an arm's height error of up to about 4.5 mm either
     way still catches it), how close (m) the fitted needle circle must pass to the receiver's
@@ -66,10 +68,19 @@ class HandoverConfig:
 
     presentation: PresentationConfig = field(default_factory=PresentationConfig)
     grasp_angle_rad: float = np.deg2rad(35.0)
+    approach_yaw_step_rad: float = np.deg2rad(10.0)
+    approach_yaw_steps: int = 2
     approach_m: float = 0.01
     lift_m: float = 0.01
     hold_distance_m: float = 0.008
     n_max: int = 50
+
+    def __post_init__(self) -> None:
+        step, steps = self.approach_yaw_step_rad, self.approach_yaw_steps
+        if not (np.isfinite(step) and 0 <= step <= np.pi / 4):
+            raise ConfigError(f"handover.approach_yaw_step_rad: must be within 0..pi/4 rad, got {step!r}")
+        if not 0 <= steps <= 4:
+            raise ConfigError(f"handover.approach_yaw_steps: must be within 0..4, got {steps!r}")
 
 
 @dataclass(frozen=True)
@@ -109,6 +120,14 @@ class OpenLoop:
 
     def correct(self, receiver: Arm) -> None:
         return None
+
+
+def approach_candidates(T_grasp: np.ndarray, yaw_step_rad: float, yaw_steps: int) -> list[np.ndarray]:
+    """Jaw poses T_world_tool (4, 4) that grasp the wire as `T_grasp` does, in the order to try:
+    either jaw first (half a turn about the approach), then each turned by one, two, ...
+    `yaw_step_rad` about the approach, either way (the wire then crosses the jaws obliquely)."""
+    yaws = [0.0] + [sign * k * yaw_step_rad for k in range(1, yaw_steps + 1) for sign in (1.0, -1.0)]
+    return [T_grasp @ make_T(rot_z(flip + yaw)) for yaw in yaws for flip in (0.0, np.pi)]
 
 
 class HandoverController:
@@ -227,6 +246,7 @@ class HandoverController:
             self.kinematics,
             self.center_world,
             self.config.presentation,
+            self.config.grasp_angle_rad,
             self._hook(giver.name),
         )
         if not result.steps and result.reason:
@@ -245,8 +265,9 @@ class HandoverController:
         point, tangent = arc_point(T_needle, self.observer.radius_m, cfg.grasp_angle_rad)
         T_grasp = top_down_grasp(point, tangent, LND_JAW.grip_depth_m)
         # The two jaws are alike: turned half a turn about the approach they grasp the same
-        # wire, which the wrist may reach when it cannot reach the first.
-        for T_jaws in (T_grasp, T_grasp @ make_T(rot_z(np.pi))):
+        # wire, which the wrist may reach when it cannot reach the first; turned a little,
+        # they still close across it.
+        for T_jaws in approach_candidates(T_grasp, cfg.approach_yaw_step_rad, cfg.approach_yaw_steps):
             T_pre = T_jaws @ make_T(p=np.array([0.0, 0.0, -cfg.approach_m]))
             self._emit("grasp", receiver.name, text="approach", T_world_target=T_pre, p_world_grasp=point)
             command = receiver.move_cp(T_pre)

@@ -3,8 +3,9 @@
 1. Acquisition: home pose, then rotations of the gripper about world z and x until RANSAC sees
    at least `MIN_INLIERS` points on the needle.
 2. Presentation: servo c_n toward the left stereo camera, rotating about c_n x (p_cam - c_p).
-3. Handover positioning: tolerance-box IK putting c_p at the workspace centre, c_t toward the
-   other gripper and c_n orthogonal to the table (trying the needle face up and face down and
+3. Handover positioning: tolerance-box IK putting c_p at the workspace centre, c_t pointing
+   toward the other gripper (the chord from the receiver's grasp point to the tip runs toward it)
+   and c_n orthogonal to the table (trying the needle face up and face down and
    keeping the smaller rotational error), then the servo on the remaining rotation.
 """
 
@@ -15,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from houston.control.grasp_geometry import counter_clockwise_frame
 from houston.control.needle_observer import Observer, needle_frame
 from houston.control.needle_track import seen
 from houston.control.servo import FixedPointServo, ServoConfig, ServoResult, ServoStep
@@ -29,8 +31,9 @@ Event = Callable[[str, dict], None]
 
 @dataclass(frozen=True)
 class PresentationConfig:
-    """The paper's parameters: acquisition rotations, servo N_max / tolerance (rad),
-    the IK tolerance box (m) and the largest rotation one servo update may ask for (rad)."""
+    """The paper's parameters: acquisition rotations, servo N_max / tolerance (rad), the IK
+    tolerance box (m), raised where needed so the tool stays `min_tool_height_m` above the table
+    (world z = 0), and the largest rotation one servo update may ask for (rad)."""
 
     acquisition_step_rad: float = np.deg2rad(30.0)
     acquisition_rotations: int = 8
@@ -38,6 +41,7 @@ class PresentationConfig:
         default_factory=lambda: ServoConfig(max_iterations=6, tolerance=np.deg2rad(3.0))
     )
     box_size_m: tuple[float, float, float] = (0.06, 0.06, 0.08)
+    min_tool_height_m: float = 0.01
     max_update_rad: float = np.deg2rad(35.0)
     motion_timeout_s: float = 10.0
 
@@ -140,38 +144,61 @@ def present_to_camera(
     return _rotation_servo(arm, observer, distance, cfg, "present", on_event or (lambda *_: None))
 
 
-def handover_target(center_world: np.ndarray, toward_world: np.ndarray) -> np.ndarray:
-    """T_world_needle for the handover: centre at `center_world`, needle plane parallel to the
-    table (normal +z), tip pointing horizontally along `toward_world`."""
-    x = np.array([toward_world[0], toward_world[1], 0.0])
-    x /= np.linalg.norm(x)
-    z = np.array([0.0, 0.0, 1.0])
-    return make_T(np.column_stack([x, np.cross(z, x), z]), np.asarray(center_world, float))
+def handover_targets(
+    center_world: np.ndarray, toward_world: np.ndarray, grasp_angle_rad: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The two T_world_needle (4, 4) of the handover pose, face up (normal +z) and face down
+    (normal -z), in the needle frame whose arc runs counter-clockwise about z from the tip on +x:
+    centre at `center_world` (m), needle plane parallel to the table, and the tip pointing
+    horizontally along `toward_world` (world): the chord from the receiver's grasp point
+    (`grasp_angle_rad` along the arc from the tip) to the tip runs that way, so the wire between
+    them, where the receiver grasps, runs toward the receiver."""
+    d = np.array([toward_world[0], toward_world[1], 0.0])
+    d /= np.linalg.norm(d)
+    half = grasp_angle_rad / 2
+    chord = np.array([np.sin(half), -np.cos(half), 0.0])  # grasp point to tip, needle frame
+    z_needle = np.array([0.0, 0.0, 1.0])
+    R_needle = np.column_stack([chord, np.cross(z_needle, chord), z_needle])
+    targets = []
+    for z in (np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, -1.0])):
+        R_world = np.column_stack([d, np.cross(z, d), z])
+        targets.append(make_T(R_world @ R_needle.T, np.asarray(center_world, float)))
+    return targets[0], targets[1]
 
 
-FACE_UP_DOWN = (np.eye(4), make_T(np.diag([1.0, -1.0, -1.0])))
+def facing_target(targets: tuple[np.ndarray, np.ndarray], T_world_needle: np.ndarray) -> np.ndarray:
+    """The one of `handover_targets` whose face (normal up or down) the needle frame shows."""
+    return targets[0] if T_world_needle[2, 2] >= 0 else targets[1]
 
 
 def flat_pose_ik(
     kinematics: PsmKinematics,
     arm: Arm,
-    T_world_needle_target: np.ndarray,
+    targets: tuple[np.ndarray, ...],
     T_tool_needle: np.ndarray,
     box_size_m: tuple[float, float, float],
+    min_tool_height_m: float = 0.0,
 ) -> tuple[BoxIkResult, np.ndarray]:
-    """Tolerance-box IK putting the needle at the target with its face up and face down
-    (curvature toward / away), keeping the smaller rotational error; (solution, flip used).
-    Raises IKError when neither is reachable."""
+    """Tolerance-box IK putting the needle (its frame in the tool: `T_tool_needle`) at one of the
+    target poses T_world_needle (face up and face down: curvature toward / away), keeping the
+    smaller rotational error; (solution, target used). The box (m, centred on the tool's target)
+    is raised where its floor would lie below `min_tool_height_m` (world z; the box is the base
+    frame's, whose z is the world's on a level bench). Raises IKError when none is reachable."""
     T_base_world = inv_T(arm.T_world_base)
     best: tuple[BoxIkResult, np.ndarray] | None = None
-    for flip in FACE_UP_DOWN:
-        T_base_tool = T_base_world @ T_world_needle_target @ flip @ inv_T(T_tool_needle)
+    for target in targets:
+        T_world_tool = target @ inv_T(T_tool_needle)
+        below = min_tool_height_m - (T_world_tool[2, 3] - box_size_m[2] / 2)
+        if below > 0:
+            T_world_tool = make_T(p=np.array([0.0, 0.0, below])) @ T_world_tool
         try:
-            res = kinematics.inverse_in_box(T_base_tool, np.array(box_size_m), arm.setpoint_jp())
+            res = kinematics.inverse_in_box(
+                T_base_world @ T_world_tool, np.array(box_size_m), arm.setpoint_jp()
+            )
         except IKError:
             continue
         if best is None or res.rotation_error_rad < best[0].rotation_error_rad:
-            best = (res, flip)
+            best = (res, target)
     if best is None:
         raise IKError("no tolerance-box IK solution for the flat needle pose")
     return best
@@ -184,26 +211,30 @@ def position_for_handover(
     kinematics: PsmKinematics,
     center_world: np.ndarray,
     cfg: PresentationConfig,
+    grasp_angle_rad: float,
     on_event: Event | None = None,
 ) -> ServoResult:
-    """IK to the handover pose from the current estimate, then Algorithm 1 on the remainder."""
+    """IK to the handover pose (`handover_targets`, the receiver to grasp `grasp_angle_rad` along
+    the arc from the tip) from the current estimate, then Algorithm 1 on the remainder."""
     emit = on_event or (lambda *_: None)
     state = observer.observe(arm)
     if not seen(state):
         return ServoResult(False, (), "needle not seen before positioning")
-    target = handover_target(center_world, other.measured_cp()[:3, 3] - center_world)
-    T_tool_needle = inv_T(arm.measured_cp()) @ needle_frame(state)
+    targets = handover_targets(center_world, other.measured_cp()[:3, 3] - center_world, grasp_angle_rad)
+    T_tool_needle = inv_T(arm.measured_cp()) @ counter_clockwise_frame(state, needle_frame(state))
     try:
-        best, flip = flat_pose_ik(kinematics, arm, target, T_tool_needle, cfg.box_size_m)
+        best, target = flat_pose_ik(
+            kinematics, arm, targets, T_tool_needle, cfg.box_size_m, cfg.min_tool_height_m
+        )
     except IKError:
         return ServoResult(False, (), "no IK solution for the handover pose")
-    emit("position", {"iteration": 0, "rotation_error_rad": best.rotation_error_rad, "target": target @ flip})
+    emit("position", {"iteration": 0, "rotation_error_rad": best.rotation_error_rad, "target": target})
     arm.move_jp(best.q)
     arm.wait(cfg.motion_timeout_s)
-    goal = target @ flip
 
     def distance(s: NeedleState) -> Rotation:
-        T = needle_frame(s)
+        T = counter_clockwise_frame(s, needle_frame(s))
+        goal = facing_target(targets, T)
         return so3_log(goal[:3, :3] @ T[:3, :3].T), T[:3, 3]
 
     return _rotation_servo(arm, observer, distance, cfg, "position", emit, first_iteration=1)

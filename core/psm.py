@@ -35,6 +35,9 @@ class IkConfig:
     # of wandering to a box corner.
     box_centering_weight: float = 0.3
     box_centering_slack_rad: float = 0.01
+    # Among solutions whose rotation errors differ by at most that slack, the one nearest the box
+    # centre wins; the search stops early only at an exact one within `box_centred_m` of it.
+    box_centred_m: float = 0.005
 
     def __post_init__(self) -> None:
         if self.max_iterations < 1 or self.restarts < 0:
@@ -125,6 +128,11 @@ class PsmKinematics:
             dq = -np.linalg.solve(A.T @ A + cfg.damping * np.eye(6), A.T @ e)
             dq *= min(1.0, cfg.max_step / max(float(np.max(np.abs(dq))), 1e-12))
             q = np.clip(q + dq, self.lower, self.upper)
+        else:  # out of iterations: the errors of the last step's joints, not of the one before
+            T = self.forward(q)
+            offset = T[:3, 3] - p_t
+            pos_err = float(np.linalg.norm(offset - np.clip(offset, box_lo, box_hi)))
+            rot_err = float(np.linalg.norm(so3_log(T[:3, :3] @ R_t.T)))
         return q, pos_err, rot_err
 
     def _seeds(self, q_seed: np.ndarray) -> list[np.ndarray]:
@@ -173,9 +181,20 @@ class PsmKinematics:
                 and rot_err2 <= rot_err + self.ik.box_centering_slack_rad
             ):
                 q, rot_err = q2, rot_err2
-            if best is None or rot_err < best.rotation_error_rad - 1e-9:
-                best = BoxIkResult(q, rot_err, self.forward(q)[:3, 3] - T_target[:3, 3])
-            if rot_err < self.ik.rotation_tolerance_rad:
+            offset = self.forward(q)[:3, 3] - T_target[:3, 3]
+            slack = self.ik.box_centering_slack_rad
+            if (
+                best is None
+                or rot_err < best.rotation_error_rad - slack
+                or (
+                    rot_err <= best.rotation_error_rad + slack
+                    and np.linalg.norm(offset) < np.linalg.norm(best.offset_m)
+                )
+            ):
+                best = BoxIkResult(q, rot_err, offset)
+            if best.rotation_error_rad < self.ik.rotation_tolerance_rad and np.all(
+                np.abs(best.offset_m) < self.ik.box_centred_m
+            ):
                 break
         if best is None:
             raise IKError("no IK solution keeps the tip inside the tolerance box")

@@ -3,15 +3,16 @@
 Per joint, true = encoder + bias(configuration) + backlash(direction of motion); the reported
 (measured) joints are the encoder values plus noise. Cameras see the true pose.
 
-Magnitudes (defaults): bias up to 0.036 rad on the outer yaw/pitch, 4.4 mm on insertion,
-4.1 deg on roll and 4.9 deg on the wrist joints, backlash bands half as wide, encoder noise of
-0.014-0.07 deg. At the tool tip that is a median error of 3.6 mm and 4.2 deg (90th percentile
-5.3 mm, 6.2 deg) over the bench workspace: the "few millimetres and degrees" reported for the
-dVRK. Why these: at this scale the paper's Open Loop baseline (perception, geometry and IK,
-no visual correction of the grasp; `houston eval single --methods open_loop`) succeeds about
-as often as on the real robot, 50% in the paper. Success falls steeply with the error, because
-the jaws capture the wire only within a few millimetres. The runs that set the scale are in
-docs/calibration.md.
+Magnitudes (defaults): bias up to 0.012 rad on the outer yaw and 0.08 rad on the outer pitch,
+1.5 mm on insertion, 4.1 deg on roll and 4.9 deg on the wrist joints, backlash bands half as
+wide, encoder noise of 0.014-0.07 deg. At the tool tip that is a median error of 3.3 mm and
+4.6 deg (90th percentile 6.8 mm, 6.9 deg) over the bench workspace, the "few millimetres and
+degrees" reported for the dVRK, and mostly along world y (median 2.9 mm, against 0.67 mm along
+x and 0.8 mm in height): the outer pitch moves the tip along y, the outer yaw and insertion
+along x and in height. Why this shape and scale: the paper's Open Loop baseline (perception,
+geometry and IK, no visual correction of the grasp; `houston eval single --methods
+open_loop`) then succeeds about as often as on the real robot (50% in the paper) and misses
+along y as it did there. The runs that set it are in docs/calibration.md.
 The bias field is fixed per robot (`robot_seed`): the same configuration has the same bias on
 every trial, as on a real arm; backlash state and noise come from the trial seed.
 """
@@ -39,8 +40,8 @@ def _six(name: str, value: tuple[float, ...]) -> np.ndarray:
 class CableErrorConfig:
     """Magnitudes of the cable-driven error per joint (rad, or m for insertion)."""
 
-    bias_amplitude: tuple[float, ...] = (0.036, 0.036, 0.0044, 0.072, 0.086, 0.086)
-    backlash_width: tuple[float, ...] = (0.018, 0.018, 0.0022, 0.036, 0.043, 0.043)
+    bias_amplitude: tuple[float, ...] = (0.012, 0.08, 0.0015, 0.072, 0.086, 0.086)
+    backlash_width: tuple[float, ...] = (0.006, 0.04, 0.00075, 0.036, 0.043, 0.043)
     encoder_noise_std: tuple[float, ...] = (2.5e-4, 2.5e-4, 2.5e-5, 1.25e-3, 1.25e-3, 1.25e-3)
     bias_terms: int = 3
     bias_length_scale: float = 0.6

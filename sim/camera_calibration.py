@@ -24,9 +24,9 @@ class CameraCalibrationError:
     optical frame: along its viewing axis (z) and across it (x, y), in m; rotation about each
     axis, in rad. `setup_seed` fixes the draw for a setup."""
 
-    along_axis_m: float = 0.0
-    across_axis_m: float = 0.0
-    rotation_rad: float = 0.0
+    along_axis_m: float = 0.0015
+    across_axis_m: float = 0.0005
+    rotation_rad: float = 0.001
     setup_seed: int = 11
 
     def __post_init__(self) -> None:

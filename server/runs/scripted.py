@@ -16,11 +16,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from houston.control.grasp_geometry import arc_point, top_down_grasp
-from houston.control.presentation import flat_pose_ik, handover_target
+from houston.control.handover import HandoverConfig, approach_candidates
+from houston.control.presentation import PresentationConfig, flat_pose_ik, handover_targets
 from houston.core.bench import ARM_NAMES, BenchConfig, other_arm
 from houston.core.dh import LND_JAW
 from houston.core.errors import ConfigError, HoustonError, IKError
-from houston.core.interfaces import CommandResult
+from houston.core.interfaces import Arm, CommandResult
 from houston.core.rig import GroundTruth, Rig, SimControl
 from houston.core.transforms import inv_T, make_T
 from houston.sim.configurations import StartConfiguration, T_jaw_needle
@@ -59,11 +60,14 @@ class HandoverOutcome:
     lateral_error_mm: float = field(default=float("nan"))
 
 
-def presentation_target(bench: BenchConfig, giver: str) -> np.ndarray:
-    """Where the needle should be handed over: centre at the workspace centre, needle plane
-    parallel to the table, tip pointing at the receiver's side. T_world_needle (4, 4)."""
+def presentation_targets(
+    bench: BenchConfig, giver: str, grasp_angle_rad: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Where the needle should be handed over (`handover_targets`): centre at the workspace
+    centre, needle plane parallel to the table, tip pointing at the receiver's side; face up and
+    face down, T_world_needle (4, 4) each."""
     toward = np.array([1.0, 0.0, 0.0]) if giver == ARM_NAMES[0] else np.array([-1.0, 0.0, 0.0])
-    return handover_target(np.array(bench.world.workspace_center_m), toward)
+    return handover_targets(np.array(bench.world.workspace_center_m), toward, grasp_angle_rad)
 
 
 def receiver_grasp_pose(
@@ -82,7 +86,12 @@ def present(rig: Rig, giver: str, T_jaw_n: np.ndarray, cfg: ScriptedHandoverConf
     arm = rig.arms[giver]
     try:
         best, _ = flat_pose_ik(
-            rig.kinematics, arm, presentation_target(rig.bench, giver), T_jaw_n, cfg.box_size_m
+            rig.kinematics,
+            arm,
+            presentation_targets(rig.bench, giver, cfg.receiver_grasp_angle_rad),
+            T_jaw_n,
+            cfg.box_size_m,
+            PresentationConfig().min_tool_height_m,
         )
     except IKError:
         raise IKError("no presentation pose for the giver") from None
@@ -105,6 +114,19 @@ class _Refused(HoustonError):
 def _check(result: CommandResult, who: str) -> None:
     if not result.accepted:
         raise _Refused(f"{who} motion refused: {result.reason}")
+
+
+def _approach(receiver: Arm, T_grasp: np.ndarray, cfg: ScriptedHandoverConfig) -> np.ndarray:
+    """Send the receiver above the grasp, trying the jaw poses the controller would
+    (`approach_candidates`); the grasp pose whose approach was accepted."""
+    handover = HandoverConfig()
+    result = CommandResult(False, "no approach tried")
+    for T_jaws in approach_candidates(T_grasp, handover.approach_yaw_step_rad, handover.approach_yaw_steps):
+        result = receiver.move_cp(T_jaws @ make_T(p=np.array([0.0, 0.0, -cfg.approach_m])))
+        if result.accepted:
+            return T_jaws
+    _check(result, "receiver")
+    raise AssertionError("unreachable")  # _check raised
 
 
 def services(rig: Rig) -> SimControl:
@@ -163,11 +185,11 @@ def scripted_handover(
         event(f"{giver_name} presents the needle flat at the workspace centre")
         present(rig, giver_name, T_jaw_n, cfg)
         T_world_needle_kin = giver.measured_cp() @ T_jaw_n
-        T_grasp = receiver_grasp_pose(T_world_needle_kin, needle, cfg.receiver_grasp_angle_rad)
-        T_pre = T_grasp @ make_T(p=np.array([0.0, 0.0, -cfg.approach_m]))
         event(f"{receiver_name} approaches the needle where {giver_name}'s encoders put it")
         _check(receiver.jaw_move(LND_JAW.open_rad), "receiver")
-        _check(receiver.move_cp(T_pre), "receiver")
+        T_grasp = _approach(
+            receiver, receiver_grasp_pose(T_world_needle_kin, needle, cfg.receiver_grasp_angle_rad), cfg
+        )
         receiver.wait(cfg.motion_timeout_s)
         _check(receiver.move_cp(T_grasp), "receiver")
         receiver.wait(cfg.motion_timeout_s)

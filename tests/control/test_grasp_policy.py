@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+import torch
 
 from houston.control.grasp_net import NETWORK_VERSION, Ensemble, GraspNet, SharedGraspNet, shipped_policy
 from houston.control.grasp_policy import (
@@ -70,6 +71,12 @@ def test_ensemble_round_trip_and_majority_vote(tmp_path):
     ensemble.save(tmp_path / "e.pt", {"note": "test"})
     again = Ensemble.load(tmp_path / "e.pt")
     np.testing.assert_array_equal(again.votes(crop), votes)
+    stored = torch.load(tmp_path / "e.pt", weights_only=True)["members"][0]
+    assert {v.dtype for v in stored.values() if v.is_floating_point()} == {torch.float16}
+    for net, back in zip(nets, again.nets, strict=True):
+        for (name, a), b in zip(net.state_dict().items(), back.state_dict().values(), strict=True):
+            assert b.dtype == a.dtype, name  # loaded back at full precision
+            torch.testing.assert_close(b.float(), a.float(), rtol=1e-3, atol=1e-3)
     assert json.loads((tmp_path / "e.json").read_text())["note"] == "test"
 
 

@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 
-from houston.control.handover import circle_distance
+from houston.control.handover import HandoverConfig, approach_candidates, circle_distance
 from houston.control.methods import build_controller
 from houston.core.errors import ConfigError
+from houston.core.transforms import make_T, rot_z
 from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
 
@@ -91,3 +92,20 @@ def test_circle_distance_matches_the_geometry():
     points = np.array([[0.012, 0.0, 0.1], [0.0, 0.0, 0.1], [0.0, 0.015, 0.104]])
     distances = circle_distance(points, center, normal, 0.012)
     np.testing.assert_allclose(distances, [0.0, 0.012, 0.005], atol=1e-12)
+
+
+def test_approach_candidates_keep_the_grip_point_and_turn_about_the_approach():
+    T_grasp = make_T(rot_z(0.3), np.array([0.01, -0.02, 0.05]))
+    candidates = approach_candidates(T_grasp, np.deg2rad(10.0), 2)
+    assert len(candidates) == 10
+    np.testing.assert_allclose(candidates[0], T_grasp)
+    np.testing.assert_allclose(candidates[1], T_grasp @ make_T(rot_z(np.pi)), atol=1e-12)
+    turns = []
+    for T in candidates:
+        np.testing.assert_allclose(T[:3, 3], T_grasp[:3, 3])  # the same point, the same approach
+        np.testing.assert_allclose(T[:3, 2], T_grasp[:3, 2], atol=1e-12)
+        x0, x = T_grasp[:3, 0], T[:3, 0]
+        turns.append(np.arctan2(np.cross(x0, x) @ T_grasp[:3, 2], x0 @ x))
+    assert sorted(np.round(np.rad2deg(np.abs(turns)), 6)) == [0, 10, 10, 20, 20, 160, 160, 170, 170, 180]
+    with pytest.raises(ConfigError, match="approach_yaw_steps"):
+        HandoverConfig(approach_yaw_steps=9)

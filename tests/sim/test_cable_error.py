@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 
+from houston.core.bench import load_bench_config
+from houston.core.dh import LND_JAW
 from houston.core.errors import ConfigError
 from houston.core.psm import PsmKinematics
 from houston.sim.cable_error import CableErrorConfig, CableErrorModel
@@ -82,3 +84,22 @@ def test_tool_tip_error_is_a_few_mm_and_degrees():
 def test_bad_config_names_the_field():
     with pytest.raises(ConfigError, match=r"cable_error\.backlash_width"):
         CableErrorConfig(backlash_width=(1.0, -1.0, 0, 0, 0, 0))
+
+
+def test_at_the_handover_grasp_the_error_runs_mostly_along_world_y():
+    # The calibration's shape (docs/calibration.md): the real dVRK's open-loop grasps missed
+    # along y, so at the receiver's grasp the outer pitch (world y) dominates.
+    bench = load_bench_config()
+    kin = PsmKinematics()
+    errors = []
+    for index, mount in enumerate(bench.arms):
+        q = np.array([0.865, 0.038, 0.172, 0.728, 0.645, -0.624])  # a receiver's grasp pose
+        for trial in range(200):
+            model = CableErrorModel(CableErrorConfig(), index, trial)
+            q_enc = q + np.random.default_rng(trial).uniform(-0.05, 0.05, 6) * np.array([1, 1, 0.1, 1, 1, 1])
+            model.reset(q_enc)
+            T0 = mount.T_world_base @ kin.forward(q_enc)
+            T1 = mount.T_world_base @ kin.forward(model.true_joints(q_enc))
+            errors.append(np.abs(LND_JAW.grip_point(T1) - LND_JAW.grip_point(T0)))
+    median = np.median(np.array(errors), axis=0)
+    assert median[1] > 1.5 * median[0] and median[1] > 1.5 * median[2]

@@ -18,7 +18,9 @@ def test_the_offset_is_fixed_per_setup_and_largest_along_the_viewing_axis():
     )
     std = offsets.std(axis=0)
     assert std[2] == pytest.approx(0.004, rel=0.15) and np.all(std[:2] < 0.0015)
-    np.testing.assert_array_equal(CameraCalibrationError().T_calibrated_true(0), np.eye(4))
+    np.testing.assert_array_equal(CameraCalibrationError(0.0, 0.0, 0.0).T_calibrated_true(0), np.eye(4))
+    default = CameraCalibrationError().T_calibrated_true(0)[:3, 3]
+    assert 0 < np.linalg.norm(default) < 0.005  # the bench's calibration is off by a few mm
 
 
 def test_a_negative_error_is_refused():

@@ -85,6 +85,21 @@ def test_faithfulness_flags_an_open_loop_that_is_too_good():
     assert "too weak" in faithfulness(_records())  # 50/56 open-loop successes
     half = [_record("open_loop", c, "PSM1", c % 2 == 0, None if c % 2 == 0 else "Y") for c in range(28)]
     assert "plausible" in faithfulness(half)
+    worst = [_record("open_loop", c, "PSM1", c < 5, None if c < 5 else "Y") for c in range(28)]
+    assert "too strong" in faithfulness(worst)
+
+
+def test_faithfulness_checks_the_axis_of_open_loop_misses_and_depth_based_presentation():
+    def run(ol_modes, depth_modes):
+        ol = [_record("open_loop", c, "PSM1", m is None, m) for c, m in enumerate(ol_modes)]
+        depth = [_record("depth_based", c, "PSM1", m is None, m) for c, m in enumerate(depth_modes)]
+        return faithfulness(ol + depth)
+
+    along_y = run([None] * 14 + ["Y"] * 10 + ["X"] * 4, ["P"] * 20 + ["X"] * 8)
+    assert "14 were Y" not in along_y and "10 were Y (71%" in along_y
+    assert along_y.count("met.") == 2 and "missed" not in along_y
+    along_x = run([None] * 14 + ["Y"] * 9 + ["X"] * 5, ["P"] * 14 + ["X"] * 14)
+    assert "9 were Y (64%" in along_x and along_x.count("missed") == 2
 
 
 # The paper's own lines (Table I and II of the seed paper, LaTeX source), copied verbatim: the
