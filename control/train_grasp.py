@@ -27,6 +27,13 @@ from houston.control.grasp_net import NETS, Ensemble, GraspNet, SharedGraspNet
 from houston.core.bench import ARM_NAMES
 from houston.core.errors import ConfigError
 
+# Held-out accuracy is also reported on the offsets at least this far from the goal (mm): the
+# accuracy that matters, since near the goal either answer moves the jaws under the 0.2 mm stop.
+FAR_OFFSET_MM = 1.0
+FAR_ACCURACY_KEY = f"val_accuracy_offset_ge_{FAR_OFFSET_MM:g}mm"
+# Demonstrations of one ensemble: entries, crops, labels (N, outputs) and offsets (N, outputs, mm).
+Samples = tuple[list[dict[str, Any]], list[tuple[np.ndarray, ...]], np.ndarray, np.ndarray]
+
 
 @dataclass(frozen=True)
 class GraspTrainConfig:
@@ -97,9 +104,12 @@ def train_member(
     cfg: GraspTrainConfig,
     seed: int,
     axes: tuple[str, ...],
-) -> GraspNet | SharedGraspNet:
+    held_out: tuple[list[torch.Tensor], np.ndarray] | None = None,
+) -> tuple[GraspNet | SharedGraspNet, list[dict[str, float]]]:
     """One network of `kind` on a bootstrap sample: inputs are (N, 3, H, W) uint8 per crop,
-    labels (N, outputs) of +1/-1, `axes` the axis of each crop."""
+    labels (N, outputs) of +1/-1, `axes` the axis of each crop; with its learning curve, one entry
+    per epoch: the mean training loss and, given `held_out` (inputs, labels), this network's
+    accuracy on them."""
     rng = np.random.default_rng(seed)
     torch.manual_seed(seed)
     net = NETS[kind](cfg.width, *((x.shape[2], x.shape[3]) for x in inputs))
@@ -108,9 +118,11 @@ def train_member(
     batches = -(-len(idx) // cfg.batch_size)
     schedule = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=cfg.lr, total_steps=cfg.epochs * batches)
     targets = torch.from_numpy((labels > 0).astype(np.float32))
-    net.train()
-    for _ in range(cfg.epochs):
+    curve: list[dict[str, float]] = []
+    for epoch in range(cfg.epochs):
+        net.train()
         order = idx[rng.permutation(len(idx))]
+        losses = []
         for start in range(0, len(order), cfg.batch_size):
             b = torch.from_numpy(order[start : start + cfg.batch_size])
             crops, target = [_batch(x[b], rng) for x in inputs], targets[b]
@@ -121,15 +133,35 @@ def train_member(
             loss.backward()
             opt.step()
             schedule.step()
-    return net.eval()
+            losses.append(float(loss.detach()))
+        point = {"epoch": epoch + 1, "train_loss": round(float(np.mean(losses)), 4)}
+        if held_out is not None and len(held_out[1]):
+            point["val_accuracy"] = round(_member_accuracy(net.eval(), *held_out), 4)
+        curve.append(point)
+    return net.eval(), curve
 
 
-def accuracy(ensemble: Ensemble, crops: list[tuple[np.ndarray, ...]], labels: np.ndarray) -> float:
-    """Fraction of (sample, output) pairs whose majority vote matches the label (N, outputs)."""
+def _member_accuracy(net: nn.Module, inputs: list[torch.Tensor], labels: np.ndarray) -> float:
+    """One network's accuracy (fraction of (sample, output) pairs) on uint8 inputs."""
+    with torch.no_grad():
+        logits = net(*[x.float().div(255.0) for x in inputs]).numpy()
+    return float(np.mean(np.where(logits > 0, 1, -1) == labels.reshape(logits.shape)))
+
+
+def accuracy(
+    ensemble: Ensemble,
+    crops: list[tuple[np.ndarray, ...]],
+    labels: np.ndarray,
+    mask: np.ndarray | None = None,
+) -> float:
+    """Fraction of (sample, output) pairs whose majority vote matches the label (N, outputs),
+    over the pairs `mask` (N, outputs) selects (all by default); nan if none."""
     if not len(crops):
         return float("nan")
     votes = np.array([ensemble.directions(*c) for c in crops])
-    return float(np.mean(votes == labels.reshape(votes.shape)))
+    right = votes == labels.reshape(votes.shape)
+    chosen = np.ones_like(right) if mask is None else np.asarray(mask, bool).reshape(right.shape)
+    return float(np.mean(right[chosen])) if chosen.any() else float("nan")
 
 
 def split_by_demo(entries: list[dict[str, Any]], cfg: GraspTrainConfig, salt: int) -> np.ndarray:
@@ -149,24 +181,43 @@ def _fit(
     cfg: GraspTrainConfig,
     salt: int,
     axes: tuple[str, ...],
+    offsets_mm: np.ndarray,
 ) -> tuple[Ensemble, dict[str, Any]]:
-    train = np.nonzero(~val)[0]
+    train, held = np.nonzero(~val)[0], np.nonzero(val)[0]
     inputs = [_uint8_tensor([samples[i][c] for i in train]) for c in range(len(samples[0]))]
+    held_inputs = (
+        [_uint8_tensor([samples[i][c] for i in held]) for c in range(len(samples[0]))] if len(held) else []
+    )
     t0 = time.time()
-    members = [
-        train_member(kind, inputs, labels[train], cfg, cfg.seed * 100 + salt * 10 + m, axes)
+    trained = [
+        train_member(
+            kind,
+            inputs,
+            labels[train],
+            cfg,
+            cfg.seed * 100 + salt * 10 + m,
+            axes,
+            (held_inputs, labels[held]),
+        )
         for m in range(cfg.members)
     ]
-    ensemble = Ensemble(members)
-    held = np.nonzero(val)[0]
+    ensemble = Ensemble([net for net, _ in trained])
+    held_crops = [samples[i] for i in held]
+    far = np.abs(offsets_mm[held]) >= FAR_OFFSET_MM  # nan (offset unknown) is not far
     stats = {
         "kind": kind,
         "train_samples": len(train),
         "val_samples": len(held),
-        "val_accuracy": round(accuracy(ensemble, [samples[i] for i in held], labels[held]), 4),
+        "val_accuracy": round(accuracy(ensemble, held_crops, labels[held]), 4),
+        FAR_ACCURACY_KEY: _rounded(accuracy(ensemble, held_crops, labels[held], far)),
         "train_seconds": round(time.time() - t0, 1),
+        "learning_curves": [curve for _, curve in trained],
     }
     return ensemble, stats
+
+
+def _rounded(value: float) -> float | None:
+    return None if not np.isfinite(value) else round(value, 4)
 
 
 def train_grasp(data: Path, out_dir: Path, cfg: GraspTrainConfig, progress: bool = True) -> dict[str, dict]:
@@ -175,7 +226,9 @@ def train_grasp(data: Path, out_dir: Path, cfg: GraspTrainConfig, progress: bool
     torch.set_num_threads(cfg.threads)
     dataset = DemoDataset(data)
     jobs = ensemble_jobs(cfg.shared)
-    loaders: dict[str, Callable[[str], tuple[list[dict], list[tuple[np.ndarray, ...]], np.ndarray]]] = {
+    loaders: dict[
+        str, Callable[[str], tuple[list[dict], list[tuple[np.ndarray, ...]], np.ndarray, np.ndarray]]
+    ] = {
         "x": lambda arm: _axis_samples(dataset, arm, "x"),
         "y": lambda arm: _axis_samples(dataset, arm, "y"),
         "xy": lambda arm: _pair_samples(dataset, arm),
@@ -183,7 +236,7 @@ def train_grasp(data: Path, out_dir: Path, cfg: GraspTrainConfig, progress: bool
     manifests: dict[str, dict] = {}
     todo = [(j, job) for j, job in enumerate(jobs) if not cfg.only or f"{job[0]}_{job[1]}" in cfg.only]
     for j, (arm, axis) in tqdm(todo, desc="train grasp", disable=not progress, unit="ensemble"):
-        entries, samples, labels = loaders[axis](arm)
+        entries, samples, labels, offsets_mm = loaders[axis](arm)
         if len(samples) < 10:
             raise ConfigError(
                 f"only {len(samples)} demonstrations for {arm} {axis} in {data}; run `houston collect`"
@@ -196,6 +249,7 @@ def train_grasp(data: Path, out_dir: Path, cfg: GraspTrainConfig, progress: bool
             cfg,
             j,
             AXES if axis == "xy" else (axis,),
+            offsets_mm,
         )
         manifest = {
             "arm": arm,
@@ -216,14 +270,22 @@ def train_grasp(data: Path, out_dir: Path, cfg: GraspTrainConfig, progress: bool
     return manifests
 
 
-def _axis_samples(dataset: DemoDataset, arm: str, axis: str) -> tuple[list[dict], list[tuple], np.ndarray]:
+def _offset_mm(entry: dict[str, Any]) -> float:
+    """The demonstration's offset (mm) along its axis; nan for a label without one (an operator's)."""
+    value = entry.get("offset_mm")
+    return float(value) if isinstance(value, int | float) else float("nan")
+
+
+def _axis_samples(dataset: DemoDataset, arm: str, axis: str) -> Samples:
     entries = [e for e in dataset.entries() if e["arm"] == arm and e["axis"] == axis]
-    samples = [(dataset.read_crop(e),) for e in entries]
-    return entries, samples, np.array([[int(e["label"])] for e in entries]).reshape(-1, 1)
+    samples: list[tuple[np.ndarray, ...]] = [(dataset.read_crop(e),) for e in entries]
+    labels = np.array([[int(e["label"])] for e in entries]).reshape(-1, 1)
+    return entries, samples, labels, np.array([[_offset_mm(e)] for e in entries]).reshape(-1, 1)
 
 
-def _pair_samples(dataset: DemoDataset, arm: str) -> tuple[list[dict], list[tuple], np.ndarray]:
+def _pair_samples(dataset: DemoDataset, arm: str) -> Samples:
     pairs = dataset.pairs(arm)
-    samples = [(dataset.read_crop(x), dataset.read_crop(y)) for x, y in pairs]
+    samples: list[tuple[np.ndarray, ...]] = [(dataset.read_crop(x), dataset.read_crop(y)) for x, y in pairs]
     labels = np.array([[int(x["label"]), int(y["label"])] for x, y in pairs]).reshape(-1, 2)
-    return [x for x, _ in pairs], samples, labels
+    offsets = np.array([[_offset_mm(x), _offset_mm(y)] for x, y in pairs]).reshape(-1, 2)
+    return [x for x, _ in pairs], samples, labels, offsets

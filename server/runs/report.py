@@ -294,6 +294,49 @@ def faithfulness(records: list[dict[str, Any]]) -> str:
     return " ".join(lines)
 
 
+@dataclass(frozen=True)
+class HoldCheckAgreement:
+    """The controller's own hold check against the scorer, over the single handovers whose
+    check ran (the giver had opened): how many, how many agreed, and the two ways to disagree."""
+
+    checked: int
+    agreed: int
+    false_alarms: int  # the needle was held; the check said it was not
+    missed_drops: int  # the needle was not held; the check said it was
+
+    @property
+    def rate(self) -> float:
+        return self.agreed / self.checked if self.checked else float("nan")
+
+
+HOLD_CHECK_PHASES = ("check", "done")  # a failed trial's phase when its check ran
+
+
+def hold_check_agreement(records: list[dict[str, Any]]) -> HoldCheckAgreement:
+    """`HoldCheckAgreement` over the single-handover trials (every method; trials recorded
+    without the controller's verdict are left out)."""
+    single = [r for r in records if r["suite"] == "single" and "perceived_success" in r]
+    ran = [r for r in single if r["success"] or r.get("failure_phase") in HOLD_CHECK_PHASES]
+    false_alarms = sum(r["success"] and not r["perceived_success"] for r in ran)
+    missed = sum(not r["success"] and r["perceived_success"] for r in ran)
+    return HoldCheckAgreement(len(ran), len(ran) - false_alarms - missed, false_alarms, missed)
+
+
+def hold_check_markdown(agreement: HoldCheckAgreement) -> str:
+    """One paragraph on the hold check's agreement with the scorer."""
+    a = agreement
+    if not a.checked:
+        return "No single handover reached the hold check."
+    low, high = clopper_pearson(a.agreed, a.checked)
+    return (
+        f"The controller's hold check (after the giver opens) agreed with the scorer in {a.agreed} of the"
+        f" {a.checked} single handovers that reached it ({100 * a.rate:.1f}%, 95% CI {100 * low:.1f}–"
+        f"{100 * high:.1f}): it called {a.false_alarms} held needles dropped and {a.missed_drops} dropped"
+        " needles held. A false alarm ends a chain that was fine; a missed drop lets it go on without"
+        " the needle."
+    )
+
+
 def _num(value: float, digits: int = 2) -> str:
     return "-" if not np.isfinite(value) else f"{value:.{digits}f}"
 
@@ -541,6 +584,7 @@ def write_report(
             "",
         ]
     text += ["## Simulator faithfulness", "", faithfulness(records), ""]
+    text += ["## Hold check", "", hold_check_markdown(hold_check_agreement(records)), ""]
     if other is not None and compare is not None:
         text += comparison_markdown(records, run, other[0], other[1], compare)
     if plots:
@@ -570,6 +614,7 @@ def write_report(
         ],
         "table_two": multi,
         "faithfulness": faithfulness(records),
+        "hold_check": asdict(hold_check_agreement(records)),
         "trials": records,
     }
     if other is not None:

@@ -8,7 +8,7 @@ import torch
 
 from houston.control.demos import DemoDataset
 from houston.control.grasp_net import Ensemble
-from houston.control.train_grasp import GraspTrainConfig, mirror_batch, train_grasp
+from houston.control.train_grasp import FAR_ACCURACY_KEY, GraspTrainConfig, mirror_batch, train_grasp
 from houston.core.errors import ConfigError
 
 
@@ -53,11 +53,20 @@ def test_a_tiny_training_learns_which_side_of_the_wire_the_jaw_is(tmp_path):
         for _ in range(8):
             offset = int(rng.choice([-1, 1]) * rng.integers(4, 14))
             # the jaw right of the wire (+offset) must move -x
-            dataset.append("PSM1", "x", _jaw_and_wire(rng, offset), -int(np.sign(offset)), "auto", demo=demo)
+            crop, label = _jaw_and_wire(rng, offset), -int(np.sign(offset))
+            dataset.append("PSM1", "x", crop, label, "auto", demo=demo, offset_mm=0.1 * offset)
     cfg = GraspTrainConfig(members=3, epochs=14, threads=1, only=("PSM1_x",), val_fraction=0.25)
     manifests = train_grasp(tmp_path / "demos", tmp_path / "out", cfg, progress=False)
     assert set(manifests) == {"PSM1_x"}
-    assert manifests["PSM1_x"]["val_accuracy"] > 0.85
+    manifest = manifests["PSM1_x"]
+    assert manifest["val_accuracy"] > 0.85
+    assert manifest[FAR_ACCURACY_KEY] >= manifest["val_accuracy"] - 0.05  # offsets of 0.4-1.3 mm
+    curves = manifest["learning_curves"]
+    assert len(curves) == 3 and all(len(c) == 14 for c in curves)
+    for curve in curves:
+        assert [p["epoch"] for p in curve] == list(range(1, 15))
+        assert curve[-1]["train_loss"] < curve[0]["train_loss"]
+        assert all(0.0 <= p["val_accuracy"] <= 1.0 for p in curve)
     ensemble = Ensemble.load(tmp_path / "out" / "grasp_PSM1_x.pt")
     assert ensemble.direction(_jaw_and_wire(rng, 9)) == -1 and ensemble.direction(_jaw_and_wire(rng, -9)) == 1
     written = json.loads((tmp_path / "out" / "grasp_PSM1_x.json").read_text())

@@ -19,6 +19,8 @@ from houston.server.runs.report import (
     comparison,
     faithfulness,
     figures,
+    hold_check_agreement,
+    hold_check_markdown,
     table_one,
     table_one_lines,
     table_two,
@@ -42,6 +44,7 @@ def _record(method, config_id, giver, success, mode=None, suite="single", needle
         "success": success,
         "failure_mode": mode,
         "failure_phase": None if success else "check",
+        "perceived_success": success,
         "handovers": handovers,
         "sim_s_per_handover": 3.0,
         "phase_s": {"acquire": 1.0, "grasp": 1.5, "check": 0.5},
@@ -285,3 +288,23 @@ def test_plots_have_no_overlapping_text_and_legends_outside_the_axes():
             assert not any(box.overlaps(ax.get_window_extent(renderer)) for ax in fig.axes), name
     colorbars = [ax for ax in made["success_by_configuration"].axes if ax.get_label() == "<colorbar>"]
     assert colorbars, "the success grid needs its colour key"
+
+
+def test_hold_check_agreement_counts_both_ways_of_disagreeing_over_trials_that_reached_it():
+    def trial(success, perceived, phase):
+        r = _record("houston", 0, "PSM1", success, None if success else "Y")
+        return r | {"perceived_success": perceived, "failure_phase": None if success else phase}
+
+    records = (
+        [trial(True, True, None)] * 6
+        + [trial(True, False, None)] * 2  # false alarms
+        + [trial(False, True, "done")]  # a drop called held
+        + [trial(False, False, "check")] * 3
+        + [trial(False, False, "position")] * 4  # never reached the check
+    )
+    agreement = hold_check_agreement(records)
+    counts = (agreement.checked, agreement.agreed, agreement.false_alarms, agreement.missed_drops)
+    assert counts == (12, 9, 2, 1)
+    text = hold_check_markdown(agreement)
+    assert "9 of the 12" in text and "called 2 held needles dropped and 1 dropped" in text
+    assert hold_check_markdown(hold_check_agreement([])) == "No single handover reached the hold check."
