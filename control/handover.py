@@ -63,7 +63,7 @@ class HandoverConfig:
     10.2 mm jaws that closes on a wire, so an arm's height error of up to about 4.5 mm either
     way still catches it), how close (m) the fitted needle circle must pass to the receiver's
     jaws to count as held (the arm's positioning error: the encoders' jaws are up to that far
-    from the real ones; its 90th percentile is 5.3 mm), N_max. How the grip depth and the hold
+    from the real ones; its 90th percentile is 6.8 mm), N_max. How the grip depth and the hold
     distance were set: docs/calibration.md."""
 
     presentation: PresentationConfig = field(default_factory=PresentationConfig)
