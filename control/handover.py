@@ -22,7 +22,7 @@ from houston.control.stop import StoppableArm, StopSignal
 from houston.core.bench import other_arm
 from houston.core.dh import LND_JAW
 from houston.core.errors import ConfigError, Stopped
-from houston.core.interfaces import Arm
+from houston.core.interfaces import Arm, CommandResult
 from houston.core.needle_state import MIN_INLIERS
 from houston.core.psm import PsmKinematics
 from houston.core.transforms import make_T, rot_z
@@ -128,6 +128,28 @@ def approach_candidates(T_grasp: np.ndarray, yaw_step_rad: float, yaw_steps: int
     `yaw_step_rad` about the approach, either way (the wire then crosses the jaws obliquely)."""
     yaws = [0.0] + [sign * k * yaw_step_rad for k in range(1, yaw_steps + 1) for sign in (1.0, -1.0)]
     return [T_grasp @ make_T(rot_z(flip + yaw)) for yaw in yaws for flip in (0.0, np.pi)]
+
+
+def send_approach(
+    arm: Arm,
+    T_grasp: np.ndarray,
+    approach_m: float,
+    cfg: HandoverConfig,
+    on_try: Callable[[np.ndarray], None] | None = None,
+) -> tuple[np.ndarray, CommandResult]:
+    """Send `arm` `approach_m` (m) above the grasp, trying `approach_candidates` of `T_grasp`
+    (T_world_tool, (4, 4)) in order until one is accepted; `on_try` hears each approach pose
+    before it is sent. The jaw pose tried last and the arm's answer to it."""
+    command = CommandResult(False, "no approach tried")
+    T_jaws = T_grasp
+    for T_jaws in approach_candidates(T_grasp, cfg.approach_yaw_step_rad, cfg.approach_yaw_steps):
+        T_pre = T_jaws @ make_T(p=np.array([0.0, 0.0, -approach_m]))
+        if on_try is not None:
+            on_try(T_pre)
+        command = arm.move_cp(T_pre)
+        if command.accepted:
+            break
+    return T_jaws, command
 
 
 class HandoverController:
@@ -267,13 +289,16 @@ class HandoverController:
         # The two jaws are alike: turned half a turn about the approach they grasp the same
         # wire, which the wrist may reach when it cannot reach the first; turned a little,
         # they still close across it.
-        for T_jaws in approach_candidates(T_grasp, cfg.approach_yaw_step_rad, cfg.approach_yaw_steps):
-            T_pre = T_jaws @ make_T(p=np.array([0.0, 0.0, -cfg.approach_m]))
-            self._emit("grasp", receiver.name, text="approach", T_world_target=T_pre, p_world_grasp=point)
-            command = receiver.move_cp(T_pre)
-            if command.accepted:
-                break
-        else:
+        _, command = send_approach(
+            receiver,
+            T_grasp,
+            cfg.approach_m,
+            cfg,
+            lambda T_pre: self._emit(
+                "grasp", receiver.name, text="approach", T_world_target=T_pre, p_world_grasp=point
+            ),
+        )
+        if not command.accepted:
             raise _PhaseFailed("grasp", f"receiver refused the approach: {command.reason}")
         self._wait(receiver)
         name = receiver.name

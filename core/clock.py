@@ -26,18 +26,16 @@ import math
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, fields
-from typing import Any, Protocol, TypeVar, runtime_checkable
-
-import numpy as np
+from typing import Protocol, TypeVar, runtime_checkable
 
 from houston.core.bench import BenchConfig
 from houston.core.errors import ConfigError
 from houston.core.interfaces import (
     Camera,
     CameraImage,
-    CameraInfo,
     CameraWrapper,
     DepthCamera,
+    DepthCameraWrapper,
     DepthImage,
     Roi,
 )
@@ -186,25 +184,13 @@ class ClockedCamera(CameraWrapper):
         return image
 
 
-class ClockedDepthCamera:
+class ClockedDepthCamera(DepthCameraWrapper):
     """A depth camera whose reads wait for the frame of the group it belongs to (the stereo pair
     whose images it matches)."""
 
     def __init__(self, camera: DepthCamera, frames: FrameClock) -> None:
-        self._camera = camera
+        super().__init__(camera)
         self.frames = frames
-        self.name = camera.name
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._camera, name)
-
-    @property
-    def info(self) -> CameraInfo:
-        return self._camera.info
-
-    @property
-    def T_world_camera(self) -> np.ndarray:
-        return self._camera.T_world_camera
 
     def read_depth(self, roi: Roi | None = None) -> DepthImage:
         return self.frames.read(lambda: self._camera.read_depth(roi))

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Generic, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 
@@ -246,19 +246,22 @@ class Arm(Protocol):
         ...
 
 
-class CameraWrapper:
-    """A camera around another: its name, calibration, pose and any other attribute pass through
-    to the wrapped camera; a subclass overrides `read` (`TappedCamera`, `ClockedCamera`)."""
+CameraT = TypeVar("CameraT", Camera, DepthCamera)
 
-    def __init__(self, camera: Camera) -> None:
-        self._camera = camera
+
+class _CameraPassThrough(Generic[CameraT]):
+    """Around a camera (image or depth): its name, calibration, pose and any other attribute pass
+    through to the wrapped one."""
+
+    def __init__(self, camera: CameraT) -> None:
+        self._camera: CameraT = camera
         self.name = camera.name
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self._camera, name)
 
     @property
-    def inner(self) -> Camera:
+    def inner(self) -> CameraT:
         """The wrapped camera."""
         return self._camera
 
@@ -270,8 +273,21 @@ class CameraWrapper:
     def T_world_camera(self) -> np.ndarray:
         return self._camera.T_world_camera
 
+
+class CameraWrapper(_CameraPassThrough[Camera]):
+    """A camera around another: everything passes through; a subclass overrides `read`
+    (`TappedCamera`, `ClockedCamera`)."""
+
     def read(self, roi: Roi | None = None) -> CameraImage:
         return self._camera.read(roi)
+
+
+class DepthCameraWrapper(_CameraPassThrough[DepthCamera]):
+    """A depth camera around another: everything passes through; a subclass overrides
+    `read_depth` (`ClockedDepthCamera`)."""
+
+    def read_depth(self, roi: Roi | None = None) -> DepthImage:
+        return self._camera.read_depth(roi)
 
 
 class ArmWrapper:

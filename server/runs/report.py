@@ -560,6 +560,8 @@ def write_report(
     other = load_run(compare) if compare is not None else None
     lines_one = table_one_lines(records)
     multi = table_two(records)
+    checked = faithfulness(records)
+    hold_check = hold_check_agreement(records)
     plots = _plots(out, records)
     text = [
         "# HOUSTON evaluation in simulation",
@@ -583,8 +585,8 @@ def write_report(
             *table_two_markdown(multi),
             "",
         ]
-    text += ["## Simulator faithfulness", "", faithfulness(records), ""]
-    text += ["## Hold check", "", hold_check_markdown(hold_check_agreement(records)), ""]
+    text += ["## Simulator faithfulness", "", checked, ""]
+    text += ["## Hold check", "", hold_check_markdown(hold_check), ""]
     if other is not None and compare is not None:
         text += comparison_markdown(records, run, other[0], other[1], compare)
     if plots:
@@ -613,8 +615,8 @@ def write_report(
             for line in lines_one
         ],
         "table_two": multi,
-        "faithfulness": faithfulness(records),
-        "hold_check": asdict(hold_check_agreement(records)),
+        "faithfulness": checked,
+        "hold_check": asdict(hold_check),
         "trials": records,
     }
     if other is not None:

@@ -16,12 +16,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from houston.control.grasp_geometry import arc_point, top_down_grasp
-from houston.control.handover import HandoverConfig, approach_candidates
+from houston.control.handover import HandoverConfig, send_approach
 from houston.control.presentation import PresentationConfig, flat_pose_ik, handover_targets
 from houston.core.bench import ARM_NAMES, BenchConfig, other_arm
 from houston.core.dh import LND_JAW
 from houston.core.errors import ConfigError, HoustonError, IKError
-from houston.core.interfaces import Arm, CommandResult
+from houston.core.interfaces import CommandResult
 from houston.core.rig import GroundTruth, Rig, SimControl
 from houston.core.transforms import inv_T, make_T
 from houston.sim.configurations import StartConfiguration, T_jaw_needle
@@ -116,19 +116,6 @@ def _check(result: CommandResult, who: str) -> None:
         raise _Refused(f"{who} motion refused: {result.reason}")
 
 
-def _approach(receiver: Arm, T_grasp: np.ndarray, cfg: ScriptedHandoverConfig) -> np.ndarray:
-    """Send the receiver above the grasp, trying the jaw poses the controller would
-    (`approach_candidates`); the grasp pose whose approach was accepted."""
-    handover = HandoverConfig()
-    result = CommandResult(False, "no approach tried")
-    for T_jaws in approach_candidates(T_grasp, handover.approach_yaw_step_rad, handover.approach_yaw_steps):
-        result = receiver.move_cp(T_jaws @ make_T(p=np.array([0.0, 0.0, -cfg.approach_m])))
-        if result.accepted:
-            return T_jaws
-    _check(result, "receiver")
-    raise AssertionError("unreachable")  # _check raised
-
-
 def services(rig: Rig) -> SimControl:
     """The rig's simulator services; ConfigError on a robot (the script reads ground truth)."""
     if rig.sim is None:
@@ -187,9 +174,13 @@ def scripted_handover(
         T_world_needle_kin = giver.measured_cp() @ T_jaw_n
         event(f"{receiver_name} approaches the needle where {giver_name}'s encoders put it")
         _check(receiver.jaw_move(LND_JAW.open_rad), "receiver")
-        T_grasp = _approach(
-            receiver, receiver_grasp_pose(T_world_needle_kin, needle, cfg.receiver_grasp_angle_rad), cfg
+        T_grasp, approached = send_approach(
+            receiver,
+            receiver_grasp_pose(T_world_needle_kin, needle, cfg.receiver_grasp_angle_rad),
+            cfg.approach_m,
+            HandoverConfig(),
         )
+        _check(approached, "receiver")
         receiver.wait(cfg.motion_timeout_s)
         _check(receiver.move_cp(T_grasp), "receiver")
         receiver.wait(cfg.motion_timeout_s)
