@@ -32,3 +32,14 @@ def counter_clockwise_frame(state: NeedleState, T_world_needle: np.ndarray) -> n
     pts = state.cloud[state.inlier_mask] - T_world_needle[:3, 3]
     side = float(np.sum(pts @ T_world_needle[:3, 1]))
     return T_world_needle if side >= 0 else T_world_needle @ np.diag([1.0, -1.0, -1.0, 1.0])
+
+
+def across_wire_horizontal(tangent: np.ndarray) -> np.ndarray:
+    """The horizontal unit vector (world, (3,)) across a wire of direction `tangent` (world,
+    (3,)): the wire's horizontal direction turned +90 deg about world z (world x for a wire that
+    runs straight up or down)."""
+    t = np.array([tangent[0], tangent[1], 0.0])
+    norm = float(np.linalg.norm(t))
+    if norm < 1e-9:
+        return np.array([1.0, 0.0, 0.0])
+    return np.array([-t[1], t[0], 0.0]) / norm

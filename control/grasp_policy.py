@@ -7,7 +7,9 @@ vote flips, and the axis is done once the step falls below 0.2 mm. Then the hand
 
 Two guards keep an unsure policy from walking the jaws off a good position: a vote on which the
 ensemble's members do not agree (fewer than `min_agreement` of them) moves nothing and counts
-as a flip, since members part ways where the answer is close; and an axis that runs nearly
+as a flip, since members part ways where the answer is close (the default, 0.6, is a plain
+majority of five: demanding all five stalled corrections that the majority had right; the
+measurement is in docs/calibration.md); and an axis that runs nearly
 along the wire (within asin(`min_across_wire`) of the direction the jaws were aimed along,
 which is the wire's as perception saw it) is skipped: moving along the wire cannot bring the
 jaws over it.
@@ -77,7 +79,7 @@ class GraspPolicyConfig:
     min_step_m: float = 0.0002
     max_iterations: int = 25
     max_correction_m: float = 0.008
-    min_agreement: float = 1.0
+    min_agreement: float = 0.6
     min_across_wire: float = 0.5
 
     def __post_init__(self) -> None:

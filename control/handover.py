@@ -14,7 +14,13 @@ from typing import Protocol
 
 import numpy as np
 
-from houston.control.grasp_geometry import arc_point, counter_clockwise_frame, top_down_grasp
+from houston.control.grasp_check import GraspCheck, GraspCheckConfig, check_grasp
+from houston.control.grasp_geometry import (
+    across_wire_horizontal,
+    arc_point,
+    counter_clockwise_frame,
+    top_down_grasp,
+)
 from houston.control.needle_observer import Observer, needle_frame
 from houston.control.needle_track import TrackingObserver, seen
 from houston.control.presentation import PresentationConfig, acquire, position_for_handover, present_to_camera
@@ -23,7 +29,7 @@ from houston.core.bench import other_arm
 from houston.core.dh import LND_JAW
 from houston.core.errors import ConfigError, Stopped
 from houston.core.interfaces import Arm, CommandResult
-from houston.core.needle_state import MIN_INLIERS
+from houston.core.needle_state import MIN_INLIERS, NeedleState
 from houston.core.psm import PsmKinematics
 from houston.core.transforms import make_T, rot_z
 
@@ -55,16 +61,39 @@ class HandoverEvent:
 
 
 @dataclass(frozen=True)
+class VerifyConfig:
+    """The verified grasp (method `houston_verified`): before the giver opens, the controller
+    checks the receiver's grasp (`check`); on a miss the receiver opens, backs off, looks again
+    and closes again, up to `attempts` closes in all, each aimed `retry_offsets_m[k]` (m) across
+    the perceived wire from the planned grasp point (the first at it: the miss shows the wire is
+    not where the jaws were); a needle lost before the grasp (acquisition, presentation or
+    positioning failed) is acquired again up to `reacquisitions` times."""
+
+    attempts: int = 4
+    retry_offsets_m: tuple[float, ...] = (0.0, 0.0025, -0.0025, 0.0)
+    reacquisitions: int = 2
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.attempts <= len(self.retry_offsets_m):
+            raise ConfigError(
+                f"verify.attempts: must be within 1..{len(self.retry_offsets_m)} (one offset per attempt),"
+                f" got {self.attempts!r}"
+            )
+        if not all(np.isfinite(o) and abs(o) <= 0.008 for o in self.retry_offsets_m):
+            raise ConfigError(f"verify.retry_offsets_m: each within +-0.008 m, got {self.retry_offsets_m!r}")
+        if not 0 <= self.reacquisitions <= 5:
+            raise ConfigError(f"verify.reacquisitions: must be within 0..5, got {self.reacquisitions!r}")
+
+
+@dataclass(frozen=True)
 class HandoverConfig:
     """Where on the arc the receiver grasps (rad from the tip); the turns of the jaws about the
     approach the receiver may try when its wrist cannot reach the grasp square to the wire (steps
-    of `approach_yaw_step_rad`, up to `approach_yaw_steps` each way); approach height (m), grip depth
-    (m: how far from the jaws' hinge the wire is aimed; 5.5 mm is the middle of the part of the
-    10.2 mm jaws that closes on a wire, so an arm's height error of up to about 4.5 mm either
-    way still catches it), how close (m) the fitted needle circle must pass to the receiver's
-    jaws to count as held (the arm's positioning error: the encoders' jaws are up to that far
-    from the real ones; its 90th percentile is 6.8 mm), N_max. How the grip depth and the hold
-    distance were set: docs/calibration.md."""
+    of `approach_yaw_step_rad`, up to `approach_yaw_steps` each way); approach height (m), lift
+    after the grasp (m), the rule that says whether the receiver holds the needle (`check`),
+    N_max, and the verified grasp (`verify`; None: the paper's single close). The grip depth
+    (how far from the jaws' hinge the wire is aimed) is `LND_JAW.grip_depth_m`. How these were
+    set: docs/calibration.md."""
 
     presentation: PresentationConfig = field(default_factory=PresentationConfig)
     grasp_angle_rad: float = np.deg2rad(35.0)
@@ -72,8 +101,9 @@ class HandoverConfig:
     approach_yaw_steps: int = 2
     approach_m: float = 0.01
     lift_m: float = 0.01
-    hold_distance_m: float = 0.008
+    check: GraspCheckConfig = field(default_factory=GraspCheckConfig)
     n_max: int = 50
+    verify: VerifyConfig | None = None
 
     def __post_init__(self) -> None:
         step, steps = self.approach_yaw_step_rad, self.approach_yaw_steps
@@ -101,16 +131,6 @@ class GraspCorrection(Protocol):
     on_step: Callable[[str, int, float], None] | None
 
     def correct(self, receiver: Arm) -> None: ...
-
-
-def circle_distance(
-    points: np.ndarray, center: np.ndarray, normal: np.ndarray, radius_m: float
-) -> np.ndarray:
-    """Distance (m, (N,)) of world points (N, 3) from a circle (centre, unit normal, radius)."""
-    v = np.asarray(points, float) - center
-    height = v @ normal
-    in_plane = np.linalg.norm(v - height[:, None] * normal, axis=1)
-    return np.hypot(height, in_plane - radius_m)
 
 
 class OpenLoop:
@@ -228,9 +248,22 @@ class HandoverController:
             "position": self._position,
             "grasp": self._grasp,
         }
+        giver, receiver = self.arms[giver_name], self.arms[receiver_name]
+        verify = self.config.verify
+        reacquisitions = verify.reacquisitions if verify is not None and phases == PHASES else 0
         try:
-            for name in phases:
-                steps[name](self.arms[giver_name], self.arms[receiver_name])
+            k = 0
+            while k < len(phases):
+                try:
+                    steps[phases[k]](giver, receiver)
+                except _PhaseFailed as exc:
+                    if exc.phase not in PHASES[:-1] or reacquisitions == 0:
+                        raise
+                    reacquisitions -= 1
+                    self._emit("reacquire", giver_name, text=f"{exc.phase}: {exc.reason}; acquiring it again")
+                    k = 0
+                    continue
+                k += 1
         except _PhaseFailed as exc:
             self._emit("failed", giver_name, text=f"{exc.phase}: {exc.reason}")
             return HandoverResult(giver_name, receiver_name, False, exc.phase, exc.reason)
@@ -274,8 +307,9 @@ class HandoverController:
         if not result.steps and result.reason:
             raise _PhaseFailed("position", result.reason)
 
-    def _grasp(self, giver: Arm, receiver: Arm) -> None:
-        cfg = self.config
+    def _plan_grasp(self, giver: Arm) -> tuple[np.ndarray, np.ndarray]:
+        """The grasp point on the perceived wire and the wire's direction there (world, (3,)
+        each), from a fresh view or the last one carried by the giver's encoders."""
         state = self.observer.observe(giver)
         if not seen(state):
             carried = self.observer.carried(giver)
@@ -284,7 +318,12 @@ class HandoverController:
             self._emit("grasp", giver.name, inliers=state.inliers, text=f"{state.reason}; {carried.reason}")
             state = carried
         T_needle = counter_clockwise_frame(state, needle_frame(state))
-        point, tangent = arc_point(T_needle, self.observer.radius_m, cfg.grasp_angle_rad)
+        return arc_point(T_needle, self.observer.radius_m, self.config.grasp_angle_rad)
+
+    def _close_on(self, receiver: Arm, point: np.ndarray, tangent: np.ndarray) -> None:
+        """Approach above `point` (world, m) with the jaws across the wire's `tangent`, correct,
+        descend and close."""
+        cfg = self.config
         T_grasp = top_down_grasp(point, tangent, LND_JAW.grip_depth_m)
         # The two jaws are alike: turned half a turn about the approach they grasp the same
         # wire, which the wrist may reach when it cannot reach the first; turned a little,
@@ -313,6 +352,33 @@ class HandoverController:
         self._emit("close", receiver.name)
         receiver.jaw_move(LND_JAW.closed_rad)
         self._wait(receiver)
+
+    def _back_off(self, receiver: Arm) -> None:
+        """Open the receiver's jaws and lift them clear of the wire."""
+        receiver.jaw_move(LND_JAW.open_rad)
+        self._wait(receiver)
+        receiver.move_cp(receiver.measured_cp() @ make_T(p=np.array([0.0, 0.0, -self.config.approach_m])))
+        self._wait(receiver)
+
+    def _grasp(self, giver: Arm, receiver: Arm) -> None:
+        cfg = self.config
+        verify = cfg.verify
+        offsets = (0.0,) if verify is None else verify.retry_offsets_m[: verify.attempts]
+        for attempt, offset_m in enumerate(offsets):
+            point, tangent = self._plan_grasp(giver)
+            self._close_on(receiver, point + offset_m * across_wire_horizontal(tangent), tangent)
+            if verify is None:
+                break
+            check = self.check(receiver)
+            self._emit("verify", receiver.name, iteration=attempt, text=check.reason)
+            if check.held:
+                break
+            self._back_off(receiver)
+        else:
+            raise _PhaseFailed(
+                "verify",
+                f"the receiver missed the wire {len(offsets)} times; the giver still holds the needle",
+            )
         self._emit("release", giver.name)
         giver.jaw_move(LND_JAW.open_rad)
         self._wait(giver)
@@ -323,28 +389,28 @@ class HandoverController:
         held = self.receiver_holds(receiver)
         self._emit("check", receiver.name, text="holds the needle" if held else "needle not in its jaws")
         if not held:
-            raise _PhaseFailed("check", "perception does not see the needle in the receiver's jaws")
+            raise _PhaseFailed("check", "the receiver does not hold the needle")
+
+    def check(self, receiver: Arm, state: NeedleState | None = None) -> GraspCheck:
+        """Whether `receiver` holds the needle (`houston.control.grasp_check`), from its measured
+        jaw angle and a view of the needle (`state`, or a fresh one)."""
+        if state is None:
+            state = self.hold_observer.observe(receiver)
+        return check_grasp(
+            receiver.jaw_measured(), state, receiver.measured_cp(), self.observer.radius_m, self.config.check
+        )
 
     def receiver_holds(self, receiver: Arm) -> bool:
-        """Perception: the fitted needle circle passes through the receiver's jaws (the segment
-        from the hinge to the tips, where the encoders put it), within `hold_distance_m`. If
-        the needle is not seen where the receiver lifted it (held edge-on to the camera, say),
-        the receiver looks as a giver does in acquisition (home, then turns until RANSAC has
-        enough inliers), where it starts the next handover anyway."""
+        """The hold check after the giver opened (`check`). If the needle is not seen where the
+        receiver lifted it (held edge-on to the camera, say), the receiver looks as a giver does
+        in acquisition (home, then turns until RANSAC has enough inliers), where it starts the
+        next handover anyway."""
         state = self.hold_observer.observe(receiver)
         if not seen(state):
             state = acquire(
                 receiver, self.home_jp[receiver.name], self.hold_observer, self.config.presentation
             )
-        if not state.found or state.center is None or state.normal is None:
-            return False
-        T = receiver.measured_cp()
-        depths = np.linspace(0.0, LND_JAW.length_m, 11)
-        jaws = T[:3, 3] + depths[:, None] * T[:3, 2]
-        return bool(
-            np.min(circle_distance(jaws, state.center, state.normal, self.observer.radius_m))
-            < self.config.hold_distance_m
-        )
+        return self.check(receiver, state).held
 
     def run(self, first_giver: str, n_max: int | None = None) -> list[HandoverResult]:
         """Hand the needle back and forth until a failure or N_max handovers."""

@@ -1,9 +1,11 @@
 """The methods registry and the one builder of a handover controller.
 
-A method is how the controller sees the needle to present and position it (its observer) and
-how it corrects the grasp; whether the receiver holds the needle is always checked with stereo
-RGB. The CLI's choices, the trial runner, the report's labels and the console's picker all read
-`METHODS`; the console, the runner and demonstration collection all call `build_controller`.
+A method is how the controller sees the needle to present and position it (its observer), how
+it corrects the grasp, and whether it verifies the grasp before the giver opens (`verified`:
+`HandoverConfig.verify`); whether the receiver holds the needle is always checked from the jaw
+angle and stereo RGB (`houston.control.grasp_check`). The CLI's choices, the trial runner, the
+report's labels and the console's picker all read `METHODS`; the console, the runner and
+demonstration collection all call `build_controller`.
 
 Where the rig has a clock, `build_controller` counts every look of the controller on it
 (`houston.control.looks`): the camera's frame interval at each read, the perception latency
@@ -13,7 +15,7 @@ Where the rig has a clock, `build_controller` counts every look of the controlle
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -24,6 +26,7 @@ from houston.control.handover import (
     HandoverController,
     HandoverEvent,
     OpenLoop,
+    VerifyConfig,
 )
 from houston.control.looks import Looks
 from houston.control.needle_observer import NeedleObserver, Observer
@@ -78,13 +81,15 @@ def _shared(cameras: Mapping[str, Camera]) -> GraspCorrection:
 
 @dataclass(frozen=True)
 class Method:
-    """A named method: its report label, a one-line description, and its parts."""
+    """A named method: its report label, a one-line description, its parts, and whether it
+    verifies the grasp (`houston.control.handover.VerifyConfig`)."""
 
     name: str
     label: str
     description: str
     observer: ObserverFactory
     correction: CorrectionFactory
+    verified: bool = False
 
 
 METHODS: dict[str, Method] = {
@@ -96,6 +101,15 @@ METHODS: dict[str, Method] = {
             "stereo RGB perception, learned pi_x then pi_y",
             rgb_observer,
             _learned,
+        ),
+        Method(
+            "houston_verified",
+            "HOUSTON verified",
+            "HOUSTON, and the grasp verified (jaw angle and perception) before the giver opens:"
+            " up to 4 closes, a lost needle acquired again",
+            rgb_observer,
+            _learned,
+            verified=True,
         ),
         Method(
             "open_loop",
@@ -158,6 +172,9 @@ def build_controller(
     With a clock on the rig, every look costs time on it: a frame interval per read and the
     perception latency of `latency` (default `LatencyModel()`) per estimate and per crop."""
     spec = method(method_name)
+    config = config or HandoverConfig()
+    if spec.verified and config.verify is None:
+        config = replace(config, verify=VerifyConfig())
     looks = None if rig.clock is None else Looks(rig, rig.clock, latency or LatencyModel())
     seen = rig if looks is None else looks.rig
     observer = spec.observer(seen, radius_m)

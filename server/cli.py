@@ -610,8 +610,9 @@ def evaluate(
 ) -> None:
     """Run the paper's experiments in simulation into OUT (resumable: run the same command again
     after a kill) and write OUT/report.md, OUT/results.json and plots. By default the paper's
-    trial counts (HOUSTON 224, Open Loop and No Sim Data 56, Shared and Depth-Based 28, unseen
-    needles 28 each, multi 5 + 5); multi and unseen run the first method (HOUSTON by default).
+    trial counts (HOUSTON and HOUSTON verified 224, Open Loop and No Sim Data 56, Shared and
+    Depth-Based 28, unseen needles 28 each, multi 5 + 5); multi and unseen run the first method
+    (HOUSTON by default) and HOUSTON verified when it is among the methods.
     `houston eval report --out DIR --compare DIR2` runs nothing and rewrites DIR's report with a
     second run (another seed) beside it.
 
@@ -619,7 +620,7 @@ def evaluate(
         suite: which experiments, single, multi, unseen or all; report: run nothing, write the report
         out: folder of the trials and the report (run again to resume)
         workers: worker processes, >= 1
-        methods: methods to compare, one or more names of the methods registry (multi, unseen: the first)
+        methods: methods to compare, names in the methods registry (multi, unseen: first and houston_verified)
         trials: passes K over the 28 configurations for every method, >= 1 (quick); none: the paper's counts
         seed: random seed, an integer >= 0
         record: which trials to record (MCAP), failures, all or none

@@ -52,7 +52,8 @@ class SimArm:
         return self._state.T_world_base @ self.world.kinematics.forward(self.setpoint_jp())
 
     def jaw_measured(self) -> float:
-        return float(self._state.jaw.q[0])
+        """The jaw angle as its encoder reports it (rad; `houston.sim.jaw_encoder`)."""
+        return self._state.encoder.read(float(self._state.jaw.q[0]))
 
     def _joint(self, q: object) -> CommandResult:
         q_ok = np.asarray(q, dtype=float)

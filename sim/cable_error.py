@@ -4,8 +4,10 @@ Per joint, true = encoder + bias(configuration) + backlash(direction of motion);
 (measured) joints are the encoder values plus noise. Cameras see the true pose.
 
 Magnitudes (defaults): bias up to 0.012 rad on the outer yaw and 0.08 rad on the outer pitch,
-1.5 mm on insertion, 4.1 deg on roll and 4.9 deg on the wrist joints, backlash bands half as
-wide, encoder noise of 0.014-0.07 deg. At the tool tip that is a median error of 3.3 mm and
+1.5 mm on insertion, 4.1 deg on roll and 4.9 deg on the wrist joints; backlash bands a tenth
+of the bias on the outer joints (the outer pitch's 0.008 rad is a 1.3 mm dead band at the jaws:
+a visual correction that reverses loses about a millimetre) and half of it on the wrist; encoder
+noise of 0.014-0.07 deg. At the tool tip that is a median error of 3.3 mm and
 4.6 deg (90th percentile 6.8 mm, 6.9 deg) over the bench workspace, the "few millimetres and
 degrees" reported for the dVRK, and mostly along world y (median 2.9 mm, against 0.67 mm along
 x and 0.8 mm in height): the outer pitch moves the tip along y, the outer yaw and insertion
@@ -41,7 +43,7 @@ class CableErrorConfig:
     """Magnitudes of the cable-driven error per joint (rad, or m for insertion)."""
 
     bias_amplitude: tuple[float, ...] = (0.012, 0.08, 0.0015, 0.072, 0.086, 0.086)
-    backlash_width: tuple[float, ...] = (0.006, 0.04, 0.00075, 0.036, 0.043, 0.043)
+    backlash_width: tuple[float, ...] = (0.0012, 0.008, 0.00015, 0.036, 0.043, 0.043)
     encoder_noise_std: tuple[float, ...] = (2.5e-4, 2.5e-4, 2.5e-5, 1.25e-3, 1.25e-3, 1.25e-3)
     bias_terms: int = 3
     bias_length_scale: float = 0.6

@@ -39,6 +39,7 @@ from houston.sim.camera import CameraModel, camera_from_config, stereo_pair_from
 from houston.sim.camera_calibration import CameraCalibrationError
 from houston.sim.configurations import StartConfiguration, T_jaw_needle
 from houston.sim.grasp import GraspRule, caught_points, grasp_offset
+from houston.sim.jaw_encoder import JawEncoder, JawEncoderConfig
 from houston.sim.motion import JointMotion, TrajectoryLimits
 from houston.sim.needle import NeedleSpec, needle_by_id
 from houston.sim.scene_style import SceneStyle, table_texture
@@ -60,6 +61,7 @@ class SimOptions:
     limits: CommandLimits = field(default_factory=CommandLimits)
     trajectory: TrajectoryLimits = field(default_factory=TrajectoryLimits)
     camera_calibration: CameraCalibrationError = field(default_factory=CameraCalibrationError)
+    jaw_encoder: JawEncoderConfig = field(default_factory=JawEncoderConfig)
 
 
 @dataclass(frozen=True)
@@ -86,6 +88,8 @@ class _ArmState:
             np.array([LND_JAW.open_rad]), np.array([traj.jaw_velocity]), np.array([traj.jaw_acceleration])
         )
         self.cable = CableErrorModel(world.options.cable, index, 0)
+        self.encoder = JawEncoder(world.options.jaw_encoder, index, 0)
+        self.held_angle = world.options.grasp.contact_angle_rad
         self.q_true = home.copy()
         self.jaw_peak = LND_JAW.open_rad
         self.joint_index: dict[str, int] = {}
@@ -253,11 +257,15 @@ class SimWorld:
         self._apply_style(style or SceneStyle())
         for name, arm in self.arms.items():
             arm.cable = CableErrorModel(self.options.cable, arm.index, seed)
+            arm.encoder = JawEncoder(self.options.jaw_encoder, arm.index, seed)
             arm.motion.reset(arm.home)
             arm.cable.reset(arm.home)
             arm.q_true = arm.cable.true_joints(arm.home)
             holding = name == giver
-            angle = self.options.grasp.contact_angle_rad if holding else LND_JAW.open_rad
+            arm.held_angle = self.options.grasp.held_angle_rad(
+                LND_JAW.grip_depth_m, needle.wire_diameter_m / 2
+            )
+            angle = arm.held_angle if holding else LND_JAW.open_rad
             arm.jaw.reset(np.array([angle]))
             arm.jaw_peak = angle
         self.holders = {giver: T_jaw_needle(configuration, needle, LND_JAW.grip_depth_m)}
@@ -343,8 +351,8 @@ class SimWorld:
                 del self.holders[name]
                 if not self.holders:
                     self._set_needle_body(T_world_needle)
-            elif angle < rule.contact_angle_rad:
-                arm.jaw.q[0] = rule.contact_angle_rad  # the wire blocks the jaws
+            elif angle < arm.held_angle:
+                arm.jaw.q[0] = arm.held_angle  # the wire blocks the jaws
             return
         if previous >= rule.contact_angle_rad > angle:
             T_world_tool = self.T_world_tool_true(name)
@@ -358,7 +366,9 @@ class SimWorld:
             if not self.holders:
                 T_world_needle = T_world_tool @ make_T(p=offset) @ T_tool_world @ T_world_needle
             self.holders[name] = T_tool_world @ T_world_needle
-            arm.jaw.q[0] = rule.contact_angle_rad
+            depth_m = float(pts[caught, 2].mean())
+            arm.held_angle = rule.held_angle_rad(depth_m, self.needle.wire_diameter_m / 2)
+            arm.jaw.q[0] = arm.held_angle
             self._sync_needle_body()
             log.debug("%s grasped the needle (%d points between the jaws)", name, int(caught.sum()))
 

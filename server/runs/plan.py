@@ -10,6 +10,9 @@ Tables I-II of the paper), and at least its counts:
   configurations, needle visible in the left gripper at the start;
 - unseen: needles 2, 3 and 4, the 28 configurations right to left, HOUSTON.
 
+Multi and unseen run the first method given and every verified method given (`Method.verified`:
+`houston_verified` beside the paper's HOUSTON), each its own lines in Tables I and II.
+
 `passes` overrides the passes (K for every method and every unseen needle; the directions stay
 the paper's) for quick runs. A trial's seed depends on the scene only (configuration,
 direction, needle, pass), so every method meets the same scenes and the comparison is paired;
@@ -21,6 +24,7 @@ from __future__ import annotations
 import zlib
 from dataclasses import asdict, dataclass
 
+from houston.control.methods import METHODS
 from houston.core.bench import ARM_NAMES
 from houston.core.errors import ConfigError
 from houston.sim.configurations import N_CONFIGURATIONS
@@ -54,6 +58,7 @@ class Protocol:
 # in the left gripper" (Section III, problem statement).
 PAPER_SINGLE: dict[str, Protocol] = {
     "houston": Protocol(4),
+    "houston_verified": Protocol(4),
     "open_loop": Protocol(1),
     "shared_xy": Protocol(1, LEFT_TO_RIGHT),
     "no_sim_data": Protocol(1),
@@ -99,6 +104,12 @@ class TrialSpec:
 def scene_seed(base_seed: int, config_id: int, giver: str, needle_id: int, index: int) -> int:
     """Seed of a scene, the same for every method."""
     return zlib.crc32(f"{base_seed}/{config_id}/{giver}/{needle_id}/{index}".encode())
+
+
+def chain_methods(methods: tuple[str, ...]) -> tuple[str, ...]:
+    """The methods multi and unseen run: the first given, then every verified one given."""
+    verified = [m for m in methods if m in METHODS and METHODS[m].verified]
+    return tuple(dict.fromkeys([methods[0], *verified]))
 
 
 def _trial(
@@ -147,16 +158,18 @@ def plan(
             for g in p.givers
             for c in configs
         ]
-    main = methods[0]
+    mains = chain_methods(methods)
     if suite == "multi":
         return [
             _trial(suite, main, c, ARM_NAMES[0], 1, MULTI_N_MAX, k, seed)
+            for main in mains
             for c in MULTI_CONFIGS.values()
             for k in range(MULTI_TRIALS)
         ]
     unseen = PAPER_UNSEEN if passes is None else Protocol(passes, PAPER_UNSEEN.givers)
     return [
         _trial(suite, main, c, g, n, 1, k, seed)
+        for main in mains
         for k in range(unseen.passes)
         for n in UNSEEN_NEEDLES
         for g in unseen.givers

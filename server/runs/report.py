@@ -21,7 +21,7 @@ import numpy as np
 from houston.control.methods import METHODS
 from houston.core.bench import ARM_NAMES
 from houston.core.errors import ConfigError
-from houston.server.runs.plan import MULTI_CONFIGS, MULTI_N_MAX
+from houston.server.runs.plan import MULTI_CONFIGS, MULTI_N_MAX, MULTI_TRIALS
 from houston.server.runs.stats import (
     FAILURE_MODES,
     ChainSummary,
@@ -223,12 +223,27 @@ def table_one(records: list[dict[str, Any]]) -> list[SuccessSummary]:
 
 
 def table_two(records: list[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
-    """Multiple-handover trials per start configuration (towards / away), in pass order."""
+    """Multiple-handover trials per method and start configuration, keyed `METHOD/START` (START:
+    towards / away), in pass order; HOUSTON's first, then the others that ran chains."""
     multi = [r for r in records if r["suite"] == "multi"]
+    methods = sorted({r["method"] for r in multi}, key=lambda m: (m != "houston", m))
     return {
-        name: sorted((r for r in multi if r["config_id"] == cid), key=lambda r: r["index"])
+        f"{m}/{name}": sorted(
+            (r for r in multi if r["method"] == m and r["config_id"] == cid), key=lambda r: r["index"]
+        )
+        for m in methods or ["houston"]
         for name, cid in MULTI_CONFIGS.items()
     }
+
+
+def chain_row(key: str) -> tuple[str, str, PaperChains | None]:
+    """A Table II key's start configuration, its label and the paper's line (the paper ran
+    HOUSTON's chains only)."""
+    method, start = key.split("/", 1)
+    label = f"{start.capitalize()} config." + (
+        "" if method == "houston" else f" ({METHOD_LABELS.get(method, method)})"
+    )
+    return start, label, PAPER_TABLE_TWO.get(start) if method == "houston" else None
 
 
 def chain_summary(trials: list[dict[str, Any]]) -> ChainSummary:
@@ -417,7 +432,7 @@ def table_two_markdown(multi: dict[str, list[dict[str, Any]]]) -> list[str]:
     ]
     for name, trials in ran.items():
         ours = chain_summary(trials)
-        paper = PAPER_TABLE_TWO.get(name)
+        _, label, paper = chain_row(name)
         cells = _chain_cells(
             ((r["handovers"], r["sim_s_per_handover"], r["failure_mode"]) for r in trials), width
         )
@@ -426,7 +441,7 @@ def table_two_markdown(multi: dict[str, list[dict[str, Any]]]) -> list[str]:
         wph = _per_handover(trials, lambda r: r.get("wall_s", float("nan")) / max(r["handovers"], 1))
         inside = None if paper is None or not ours.attempts else within(paper.summary().rate, ours)
         rows.append(
-            f"| {name.capitalize()} config. | sim | " + " | ".join(cells) + f" | {num:.2f} | {_num(tph)} "
+            f"| {label} | sim | " + " | ".join(cells) + f" | {num:.2f} | {_num(tph)} "
             f"| {_num(wph)} | {_rate_ci(ours)} | {_mark(inside)} |"
         )
         if paper is not None:
@@ -537,13 +552,13 @@ def comparison_markdown(
         ]
     a_multi, b_multi = table_two(records), table_two(other)
     pairs = [
-        (name, a_multi[name], b_multi[name]) for name in MULTI_CONFIGS if a_multi[name] and b_multi[name]
+        (name, a_multi[name], b_multi.get(name)) for name in a_multi if a_multi[name] and b_multi.get(name)
     ]
     if pairs:
         lines += ["", "| Table II start | This run avg. Num | Second run avg. Num | Δ |", "|---|---|---|---|"]
         for name, ta, tb in pairs:
-            na, nb = np.mean([r["handovers"] for r in ta]), np.mean([r["handovers"] for r in tb])
-            lines.append(f"| {name.capitalize()} config. | {na:.2f} | {nb:.2f} | {nb - na:+.2f} |")
+            na, nb = np.mean([r["handovers"] for r in ta]), np.mean([r["handovers"] for r in tb or []])
+            lines.append(f"| {chain_row(name)[1]} | {na:.2f} | {nb:.2f} | {nb - na:+.2f} |")
     return [*lines, ""]
 
 
@@ -585,6 +600,7 @@ def write_report(
             *table_two_markdown(multi),
             "",
         ]
+    text += ["## Targets", "", *targets_markdown(targets(records, run)), ""]
     text += ["## Simulator faithfulness", "", checked, ""]
     text += ["## Hold check", "", hold_check_markdown(hold_check), ""]
     if other is not None and compare is not None:
@@ -623,6 +639,106 @@ def write_report(
         data["compare"] = {"dir": str(compare), "run": other[1], "lines": comparison(records, other[0])}
     (out / "results.json").write_text(json.dumps(data, indent=1, default=float) + "\n")
     return out / "report.md"
+
+
+@dataclass(frozen=True)
+class Target:
+    """A figure the project aims for: its label, the figure measured (None: this run has no
+    trials for it), the bound, and whether it is met."""
+
+    label: str
+    measured: float | None
+    bound: str
+    met: bool | None
+
+
+# The project's targets beyond the paper (issue 15): success rates as fractions, chain lengths in
+# handovers, the wall time of `houston eval all` in minutes.
+TARGET_SINGLE = {"houston": 0.96, "houston_verified": 0.99}
+TARGET_UNSEEN = 0.90
+TARGET_CHAIN_AVG = 26.0
+TARGET_FULL_CHAINS = 8
+TARGET_EVAL_MIN = 30.0
+
+
+def targets(records: list[dict[str, Any]], run: dict[str, Any]) -> list[Target]:
+    """Each target with the run's figure for it."""
+    out: list[Target] = []
+    single = [r for r in records if r["suite"] == "single"]
+    for m, bound in TARGET_SINGLE.items():
+        mine = [r for r in single if r["method"] == m]
+        rate = float(np.mean([r["success"] for r in mine])) if mine else None
+        out.append(
+            Target(
+                f"{METHOD_LABELS.get(m, m)} single",
+                rate,
+                f">= {100 * bound:.0f}%",
+                None if rate is None else rate >= bound,
+            )
+        )
+    for needle in (2, 3, 4):
+        mine = [
+            r
+            for r in records
+            if r["suite"] == "unseen" and r["method"] == "houston" and r["needle_id"] == needle
+        ]
+        rate = float(np.mean([r["success"] for r in mine])) if mine else None
+        out.append(
+            Target(
+                f"HOUSTON unseen needle {needle}",
+                rate,
+                f">= {100 * TARGET_UNSEEN:.0f}%",
+                None if rate is None else rate >= TARGET_UNSEEN,
+            )
+        )
+    multi = [r for r in records if r["suite"] == "multi"]
+    chains = [r["handovers"] for r in multi if r["method"] == "houston"]
+    avg = float(np.mean(chains)) if chains else None
+    out.append(
+        Target(
+            "Table II, HOUSTON avg. handovers",
+            avg,
+            f">= {TARGET_CHAIN_AVG:.0f}",
+            None if avg is None else avg >= TARGET_CHAIN_AVG,
+        )
+    )
+    verified = [r["handovers"] for r in multi if r["method"] == "houston_verified"]
+    full = sum(n >= MULTI_N_MAX for n in verified) if verified else None
+    out.append(
+        Target(
+            f"Table II, HOUSTON verified chains of {MULTI_N_MAX}",
+            None if full is None else float(full),
+            f">= {TARGET_FULL_CHAINS} of {2 * MULTI_TRIALS}",
+            None if full is None else full >= TARGET_FULL_CHAINS,
+        )
+    )
+    suites = {r["suite"] for r in records}
+    elapsed = sum(s["elapsed_s"] for s in run.get("sessions", [])) / 60
+    whole = suites == {"single", "multi", "unseen"} and elapsed > 0
+    out.append(
+        Target(
+            "`houston eval all` wall (min)",
+            elapsed if whole else None,
+            f"<= {TARGET_EVAL_MIN:.0f}",
+            elapsed <= TARGET_EVAL_MIN if whole else None,
+        )
+    )
+    return out
+
+
+def targets_markdown(found: list[Target]) -> list[str]:
+    """The targets as a table: figure, bound, met / missed / not run."""
+    rows = ["| Target | This run | Bound | |", "|---|---|---|---|"]
+    for t in found:
+        if t.measured is None:
+            value = "not run"
+        elif "%" in t.bound:
+            value = f"{100 * t.measured:.1f}%"
+        else:
+            value = f"{t.measured:.1f}"
+        verdict = "" if t.met is None else ("met" if t.met else "missed")
+        rows.append(f"| {t.label} | {value} | {t.bound} | {verdict} |")
+    return rows
 
 
 def _footer(records: list[dict[str, Any]], run: dict[str, Any]) -> str:
@@ -860,7 +976,7 @@ def _chain_figure(multi: dict[str, list[dict[str, Any]]]) -> Any:
         len(names), 1, figsize=(7.5, 2.1 * len(names) + 0.8), squeeze=False, layout="constrained"
     )
     for ax, name in zip(axes[:, 0], names, strict=True):
-        paper = PAPER_TABLE_TWO.get(name)
+        start, label, paper = chain_row(name)
         ours = [(r["handovers"], r["failure_mode"]) for r in multi[name]]
         theirs = [(n, f) for n, _, f in paper.trials] if paper is not None else []
         width = max(len(ours), len(theirs))
@@ -870,7 +986,7 @@ def _chain_figure(multi: dict[str, list[dict[str, Any]]]) -> Any:
                     k + offset,
                     n,
                     width=0.38,
-                    color=CONFIG_COLOURS.get(name, "#888888"),
+                    color=CONFIG_COLOURS.get(start, "#888888"),
                     hatch=hatch,
                     edgecolor="white" if hatch else None,
                     alpha=alpha,
@@ -881,7 +997,7 @@ def _chain_figure(multi: dict[str, list[dict[str, Any]]]) -> Any:
         ax.set_xticks(range(width), [f"trial {k + 1}" for k in range(width)], fontsize=8)
         ax.set_ylabel("handovers", fontsize=8)
         ax.set_title(
-            f"{name.capitalize()} configuration (dotted: N_max = {MULTI_N_MAX}; letter: failure mode)",
+            f"{label} (dotted: N_max = {MULTI_N_MAX}; letter: failure mode)",
             fontsize=9,
         )
     handles = [

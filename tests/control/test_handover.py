@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from houston.control.handover import HandoverConfig, approach_candidates, circle_distance
+from houston.control.handover import HandoverConfig, VerifyConfig, approach_candidates
 from houston.control.methods import build_controller
 from houston.core.errors import ConfigError
 from houston.core.transforms import make_T, rot_z
@@ -87,13 +87,6 @@ def test_a_missed_grasp_is_caught_by_the_hold_check():
         world.close()
 
 
-def test_circle_distance_matches_the_geometry():
-    center, normal = np.array([0.0, 0.0, 0.1]), np.array([0.0, 0.0, 1.0])
-    points = np.array([[0.012, 0.0, 0.1], [0.0, 0.0, 0.1], [0.0, 0.015, 0.104]])
-    distances = circle_distance(points, center, normal, 0.012)
-    np.testing.assert_allclose(distances, [0.0, 0.012, 0.005], atol=1e-12)
-
-
 def test_approach_candidates_keep_the_grip_point_and_turn_about_the_approach():
     T_grasp = make_T(rot_z(0.3), np.array([0.01, -0.02, 0.05]))
     candidates = approach_candidates(T_grasp, np.deg2rad(10.0), 2)
@@ -109,3 +102,79 @@ def test_approach_candidates_keep_the_grip_point_and_turn_about_the_approach():
     assert sorted(np.round(np.rad2deg(np.abs(turns)), 6)) == [0, 10, 10, 20, 20, 160, 160, 170, 170, 180]
     with pytest.raises(ConfigError, match="approach_yaw_steps"):
         HandoverConfig(approach_yaw_steps=9)
+
+
+class _MissFirst:
+    """Sidesteps off the wire on the first `misses` closes only, then does nothing."""
+
+    on_step = None
+
+    def __init__(self, misses):
+        self.misses = misses
+
+    def correct(self, receiver):
+        if self.misses > 0:
+            self.misses -= 1
+            _SidestepCorrection().correct(receiver)
+
+
+def _verified_run(world, correction, config_id=5):
+    events = []
+    controller = build_controller(
+        sim_rig(world),
+        "houston_verified",
+        world.needle.radius_m,
+        correction=correction,
+        on_event=events.append,
+    )
+    world.reset(config_id, seed=config_id)
+    holders_seen = []
+    original = world.step
+
+    def step(n=1):
+        original(n)
+        holders_seen.append(tuple(world.holders))
+
+    world.step = step
+    try:
+        result = controller.handover("PSM1")
+    finally:
+        del world.step
+    return result, events, holders_seen
+
+
+def test_a_verified_grasp_catches_a_miss_and_retries_while_the_giver_holds(gentle_sim_options):
+    world = SimWorld(options=gentle_sim_options)
+    try:
+        result, events, holders_seen = _verified_run(world, _MissFirst(1))
+        verdicts = [e for e in events if e.phase == "verify"]
+        assert (
+            len(verdicts) == 2 and "empty" in verdicts[0].text and "stopped on the wire" in verdicts[1].text
+        )
+        assert [e.iteration for e in verdicts] == [0, 1]
+        assert result.success and tuple(world.holders) == ("PSM2",)
+        assert all(holders_seen), "the needle was dropped during a verified retry"
+        closes = [i for i, e in enumerate(events) if e.phase == "close"]
+        release = next(i for i, e in enumerate(events) if e.phase == "release")
+        assert len(closes) == 2 and release > closes[-1]
+    finally:
+        world.close()
+
+
+def test_a_verified_grasp_that_keeps_missing_gives_up_with_the_giver_holding(gentle_sim_options):
+    world = SimWorld(options=gentle_sim_options)
+    try:
+        result, events, holders_seen = _verified_run(world, _MissFirst(99))
+        assert not result.success and result.phase == "verify"
+        assert tuple(world.holders) == ("PSM1",) and all(holders_seen)
+        assert len([e for e in events if e.phase == "close"]) == VerifyConfig().attempts
+        assert not any(e.phase == "release" for e in events)
+    finally:
+        world.close()
+
+
+def test_verify_config_is_checked():
+    with pytest.raises(ConfigError, match="attempts"):
+        VerifyConfig(attempts=9)
+    with pytest.raises(ConfigError, match="retry_offsets_m"):
+        VerifyConfig(retry_offsets_m=(0.0, 0.02, 0.0, 0.0))

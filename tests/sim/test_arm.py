@@ -7,6 +7,7 @@ from houston.core.interfaces import Arm
 from houston.core.transforms import make_T
 from houston.sim.arm import sim_arm
 from houston.sim.cable_error import CableErrorConfig
+from houston.sim.jaw_encoder import JawEncoderConfig
 from houston.sim.world import SimOptions, SimWorld
 
 
@@ -73,4 +74,5 @@ def test_jaw_commands(arm):
     assert not arm.jaw_move(5.0).accepted
     assert arm.jaw_move(0.2).accepted
     arm.wait()
-    assert arm.jaw_measured() == pytest.approx(0.2)
+    encoder = JawEncoderConfig()
+    assert arm.jaw_measured() == pytest.approx(0.2, abs=encoder.max_offset_rad + 4 * encoder.noise_std_rad)

@@ -69,7 +69,9 @@ def test_both_arms_can_hold_and_the_needle_follows_the_last_holder(exact_world):
     receiver = grasp_with_receiver(exact_world)
     scorer = Scorer(InProcessSimControl(exact_world))
     assert scorer.holders() == ("PSM1", "PSM2")
-    assert receiver.jaw_measured() == pytest.approx(exact_world.options.grasp.contact_angle_rad)
+    held = exact_world.arms["PSM2"].held_angle
+    assert exact_world.options.grasp.min_held_angle_rad <= held < exact_world.options.grasp.release_angle_rad
+    assert exact_world.arms["PSM2"].jaw.q[0] == pytest.approx(held)
     giver = SimArm(exact_world, "PSM1")
     giver.jaw_move(LND_JAW.open_rad)
     giver.wait()
@@ -121,3 +123,31 @@ def test_simulated_time_advances_faster_than_real_time(exact_world):
     exact_world.run_until(lambda: False, 2.0)
     assert exact_world.time_s - t0 == pytest.approx(2.0, abs=2 * exact_world.dt_s)
     assert time.perf_counter() - wall < 2.0
+
+
+def test_jaws_stop_on_the_wire_and_the_encoder_tells_held_from_empty(exact_world):
+    """Jaws closing on the 0.8 mm wire stop where their gap is its diameter (a few degrees open);
+    empty jaws reach the closed angle; the encoder reports both through its offset and noise."""
+    encoder = exact_world.options.jaw_encoder
+    tolerance = encoder.max_offset_rad + 4 * encoder.noise_std_rad
+    exact_world.reset(2)
+    held = grasp_with_receiver(exact_world)
+    angle = exact_world.arms["PSM2"].held_angle
+    assert np.deg2rad(4.0) < angle < np.deg2rad(14.0)
+    readings = [held.jaw_measured() for _ in range(50)]
+    assert abs(np.mean(readings) - angle) <= encoder.max_offset_rad + encoder.noise_std_rad
+    assert np.std(readings) == pytest.approx(encoder.noise_std_rad, rel=0.4)
+    exact_world.reset(2)
+    empty = grasp_with_receiver(exact_world, lateral_offset_m=0.012)
+    assert "PSM2" not in exact_world.holders
+    assert empty.jaw_measured() == pytest.approx(LND_JAW.closed_rad, abs=tolerance)
+    assert angle - LND_JAW.closed_rad > 4 * tolerance
+
+
+def test_the_held_angle_follows_the_depth_the_wire_is_caught_at():
+    rule = SimOptions().grasp
+    r = 0.0004
+    assert rule.held_angle_rad(0.006, r) == pytest.approx(2 * np.arctan(r / 0.006))
+    assert rule.held_angle_rad(0.009, r) < rule.held_angle_rad(0.004, r)
+    assert rule.held_angle_rad(1e-5, r) < rule.release_angle_rad
+    assert rule.held_angle_rad(1.0, r) == rule.min_held_angle_rad

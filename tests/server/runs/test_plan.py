@@ -21,9 +21,16 @@ from houston.server.runs.plan import (
 def test_the_paper_protocol_is_the_default():
     trials = plan("single", METHOD_NAMES)
     per = Counter(t.method for t in trials)
-    assert per == {"houston": 224, "open_loop": 56, "no_sim_data": 56, "shared_xy": 28, "depth_based": 28}
-    houston = Counter(t.giver for t in trials if t.method == "houston")
-    assert houston == {"PSM1": 112, "PSM2": 112}  # Table I: 108/112 per direction
+    assert per == {
+        "houston": 224,
+        "houston_verified": 224,
+        "open_loop": 56,
+        "no_sim_data": 56,
+        "shared_xy": 28,
+        "depth_based": 28,
+    }
+    for m in ("houston", "houston_verified"):
+        assert Counter(t.giver for t in trials if t.method == m) == {"PSM1": 112, "PSM2": 112}  # 108/112
     for m in ("open_loop", "no_sim_data"):
         assert Counter(t.giver for t in trials if t.method == m) == {"PSM1": 28, "PSM2": 28}
     for m in ("shared_xy", "depth_based"):  # one pass, left to right (the paper names no direction)
@@ -39,13 +46,16 @@ def test_unseen_and_multi_follow_the_paper():
     multi = plan("multi", ("houston", "open_loop"))
     assert Counter(t.config_id for t in multi) == {0: 5, 14: 5} and {t.method for t in multi} == {"houston"}
     assert {t.repeat for t in multi} == {MULTI_N_MAX} == {50} and {t.giver for t in multi} == {"PSM1"}
-    assert len(plan("all", METHOD_NAMES)) == 224 + 56 + 56 + 28 + 28 + 3 * 28 + 10
+    both = plan("multi", ("houston", "open_loop", "houston_verified"))
+    assert Counter(t.method for t in both) == {"houston": 10, "houston_verified": 10}
+    assert len(plan("all", METHOD_NAMES)) == 2 * 224 + 56 + 56 + 28 + 28 + 2 * (3 * 28 + 10)
 
 
 def test_every_method_has_the_papers_counts_in_one_table():
     assert set(PAPER_SINGLE) == set(METHOD_NAMES)
     assert {m: p.trials for m, p in PAPER_SINGLE.items()} == {
         "houston": 224,
+        "houston_verified": 224,
         "open_loop": 56,
         "shared_xy": 28,
         "no_sim_data": 56,
@@ -58,7 +68,14 @@ def test_every_method_has_the_papers_counts_in_one_table():
 def test_trials_overrides_the_passes_of_every_method():
     trials = plan("single", METHOD_NAMES, passes=1)
     per = Counter(t.method for t in trials)
-    assert per == {"houston": 56, "open_loop": 56, "no_sim_data": 56, "shared_xy": 28, "depth_based": 28}
+    assert per == {
+        "houston": 56,
+        "houston_verified": 56,
+        "open_loop": 56,
+        "no_sim_data": 56,
+        "shared_xy": 28,
+        "depth_based": 28,
+    }
     two = plan("single", ("houston", "open_loop"), passes=2)
     assert len(two) == 2 * 2 * 2 * 28 and len({t.key for t in two}) == len(two)
     assert Counter(t.needle_id for t in plan("unseen", ("houston",), passes=2)) == {2: 56, 3: 56, 4: 56}
@@ -81,7 +98,7 @@ def test_keys_are_stable_so_runs_resume_into_the_full_protocol():
     ]
     kept = [o for o in old if o.key in full]
     assert all(full[o.key] == o.seed for o in kept)
-    assert len(kept) == 56 + 56 + 56 + 28 + 28  # Shared and Depth-Based now run left to right only
+    assert len(kept) == 56 + 56 + 56 + 56 + 28 + 28  # Shared and Depth-Based now run left to right only
 
 
 def test_every_method_meets_the_same_scenes_and_passes_come_in_order():
@@ -92,7 +109,7 @@ def test_every_method_meets_the_same_scenes_and_passes_come_in_order():
     for m in METHOD_NAMES:
         assert all(scenes["houston"][k] == seed for k, seed in scenes[m].items())
     assert len(set(scenes["houston"].values())) == 224
-    first = trials[: 56 + 56 + 56 + 28 + 28]  # pass 0 of every method comes before pass 1
+    first = trials[: 56 + 56 + 56 + 56 + 28 + 28]  # pass 0 of every method comes before pass 1
     assert {t.index for t in first} == {0} and {t.method for t in first} == set(METHOD_NAMES)
 
 

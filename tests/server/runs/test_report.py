@@ -81,7 +81,8 @@ def test_table_one_rows():
 
 def test_table_two_orders_trials_by_pass():
     multi = table_two(_records())
-    assert [r["handovers"] for r in multi["towards"]] == [12, 50, 50, 50, 50] and multi["away"] == []
+    assert [r["handovers"] for r in multi["houston/towards"]] == [12, 50, 50, 50, 50]
+    assert multi["houston/away"] == []
 
 
 def test_faithfulness_flags_an_open_loop_that_is_too_good():
@@ -172,7 +173,8 @@ def test_the_paper_table_two_is_transcribed_exactly():
 
 def test_the_plan_runs_at_least_the_papers_counts():
     for method, proto in PAPER_SINGLE.items():
-        assert proto.trials >= PAPER_TABLE_ONE[(method, None, 1)].total, method
+        paper = PAPER_TABLE_ONE.get((method, None, 1), PAPER_TABLE_ONE[("houston", None, 1)])
+        assert proto.trials >= paper.total, method  # a method of ours: at least HOUSTON's count
     for needle in (2, 3, 4):
         assert PAPER_UNSEEN.trials >= PAPER_TABLE_ONE[("houston", "PSM2", needle)].total
     assert all(len(p.trials) == MULTI_TRIALS for p in PAPER_TABLE_TWO.values())
@@ -308,3 +310,13 @@ def test_hold_check_agreement_counts_both_ways_of_disagreeing_over_trials_that_r
     text = hold_check_markdown(agreement)
     assert "9 of the 12" in text and "called 2 held needles dropped and 1 dropped" in text
     assert hold_check_markdown(hold_check_agreement([])) == "No single handover reached the hold check."
+
+
+def test_targets_say_met_missed_or_not_run():
+    from houston.server.runs.report import targets
+
+    found = {t.label: t for t in targets(_records(), {})}
+    assert found["HOUSTON single"].measured == pytest.approx(54 / 56) and found["HOUSTON single"].met is True
+    assert found["HOUSTON verified single"].met is None  # not run
+    assert found["HOUSTON unseen needle 4"].met is False  # 20 of 28
+    assert found["`houston eval all` wall (min)"].measured is None  # not every suite ran
