@@ -29,7 +29,7 @@ from houston.control.crops import AXES, CROPS, crop_roi, ego_crop, jaw_point
 from houston.core.errors import ConfigError
 from houston.core.interfaces import Arm, Camera
 from houston.core.records import JsonlManifest, RecordError, write_png
-from houston.core.transforms import make_T
+from houston.core.transforms import make_T, rot_z
 
 MANIFEST = "manifest.jsonl"
 COLLECT_MANIFEST = "collect.json"  # how `houston collect` made the samples, if it did
@@ -140,18 +140,23 @@ class OffsetConfig:
     policy must judge x and y whatever the jaws' height in the crop); the crop is centred, as in
     the trials, on where the encoders put the jaws, shifted by up to +-window_shift_mm so that
     neither the jaws' nor the wire's place in the crop gives the label away, only the jaws
-    relative to the wire; offsets under min_offset_mm are not labelled."""
+    relative to the wire; the jaws turned about the approach by up to +-yaw_deg (the receiver
+    may approach turned by 10 or 20 deg, and perception's wire direction is off by a few);
+    offsets under min_offset_mm are not labelled."""
 
     placements: int = 24
-    max_offset_mm: float = 6.0
+    max_offset_mm: float = 8.0
     near_offset_mm: float = 2.0
     height_mm: float = 5.0
     window_shift_mm: float = 4.0
     min_offset_mm: float = 0.2
+    yaw_deg: float = 25.0
 
     def __post_init__(self) -> None:
         if self.placements < 1:
             raise ConfigError(f"offsets.placements: must be >= 1, got {self.placements}")
+        if not 0 <= self.yaw_deg <= 45:
+            raise ConfigError(f"offsets.yaw_deg: must be within 0..45, got {self.yaw_deg}")
         if not 0 <= self.min_offset_mm < self.near_offset_mm <= self.max_offset_mm:
             raise ConfigError("offsets: need 0 <= min_offset_mm < near_offset_mm <= max_offset_mm")
 
@@ -192,7 +197,8 @@ def auto_offsets(
     for placement in range(cfg.placements):
         scale = cfg.max_offset_mm if placement % 2 == 0 else cfg.near_offset_mm
         offset_mm = np.append(rng.uniform(-scale, scale, 2), rng.uniform(-cfg.height_mm, cfg.height_mm))
-        if not arm.move_cp(make_T(p=offset_mm * 1e-3) @ T_correct).accepted:
+        yaw = make_T(rot_z(np.deg2rad(rng.uniform(-cfg.yaw_deg, cfg.yaw_deg))))
+        if not arm.move_cp(make_T(p=offset_mm * 1e-3) @ T_correct @ yaw).accepted:
             continue
         arm.wait(timeout_s)
         actual = np.asarray(true_offset(), float)

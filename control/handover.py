@@ -402,15 +402,20 @@ class HandoverController:
 
     def receiver_holds(self, receiver: Arm) -> bool:
         """The hold check after the giver opened (`check`). If the needle is not seen where the
-        receiver lifted it (held edge-on to the camera, say), the receiver looks as a giver does
-        in acquisition (home, then turns until RANSAC has enough inliers), where it starts the
-        next handover anyway."""
+        receiver lifted it (held edge-on to the camera, say), or is seen away from jaws that
+        stopped on something, the receiver looks as a giver does in acquisition (home, then turns
+        until RANSAC has enough inliers), where it starts the next handover anyway, and the
+        check is made on that view."""
         state = self.hold_observer.observe(receiver)
-        if not seen(state):
+        check = self.check(receiver, state)
+        if not seen(state) or (check.jaws_stopped and not check.held):
+            # Not seen, or seen away from jaws that stopped on something: a marginal fit where the
+            # needle was lifted is as likely as a needle elsewhere, so look again from home.
             state = acquire(
                 receiver, self.home_jp[receiver.name], self.hold_observer, self.config.presentation
             )
-        return self.check(receiver, state).held
+            check = self.check(receiver, state)
+        return check.held
 
     def run(self, first_giver: str, n_max: int | None = None) -> list[HandoverResult]:
         """Hand the needle back and forth until a failure or N_max handovers."""

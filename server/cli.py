@@ -471,6 +471,7 @@ def collect(
     seed: int = 0,
     bench: Path | None = None,
     arms: tuple[ArmName, ...] = ("PSM1", "PSM2"),
+    threads: int = 1,
 ) -> None:
     """Collect grasp demonstrations in the simulator (automatic offsets from a correct grasp
     position) into OUT, with each of `--arms` receiving (one arm per process and folder runs
@@ -482,11 +483,16 @@ def collect(
         seed: random seed, an integer >= 0
         bench: file path of a bench TOML; none: the shipped core/bench.toml
         arms: the receiving arms, one or both of PSM1 PSM2
+        threads: CPU threads for perception, >= 1 (1 lets collectors run side by side, one per core)
     """
+    import torch
+
     from houston.server.runs.collect import collect_demonstrations
 
     _at_least("demos", demos, 1)
     _at_least("seed", seed, 0)
+    _at_least("threads", threads, 1)
+    torch.set_num_threads(threads)
     if not arms:
         raise HoustonError("--arms must name at least one of PSM1 PSM2")
     counts = collect_demonstrations(_world(bench), out, demos_per_arm=demos, seed=seed, receivers=arms)

@@ -54,6 +54,11 @@ from houston.server.bus.session import BusConfig
 
 _Sample = tuple[bytes, float, int]  # payload, monotonic receive time, sequence number
 
+# How close (rad) a measured jaw must come to its goal, or how far it must have moved, for a
+# jaw motion to count as done: above the jaw encoder's offset and noise (the simulated one:
+# `houston.sim.jaw_encoder`, about 1.5 deg and 0.5 deg).
+JAW_DONE_TOLERANCE_RAD = 0.05
+
 
 def header_stamp_s(payload: bytes) -> float:
     """Stamp (s) of a CDR message whose first field is a std_msgs/Header."""
@@ -294,9 +299,11 @@ class BusArm:
         before = self.jaw_measured()
 
         def done() -> bool:
-            # The jaw ends at its goal, or stops early on the wire it grasped.
+            # The jaw ends at its goal, or stops early on the wire it grasped; the encoder's
+            # offset and noise (a few tenths of a degree) stay under the tolerance.
             jaw = self.jaw_measured()
-            return self._idle() and (abs(jaw - angle) < 2e-3 or abs(jaw - before) > 2e-3)
+            tolerance = JAW_DONE_TOLERANCE_RAD
+            return self._idle() and (abs(jaw - angle) < tolerance or abs(jaw - before) > tolerance)
 
         message = rc.joint_state_msg(("jaw",), np.array([angle]), 0.0)
         return self._send(JAW_MOVE_JP, message, np.array([angle]), done)

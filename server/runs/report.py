@@ -35,8 +35,8 @@ from houston.sim.configurations import N_CONFIGURATIONS
 METHOD_LABELS = {name: m.label for name, m in METHODS.items()}
 DIRECTION = {ARM_NAMES[0]: "Left to Right", ARM_NAMES[1]: "Right to Left"}
 PHASE_GROUPS = {
-    "presentation": ("start", "acquire", "present", "position"),
-    "grasp": ("grasp", "correct", "close"),
+    "presentation": ("start", "acquire", "present", "position", "reacquire"),
+    "grasp": ("grasp", "correct", "close", "verify"),
     "release + check": ("release", "check"),
 }
 INSIDE, OUTSIDE = "✓", "✗"
@@ -318,6 +318,7 @@ class HoldCheckAgreement:
     agreed: int
     false_alarms: int  # the needle was held; the check said it was not
     missed_drops: int  # the needle was not held; the check said it was
+    held: int = 0  # the needle was held (the scorer's success)
 
     @property
     def rate(self) -> float:
@@ -334,7 +335,8 @@ def hold_check_agreement(records: list[dict[str, Any]]) -> HoldCheckAgreement:
     ran = [r for r in single if r["success"] or r.get("failure_phase") in HOLD_CHECK_PHASES]
     false_alarms = sum(r["success"] and not r["perceived_success"] for r in ran)
     missed = sum(not r["success"] and r["perceived_success"] for r in ran)
-    return HoldCheckAgreement(len(ran), len(ran) - false_alarms - missed, false_alarms, missed)
+    held = sum(bool(r["success"]) for r in ran)
+    return HoldCheckAgreement(len(ran), len(ran) - false_alarms - missed, false_alarms, missed, held)
 
 
 def hold_check_markdown(agreement: HoldCheckAgreement) -> str:
@@ -347,9 +349,14 @@ def hold_check_markdown(agreement: HoldCheckAgreement) -> str:
         f"The controller's hold check (after the giver opens) agreed with the scorer in {a.agreed} of the"
         f" {a.checked} single handovers that reached it ({100 * a.rate:.1f}%, 95% CI {100 * low:.1f}–"
         f"{100 * high:.1f}): it called {a.false_alarms} held needles dropped and {a.missed_drops} dropped"
-        " needles held. A false alarm ends a chain that was fine; a missed drop lets it go on without"
-        " the needle."
+        f" needles held (held needles called held: {_ratio(a.held - a.false_alarms, a.held)}; dropped"
+        f" needles called dropped: {_ratio(a.checked - a.held - a.missed_drops, a.checked - a.held)})."
+        " A false alarm ends a chain that was fine; a missed drop lets it go on without the needle."
     )
+
+
+def _ratio(part: int, whole: int) -> str:
+    return f"{part} of {whole} ({100 * part / whole:.1f}%)" if whole else "none to check"
 
 
 def _num(value: float, digits: int = 2) -> str:
@@ -659,6 +666,7 @@ TARGET_UNSEEN = 0.90
 TARGET_CHAIN_AVG = 26.0
 TARGET_FULL_CHAINS = 8
 TARGET_EVAL_MIN = 30.0
+TARGET_HOLD_CHECK = 0.99
 
 
 def targets(records: list[dict[str, Any]], run: dict[str, Any]) -> list[Target]:
@@ -712,6 +720,21 @@ def targets(records: list[dict[str, Any]], run: dict[str, Any]) -> list[Target]:
             None if full is None else full >= TARGET_FULL_CHAINS,
         )
     )
+    hold = hold_check_agreement(records)
+    dropped = hold.checked - hold.held
+    for label, part, whole in (
+        ("Hold check: held needles called held", hold.held - hold.false_alarms, hold.held),
+        ("Hold check: dropped needles called dropped", dropped - hold.missed_drops, dropped),
+    ):
+        rate = part / whole if whole else None
+        out.append(
+            Target(
+                label,
+                rate,
+                f">= {100 * TARGET_HOLD_CHECK:.0f}%",
+                None if rate is None else rate >= TARGET_HOLD_CHECK,
+            )
+        )
     suites = {r["suite"] for r in records}
     elapsed = sum(s["elapsed_s"] for s in run.get("sessions", [])) / 60
     whole = suites == {"single", "multi", "unseen"} and elapsed > 0

@@ -178,3 +178,50 @@ def test_verify_config_is_checked():
         VerifyConfig(attempts=9)
     with pytest.raises(ConfigError, match="retry_offsets_m"):
         VerifyConfig(retry_offsets_m=(0.0, 0.02, 0.0, 0.0))
+
+
+class _BlindUntilReacquired:
+    """An observer that sees nothing until the controller says it acquires the needle again."""
+
+    def __init__(self, observer, blind):
+        self.observer, self.radius_m, self.blind = observer, observer.radius_m, blind
+
+    def observe(self, holder):
+        from houston.core.needle_state import NeedleState
+
+        if self.blind["on"]:
+            return NeedleState(found=False, reason="blinded")
+        return self.observer.observe(holder)
+
+
+@pytest.mark.parametrize(("method", "recovers"), [("houston_verified", True), ("houston", False)])
+def test_a_needle_lost_before_the_grasp_is_acquired_again_by_the_verified_method(
+    gentle_sim_options, method, recovers
+):
+    world = SimWorld(options=gentle_sim_options)
+    blind = {"on": True}
+    events = []
+
+    def on_event(e):
+        events.append(e)
+        if e.phase == "reacquire":
+            blind["on"] = False
+
+    try:
+        controller = build_controller(
+            sim_rig(world),
+            method,
+            world.needle.radius_m,
+            on_event=on_event,
+            wrap_observer=lambda o: _BlindUntilReacquired(o, blind),
+        )
+        world.reset(5, seed=5)
+        result = controller.handover("PSM1")
+        reacquired = [e for e in events if e.phase == "reacquire"]
+        if recovers:
+            assert len(reacquired) == 1 and reacquired[0].text.startswith("acquire")
+            assert result.success and tuple(world.holders) == ("PSM2",)
+        else:
+            assert not reacquired and not result.success and result.phase == "acquire"
+    finally:
+        world.close()
