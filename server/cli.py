@@ -676,7 +676,7 @@ def console(
         robot: connect to a dVRK on the bus instead of starting the simulator
         connect: bus endpoint, tcp/HOST:PORT; empty: tcp/127.0.0.1:7447 with --robot, else a free local port
         host: address to serve on, an IP address or host name (no authentication: keep it loopback)
-        port: TCP port to serve on, 1..65535
+        port: TCP port to serve on, 0..65535 (0: any free port, printed); a taken port is an error
         method: the method the console starts with, a name of the methods registry (the Run tab changes it)
         demos: folder of the demonstration dataset that labels go to
         bench: file path of a bench TOML; none: the shipped core/bench.toml
@@ -685,13 +685,14 @@ def console(
     import threading
 
     from houston.server.console.app import ConsoleApp
-    from houston.server.console.launch import connect_bus_rig, free_local_port, start_sim_node
+    from houston.server.console.launch import connect_bus_rig, free_local_port, serving_port, start_sim_node
     from houston.server.console.session import ConsoleConfig, ConsoleSession
 
     if connect:
         _endpoint("connect", connect)
-    if not 1 <= port <= 65535:
-        raise HoustonError(f"--port must be in 1..65535, got {port}")
+    if not 0 <= port <= 65535:
+        raise HoustonError(f"--port must be in 0..65535 (0: any free port), got {port}")
+    port = serving_port(host, port)
     if host not in ("127.0.0.1", "localhost", "::1"):
         print(f"warning: listening on {host}: anyone who can reach it can move the arms (no authentication)")
     bench_config = load_bench_config(bench)

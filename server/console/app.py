@@ -112,6 +112,10 @@ class ConsoleApp:
         self.lock = ControlLock()
         self.assets = load_assets()  # web_assets/: brand, logo, help (a bad brand file: ConfigError)
         self.server = viser.ViserServer(host=host, port=port, label=self.assets.title, verbose=False)
+        if port and self.server.get_port() != port:  # viser moves to the next free port by itself
+            taken = self.server.get_port()
+            self.server.stop()
+            raise HoustonError(f"cannot serve on {host} port {port}: it is taken (viser offered {taken})")
         self.server.gui.configure_theme(
             titlebar_content=self.assets.titlebar(),
             control_width="large",

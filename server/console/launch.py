@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from houston.core.bench import ARM_NAMES, BenchConfig
-from houston.core.errors import BusUnavailable
+from houston.core.errors import BusUnavailable, HoustonError
 from houston.core.rig import Rig
 from houston.server.bus.client import BusCamera, BusConnection, BusDepthCamera, BusSimControl, bus_arm
 from houston.server.bus.session import client_bus, open_session
@@ -23,6 +23,22 @@ def free_local_port() -> int:
     """A TCP port on 127.0.0.1 nobody listens on right now."""
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def serving_port(host: str, port: int) -> int:
+    """The port the console will serve on: `port` itself if it can be bound on `host` now, a free
+    one if `port` is 0; a HoustonError naming the port otherwise (never another port instead)."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as servers bind: a listener blocks it
+        try:
+            s.bind((host, port))
+        except OSError as exc:
+            raise HoustonError(
+                f"cannot serve on {host} port {port}: {exc.strerror or exc}; choose another with --port"
+                " (--port 0: any free port)"
+            ) from None
         return int(s.getsockname()[1])
 
 

@@ -52,7 +52,7 @@ def test_demo_runs_houston_and_says_what_happened(capsys):
         (["eval", "single", "--out", "unused", "--seed", "-1"], "--seed must be >= 0"),
         (["eval", "single", "--out", "unused", "--workers", "0"], "--workers must be >= 1"),
         (["eval", "single", "--out", "unused", "--configs", "28"], "--configs must be ids in 0..27"),
-        (["console", "--port", "0"], "--port must be in 1..65535"),
+        (["console", "--port", "70000"], "--port must be in 0..65535"),
         (["console", "--connect", "7447"], "--connect must be a zenoh endpoint"),
         (["drive", "acquire", "jump"], "unknown action 'jump'"),
         (["drive", "reset:28"], "CONFIG must be a configuration id 0..27, after reset only"),
