@@ -172,6 +172,12 @@ def send_approach(
     return T_jaws, command
 
 
+def along_approach(arm: Arm, distance_m: float) -> CommandResult:
+    """Move the tool `distance_m` (m) along its approach axis (tool z: + toward the jaws' tips,
+    down onto the wire; - back up) from where the encoders say it is."""
+    return arm.move_cp(arm.measured_cp() @ make_T(p=np.array([0.0, 0.0, distance_m])))
+
+
 class HandoverController:
     """Runs handovers between two arms from stereo perception."""
 
@@ -345,7 +351,7 @@ class HandoverController:
             "correct", name, iteration=i, update_size=step, text=axis
         )
         self.correction.correct(receiver)
-        command = receiver.move_cp(receiver.measured_cp() @ make_T(p=np.array([0.0, 0.0, cfg.approach_m])))
+        command = along_approach(receiver, cfg.approach_m)
         if not command.accepted:
             raise _PhaseFailed("grasp", f"receiver refused the descent: {command.reason}")
         self._wait(receiver)
@@ -357,7 +363,7 @@ class HandoverController:
         """Open the receiver's jaws and lift them clear of the wire."""
         receiver.jaw_move(LND_JAW.open_rad)
         self._wait(receiver)
-        receiver.move_cp(receiver.measured_cp() @ make_T(p=np.array([0.0, 0.0, -self.config.approach_m])))
+        along_approach(receiver, -self.config.approach_m)
         self._wait(receiver)
 
     def _grasp(self, giver: Arm, receiver: Arm) -> None:
@@ -382,7 +388,7 @@ class HandoverController:
         self._emit("release", giver.name)
         giver.jaw_move(LND_JAW.open_rad)
         self._wait(giver)
-        receiver.move_cp(receiver.measured_cp() @ make_T(p=np.array([0.0, 0.0, -cfg.lift_m])))
+        along_approach(receiver, -cfg.lift_m)
         self._wait(receiver)
         giver.move_jp(self.home_jp[giver.name])
         self._wait(giver)

@@ -21,7 +21,7 @@ import numpy as np
 from houston.control.methods import METHODS
 from houston.core.bench import ARM_NAMES
 from houston.core.errors import ConfigError
-from houston.server.runs.plan import MULTI_CONFIGS, MULTI_N_MAX, MULTI_TRIALS
+from houston.server.runs.plan import MULTI_CONFIGS, MULTI_N_MAX, MULTI_TRIALS, UNSEEN_NEEDLES
 from houston.server.runs.stats import (
     FAILURE_MODES,
     ChainSummary,
@@ -669,36 +669,23 @@ TARGET_EVAL_MIN = 30.0
 TARGET_HOLD_CHECK = 0.99
 
 
+def _rate_target(label: str, trials: list[dict[str, Any]], bound: float) -> Target:
+    """A success-rate target over `trials` (not run if there are none)."""
+    rate = float(np.mean([r["success"] for r in trials])) if trials else None
+    return Target(label, rate, f">= {100 * bound:.0f}%", None if rate is None else rate >= bound)
+
+
 def targets(records: list[dict[str, Any]], run: dict[str, Any]) -> list[Target]:
     """Each target with the run's figure for it."""
-    out: list[Target] = []
     single = [r for r in records if r["suite"] == "single"]
-    for m, bound in TARGET_SINGLE.items():
-        mine = [r for r in single if r["method"] == m]
-        rate = float(np.mean([r["success"] for r in mine])) if mine else None
-        out.append(
-            Target(
-                f"{METHOD_LABELS.get(m, m)} single",
-                rate,
-                f">= {100 * bound:.0f}%",
-                None if rate is None else rate >= bound,
-            )
-        )
-    for needle in (2, 3, 4):
-        mine = [
-            r
-            for r in records
-            if r["suite"] == "unseen" and r["method"] == "houston" and r["needle_id"] == needle
-        ]
-        rate = float(np.mean([r["success"] for r in mine])) if mine else None
-        out.append(
-            Target(
-                f"HOUSTON unseen needle {needle}",
-                rate,
-                f">= {100 * TARGET_UNSEEN:.0f}%",
-                None if rate is None else rate >= TARGET_UNSEEN,
-            )
-        )
+    unseen = [r for r in records if r["suite"] == "unseen" and r["method"] == "houston"]
+    out = [
+        _rate_target(f"{METHOD_LABELS.get(m, m)} single", [r for r in single if r["method"] == m], bound)
+        for m, bound in TARGET_SINGLE.items()
+    ] + [
+        _rate_target(f"HOUSTON unseen needle {n}", [r for r in unseen if r["needle_id"] == n], TARGET_UNSEEN)
+        for n in UNSEEN_NEEDLES
+    ]
     multi = [r for r in records if r["suite"] == "multi"]
     chains = [r["handovers"] for r in multi if r["method"] == "houston"]
     avg = float(np.mean(chains)) if chains else None
@@ -716,7 +703,7 @@ def targets(records: list[dict[str, Any]], run: dict[str, Any]) -> list[Target]:
         Target(
             f"Table II, HOUSTON verified chains of {MULTI_N_MAX}",
             None if full is None else float(full),
-            f">= {TARGET_FULL_CHAINS} of {2 * MULTI_TRIALS}",
+            f">= {TARGET_FULL_CHAINS} of {len(MULTI_CONFIGS) * MULTI_TRIALS}",
             None if full is None else full >= TARGET_FULL_CHAINS,
         )
     )
