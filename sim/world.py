@@ -65,6 +65,20 @@ class SimOptions:
 
 
 @dataclass(frozen=True)
+class SceneSnapshot:
+    """What a render shows, at simulated time `time_s` (s): the needle (id) and scene style, each
+    arm's true joints (6,) (rad, m) and jaw angle (rad), and the true needle pose (4, 4). Small and
+    picklable: a render worker in another process draws the same scene from it."""
+
+    time_s: float
+    needle_id: int
+    style: SceneStyle
+    q_true: dict[str, np.ndarray]
+    jaw_rad: dict[str, float]
+    T_world_needle: np.ndarray
+
+
+@dataclass(frozen=True)
 class RenderResult:
     """One rendered view: RGB (H, W, 3) uint8, z-depth (H, W) float32 m, needle mask (H, W) bool."""
 
@@ -382,6 +396,30 @@ class SimWorld:
         return True
 
     # ------------------------------------------------------------------ rendering
+    def snapshot(self) -> SceneSnapshot:
+        """The scene as it is now, for `show` in another world."""
+        return SceneSnapshot(
+            self.time_s,
+            self.needle_id,
+            self.style,
+            {name: arm.q_true.copy() for name, arm in self.arms.items()},
+            {name: float(arm.jaw.q[0]) for name, arm in self.arms.items()},
+            self.T_world_needle(),
+        )
+
+    def show(self, snapshot: SceneSnapshot) -> None:
+        """Pose this world as `snapshot` says, for rendering only: the needle is placed (held by
+        no jaw), so this world is a mirror, not a trial to step."""
+        self.needle_id = snapshot.needle_id
+        self.set_needle(needle_by_id(snapshot.needle_id))
+        if snapshot.style != self.style or not self._texture_cache:
+            self._apply_style(snapshot.style)
+        for name, arm in self.arms.items():
+            arm.q_true = np.asarray(snapshot.q_true[name], dtype=float).copy()
+            arm.jaw.reset(np.array([snapshot.jaw_rad[name]]))
+        self.place_needle(snapshot.T_world_needle)
+        self.time_s = snapshot.time_s
+
     def _sync_bodies(self) -> None:
         for arm in self.arms.values():
             for j, name in enumerate(n.name for n in self.kinematics.dh):

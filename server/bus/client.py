@@ -44,6 +44,7 @@ from houston.server.bus.keys import (
     SETPOINT_CP,
     SETPOINT_JS,
     SIM_ALIVE_TOKEN,
+    SIM_RENDER,
     STATE_COMMAND,
     STEREO_DEPTH,
     BusKey,
@@ -58,6 +59,12 @@ _Sample = tuple[bytes, float, int]  # payload, monotonic receive time, sequence 
 # jaw motion to count as done: above the jaw encoder's offset and noise (the simulated one:
 # `houston.sim.jaw_encoder`, about 1.5 deg and 0.5 deg).
 JAW_DONE_TOLERANCE_RAD = 0.05
+
+# After this many operating-state samples since a command was sent, an idle arm has done what
+# it will do with it: the node takes commands at the start of its next tick and reports busy
+# while it moves, so a command it refused, or a motion it clipped short of the goal, ends the
+# wait here instead of at its timeout.
+SETTLED_SAMPLES = 5
 
 
 def header_stamp_s(payload: bytes) -> float:
@@ -131,12 +138,6 @@ class BusConnection:
         with self._cond:
             return self._seq.get(name, 0)
 
-    def forget(self, *names: str) -> None:
-        """Drop the cached samples of `names` (after a reset)."""
-        with self._cond:
-            for name in names:
-                self._latest.pop(name, None)
-
     def fresh(self, name: str) -> bool:
         """Whether `name` had a sample within `stale_after_s` and the node is alive."""
         sample = self.latest(name)
@@ -190,6 +191,7 @@ class BusArm:
         self._T_world_base = bench.arm(name).T_world_base
         self._goal_tolerance = goal_tolerance
         self._done: Callable[[], bool] = lambda: True
+        self._sent_seq = 0
         for key in self.state_keys():
             connection.subscribe(key)
 
@@ -229,10 +231,10 @@ class BusArm:
         return OperatingState(state) if state in OperatingState.__members__ else OperatingState.FAULT
 
     def wait_connected(self, timeout_s: float = 5.0) -> bool:
-        """Block until the arm reports fresh state (ENABLED or DISABLED by command)."""
+        """Block until every state key of the arm is fresh (ENABLED or DISABLED by command)."""
         end = time.monotonic() + timeout_s
         while time.monotonic() < end:
-            if self._conn.fresh(self._key(MEASURED_JS)):
+            if all(self._conn.fresh(key) for key in self.state_keys()):
                 return True
             time.sleep(0.02)
         return False
@@ -255,17 +257,24 @@ class BusArm:
         if self.operating_state() is not OperatingState.ENABLED:
             return CommandResult(False, f"{self.name} is {self.operating_state().value}")
         self._done = done
+        self._sent_seq = self._conn.seq(self._key(OPERATING_STATE_KEY))
         self._conn.publish(self._key(key), message)
         return CommandResult(True, sent=sent)
 
     def _idle(self) -> bool:
         return not self._msg(OPERATING_STATE_KEY).is_busy
 
+    def _settled(self) -> bool:
+        """Idle, SETTLED_SAMPLES or more state samples after the last command."""
+        key = self._key(OPERATING_STATE_KEY)
+        return self._conn.seq(key) - self._sent_seq >= SETTLED_SAMPLES and self._idle()
+
     def _joint(self, key: BusKey, q: np.ndarray) -> CommandResult:
         q_ok = np.asarray(q, dtype=float)
 
         def done() -> bool:
-            return self._idle() and bool(np.all(np.abs(self.setpoint_jp() - q_ok) < self._goal_tolerance))
+            at_goal = bool(np.all(np.abs(self.setpoint_jp() - q_ok) < self._goal_tolerance))
+            return (self._idle() and at_goal) or self._settled()
 
         return self._send(key, rc.joint_state_msg(JOINT_NAMES, q_ok, 0.0), q_ok, done)
 
@@ -278,7 +287,7 @@ class BusArm:
                 np.linalg.norm(T_set[:3, 3] - T[:3, 3]) < 1e-4
                 and rotation_angle(T_set[:3, :3], T[:3, :3]) < 1e-3
             )
-            return self._idle() and bool(close)
+            return (self._idle() and bool(close)) or self._settled()
 
         return self._send(key, rc.pose_stamped_msg(T, 0.0, "world"), T, done)
 
@@ -303,7 +312,8 @@ class BusArm:
             # offset and noise (a few tenths of a degree) stay under the tolerance.
             jaw = self.jaw_measured()
             tolerance = JAW_DONE_TOLERANCE_RAD
-            return self._idle() and (abs(jaw - angle) < tolerance or abs(jaw - before) > tolerance)
+            stopped = abs(jaw - angle) < tolerance or abs(jaw - before) > tolerance
+            return (self._idle() and stopped) or self._settled()
 
         message = rc.joint_state_msg(("jaw",), np.array([angle]), 0.0)
         return self._send(JAW_MOVE_JP, message, np.array([angle]), done)
@@ -359,21 +369,35 @@ def bus_arm(
     return SafeArm.on_bench(BusArm(connection, name, bench), bench, kinematics, limits)
 
 
+def _inside(roi: Roi | None, width: int, height: int, what: str) -> Roi:
+    """`roi` (the whole width x height image if None); HoustonError if it leaves the image."""
+    roi = roi or Roi(0, 0, width, height)
+    if roi.u0 < 0 or roi.v0 < 0 or roi.u0 + roi.width > width or roi.v0 + roi.height > height:
+        raise HoustonError(f"window {roi} lies outside the {width}x{height} {what}")
+    return roi
+
+
 def _window(image: np.ndarray, roi: Roi | None, what: str) -> tuple[np.ndarray, Roi]:
     """The window `roi` of an (H, W, ...) image (all of it if None), copied; HoustonError if the
     window leaves the image."""
-    h, w = image.shape[:2]
-    roi = roi or Roi(0, 0, w, h)
-    if roi.u0 < 0 or roi.v0 < 0 or roi.u0 + roi.width > w or roi.v0 + roi.height > h:
-        raise HoustonError(f"window {roi} lies outside the {w}x{h} {what}")
+    roi = _inside(roi, image.shape[1], image.shape[0], what)
     return image[roi.v0 : roi.v0 + roi.height, roi.u0 : roi.u0 + roi.width].copy(), roi
 
 
 class BusCamera:
-    """One camera over the bus; `read` returns the next image that arrives."""
+    """One camera over the bus; `read` returns an image taken after the call.
+
+    On a simulator node (`rendered`), a read asks `sim/render` for just its window, rendered
+    from the scene as it is when the node gets the request; on a robot it waits for the next
+    frame of the camera's stream and crops it (the stream is subscribed at the first read)."""
 
     def __init__(
-        self, connection: BusConnection, name: str, bench: BenchConfig, timeout_s: float = 10.0
+        self,
+        connection: BusConnection,
+        name: str,
+        bench: BenchConfig,
+        timeout_s: float = 10.0,
+        rendered: bool = False,
     ) -> None:
         if name not in CAMERA_TOPICS:
             raise ConfigError(f"unknown camera {name!r}; expected one of {sorted(CAMERA_TOPICS)}")
@@ -381,6 +405,8 @@ class BusCamera:
         self._conn = connection
         self._image_key, self._info_key = image_key(name), info_key(name)
         self._timeout_s = timeout_s
+        self._rendered = rendered
+        self._streaming = False
         config = bench.stereo if name.startswith("stereo") else bench.overhead
         T = config.T_world_camera
         if name == "stereo_right":
@@ -388,7 +414,6 @@ class BusCamera:
             T[:3, 3] += T[:3, 0] * config.baseline_m
         self._T_world_camera = T
         connection.subscribe(self._info_key)
-        connection.subscribe(self._image_key)
 
     @property
     def info(self) -> CameraInfo:
@@ -403,7 +428,12 @@ class BusCamera:
         return self._T_world_camera.copy()
 
     def read(self, roi: Roi | None = None) -> CameraImage:
+        if self._rendered:
+            return self._render(roi)
         key = self._image_key
+        if not self._streaming:
+            self._conn.subscribe(key)
+            self._streaming = True
         sample = self._conn.wait_sample(key, self._conn.seq(key), self._timeout_s)
         if sample is None:
             raise BusUnavailable(f"no image on {key} within {self._timeout_s:.1f} s")
@@ -411,9 +441,23 @@ class BusCamera:
         crop, roi = _window(rc.rgb_from_image(msg), roi, f"image of {self.name}")
         return CameraImage(crop, rc.stamp_s(msg.header), msg.header.frame_id, roi)
 
+    def _render(self, roi: Roi | None) -> CameraImage:
+        info = self.info
+        window = _inside(roi, info.width, info.height, f"image of {self.name}")
+        request = msg_class(SIM_RENDER.msg_type)(
+            camera=self.name, u0=window.u0, v0=window.v0, width=window.width, height=window.height
+        )
+        msg = self._conn.query(SIM_RENDER.name, request, IMAGE, self._timeout_s)
+        rgb = rc.rgb_from_image(msg)
+        if rgb.shape[:2] != (window.height, window.width):
+            raise BusUnavailable(f"{SIM_RENDER.name} answered {rgb.shape[1]}x{rgb.shape[0]} for {window}")
+        return CameraImage(rgb, rc.stamp_s(msg.header), msg.header.frame_id, window)
+
     def close(self) -> None:
         """Stop receiving images (the simulator then stops rendering them)."""
-        self._conn.unsubscribe(self._image_key)
+        if self._streaming:
+            self._conn.unsubscribe(self._image_key)
+            self._streaming = False
 
 
 class BusDepthCamera:
@@ -481,9 +525,10 @@ class BusSimControl:
         # Samples published before the reset may still be in flight. They are stamped no earlier
         # than the last one seen before it, and the new trial's clock restarts near zero.
         newest = float(reply.sim_time_s) + self._reset_window_s
+        # Samples of one key arrive in order, so once one from after the reset is cached, no older
+        # one replaces it; until then the arm keeps reporting its last state (never "no state").
         for key in keys:
             seq = self._conn.seq(key)
-            self._conn.forget(key)
             end = time.monotonic() + self._timeout_s
             while True:
                 sample = self._conn.wait_sample(key, seq, max(0.0, end - time.monotonic()))
@@ -493,7 +538,6 @@ class BusSimControl:
                 if stamp < before[key] or stamp <= newest:
                     break
                 seq = sample[2]
-                self._conn.forget(key)
 
     def step(self, duration_s: float) -> float:
         """Advance simulated time by duration_s (s); returns the sim time after."""

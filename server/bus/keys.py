@@ -125,6 +125,15 @@ CAMERA_KEYS: tuple[BusKey, ...] = (
 
 CLOCK = BusKey("clock", "rosgraph_msgs/msg/Clock", Direction.FROM_ROBOT, 100, "simulated time")
 
+SIM_RENDER = BusKey(
+    "sim/render",
+    "houston_msgs/msg/RenderRequest",
+    Direction.SIM_SERVICE,
+    None,
+    "a camera window now",
+    IMAGE,
+)
+
 SIM_KEYS: tuple[BusKey, ...] = (
     BusKey(
         "sim/reset",
@@ -142,6 +151,7 @@ SIM_KEYS: tuple[BusKey, ...] = (
         "advance sim time",
         "houston_msgs/msg/SimReply",
     ),
+    SIM_RENDER,
     BusKey(
         "sim/ground_truth", "", Direction.SIM_SERVICE, None, "scorer only", "houston_msgs/msg/SimGroundTruth"
     ),

@@ -1,13 +1,18 @@
 """`houston sim`: the simulator as a bus node speaking the dVRK's CRTK topics in ROS 2 CDR.
 
-One thread does everything (pybullet is not thread-safe): each tick it drains the command
-subscribers and service queryables, advances simulated time to keep pace with the wall clock
-(times `realtime_factor`), and publishes arm state, the sim clock and — for cameras that have
-a subscriber — images. Bad commands are dropped, counted and logged; nothing stops the node.
+The node's own thread keeps time like a robot: each tick it drains the command subscribers and
+service queryables, advances simulated time to keep pace with the wall clock (times
+`realtime_factor`) and publishes arm state and the sim clock; nothing on it takes long, so the
+state flows at `state_rate_hz` whatever the cameras cost. Cameras render in worker processes
+(`render_worker.py`): windows on request (`sim/render`, the controller's reads) in one, full
+images for subscribers in the other, at most one frame in flight so slow renders drop frames
+rather than queue stale ones. Bad commands are dropped, counted and logged; nothing stops the
+node.
 """
 
 from __future__ import annotations
 
+import itertools
 import logging
 import threading
 import time
@@ -19,7 +24,7 @@ import numpy as np
 import zenoh
 
 from houston.core.errors import ConfigError, HoustonError
-from houston.core.interfaces import CommandResult
+from houston.core.interfaces import CommandResult, Roi
 from houston.core.safety import JOINT_NAMES
 from houston.server.bus import ros_convert as rc
 from houston.server.bus.cdr import decode, encode, msg_class
@@ -46,9 +51,9 @@ from houston.server.bus.keys import (
     image_key,
     info_key,
 )
+from houston.server.bus.render_worker import Done, RenderWorker, StreamDone, StreamJob, WindowDone, WindowJob
 from houston.server.bus.session import BusConfig
 from houston.sim.arm import sim_arms
-from houston.sim.stereo_depth import stereo_depth
 from houston.sim.world import SimWorld
 
 log = logging.getLogger(__name__)
@@ -59,7 +64,8 @@ class NodeConfig:
     """Pace and publication rates of the node.
 
     `realtime_factor`: simulated seconds per wall second (0: paused, only `sim/step` advances
-    time). Rates are in Hz of wall time; camera images are rendered only while subscribed.
+    time). Rates are in Hz of wall time; full camera images are rendered only while subscribed,
+    at `camera_rate_hz` or as fast as the stream worker manages, whichever is slower.
     """
 
     realtime_factor: float = 1.0
@@ -80,6 +86,17 @@ class NodeConfig:
 def _reply(query: zenoh.Query, message: Any) -> None:
     query.reply(query.key_expr, encode(message))
     query.drop()
+
+
+def render_roi(request: Any, width: int, height: int) -> Roi | None:
+    """The window a `houston_msgs/msg/RenderRequest` asks for in a width x height image (None:
+    all of it); HoustonError if it leaves the image or is empty."""
+    if request.width == 0 and request.height == 0:
+        return None
+    u0, v0, w, h = (int(request.u0), int(request.v0), int(request.width), int(request.height))
+    if w < 1 or h < 1 or u0 + w > width or v0 + h > height:
+        raise HoustonError(f"window at ({u0}, {v0}) of {w}x{h} lies outside the {width}x{height} image")
+    return Roi(u0, v0, w, h)
 
 
 def _matching(publisher: zenoh.Publisher) -> bool:
@@ -116,12 +133,21 @@ class SimNode:
             self._pubs[key.name] = session.declare_publisher(bus.key(key.name))
         self._pubs[CLOCK.name] = session.declare_publisher(bus.key(CLOCK.name))
         self._queryables = {k.name: session.declare_queryable(bus.key(k.name)) for k in SIM_KEYS}
+        self._pending: dict[int, zenoh.Query] = {}
+        self._pending_lock = threading.Lock()
+        self._request_ids = itertools.count()
+        self._windows = RenderWorker(world.bench, world.options, self._on_rendered, "windows")
+        self._streams = RenderWorker(world.bench, world.options, self._on_rendered, "streams")
         self._token = session.liveliness().declare_token(bus.key(SIM_ALIVE_TOKEN))
         self._anchor_wall = time.monotonic()
         self._anchor_sim = world.time_s
         self._next_camera = 0.0
-        self._cameras_due: list[tuple[str, ...]] = []
         self._next_info = 0.0
+
+    def wait_ready(self, timeout_s: float) -> bool:
+        """Block until both render workers are up; False on timeout."""
+        end = time.monotonic() + timeout_s
+        return all(w.wait_ready(max(0.0, end - time.monotonic())) for w in (self._windows, self._streams))
 
     # ------------------------------------------------------------------ commands
     def _drop(self, key: str, reason: str) -> None:
@@ -176,7 +202,10 @@ class SimNode:
         for name, queryable in self._queryables.items():
             while (query := queryable.try_recv()) is not None:
                 try:
-                    self._serve(name, query)
+                    if name == "sim/render":
+                        self._render_window(query)
+                    else:
+                        self._serve(name, query)
                 except Exception as exc:  # a bad request must never stop the node
                     log.warning("service %s failed: %s", name, exc)
                     query.reply_err(str(exc).encode())
@@ -224,6 +253,37 @@ class SimNode:
                 ),
             )
 
+    def _render_window(self, query: zenoh.Query) -> None:
+        payload = query.payload.to_bytes() if query.payload is not None else b""
+        request = decode(payload, "houston_msgs/msg/RenderRequest")
+        if request.camera not in self.world.cameras:
+            raise HoustonError(
+                f"unknown camera {request.camera!r}; expected one of {sorted(self.world.cameras)}"
+            )
+        model = self.world.cameras[request.camera]
+        roi = render_roi(request, model.width, model.height)
+        request_id = next(self._request_ids)
+        with self._pending_lock:
+            self._pending[request_id] = query
+        self._windows.submit(WindowJob(request_id, self.world.snapshot(), request.camera, roi))
+
+    def _on_rendered(self, done: Done) -> None:
+        """A worker finished a job (on its reader thread): reply to the query, or publish."""
+        if isinstance(done, StreamDone):
+            for key, payload in done.payloads.items():
+                self._pubs[key].put(payload)
+            return
+        assert isinstance(done, WindowDone)
+        with self._pending_lock:
+            query = self._pending.pop(done.request_id, None)
+        if query is None:
+            return
+        if done.error:
+            query.reply_err(done.error.encode())
+        else:
+            query.reply(query.key_expr, done.payload)
+        query.drop()
+
     def _ground_truth_msg(self) -> Any:
         w = self.world
         names = list(w.arms)
@@ -267,23 +327,13 @@ class SimNode:
             self._next_info = now + 1.0 / self.config.camera_info_rate_hz
             for camera in CAMERA_TOPICS:
                 self._put(info_key(camera), rc.camera_info_msg(self.world.cameras[camera].info, t))
-        if not self._cameras_due:
-            if now < self._next_camera:
-                return
+        if now < self._next_camera or self._streams.in_flight:
+            return
+        depth = _matching(self._pubs[STEREO_DEPTH.name])
+        cameras = tuple(c for c in CAMERA_TOPICS if _matching(self._pubs[image_key(c)]))
+        if cameras or depth:
             self._next_camera = now + 1.0 / self.config.camera_rate_hz
-            self._cameras_due = [("stereo_left", "stereo_right"), ("overhead",)]
-        # One group per tick (the stereo pair together), so state keeps flowing between renders.
-        for camera in self._cameras_due.pop(0):
-            wants_depth = camera == "stereo_left" and _matching(self._pubs[STEREO_DEPTH.name])
-            if not (_matching(self._pubs[image_key(camera)]) or wants_depth):
-                continue
-            frame = self.world.render(camera)
-            info = self.world.cameras[camera].info
-            self._put(image_key(camera), rc.image_msg(frame.rgb, t, info.frame_id))
-            if wants_depth:
-                # The camera's own depth is block matching on the pair, as a ZED computes it.
-                depth = rc.depth_image_msg(stereo_depth(self.world), t, info.frame_id)
-                self._put(STEREO_DEPTH.name, depth)
+            self._streams.submit(StreamJob(self.world.snapshot(), cameras, depth))
 
     # ------------------------------------------------------------------ time
     def _reanchor(self) -> None:
@@ -324,24 +374,34 @@ class SimNode:
             stop.wait(max(0.0, next_tick - time.monotonic()))
 
     def close(self) -> None:
-        """Withdraw the liveliness token and the node's declarations."""
+        """Withdraw the liveliness token and stop the render workers."""
         self._token.undeclare()
+        for worker in (self._windows, self._streams):
+            worker.close()
+        with self._pending_lock:
+            for query in self._pending.values():
+                query.reply_err(b"the simulator node stopped")
+                query.drop()
+            self._pending.clear()
 
 
 def serve_forever(world: SimWorld, bus: BusConfig, config: NodeConfig) -> None:
-    """Open the bus, run a SimNode until SIGINT or SIGTERM, then withdraw from the bus."""
+    """Open the bus, run a SimNode until SIGINT or SIGTERM (at any moment, startup included),
+    then withdraw from the bus and stop the render workers."""
     import signal
 
     from houston.server.bus.session import open_session
 
-    session = open_session(bus)
-    node = SimNode(world, session, bus, config)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    where = ", ".join(bus.listen + bus.connect)
-    print(f"houston sim: on {where}, realtime factor {config.realtime_factor:g}; Ctrl-C stops", flush=True)
+    session = open_session(bus)
+    node = SimNode(world, session, bus, config)
     try:
+        where = ", ".join(bus.listen + bus.connect)
+        print(
+            f"houston sim: on {where}, realtime factor {config.realtime_factor:g}; Ctrl-C stops", flush=True
+        )
         node.run(stop)
     finally:
         node.close()

@@ -90,7 +90,7 @@ def connect_bus_rig(
             if time.monotonic() > deadline:
                 raise BusUnavailable(f"{arm.name} did not appear on {endpoint} within {timeout_s:.0f} s")
     sim = BusSimControl(connection, list(arms.values())) if simulator else None
-    cameras = {name: BusCamera(connection, name, bench) for name in CAMERAS}
+    cameras = {name: BusCamera(connection, name, bench, rendered=simulator) for name in CAMERAS}
     depth = BusDepthCamera(connection, cameras["stereo_left"])
     rig = Rig(arms, cameras, bench, depth=depth, sim=sim)
     return BusRig(rig, cameras, depth, connection, node)
