@@ -33,3 +33,7 @@ class BusUnavailable(HoustonError):
 
 class Stopped(HoustonError):
     """A stop request interrupted the work; the arms hold where they were."""
+
+
+class Interrupted(HoustonError):
+    """Ctrl-C or SIGTERM stopped a command (its exit status is 130)."""

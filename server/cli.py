@@ -2,9 +2,16 @@
 
 from __future__ import annotations
 
+import os
+import signal
+import sys
+
+if __name__ == "__main__" or os.path.basename(sys.argv[0]) == "houston":
+    # Ctrl-C while the modules below load (seconds on a busy machine) ends quietly: nothing runs yet.
+    signal.signal(signal.SIGINT, lambda *_: os._exit(130))
+
 import logging
 import re
-import sys
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
@@ -16,7 +23,7 @@ import tyro
 
 from houston.control.methods import METHOD_NAMES
 from houston.core.bench import load_bench_config
-from houston.core.errors import BusUnavailable, HoustonError
+from houston.core.errors import BusUnavailable, HoustonError, Interrupted
 from houston.core.urdf import psm_urdf
 from houston.server.bus.keys import key_table_markdown
 from houston.server.bus.session import DEFAULT_ENDPOINT, client_bus, node_bus
@@ -665,12 +672,13 @@ def console(
     host: str = "127.0.0.1",
     port: int = 8080,
     method: MethodName = "houston",
-    demos: Path = Path("demos"),
+    demos: Path | None = None,
     bench: Path | None = None,
 ) -> None:
     """The operator console in the browser. By default it starts the simulator as a bus node and
     serves http://127.0.0.1:8080; `--robot` connects to a dVRK on the bus (`--connect`) instead.
     Labelled demonstrations go to DEMOS. There is no authentication: keep `--host` on loopback.
+    Ctrl-C or SIGTERM stops the console and its simulator node within 2 s.
 
     Args:
         robot: connect to a dVRK on the bus instead of starting the simulator
@@ -678,15 +686,11 @@ def console(
         host: address to serve on, an IP address or host name (no authentication: keep it loopback)
         port: TCP port to serve on, 0..65535 (0: any free port, printed); a taken port is an error
         method: the method the console starts with, a name of the methods registry (the Run tab changes it)
-        demos: folder of the demonstration dataset that labels go to
+        demos: folder for labelled demonstrations; none: $XDG_DATA_HOME/houston/demos (~/.local/share/...)
         bench: file path of a bench TOML; none: the shipped core/bench.toml
     """
-    import signal
-    import threading
-
-    from houston.server.console.app import ConsoleApp
-    from houston.server.console.launch import connect_bus_rig, free_local_port, serving_port, start_sim_node
-    from houston.server.console.session import ConsoleConfig, ConsoleSession
+    from houston.server.console.launch import ConsoleLaunch, free_local_port, run_console, serving_port
+    from houston.server.data_dir import default_demos_dir
 
     if connect:
         _endpoint("connect", connect)
@@ -695,28 +699,9 @@ def console(
     port = serving_port(host, port)
     if host not in ("127.0.0.1", "localhost", "::1"):
         print(f"warning: listening on {host}: anyone who can reach it can move the arms (no authentication)")
-    bench_config = load_bench_config(bench)
-    node = None
-    if robot:
-        endpoint = connect or DEFAULT_ENDPOINT
-    else:
-        endpoint = connect or f"tcp/127.0.0.1:{free_local_port()}"
-        node = start_sim_node(endpoint, bench)
-    print(f"connecting to {'the robot' if robot else 'the simulator'} on {endpoint} ...", flush=True)
-    bus_rig = connect_bus_rig(endpoint, bench_config, simulator=not robot, node=node)
-    session = ConsoleSession(bus_rig.rig, ConsoleConfig(method, demos))
-    app = ConsoleApp(session, host, port)
-    print(f"HOUSTON console on {app.url} (Ctrl-C to stop)", flush=True)
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):  # both take the simulator node down with us
-        signal.signal(sig, lambda *_: stop.set())
-    try:
-        while not stop.wait(1.0):
-            pass
-    finally:
-        session.close()
-        app.close()
-        bus_rig.close()
+    load_bench_config(bench)  # a bad bench file is one line before anything starts
+    endpoint = connect or (DEFAULT_ENDPOINT if robot else f"tcp/127.0.0.1:{free_local_port()}")
+    run_console(ConsoleLaunch(robot, endpoint, host, port, method, demos or default_demos_dir(), bench))
 
 
 DRIVE_BUTTONS = {
@@ -838,11 +823,22 @@ def _subcommands(commands: Mapping[str, Callable[..., Any] | Group]) -> Any:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the `houston` console script."""
+    """Entry point of the `houston` console script (argv None: sys.argv); the exit status: 0, 2
+    for a HoustonError (one line), 130 for Ctrl-C or SIGTERM (one line)."""
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     code = 0
     try:
         tyro.cli(_subcommands(COMMANDS), args=argv, prog="houston")
+    except (Interrupted, KeyboardInterrupt) as exc:
+        print(f"houston: interrupted ({exc})" if str(exc) else "houston: interrupted", file=sys.stderr)
+        code = 130
+        if argv is None:  # the process's own command line: this process ends here
+            sys.stdout.flush()
+            sys.stderr.flush()
+            # What the command started is closed; threads an interrupted startup left behind (a
+            # web server, a bus session) must not hold the exit up.
+            os._exit(code)
     except HoustonError as exc:
         print(f"houston: error: {exc}", file=sys.stderr)
         code = 2

@@ -167,13 +167,17 @@ class RenderWorker:
     def alive(self) -> bool:
         return self._process.is_alive()
 
-    def close(self) -> None:
-        """Stop the worker within WORKER_EXIT_S (terminated after that)."""
+    def request_stop(self) -> None:
+        """Ask the worker to exit after its current job (returns at once)."""
         try:
             with self._send_lock:
                 self._conn.send(None)
         except (OSError, ValueError):
             pass
+
+    def close(self) -> None:
+        """Stop the worker within WORKER_EXIT_S (terminated after that)."""
+        self.request_stop()
         self._process.join(WORKER_EXIT_S)
         if self._process.is_alive():
             self._process.terminate()

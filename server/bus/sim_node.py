@@ -376,7 +376,10 @@ class SimNode:
     def close(self) -> None:
         """Withdraw the liveliness token and stop the render workers."""
         self._token.undeclare()
-        for worker in (self._windows, self._streams):
+        workers = (self._windows, self._streams)
+        for worker in workers:
+            worker.request_stop()
+        for worker in workers:
             worker.close()
         with self._pending_lock:
             for query in self._pending.values():

@@ -24,6 +24,7 @@ from houston.core.interfaces import Camera, CameraImage
 from houston.core.needle_state import NeedleState
 from houston.core.rig import Rig
 from houston.server.console.worker import ControlWorker
+from houston.server.data_dir import default_demos_dir
 from houston.sim.configurations import N_CONFIGURATIONS
 from houston.sim.needle import needle_by_id
 
@@ -31,10 +32,11 @@ from houston.sim.needle import needle_by_id
 @dataclass(frozen=True)
 class ConsoleConfig:
     """The method first in use (a name of `houston.control.methods.METHODS`), where labelled
-    demonstrations go, the arrow step (m), N_max."""
+    demonstrations go (default: the per-user data folder, `houston.server.data_dir`), the arrow
+    step (m), N_max."""
 
     method: str = "houston"
-    demos: Path = Path("demos")
+    demos: Path = field(default_factory=default_demos_dir)
     label_step_m: float = 0.001
     n_max: int = 50
 
@@ -300,6 +302,8 @@ class ConsoleSession:
 
         self._submit("refresh", job)
 
-    def close(self) -> None:
+    def close(self, timeout_s: float = 5.0) -> None:
+        """Stop motion and the control worker (its thread is a daemon: a job stuck on a dead
+        bus is left behind after `timeout_s`)."""
         self.stop()
-        self.worker.close()
+        self.worker.close(timeout_s)

@@ -1,5 +1,6 @@
-"""The console's Review tab: pick an evaluation run and a recorded trial, load it, move through
-it with the time slider or play it; the view shows the recording until Back to live."""
+"""The console's Review tab: open a folder (of evaluation runs, or of .mcap recordings), pick a
+run and a recorded trial (listed with its verdict), load it, move through it with the time
+slider or play it; the view shows the recording until Back to live."""
 
 from __future__ import annotations
 
@@ -25,6 +26,10 @@ class ReviewTab:
         self.review, self.actions, self._show = review, actions, show
         self.reviewing = False
         self.playing = False
+        self._trial_keys: dict[str, str] = {}
+        self.folder = gui.add_text("Folder", str(review.root))
+        open_folder = gui.add_button("Open folder")
+        open_folder.on_click(lambda e: self._guard(e.client_id, self._open_folder))
         self.run_choice = gui.add_dropdown("Run", tuple(review.runs()) or ("(none)",))
         refresh_runs = gui.add_button("Refresh runs")
         refresh_runs.on_click(lambda e: self._refresh_runs())
@@ -53,17 +58,23 @@ class ReviewTab:
         except HoustonError as exc:
             self.actions.tell(client_id, "Review", str(exc))
 
+    def _open_folder(self) -> None:
+        self.review.open(self.folder.value)
+        self._refresh_runs()
+
     def _refresh_runs(self) -> None:
+        self.folder.value = str(self.review.root)  # type: ignore[misc]  # viser defines value's setter apart
         self.run_choice.options = tuple(self.review.runs()) or ("(none)",)
         self._refresh_trials()
 
     def _refresh_trials(self) -> None:
         run = self.run_choice.value
-        trials = self.review.trials(run) if run != "(none)" else []
-        self.trial_choice.options = tuple(t["key"] for t in trials) or ("(none)",)
+        self._trial_keys = self.review.trial_choices(run) if run != "(none)" else {}
+        self.trial_choice.options = tuple(self._trial_keys) or ("(none)",)
 
     def _load_trial(self) -> None:
-        recording = self.review.load(self.run_choice.value, self.trial_choice.value)
+        choice = self.trial_choice.value
+        recording = self.review.load(self.run_choice.value, self._trial_keys.get(choice, choice))
         t0, t1 = recording.span_s
         self.time_slider.min, self.time_slider.max = t0, max(t1, t0 + 0.01)
         self.time_slider.value = t0  # type: ignore[misc]  # viser defines value's setter apart

@@ -50,9 +50,10 @@ class ControlWorker:
         """Block until no job runs; False on timeout."""
         return self._idle.wait(timeout_s)
 
-    def close(self) -> None:
+    def close(self, timeout_s: float = 5.0) -> None:
+        """Ask the thread to end after its job; wait at most `timeout_s`."""
         self._jobs.put(None)
-        self._thread.join(timeout=5.0)
+        self._thread.join(timeout=timeout_s)
 
     def _loop(self) -> None:
         while (job := self._jobs.get()) is not None:

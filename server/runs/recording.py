@@ -1,5 +1,5 @@
-"""Trial recordings: ROS 2 bags (MCAP storage) with standard message types, for Foxglove,
-`ros2 bag play` and the console's review mode.
+"""Trial recordings: one rosbag2 MCAP file per trial with standard ROS 2 message types, for
+Foxglove, `ros2 bag play` and the console's review mode.
 
 What the controller saw and did: every camera window it read (JPEG CompressedImage + the
 window's CameraInfo), the encoder poses and jaw of both arms at each read and event, every
@@ -82,7 +82,7 @@ def topic_types(cameras: list[str], arms: list[str]) -> dict[str, str]:
 
 
 class TrialRecorder:
-    """Collects a trial in memory (images stay raw until written) and writes it as one bag."""
+    """Collects a trial in memory (images stay raw until written) and writes it as one MCAP file."""
 
     def __init__(self) -> None:
         self._samples: list[tuple[str, float, Any]] = []
@@ -157,26 +157,32 @@ class TrialRecorder:
         return TappedObserver(observer, self.needle)
 
     def write(self, path: Path, verdict: dict[str, Any]) -> Path:
-        """Write the bag directory `path` (metadata.yaml + one .mcap) atomically."""
+        """Write the recording as the one file `path` (a rosbag2 MCAP file: ROS 2 CDR messages
+        with their ros2msg schemas, which Foxglove and `ros2 bag play` open), atomically: it
+        is written under a hidden staging folder beside `path` and moved into place whole."""
         self._add(VERDICT, rc.string_msg(json.dumps(verdict)))
         path = Path(path)
         staging = path.parent / f".{path.name}.partial"
         shutil.rmtree(staging, ignore_errors=True)
         staging.mkdir(parents=True)
-        tmp = staging / path.name
-        store = typestore()
-        types = topic_types(self._cameras, list(self._arms))
-        with Writer(tmp, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-            connections = {
-                topic: writer.add_connection(topic, kind, typestore=store) for topic, kind in types.items()
-            }
-            for topic, t, message in sorted(self._samples, key=lambda s: s[1]):
-                if isinstance(message, tuple):
-                    message = rc.compressed_image_msg(message[1], t, message[2])
-                writer.write(
-                    connections[topic], round(t * 1e9), store.serialize_cdr(message, message.__msgtype__)
-                )
-        shutil.rmtree(path, ignore_errors=True)
-        os.replace(tmp, path)
-        staging.rmdir()
+        try:
+            bag = staging / "bag"
+            store = typestore()
+            types = topic_types(self._cameras, list(self._arms))
+            with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+                connections = {
+                    topic: writer.add_connection(topic, kind, typestore=store)
+                    for topic, kind in types.items()
+                }
+                for topic, t, message in sorted(self._samples, key=lambda s: s[1]):
+                    if isinstance(message, tuple):
+                        message = rc.compressed_image_msg(message[1], t, message[2])
+                    writer.write(
+                        connections[topic], round(t * 1e9), store.serialize_cdr(message, message.__msgtype__)
+                    )
+            if path.is_dir():
+                shutil.rmtree(path)
+            os.replace(bag / f"{bag.name}.mcap", path)
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
         return path

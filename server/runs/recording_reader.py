@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import bisect
 import json
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
 from houston.core.bench import ARM_NAMES
@@ -44,23 +46,61 @@ class Moment:
     event: dict[str, Any] | None = None
 
 
+_UNREADABLE = (McapError, OSError, struct.error)  # what a damaged or cut-off file raises
+
+
+def _unreadable(file: Path, exc: Exception) -> ConfigError:
+    return ConfigError(f"{file}: not a readable MCAP file ({str(exc) or type(exc).__name__})")
+
+
+def mcap_file(path: Path) -> Path:
+    """The MCAP file of a recording: `path` itself (one file) or, in the older layout (a ROS 2
+    bag directory of metadata.yaml and one .mcap), the .mcap inside it."""
+    path = Path(path)
+    files = sorted(path.glob("*.mcap")) if path.is_dir() else [path]
+    if not files or not files[0].is_file():
+        raise ConfigError(f"{path}: no MCAP recording there")
+    return files[0]
+
+
+def recordings_in(folder: Path) -> list[Path]:
+    """The trial recordings directly in `folder` (`.mcap` files, or bag directories of the older
+    layout), by name; hidden entries (writes in progress) are left out."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        return []
+    return sorted(p for p in folder.glob("*.mcap") if not p.name.startswith("."))
+
+
+def read_verdict(path: Path) -> dict[str, Any]:
+    """The scorer's verdict of a recording, read alone (the file's index finds it)."""
+    file = mcap_file(path)
+    try:
+        with open(file, "rb") as f:
+            for _, _, message in make_reader(f).iter_messages(topics=[VERDICT]):
+                verdict: dict[str, Any] = json.loads(decode(message.data, "std_msgs/msg/String").data)
+                return verdict
+    except _UNREADABLE as exc:
+        raise _unreadable(file, exc) from exc
+    raise ConfigError(f"{file}: not a HOUSTON trial recording (no verdict)")
+
+
 class Recording:
-    """A trial recording (a ROS 2 bag directory with one .mcap, or the .mcap itself)."""
+    """A trial recording: one .mcap file, or a ROS 2 bag directory holding one (older runs)."""
 
     def __init__(self, path: Path) -> None:
-        path = Path(path)
-        files = sorted(path.glob("*.mcap")) if path.is_dir() else [path]
-        if not files or not files[0].is_file():
-            raise ConfigError(f"{path}: no MCAP recording there")
-        self.path = files[0]
+        self.path = mcap_file(path)
         self._by_topic: dict[str, tuple[list[float], list[tuple[str, bytes]]]] = {}
-        with open(self.path, "rb") as f:
-            for schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
-                if schema is None:
-                    raise ConfigError(f"{self.path}: {channel.topic} has no message schema")
-                times, payloads = self._by_topic.setdefault(channel.topic, ([], []))
-                times.append(message.log_time / 1e9)
-                payloads.append((schema.name, message.data))
+        try:
+            with open(self.path, "rb") as f:
+                for schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
+                    if schema is None:
+                        raise ConfigError(f"{self.path}: {channel.topic} has no message schema")
+                    times, payloads = self._by_topic.setdefault(channel.topic, ([], []))
+                    times.append(message.log_time / 1e9)
+                    payloads.append((schema.name, message.data))
+        except _UNREADABLE as exc:
+            raise _unreadable(self.path, exc) from exc
         if VERDICT not in self._by_topic:
             raise ConfigError(f"{self.path}: not a HOUSTON trial recording (no verdict)")
 
@@ -123,7 +163,8 @@ class Recording:
 
 
 def failed_trials(run_dir: Path) -> list[dict[str, Any]]:
-    """The trials of an evaluation run that have a recording, failures first."""
+    """The trials of an evaluation run that have a recording, failures first; each record's
+    `recording` is the recording's path relative to `run_dir` (a .mcap file)."""
     from houston.server.runs.evaluate import ResultStore
 
     records = [r for r in ResultStore(Path(run_dir)).records() if r.get("recording")]
