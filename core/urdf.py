@@ -53,7 +53,7 @@ def _geometry(shape: str, T: np.ndarray, material: str) -> str:
     return f'<visual>{body}<material name="{material}"/></visual><collision>{body}</collision>'
 
 
-def _shaft_sign(dh: tuple[DhJoint, ...]) -> float:
+def shaft_sign(dh: tuple[DhJoint, ...]) -> float:
     """+1 if the shaft runs along +z of the roll link toward the remote centre of motion, else -1."""
     T = np.eye(4)
     q_mid = [0.0, 0.0, 0.1, 0.0, 0.0, 0.0]
@@ -70,11 +70,11 @@ def psm_urdf(dh: tuple[DhJoint, ...] = PSM_LND_DH, jaw: JawSpec = LND_JAW, name:
         '<material name="metal"><color rgba="0.72 0.72 0.74 1"/></material>'
     )
     parts = [f'<?xml version="1.0"?>\n<robot name="{name}">', materials]
-    shaft_sign = _shaft_sign(dh)
+    sign = shaft_sign(dh)
     visuals = {
         "outer_roll_link": _geometry(
             f'<cylinder radius="{SHAFT_RADIUS_M}" length="{SHAFT_LENGTH_M}"/>',
-            make_T(p=np.array([0.0, 0.0, shaft_sign * SHAFT_LENGTH_M / 2])),
+            make_T(p=np.array([0.0, 0.0, sign * SHAFT_LENGTH_M / 2])),
             "shaft",
         ),
         "outer_wrist_pitch_link": _geometry('<sphere radius="0.0035"/>', np.eye(4), "metal"),

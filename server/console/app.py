@@ -26,24 +26,32 @@ from pathlib import Path
 import cv2
 import numpy as np
 import viser
-from viser.extras import ViserUrdf
 
 from houston.control.crops import CROPS, crop_roi, jaw_point
 from houston.core.errors import HoustonError
 from houston.core.interfaces import CameraInfo, Roi
 from houston.core.needle_state import NeedleState
 from houston.core.transforms import inv_T
-from houston.core.urdf import psm_urdf_path
 from houston.server.console.actions import Actions
 from houston.server.console.assets import load_assets
 from houston.server.console.review import ReviewSession
 from houston.server.console.scene import (
+    CLOUD_POINT_SIZE_M,
+    DRAPE_RGB,
+    FITTED_NEEDLE_RGB,
     INLIER_RGB,
     OUTLIER_RGB,
+    TABLE_THICKNESS_M,
+    TRUE_NEEDLE_RGB,
+    TUBE_RADIUS_M,
     circle_points,
     circle_segments,
     cloud_colors,
+    follow_view,
+    initial_view,
+    needle_pose,
     normal_segment,
+    panel_image,
     viser_pose,
 )
 from houston.server.console.session import ConsoleSession
@@ -51,13 +59,27 @@ from houston.server.console.tab_help import HelpTab
 from houston.server.console.tab_label import LabelTab
 from houston.server.console.tab_review import ReviewTab
 from houston.server.console.tab_run import RunTab
+from houston.server.console.tool_geometry import needle_tube, part_poses, tool_parts
 from houston.server.runs.recording_reader import Moment
+from houston.sim.needle import needle_by_id
 
 log = logging.getLogger(__name__)
 
 
 class ShareRefused(HoustonError):
     """The console never opens a public share link."""
+
+
+TAKE_CONTROL = "Take control"
+# The view redraws an arm when a joint or its jaw moved more than this (rad or m), and moves a
+# follow view when the needle moved more than FOLLOW_TOLERANCE_M (m): still arms cost no traffic.
+ARM_REDRAW_TOLERANCE = 1e-5
+FOLLOW_TOLERANCE_M = 5e-4
+
+
+def control_label(holder: int | None) -> str:
+    """The control button's text: take it while nobody holds control, else who holds it."""
+    return TAKE_CONTROL if holder is None else f"Release control (browser {holder} holds it)"
 
 
 @dataclass
@@ -129,15 +151,21 @@ class ConsoleApp:
         self._period_s = 1.0 / update_hz
         self._running = True
         self._shown_images: dict[str, int] = {}
+        self._shown_arms: dict[str, np.ndarray] = {}
+        self._shown_state: NeedleState | None = None
         self._build_scene()
         self._build_gui(review or ReviewSession(Path("runs")))
-        self.server.on_client_disconnect(lambda client: self.lock.release(client.client_id))
+        self.server.on_client_disconnect(self._on_disconnect)
         self._thread = threading.Thread(target=self._loop, name="houston-console-view", daemon=True)
         self._thread.start()
 
     @property
     def url(self) -> str:
         return f"http://{self.host}:{self.server.get_port()}"
+
+    def _on_disconnect(self, client: viser.ClientHandle) -> None:
+        self.lock.release(client.client_id)
+        self.control_button.label = control_label(self.lock.holder)
 
     def _refuse_share(self, verbose: bool = True) -> str | None:
         raise ShareRefused("the console does not open public share links")
@@ -146,20 +174,34 @@ class ConsoleApp:
     def _build_scene(self) -> None:
         scene, rig = self.server.scene, self.session.rig
         scene.set_up_direction("+z")
-        view = self.server.initial_camera  # over the bench, from the stereo camera's side
-        view.position, view.look_at, view.up = (0.05, -0.38, 0.32), (0.0, 0.0, 0.05), (0.0, 0.0, 1.0)
-        view.near = 0.01
         world = rig.bench.world
         lo, hi = np.array(world.workspace_min_m), np.array(world.workspace_max_m)
+        view = self.server.initial_camera
+        view.position, view.look_at, view.up = initial_view(rig.bench.stereo.T_world_camera, (lo + hi) / 2)
+        view.near = 0.005
+        sx, sy = world.table_size_m
+        scene.add_box(
+            "/table", DRAPE_RGB, (sx, sy, TABLE_THICKNESS_M), position=(0.0, 0.0, -TABLE_THICKNESS_M / 2)
+        )
         scene.add_box(
             "/workspace", (90, 140, 220), tuple(hi - lo), wireframe=True, position=tuple((lo + hi) / 2)
         )
-        self.urdfs: dict[str, ViserUrdf] = {}
-        self.frustums: dict[str, viser.CameraFrustumHandle] = {}
+        self.tools: dict[str, dict[str, viser.MeshHandle]] = {}
         for name, arm in rig.arms.items():
             wxyz, pos = viser_pose(arm.T_world_base)
             scene.add_frame(f"/{name}", wxyz=wxyz, position=pos, show_axes=False)
-            self.urdfs[name] = ViserUrdf(self.server, psm_urdf_path(), root_node_name=f"/{name}")
+            scene.add_label(f"/{name}/label", name, position=(0.0, 0.0, 0.02))
+            self.tools[name] = {
+                part.name: scene.add_mesh_simple(
+                    f"/{name}/{part.name}",
+                    part.mesh.vertices,
+                    part.mesh.faces,
+                    color=part.rgb,
+                    flat_shading=False,
+                )
+                for part in tool_parts()
+            }
+        self.frustums: dict[str, viser.CameraFrustumHandle] = {}
         for name, camera in self.session.cameras.items():
             wxyz, pos = viser_pose(camera.T_world_camera)
             info = camera.info
@@ -168,7 +210,7 @@ class ConsoleApp:
                 f"/cameras/{name}",
                 fov,
                 info.width / info.height,
-                scale=0.03,
+                scale=0.02,
                 thickness=1.5,
                 thickness_units="screen",
                 wxyz=wxyz,
@@ -176,21 +218,51 @@ class ConsoleApp:
             )
         self.target = scene.add_frame("/target", axes_length=0.01, axes_radius=0.0005, visible=False)
         self.cloud = scene.add_point_cloud(
-            "/needle/cloud", np.zeros((1, 3), np.float32), (0, 0, 0), point_size=0.0006, precision="float32"
+            "/needle/cloud",
+            np.zeros((1, 3), np.float32),
+            (0, 0, 0),
+            point_size=CLOUD_POINT_SIZE_M,
+            point_shape="circle",
+            precision="float32",
         )
         self.circle = scene.add_line_segments(
             "/needle/circle", np.zeros((1, 2, 3)), (250, 200, 40), thickness=2.0, thickness_units="screen"
         )
         self.normal = scene.add_line_segments(
-            "/needle/normal", np.zeros((1, 2, 3)), (60, 120, 250), thickness=2.0, thickness_units="screen"
+            "/needle/normal", np.zeros((1, 2, 3)), (60, 120, 250), thickness=3.0, thickness_units="screen"
         )
+        self._needle_tubes: dict[str, tuple[int, viser.MeshHandle]] = {}
+
+    def _needle_tube(self, which: str, needle_id: int, rgb: tuple[int, int, int]) -> viser.MeshHandle:
+        """The tube of needle `needle_id` in its own frame (made again when the needle changes)."""
+        made = self._needle_tubes.get(which)
+        if made is not None and made[0] == needle_id:
+            return made[1]
+        if made is not None:
+            made[1].remove()
+        spec = needle_by_id(needle_id)
+        mesh = needle_tube(
+            np.zeros(3),
+            np.array([0.0, 0.0, 1.0]),
+            spec.radius_m,
+            TUBE_RADIUS_M,
+            np.array([1.0, 0.0, 0.0]),
+            spec.arc_rad,
+        )
+        handle = self.server.scene.add_mesh_simple(f"/needle/{which}", mesh.vertices, mesh.faces, color=rgb)
+        self._needle_tubes[which] = (needle_id, handle)
+        return handle
+
+    def _show_arm(self, name: str, q: np.ndarray, jaw_rad: float) -> None:
+        for part, T in part_poses(q, jaw_rad).items():
+            handle = self.tools[name][part]
+            handle.wxyz, handle.position = viser_pose(T)
 
     def _show_moment(self, moment: Moment) -> None:
         """A recorded moment in the 3D view: the arms at their joints and jaws, the needle cloud."""
         for name, q in moment.joints.items():
-            if name in self.urdfs:
-                jaw = moment.jaws.get(name, 0.0)
-                self.urdfs[name].update_cfg(np.concatenate([q, [jaw / 2, -jaw / 2]]))
+            if name in self.tools:
+                self._show_arm(name, q, moment.jaws.get(name, 0.0))
         if moment.cloud is not None and len(moment.cloud[0]):
             points, inlier = moment.cloud
             self.cloud.points = points.astype(np.float32)
@@ -200,10 +272,18 @@ class ConsoleApp:
     def _build_gui(self, review: ReviewSession) -> None:
         gui = self.server.gui
         self.status_md = gui.add_markdown("**idle**")
-        self.control_button = gui.add_button("Take control")
+        self.control_button = gui.add_button(TAKE_CONTROL)
         self.control_button.on_click(lambda e: self._toggle_control(e.client_id))
         self.stop_button = gui.add_button("Stop", color="red", icon=None)
         self.stop_button.on_click(lambda e: self.session.stop())
+        with gui.add_folder("View", expand_by_default=False):
+            self.follow = gui.add_checkbox("Follow the needle", False, hint="keep the fitted needle centred")
+            self.show_truth = gui.add_checkbox(
+                "Show the true needle",
+                False,
+                disabled=self.session.rig.sim is None,
+                hint="simulator only: the needle where it really is (red), beside the fitted one (gold)",
+            )
         actions = Actions(act=self._act, tell=self._tell)
         tabs = gui.add_tab_group()
         with tabs.add_tab("Run"):
@@ -234,6 +314,7 @@ class ConsoleApp:
             self.lock.release(client_id)
         elif not self.lock.take(client_id):
             self._tell(client_id, "Read-only", f"browser {self.lock.holder} holds control")
+        self.control_button.label = control_label(self.lock.holder)
 
     def _tell(self, client_id: int | None, title: str, body: str) -> None:
         client = self.server.get_clients().get(client_id) if client_id is not None else None
@@ -272,23 +353,75 @@ class ConsoleApp:
                 q, jaw = arm.measured_jp(), arm.jaw_measured()
             except HoustonError:
                 continue
-            self.urdfs[name].update_cfg(np.concatenate([q, [jaw / 2, -jaw / 2]]))
+            pose = np.concatenate([q, [jaw]])
+            shown = self._shown_arms.get(name)
+            if shown is None or np.max(np.abs(shown - pose)) > ARM_REDRAW_TOLERANCE:
+                self._shown_arms[name] = pose
+                self._show_arm(name, q, jaw)
         state = session.seen.needle
         radius = session.controller.observer.radius_m
-        if state is not None:
-            points, colors = cloud_colors(state)
-            if len(points):
-                self.cloud.points, self.cloud.colors = points, colors
-            ring = circle_points(state, radius)
-            self.circle.points = circle_segments(ring) if len(ring) else np.zeros((1, 2, 3), np.float32)
-            normal = normal_segment(state)
-            self.normal.points = normal if len(normal) else np.zeros((1, 2, 3), np.float32)
+        needle_id = session.status().needle_id
+        if state is not None and state is not self._shown_state:
+            self._shown_state = state
+            self._show_needle(state, radius, needle_id)
+        if state is not None and self.follow.value:
+            self._follow(state)
+        self._true_needle(needle_id)
         self._images(state, radius)
         target = session.seen.target
         if target is not None:
             self.target.wxyz, self.target.position = viser_pose(target)
             self.target.visible = True
+        self.run_tab.show_progress(session.status().tally, list(session.seen.servo))
         self._status_text()
+
+    def _show_needle(self, state: NeedleState, radius: float, needle_id: int) -> None:
+        """A new estimate: its cloud, circle, normal and the needle tube at the fitted pose."""
+        points, colors = cloud_colors(state)
+        if len(points):
+            self.cloud.points, self.cloud.colors = points, colors
+        ring = circle_points(state, radius)
+        self.circle.points = circle_segments(ring) if len(ring) else np.zeros((1, 2, 3), np.float32)
+        normal = normal_segment(state)
+        self.normal.points = normal if len(normal) else np.zeros((1, 2, 3), np.float32)
+        T_needle = needle_pose(state)
+        tube = self._needle_tube("fitted", needle_id, FITTED_NEEDLE_RGB)
+        tube.visible = T_needle is not None
+        if T_needle is not None:
+            tube.wxyz, tube.position = viser_pose(T_needle)
+
+    def _follow(self, state: NeedleState) -> None:
+        """Keep the fitted needle centred in every browser's view (moved only when it moves)."""
+        T_needle = needle_pose(state)
+        if T_needle is None:
+            return
+        for client in self.server.get_clients().values():
+            camera = client.camera
+            look_at = np.asarray(camera.look_at)
+            if np.linalg.norm(look_at - T_needle[:3, 3]) > FOLLOW_TOLERANCE_M:
+                camera.position, camera.look_at = follow_view(
+                    np.asarray(camera.position), look_at, T_needle[:3, 3]
+                )
+
+    def _true_needle(self, needle_id: int) -> None:
+        """The needle where the simulator has it, while the toggle is on (a scorer's view)."""
+        sim = self.session.rig.sim
+        shown = sim is not None and bool(self.show_truth.value)
+        if not shown and "true" not in self._needle_tubes:
+            return
+        tube = self._needle_tube("true", needle_id, TRUE_NEEDLE_RGB)
+        if tube.visible != shown:
+            tube.visible = shown
+        if shown and sim is not None:
+            try:
+                T = sim.ground_truth().T_world_needle
+            except HoustonError:
+                tube.visible = False
+                return
+            if np.linalg.norm(
+                np.asarray(tube.position) - T[:3, 3]
+            ) > FOLLOW_TOLERANCE_M / 5 or not np.allclose(tube.wxyz, viser_pose(T)[0], atol=1e-3):
+                tube.wxyz, tube.position = viser_pose(T)
 
     def _status_text(self) -> None:
         session, status = self.session, self.session.status()
@@ -296,6 +429,7 @@ class ConsoleApp:
         for button in self.action_buttons:
             button.disabled = busy
         holder = "nobody" if self.lock.holder is None else f"browser {self.lock.holder}"
+        self.control_button.label = control_label(self.lock.holder)
         self.status_md.content = (
             f"**{status.job or 'idle'}** · phase `{status.phase}` {status.arm} · "
             f"iteration {status.iteration} · update {status.update_size:.4f} · inliers {status.inliers}\n\n"
@@ -319,8 +453,7 @@ class ConsoleApp:
             self._shown_images[name] = id(image)
             camera = self.session.cameras[name]
             shown = draw_circle(image.rgb, ring, camera.info, camera.T_world_camera, image.roi)
-            handle.image = self._draw_crop(shown, name, image.roi)
-            self.frustums[name].image = image.rgb
+            handle.image = panel_image(self._draw_crop(shown, name, image.roi))
             for axis, crop_handle in self.label_tab.crop_images.items():
                 if (image.roi.width, image.roi.height) == (CROPS[axis].width, CROPS[axis].height):
                     crop_handle.image = image.rgb

@@ -4,6 +4,7 @@ poses of arms and cameras in viser's (wxyz, position) form."""
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from houston.control.needle_observer import needle_frame
@@ -55,3 +56,77 @@ def normal_segment(state: NeedleState, length_m: float = 0.01) -> np.ndarray:
 def needle_pose(state: NeedleState) -> np.ndarray | None:
     """T_world_needle of a found estimate with a tip, else None."""
     return needle_frame(state) if state.found and state.tip is not None else None
+
+
+# The view's look: the drape under the arms (light grey, as on the bench), the table's thickness
+# (m), the needle cloud's points (m across), the needle tubes' wire radius (m; drawn thicker than
+# the 0.4 mm wire so it reads at the workspace's scale) and colours.
+DRAPE_RGB = (176, 178, 184)
+TABLE_THICKNESS_M = 0.01
+CLOUD_POINT_SIZE_M = 0.0007
+TUBE_RADIUS_M = 0.0006
+FITTED_NEEDLE_RGB = (230, 180, 40)
+TRUE_NEEDLE_RGB = (220, 60, 60)
+# Camera panels show every window at this size (width, height px), letterboxed on grey.
+PANEL_SIZE = (384, 288)
+PANEL_FILL = (96, 96, 100)
+# The initial view sits this far (m) behind the stereo camera, along its line of sight.
+VIEW_BACKOFF_M = 0.12
+
+
+Vec3 = tuple[float, float, float]
+
+
+def _vec3(v: np.ndarray) -> Vec3:
+    return float(v[0]), float(v[1]), float(v[2])
+
+
+def initial_view(T_world_camera: np.ndarray, look_at: np.ndarray) -> tuple[Vec3, Vec3, Vec3]:
+    """(position, look_at, up) of a view from the stereo camera's side: behind the camera on the
+    line from `look_at` (3,) through it, z up (world, m)."""
+    camera = np.asarray(T_world_camera[:3, 3], float)
+    target = np.asarray(look_at, float)
+    away = camera - target
+    position = camera + VIEW_BACKOFF_M * away / np.linalg.norm(away)
+    return _vec3(position), _vec3(target), (0.0, 0.0, 1.0)
+
+
+def panel_image(rgb: np.ndarray, size: tuple[int, int] = PANEL_SIZE) -> np.ndarray:
+    """An (H, W, 3) window scaled (keeping its aspect) into a `size` panel on grey, so small
+    windows show their wire and every panel has the same size."""
+    width, height = size
+    h, w = rgb.shape[:2]
+    scale = min(width / w, height / h)
+    new_w, new_h = max(1, round(w * scale)), max(1, round(h * scale))
+    interpolation = cv2.INTER_NEAREST if scale >= 2 else cv2.INTER_AREA
+    scaled = cv2.resize(np.ascontiguousarray(rgb), (new_w, new_h), interpolation=interpolation)
+    out = np.empty((height, width, 3), np.uint8)
+    out[:] = PANEL_FILL
+    u0, v0 = (width - new_w) // 2, (height - new_h) // 2
+    out[v0 : v0 + new_h, u0 : u0 + new_w] = scaled
+    return out
+
+
+def waiting_panel(text: str, size: tuple[int, int] = PANEL_SIZE) -> np.ndarray:
+    """A grey panel saying what it waits for (never a black square)."""
+    width, height = size
+    out = np.empty((height, width, 3), np.uint8)
+    out[:] = PANEL_FILL
+    cv2.putText(out, text, (12, height // 2), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (235, 235, 235), 1, cv2.LINE_AA)
+    return out
+
+
+# The follow view keeps this distance (m) from the needle.
+FOLLOW_DISTANCE_M = 0.15
+
+
+def follow_view(
+    position: np.ndarray, look_at: np.ndarray, needle_center: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(position, look_at) of a view that keeps the needle centred, FOLLOW_DISTANCE_M away, from
+    the direction the view (position (3,), look_at (3,)) looks from now."""
+    away = np.asarray(position, float) - np.asarray(look_at, float)
+    norm = np.linalg.norm(away)
+    direction = away / norm if norm > 1e-9 else np.array([0.0, -1.0, 1.0]) / np.sqrt(2)
+    center = np.asarray(needle_center, float)
+    return center + FOLLOW_DISTANCE_M * direction, center

@@ -25,8 +25,12 @@ from houston.core.needle_state import NeedleState
 from houston.core.rig import Rig
 from houston.server.console.worker import ControlWorker
 from houston.server.data_dir import default_demos_dir
+from houston.server.runs.stats import clopper_pearson
 from houston.sim.configurations import N_CONFIGURATIONS
 from houston.sim.needle import needle_by_id
+
+# Servo iterations the console keeps for its plots (the latest job's).
+SERVO_HISTORY = 500
 
 
 @dataclass(frozen=True)
@@ -63,6 +67,45 @@ class ConsoleStatus:
     config_id: int | None = None
     last_failure: str = ""
     message: str = ""
+    tally: Tally | None = None
+
+
+@dataclass(frozen=True)
+class Tally:
+    """Progress of a Run N or Run grid job: trials planned and done, successes, and the outcome
+    of each trial as (label, success), in order."""
+
+    planned: int
+    outcomes: tuple[tuple[str, bool], ...] = ()
+
+    @property
+    def done(self) -> int:
+        return len(self.outcomes)
+
+    @property
+    def successes(self) -> int:
+        return sum(ok for _, ok in self.outcomes)
+
+    def rate_with_interval(self) -> tuple[float, float, float]:
+        """Success rate and its 95% Clopper-Pearson interval (fractions; nan before a trial)."""
+        if not self.outcomes:
+            return float("nan"), float("nan"), float("nan")
+        lo, hi = clopper_pearson(self.successes, self.done)
+        return self.successes / self.done, lo, hi
+
+    def plus(self, label: str, success: bool) -> Tally:
+        return replace(self, outcomes=(*self.outcomes, (label, success)))
+
+
+@dataclass(frozen=True)
+class ServoSample:
+    """One servo iteration the controller reported: phase, arm, update size (rad or m) and
+    RANSAC inliers (0 where the phase fits no circle)."""
+
+    phase: str
+    arm: str
+    update_size: float
+    inliers: int
 
 
 @dataclass
@@ -73,6 +116,7 @@ class _Seen:
     target: np.ndarray | None = None
     images: dict[str, CameraImage] = field(default_factory=dict)
     events: deque[str] = field(default_factory=lambda: deque(maxlen=200))
+    servo: deque[ServoSample] = field(default_factory=lambda: deque(maxlen=SERVO_HISTORY))
 
 
 class ConsoleSession:
@@ -122,6 +166,7 @@ class ConsoleSession:
         fields: dict[str, object] = {"phase": e.phase, "arm": e.arm, "iteration": e.iteration}
         if np.isfinite(e.update_size):
             fields["update_size"] = e.update_size
+            self.seen.servo.append(ServoSample(e.phase, e.arm, float(e.update_size), int(e.inliers)))
         if e.inliers:
             fields["inliers"] = e.inliers
         if e.phase == "failed":
@@ -160,7 +205,8 @@ class ConsoleSession:
     def _submit(self, name: str, fn: Callable[[], object]) -> None:
         def job() -> None:
             self.controller.stop.clear()
-            self._update(message=f"{name} …")
+            self.seen.servo.clear()
+            self._update(message=f"{name} …", tally=None)
             fn()
 
         self.worker.submit(name, job)
@@ -210,8 +256,12 @@ class ConsoleSession:
             raise ConfigError(f"handovers: count must be >= 1, got {count}")
 
         def job() -> None:
+            tally = Tally(count)
             for k in range(count):
-                result = self.controller.handover(self.status().giver)
+                giver = self.status().giver
+                result = self.controller.handover(giver)
+                tally = tally.plus(f"{k + 1}: {giver}", result.success)
+                self._update(tally=tally if count > 1 else None)
                 self._after(
                     result.success, f"handover {k + 1}/{count}: {'done' if result.success else result.reason}"
                 )
@@ -229,16 +279,19 @@ class ConsoleSession:
         def job() -> None:
             self._radius_m = needle_by_id(needle_id).radius_m
             self.controller = self._make_controller()
-            done = successes = 0
+            tally = Tally(len(self.rig.arms) * N_CONFIGURATIONS)
+            self._update(tally=tally)
             for giver in self.rig.arms:
                 for config_id in range(N_CONFIGURATIONS):
                     if self.controller.stop.requested:
                         return
                     sim.reset(config_id, needle_id, seed, giver)
                     self._update(giver=giver, config_id=config_id, needle_id=needle_id)
-                    successes += self.controller.handover(giver).success
-                    done += 1
-                    self._update(message=f"grid: {successes}/{done} handovers succeeded")
+                    success = self.controller.handover(giver).success
+                    tally = tally.plus(f"{giver} {config_id}", success)
+                    self._update(
+                        tally=tally, message=f"grid: {tally.successes}/{tally.done} handovers succeeded"
+                    )
 
         self._submit("grid", job)
 

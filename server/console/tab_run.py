@@ -7,13 +7,30 @@ import functools
 
 import numpy as np
 import viser
+from viser import uplot
 
 from houston.control.methods import METHOD_NAMES, METHODS
 from houston.server.console.actions import Actions
-from houston.server.console.session import ConsoleSession
+from houston.server.console.scene import waiting_panel
+from houston.server.console.session import ConsoleSession, ServoSample, Tally
 
 ACTIONS = {"Acquire": "acquire", "Present": "present", "Position": "position", "Grasp": "grasp"}
 METHOD_HINT = "; ".join(f"{m.name}: {m.description}" for m in METHODS.values())
+
+
+def tally_markdown(tally: Tally | None) -> str:
+    """The live tally of a Run N or Run grid job: successes so far, the running rate with its 95%
+    interval, and each trial's outcome (empty when no such job ran)."""
+    if tally is None:
+        return ""
+    if not tally.done:
+        return f"0 of {tally.planned} trials done"
+    rate, lo, hi = tally.rate_with_interval()
+    marks = " ".join(f"{label} {'✓' if ok else '✗'}" for label, ok in tally.outcomes)
+    return (
+        f"**{tally.successes}/{tally.done}** succeeded ({tally.done} of {tally.planned} done): "
+        f"{100 * rate:.1f}% (95% CI {100 * lo:.1f}–{100 * hi:.1f}%)\n\n{marks}"
+    )
 
 
 class RunTab:
@@ -54,10 +71,42 @@ class RunTab:
         grid = gui.add_button("Run grid")
         grid.on_click(on(lambda: session.grid(int(self.needle_id.value), int(self.seed.value))))
         self.action_buttons += [full, many, grid]
+        self.progress = gui.add_progress_bar(0.0, visible=False)
+        self.tally_md = gui.add_markdown("")
+        self.servo_plot = gui.add_uplot(
+            (np.zeros(1), np.zeros(1), np.zeros(1)),
+            (
+                uplot.Series(label="iteration"),
+                uplot.Series(label="update size", stroke="#3b82f6", width=2, scale="size"),
+                uplot.Series(label="inliers", stroke="#22c55e", width=2, scale="inliers"),
+            ),
+            title="servo: update size (rad or m) and inliers per iteration",
+            scales={
+                "x": uplot.Scale(time=False, auto=True),
+                "size": uplot.Scale(auto=True),
+                "inliers": uplot.Scale(auto=True),
+            },
+            axes=(uplot.Axis(), uplot.Axis(scale="size"), uplot.Axis(scale="inliers", side=1)),
+            aspect=2.0,
+        )
         self.camera_images = {  # camera name -> its last window, with the circle and crops drawn
-            "stereo_left": gui.add_image(np.zeros((192, 256, 3), np.uint8), label="stereo left"),
-            "overhead": gui.add_image(np.zeros((200, 70, 3), np.uint8), label="overhead"),
+            name: gui.add_image(waiting_panel(f"{label}: no image read yet"), label=label)
+            for name, label in (("stereo_left", "stereo left"), ("overhead", "overhead"))
         }
+        self._shown_servo = -1
+
+    def show_progress(self, tally: Tally | None, servo: list[ServoSample]) -> None:
+        """The Run N / Run grid progress and tally, and the servo plot (called by the view)."""
+        self.progress.visible = tally is not None
+        if tally is not None:
+            self.progress.value = 100.0 * tally.done / tally.planned  # type: ignore[misc]  # viser defines value's setter apart
+        self.tally_md.content = tally_markdown(tally)
+        if len(servo) != self._shown_servo:
+            self._shown_servo = len(servo)
+            x = np.arange(max(1, len(servo)), dtype=float)
+            size = np.array([s.update_size for s in servo] or [0.0])
+            inliers = np.array([float(s.inliers) for s in servo] or [0.0])
+            self.servo_plot.data = (x, size, inliers)
 
     def _on_method(self, event: viser.GuiEvent) -> None:
         """Switch the method (with control); a refused switch puts the picker back."""

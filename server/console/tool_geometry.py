@@ -33,7 +33,7 @@ import trimesh
 
 from houston.core.dh import LND_JAW, PSM_LND_DH, TOOLTIP_R, DhJoint
 from houston.core.transforms import make_T, rot_x, rot_y
-from houston.core.urdf import _shaft_sign, dh_link_transform
+from houston.core.urdf import dh_link_transform, shaft_sign
 
 if TYPE_CHECKING:
     from houston.core.psm import PsmKinematics
@@ -55,10 +55,10 @@ SECTIONS = 32  # facets around a cylinder
 NEEDLE_SEGMENTS = 96  # facets along a full circle of needle
 NEEDLE_SIDES = 10  # facets around the wire
 
-SHAFT_RGB = (40, 40, 44)
-CANNULA_RGB = (92, 94, 100)
-WRIST_RGB = (132, 134, 140)
-JAW_RGB = (172, 175, 181)
+SHAFT_RGB = (118, 120, 128)
+CANNULA_RGB = (70, 90, 120)
+WRIST_RGB = (150, 152, 160)
+JAW_RGB = (205, 208, 214)
 
 PART_NAMES = ("cannula", "shaft", "wrist_pitch", "clevis", "wrist_yaw", "jaw_1", "jaw_2")
 
@@ -163,7 +163,7 @@ def part_poses(
     frames = _link_frames(q, dh)
     T_insertion, T_roll, T_pitch, T_yaw = frames[2], frames[3], frames[4], frames[5]
     # Turn z to point along the shaft toward the RCM (out of the patient).
-    to_outward = make_T(rot_x(np.pi)) if _shaft_sign(dh) < 0 else np.eye(4)
+    to_outward = make_T(rot_x(np.pi)) if shaft_sign(dh) < 0 else np.eye(4)
     T_cannula = make_T(T_insertion[:3, :3] @ to_outward[:3, :3])
     T_cp = T_yaw @ make_T(TOOLTIP_R)
     half = max(float(jaw_rad), 0.0) / 2

@@ -58,3 +58,60 @@ def test_acquire_and_label_from_the_browser(tmp_path):
         session.close()
         app.close()
         world.close()
+
+
+def _needle_pixels(image_bgr: np.ndarray) -> int:
+    """Pixels of the fitted needle's gold tube (FITTED_NEEDLE_RGB under the view's shading)."""
+    b, g, r = (image_bgr[..., i].astype(int) for i in range(3))
+    return int(np.sum((r > 120) & (r - b > 80) & (g > 0.45 * r) & (g < 0.95 * r)))
+
+
+@pytest.mark.bus
+def test_a_full_handover_over_the_bus_from_the_browser(tmp_path):
+    """As an operator does: take control, follow the needle, reset, full handover; the outcome
+    reads done and the needle is on screen."""
+    import cv2
+    from playwright.sync_api import sync_playwright
+
+    from houston.core.bench import load_bench_config
+    from houston.server.console.launch import connect_bus_rig, free_local_port, start_sim_node
+
+    endpoint = f"tcp/127.0.0.1:{free_local_port()}"
+    bus_rig = connect_bus_rig(endpoint, load_bench_config(), simulator=True, node=start_sim_node(endpoint))
+    session = ConsoleSession(bus_rig.rig, ConsoleConfig(demos=tmp_path / "demos"))
+    app = ConsoleApp(session, port=free_port())
+    try:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(
+                executable_path=CHROMIUM,
+                args=["--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader"],
+            )
+            page = browser.new_page(viewport={"width": 1280, "height": 800})
+            page.goto(app.url)
+            page.get_by_text("control: nobody").wait_for(timeout=30_000)
+            page.get_by_role("button", name="Take control").click()
+            page.get_by_role("button", name="Release control (browser").wait_for(timeout=10_000)
+            for close in page.locator(".mantine-Notification-closeButton").all():
+                close.click()  # software WebGL's warning, orange
+            panel_x = int(page.get_by_role("button", name="Stop").bounding_box()["x"]) - 20
+            before = cv2.imdecode(np.frombuffer(page.screenshot(), np.uint8), cv2.IMREAD_COLOR)
+            page.get_by_text("View", exact=True).first.click()
+            page.get_by_text("Follow the needle").click()
+            page.get_by_label("Configuration", exact=True).fill("5")
+            page.get_by_role("button", name="Reset").click()
+            page.get_by_text("reset to configuration 5").wait_for(timeout=60_000)
+            page.get_by_role("button", name="Full handover").click()
+            page.get_by_text("handover 1/1:").wait_for(timeout=180_000)
+            page.wait_for_timeout(1000)  # the last view update
+            outcome = page.get_by_text("handover 1/1:").inner_text()
+            shot = page.screenshot(path=str(tmp_path / "handover.png"))
+            browser.close()
+        assert "handover 1/1: done" in outcome, outcome
+        after = cv2.imdecode(np.frombuffer(shot, np.uint8), cv2.IMREAD_COLOR)
+        view_before, view_after = before[:, :panel_x], after[:, :panel_x]  # the 3D view, not the panel
+        assert _needle_pixels(view_before) < 20, _needle_pixels(view_before)  # no needle fitted yet
+        assert _needle_pixels(view_after) > 50, _needle_pixels(view_after)
+    finally:
+        session.close()
+        app.close()
+        bus_rig.close()

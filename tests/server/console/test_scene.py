@@ -1,6 +1,7 @@
 """What the console draws: cloud colours, the fitted circle, poses in viser's convention."""
 
 import numpy as np
+import pytest
 
 from houston.core.needle_state import NeedleState
 from houston.core.transforms import make_T, quat_xyzw_to_R, rot_x, wxyz_to_xyzw
@@ -47,3 +48,37 @@ def test_viser_pose_is_wxyz_and_position():
     wxyz, position = viser_pose(T)
     np.testing.assert_allclose(quat_xyzw_to_R(wxyz_to_xyzw(wxyz)), T[:3, :3], atol=1e-12)
     np.testing.assert_allclose(position, [0.1, 0.2, 0.3])
+
+
+def test_panels_keep_a_windows_aspect_on_grey_and_are_never_black():
+    from houston.server.console.scene import PANEL_FILL, PANEL_SIZE, panel_image, waiting_panel
+
+    tall = np.full((200, 70, 3), 200, np.uint8)
+    out = panel_image(tall)
+    assert out.shape == (PANEL_SIZE[1], PANEL_SIZE[0], 3)
+    filled = np.all(out == 200, axis=-1)
+    rows, cols = np.nonzero(filled)
+    assert rows.max() - rows.min() + 1 == PANEL_SIZE[1]  # scaled to the panel's height
+    assert abs((cols.max() - cols.min() + 1) / PANEL_SIZE[1] - 70 / 200) < 0.02  # aspect kept
+    assert np.all(out[0, 0] == PANEL_FILL)
+    waiting = waiting_panel("no image yet")
+    assert waiting.shape == out.shape and waiting.mean() > 60
+
+
+def test_the_initial_view_is_behind_the_stereo_camera_and_follow_keeps_the_needle_centred():
+    from houston.core.bench import load_bench_config
+    from houston.server.console.scene import FOLLOW_DISTANCE_M, follow_view, initial_view
+
+    T = load_bench_config().stereo.T_world_camera
+    target = np.array([0.0, 0.0, 0.05])
+    position, look_at, up = initial_view(T, target)
+    p = np.array(position)
+    to_camera, to_view = T[:3, 3] - target, p - target
+    assert np.linalg.norm(to_view) > np.linalg.norm(to_camera)
+    assert np.allclose(np.cross(to_camera, to_view), 0, atol=1e-9) and up == (0.0, 0.0, 1.0)
+    needle = np.array([0.01, -0.02, 0.06])
+    new_position, new_look_at = follow_view(p, np.array(look_at), needle)
+    assert np.allclose(new_look_at, needle)
+    assert np.linalg.norm(new_position - needle) == pytest.approx(FOLLOW_DISTANCE_M)
+    direction = (new_position - needle) / FOLLOW_DISTANCE_M
+    assert np.allclose(direction, to_view / np.linalg.norm(to_view))  # seen from the same side

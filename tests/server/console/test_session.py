@@ -128,3 +128,25 @@ def test_every_registered_method_can_be_picked(session):
             assert isinstance(session.controller.correction, corrections[name])
     with pytest.raises(ConfigError, match="unknown method"):
         session.set_method("telepathy")
+
+
+def test_a_tally_counts_outcomes_with_a_95_percent_interval():
+    from houston.server.console.session import Tally
+    from houston.server.console.tab_run import tally_markdown
+
+    tally = Tally(4)
+    assert tally_markdown(tally) == "0 of 4 trials done" and tally_markdown(None) == ""
+    for label, ok in (("PSM1 0", True), ("PSM1 1", True), ("PSM1 2", False)):
+        tally = tally.plus(label, ok)
+    rate, lo, hi = tally.rate_with_interval()
+    assert (tally.done, tally.successes) == (3, 2) and rate == pytest.approx(2 / 3)
+    assert 0.09 < lo < 0.1 and 0.99 < hi < 1.0  # Clopper-Pearson for 2 of 3
+    text = tally_markdown(tally)
+    assert "**2/3**" in text and "3 of 4 done" in text and "PSM1 2 ✗" in text and "66.7%" in text
+
+
+def test_control_button_says_who_holds_control():
+    from houston.server.console.app import TAKE_CONTROL, control_label
+
+    assert control_label(None) == TAKE_CONTROL
+    assert control_label(3) == "Release control (browser 3 holds it)"

@@ -8,6 +8,7 @@ from houston.core.dh import LND_JAW, PSM_LND_DH
 from houston.core.psm import PsmKinematics
 from houston.core.transforms import rot_x
 from houston.core.urdf import dh_link_transform
+from houston.server.console.scene import DRAPE_RGB
 from houston.server.console.tool_geometry import (
     PART_NAMES,
     SHAFT_DIAMETER_M,
@@ -54,9 +55,10 @@ def test_parts_are_closed_modest_and_steel_grey():
         assert len(mesh.faces) > 0 and len(mesh.faces) <= 2000, part.name
         assert mesh.is_watertight and mesh.is_winding_consistent, part.name
         assert mesh.volume > 0, part.name  # normals point out
-        assert all(0 <= c <= 255 for c in part.rgb) and max(part.rgb) - min(part.rgb) < 20, part.name
+        assert all(0 <= c <= 255 for c in part.rgb) and max(part.rgb) - min(part.rgb) < 60, part.name
     colours = {p.name: np.mean(p.rgb) for p in parts}
-    assert colours["shaft"] < colours["jaw_1"] == colours["jaw_2"] < 200  # darker than a light drape
+    assert colours["shaft"] < colours["jaw_1"] == colours["jaw_2"]
+    assert abs(colours["jaw_1"] - np.mean(DRAPE_RGB)) > 20  # the jaws stand out on the drape
 
 
 def test_shaft_is_8_mm_and_runs_along_its_z():
