@@ -256,6 +256,29 @@ def bench_bus(
         print(line)
 
 
+def bench_console(
+    configs: tuple[int, ...] = (5, 12, 20),
+    hogs: int = 2,
+    browser: bool = True,
+) -> None:
+    """Full handovers from the console over the bus, as an operator starts them: wall time, arm
+    state rate and the view's refresh rate, idle and beside CPU-bound processes.
+
+    Args:
+        configs: start configurations to hand over in, ids 0..27 each
+        hogs: CPU-bound processes beside the console under load, 0..16
+        browser: show the page in Chromium (if Playwright and Chromium are installed), as a lab PC does
+    """
+    from houston.server.runs.bench_console import bench_console as run_bench_console
+
+    if not configs or any(not 0 <= c < N_CONFIGURATIONS for c in configs):
+        raise HoustonError(f"--configs must be configuration ids 0..{N_CONFIGURATIONS - 1}, got {configs}")
+    if not 0 <= hogs <= 16:
+        raise HoustonError(f"--hogs must be in 0..16, got {hogs}")
+    for line in run_bench_console(configs, hogs, browser).lines():
+        print(line)
+
+
 def bench_perception(
     scenes: int = 40,
     seed: int = 0,
@@ -795,7 +818,7 @@ COMMANDS: dict[str, Callable[..., Any] | Group] = {
     "estimate": estimate,
     "bench": Group(
         "Print performance figures of the simulator, the bus or perception.",
-        {"sim": bench_sim, "bus": bench_bus, "perception": bench_perception},
+        {"sim": bench_sim, "bus": bench_bus, "perception": bench_perception, "console": bench_console},
     ),
     "snapshot": snapshot,
     "urdf": urdf,

@@ -69,7 +69,7 @@ class NodeConfig:
     """
 
     realtime_factor: float = 1.0
-    state_rate_hz: float = 100.0
+    state_rate_hz: float = 125.0
     camera_rate_hz: float = 10.0
     camera_info_rate_hz: float = 1.0
     max_catch_up_s: float = 0.1

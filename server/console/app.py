@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import logging
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -127,7 +128,7 @@ class ConsoleApp:
         session: ConsoleSession,
         host: str = "127.0.0.1",
         port: int = 8080,
-        update_hz: float = 10.0,
+        update_hz: float = 12.0,
         review: ReviewSession | None = None,
     ):
         self.session = session
@@ -150,6 +151,7 @@ class ConsoleApp:
         self.host = host
         self._period_s = 1.0 / update_hz
         self._running = True
+        self.refreshes = 0  # view updates pushed so far (for `houston bench console`)
         self._shown_images: dict[str, int] = {}
         self._shown_arms: dict[str, np.ndarray] = {}
         self._shown_state: NeedleState | None = None
@@ -334,12 +336,16 @@ class ConsoleApp:
 
     # ------------------------------------------------------------------ refresh
     def _loop(self) -> None:
+        wake = threading.Event()
+        due = time.monotonic()
         while self._running:
             try:
                 self.refresh()
             except Exception:  # the view must keep going whatever one frame did
                 log.exception("console view update failed")
-            threading.Event().wait(self._period_s)
+            self.refreshes += 1
+            due = max(due + self._period_s, time.monotonic() - self._period_s)
+            wake.wait(max(0.0, due - time.monotonic()))
 
     def refresh(self) -> None:
         """Push the current state to every browser (called at update_hz)."""
