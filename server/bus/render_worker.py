@@ -10,7 +10,9 @@ frames instead of queueing stale ones; window jobs (the controller's reads) are 
 from __future__ import annotations
 
 import logging
-import multiprocessing
+import socket
+import subprocess
+import sys
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -92,10 +94,14 @@ def render_job(world: SimWorld, job: Job) -> Done:
     return StreamDone(payloads)
 
 
-def _worker_main(conn: Connection, bench: BenchConfig, options: SimOptions) -> None:
+def worker_main(fd: int) -> None:
+    """The worker process: its end of the node's socket pair is file descriptor `fd`; the first
+    message is the (bench, options) to build the mirror world from, then jobs until None."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the node stops its workers itself
+    conn = Connection(fd)
+    bench, options = conn.recv()
     world = SimWorld(bench, options)
     conn.send(None)  # ready
     while True:
@@ -118,13 +124,16 @@ class RenderWorker:
     def __init__(
         self, bench: BenchConfig, options: SimOptions, on_done: Callable[[Done], None], name: str = "render"
     ) -> None:
-        ctx = multiprocessing.get_context("spawn")  # never fork a process that holds a zenoh session
-        self._conn, child = ctx.Pipe()
-        self._process = ctx.Process(
-            target=_worker_main, args=(child, bench, options), name=f"houston-{name}", daemon=True
+        # A fresh interpreter that imports only this module (never a fork of a process holding a
+        # zenoh session, nor a re-import of the node's own main module and all it loads).
+        ours, theirs = socket.socketpair()
+        code = f"from houston.server.bus.render_worker import worker_main; worker_main({theirs.fileno()})"
+        self._process = subprocess.Popen(
+            [sys.executable, "-c", code], pass_fds=(theirs.fileno(),), stdin=subprocess.DEVNULL
         )
-        self._process.start()
-        child.close()
+        theirs.close()
+        self._conn = Connection(ours.detach())
+        self._conn.send((bench, options))
         self._on_done = on_done
         self._send_lock = threading.Lock()
         self._in_flight = 0
@@ -165,7 +174,7 @@ class RenderWorker:
 
     @property
     def alive(self) -> bool:
-        return self._process.is_alive()
+        return self._process.poll() is None
 
     def request_stop(self) -> None:
         """Ask the worker to exit after its current job (returns at once)."""
@@ -178,8 +187,9 @@ class RenderWorker:
     def close(self) -> None:
         """Stop the worker within WORKER_EXIT_S (terminated after that)."""
         self.request_stop()
-        self._process.join(WORKER_EXIT_S)
-        if self._process.is_alive():
-            self._process.terminate()
-            self._process.join(WORKER_EXIT_S)
+        try:
+            self._process.wait(WORKER_EXIT_S)
+        except subprocess.TimeoutExpired:
+            self._process.kill()
+            self._process.wait(WORKER_EXIT_S)
         self._conn.close()

@@ -37,9 +37,12 @@ from houston.server.console.actions import Actions
 from houston.server.console.assets import load_assets
 from houston.server.console.review import ReviewSession
 from houston.server.console.scene import (
+    CIRCLE_RGB,
     CLOUD_POINT_SIZE_M,
     DRAPE_RGB,
     FITTED_NEEDLE_RGB,
+    FRUSTUM_RGB,
+    FRUSTUM_SCALE_M,
     INLIER_RGB,
     OUTLIER_RGB,
     TABLE_THICKNESS_M,
@@ -72,6 +75,7 @@ class ShareRefused(HoustonError):
 
 
 TAKE_CONTROL = "Take control"
+STOP_HOTKEY = "escape"  # as the Stop button: any browser, with or without control
 # The view redraws an arm when a joint or its jaw moved more than this (rad or m), and moves a
 # follow view when the needle moved more than FOLLOW_TOLERANCE_M (m): still arms cost no traffic.
 ARM_REDRAW_TOLERANCE = 1e-5
@@ -212,8 +216,9 @@ class ConsoleApp:
                 f"/cameras/{name}",
                 fov,
                 info.width / info.height,
-                scale=0.02,
-                thickness=1.5,
+                scale=FRUSTUM_SCALE_M,
+                color=FRUSTUM_RGB,
+                thickness=1.0,
                 thickness_units="screen",
                 wxyz=wxyz,
                 position=pos,
@@ -228,7 +233,7 @@ class ConsoleApp:
             precision="float32",
         )
         self.circle = scene.add_line_segments(
-            "/needle/circle", np.zeros((1, 2, 3)), (250, 200, 40), thickness=2.0, thickness_units="screen"
+            "/needle/circle", np.zeros((1, 2, 3)), CIRCLE_RGB, thickness=2.0, thickness_units="screen"
         )
         self.normal = scene.add_line_segments(
             "/needle/normal", np.zeros((1, 2, 3)), (60, 120, 250), thickness=3.0, thickness_units="screen"
@@ -278,6 +283,8 @@ class ConsoleApp:
         self.control_button.on_click(lambda e: self._toggle_control(e.client_id))
         self.stop_button = gui.add_button("Stop", color="red", icon=None)
         self.stop_button.on_click(lambda e: self.session.stop())
+        stop_key = gui.add_command("stop the arms", hotkey=STOP_HOTKEY)  # type: ignore[arg-type]  # viser types hotkeys narrower than it accepts
+        stop_key.on_trigger(lambda e: self.session.stop())
         with gui.add_folder("View", expand_by_default=False):
             self.follow = gui.add_checkbox("Follow the needle", False, hint="keep the fitted needle centred")
             self.show_truth = gui.add_checkbox(

@@ -66,6 +66,9 @@ TABLE_THICKNESS_M = 0.01
 CLOUD_POINT_SIZE_M = 0.0007
 TUBE_RADIUS_M = 0.0006
 FITTED_NEEDLE_RGB = (230, 180, 40)
+CIRCLE_RGB = (40, 190, 230)
+FRUSTUM_RGB = (150, 150, 160)
+FRUSTUM_SCALE_M = 0.012
 TRUE_NEEDLE_RGB = (220, 60, 60)
 # Camera panels show every window at this size (width, height px), letterboxed on grey.
 PANEL_SIZE = (384, 288)
@@ -117,7 +120,7 @@ def waiting_panel(text: str, size: tuple[int, int] = PANEL_SIZE) -> np.ndarray:
 
 
 # The follow view keeps this distance (m) from the needle.
-FOLLOW_DISTANCE_M = 0.15
+FOLLOW_DISTANCE_M = 0.08
 
 
 def follow_view(

@@ -29,6 +29,7 @@ from houston.core.interfaces import Arm, OperatingState
 from houston.server.bus.client import BusConnection
 from houston.server.bus.keys import MEASURED_JS
 from houston.server.console.app import ConsoleApp
+from houston.server.console.chromium import chromium_path, open_console_page
 from houston.server.console.launch import BusRig, connect_bus_rig, free_local_port, start_sim_node
 from houston.server.console.session import ConsoleConfig, ConsoleSession
 
@@ -129,22 +130,14 @@ class _StateWatch:
 def _browser_page(url: str) -> tuple[Any, Any]:
     """Playwright and a Chromium browser with a page on the console (None, None if Playwright or
     Chromium is missing)."""
-    import shutil
-
-    chromium = shutil.which("chromium")
-    if chromium is None:
+    if chromium_path() is None:
         return None, None
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
         return None, None
     playwright = sync_playwright().start()
-    browser = playwright.chromium.launch(
-        executable_path=chromium, args=["--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader"]
-    )
-    page = browser.new_page(viewport={"width": 1280, "height": 800})
-    page.goto(url)
-    page.get_by_text("control: nobody").wait_for(timeout=60_000)
+    browser, _ = open_console_page(playwright, url)
     return playwright, browser
 
 

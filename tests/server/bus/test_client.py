@@ -154,3 +154,20 @@ def test_the_stereo_cameras_own_depth_reads_as_a_depth_camera(sim_node, client):
     with pytest.raises(HoustonError, match="outside"):
         depth.read_depth(Roi(info.width - 5, 0, 10, 10))
     depth.close()
+
+
+def test_a_simulator_camera_reads_just_its_window_rendered_now(sim_node, client):
+    from houston.core.interfaces import Roi
+
+    connection, _ = client(sim_node(*NODE_ARGS))
+    camera = BusCamera(connection, "stereo_left", BENCH, rendered=True)
+    info = camera.info
+    roi = Roi(info.width // 4, info.height // 4, info.width // 3, info.height // 3)
+    window = camera.read(roi)
+    assert window.rgb.shape == (roi.height, roi.width, 3) and window.roi == roi
+    whole = camera.read()
+    crop = whole.rgb[roi.v0 : roi.v0 + roi.height, roi.u0 : roi.u0 + roi.width].astype(int)
+    assert np.abs(crop - window.rgb.astype(int)).mean() < 3  # the same scene, rendered as a window
+    assert not connection.fresh("stereo/left/image_raw")  # no stream was asked for
+    with pytest.raises(HoustonError, match="outside"):
+        camera.read(Roi(info.width - 5, 0, 10, 10))

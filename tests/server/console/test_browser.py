@@ -1,22 +1,20 @@
 """The console in a real browser (Debian's Chromium through Playwright): the page loads, a
 person takes control, runs an acquisition, labels an arrow, and sees the status change."""
 
-import shutil
-
 import numpy as np
 import pytest
 
 from houston.server.console.app import ConsoleApp
+from houston.server.console.chromium import chromium_path, open_console_page
 from houston.server.console.session import ConsoleConfig, ConsoleSession
 from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
 from tests.conftest import free_port
 
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 pytestmark = [
     pytest.mark.browser,
     pytest.mark.skipif(
-        shutil.which("chromium") is None, reason="Debian's chromium is not installed (.ci/run installs it)"
+        chromium_path() is None, reason="Debian's chromium is not installed (.ci/run installs it)"
     ),
 ]
 
@@ -33,13 +31,7 @@ def test_acquire_and_label_from_the_browser(tmp_path):
     app = ConsoleApp(session, port=free_port())
     try:
         with sync_playwright() as p:
-            browser = p.chromium.launch(
-                executable_path=CHROMIUM,
-                args=["--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader"],
-            )
-            page = browser.new_page(viewport={"width": 1280, "height": 800})
-            page.goto(app.url)
-            page.get_by_text("control: nobody").wait_for(timeout=30_000)
+            browser, page = open_console_page(p, app.url)
             page.get_by_role("button", name="Take control").click()
             page.get_by_text("control: browser").wait_for(timeout=10_000)
             page.get_by_role("button", name="Acquire").click()
@@ -82,13 +74,7 @@ def test_a_full_handover_over_the_bus_from_the_browser(tmp_path):
     app = ConsoleApp(session, port=free_port())
     try:
         with sync_playwright() as p:
-            browser = p.chromium.launch(
-                executable_path=CHROMIUM,
-                args=["--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader"],
-            )
-            page = browser.new_page(viewport={"width": 1280, "height": 800})
-            page.goto(app.url)
-            page.get_by_text("control: nobody").wait_for(timeout=30_000)
+            browser, page = open_console_page(p, app.url)
             page.get_by_role("button", name="Take control").click()
             page.get_by_role("button", name="Release control (browser").wait_for(timeout=10_000)
             for close in page.locator(".mantine-Notification-closeButton").all():
