@@ -5,7 +5,6 @@ and the Shared (x,y) baseline: one network that sees both crops and says both di
 from __future__ import annotations
 
 import json
-import pickle
 from collections.abc import Sequence
 from functools import cache
 from importlib import resources
@@ -158,8 +157,11 @@ class Ensemble:
         """Read an ensemble written by `save`."""
         try:
             state = torch.load(path, map_location="cpu", weights_only=True)
-        except (OSError, RuntimeError, ValueError, pickle.UnpicklingError) as exc:
-            raise ConfigError(f"cannot load grasp policy {path}: {exc}") from None
+        except OSError as exc:
+            raise ConfigError(f"cannot load grasp policy {path}: {exc.strerror or exc}") from None
+        except Exception as exc:  # torch.load raises anything on a file that is not a checkpoint
+            kind = type(exc).__name__
+            raise ConfigError(f"cannot load grasp policy {path}: not a checkpoint ({kind})") from None
         if not isinstance(state, dict) or "members" not in state or state.get("kind", "axis") not in NETS:
             raise ConfigError(f"{path} is not a HOUSTON grasp-policy ensemble")
         net_type = NETS[state.get("kind", "axis")]

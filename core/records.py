@@ -7,6 +7,7 @@ truncated last line is dropped when the store is reopened. Earlier records are n
 from __future__ import annotations
 
 import json
+import logging
 import os
 from pathlib import Path
 from typing import Any
@@ -15,6 +16,8 @@ import cv2
 import numpy as np
 
 from houston.core.errors import HoustonError
+
+log = logging.getLogger(__name__)
 
 
 class RecordError(HoustonError):
@@ -29,16 +32,33 @@ def write_png(path: Path, image: np.ndarray) -> None:
     os.replace(tmp, path)
 
 
-def read_jsonl(path: Path) -> list[dict[str, Any]]:
-    """Every complete JSON line of a manifest (missing file: none)."""
-    if not Path(path).exists():
+def read_jsonl(path: Path, required: tuple[str, ...] = ()) -> list[dict[str, Any]]:
+    """Every complete JSON object line of a manifest that has the `required` keys (missing file:
+    none). Damaged lines (not UTF-8, not JSON, not an object, a required key missing) are skipped
+    and reported in one warning naming the file and the lines."""
+    path = Path(path)
+    if not path.exists():
         return []
-    out = []
-    for line in Path(path).read_text().splitlines():
-        try:
-            out.append(json.loads(line))
-        except json.JSONDecodeError:
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise RecordError(f"cannot read {path}: {exc.strerror or exc}") from None
+    out, damaged = [], []
+    for number, raw in enumerate(data.splitlines(), start=1):
+        if not raw.strip():
             continue
+        try:
+            entry = json.loads(raw.decode("utf-8"))
+        except (UnicodeDecodeError, json.JSONDecodeError):
+            damaged.append(number)
+            continue
+        if not isinstance(entry, dict) or any(k not in entry for k in required):
+            damaged.append(number)
+            continue
+        out.append(entry)
+    if damaged:
+        shown = ", ".join(map(str, damaged[:10])) + (" ..." if len(damaged) > 10 else "")
+        log.warning("%s: skipped %d damaged line(s): %s", path, len(damaged), shown)
     return out
 
 
@@ -53,9 +73,9 @@ class JsonlManifest:
             if data and not data.endswith(b"\n"):
                 self.path.write_bytes(data[: data.rfind(b"\n") + 1])
 
-    def entries(self) -> list[dict[str, Any]]:
-        """Complete entries, in order."""
-        return read_jsonl(self.path)
+    def entries(self, required: tuple[str, ...] = ()) -> list[dict[str, Any]]:
+        """Complete entries with the `required` keys, in order (damaged lines reported, skipped)."""
+        return read_jsonl(self.path, required)
 
     def rewrite(self, entries: list[dict[str, Any]]) -> None:
         """Replace the manifest with `entries` atomically (temporary file, then rename)."""

@@ -26,9 +26,11 @@ def read_camera_info(path: Path | str) -> CameraInfo:
     """CameraInfo of a ROS calibration YAML; CalibrationError naming the file and field."""
     path = Path(path)
     try:
-        data = YAML(typ="safe").load(path.read_text())
+        data = YAML(typ="safe").load(path.read_bytes().decode("utf-8"))
     except OSError as exc:
         raise CalibrationError(f"cannot read calibration {path}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise CalibrationError(f"{path}: not a camera_info YAML (not text; an image?)") from None
     except YAMLError as exc:
         raise CalibrationError(f"{path}: not valid YAML ({exc.__class__.__name__})") from None
     if not isinstance(data, dict):

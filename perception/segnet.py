@@ -8,7 +8,6 @@ windows around the gripper. `Segmenter` loads shipped weights and turns RGB into
 from __future__ import annotations
 
 import json
-import pickle
 from dataclasses import dataclass
 from functools import cache
 from importlib import resources
@@ -92,8 +91,11 @@ class Segmenter:
         path = Path(weights) if weights is not None else shipped_weights()
         try:
             state = torch.load(path, map_location="cpu", weights_only=True)
-        except (OSError, RuntimeError, ValueError, pickle.UnpicklingError) as exc:
-            raise ConfigError(f"cannot load segmentation weights {path}: {exc}") from None
+        except OSError as exc:
+            raise ConfigError(f"cannot load segmentation weights {path}: {exc.strerror or exc}") from None
+        except Exception as exc:  # torch.load raises anything on a file that is not a checkpoint
+            kind = type(exc).__name__
+            raise ConfigError(f"cannot load segmentation weights {path}: not a checkpoint ({kind})") from None
         if not isinstance(state, dict) or "model" not in state or "width" not in state:
             raise ConfigError(f"{path} is not a HOUSTON segmentation checkpoint")
         self.net = SegNet(int(state["width"]))

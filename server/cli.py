@@ -12,6 +12,7 @@ if __name__ == "__main__" or os.path.basename(sys.argv[0]) == "houston":
 
 import logging
 import re
+import threading
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
@@ -46,6 +47,14 @@ _ENDPOINT = re.compile(r"[a-z][a-z0-9-]*/(?P<host>[^/]+):(?P<port>[0-9]{1,5})")
 def _at_least(option: str, value: int, low: int) -> None:
     if value < low:
         raise HoustonError(f"--{option} must be >= {low}, got {value}")
+
+
+def _output_file(option: str, path: Path) -> None:
+    """A file a command will write: its folder must exist and it must not be a folder."""
+    if path.is_dir():
+        raise HoustonError(f"--{option} {path} is a folder; name a file")
+    if not path.parent.is_dir():
+        raise HoustonError(f"--{option} {path}: the folder {path.parent} does not exist")
 
 
 def _positive(option: str, value: float) -> None:
@@ -334,6 +343,7 @@ def snapshot(
 
     _scene(config, needle)
     world = _world(bench)
+    _output_file("out", out)
     render_snapshot(world, out, camera, config, giver, needle, present)
     print(f"wrote {out}")
 
@@ -628,7 +638,11 @@ def urdf(out: Path) -> None:
     Args:
         out: file path of the URDF to write
     """
-    out.write_text(psm_urdf())
+    _output_file("out", out)
+    try:
+        out.write_text(psm_urdf())
+    except OSError as exc:
+        raise HoustonError(f"--out {out}: cannot write it ({exc.strerror or exc})") from None
     print(f"wrote {out}")
 
 
@@ -663,11 +677,11 @@ def evaluate(
         configs: configuration ids for single and unseen, each 0..27; none: all 28
         compare: folder of a second run (e.g. another --seed) to show beside this one; none: no second run
     """
-    import json as json_module
-
-    from houston.server.runs.evaluate import RUN, EvalConfig, ResultStore, run_eval
+    from houston.server.runs.evaluate import RUN, EvalConfig, ResultStore, read_run_json, run_eval
     from houston.server.runs.report import load_run, write_report
 
+    if out.exists() and not out.is_dir():
+        raise HoustonError(f"--out {out} is a file; name a folder (new or of an earlier run)")
     _at_least("seed", seed, 0)
     if trials is not None:
         _at_least("trials", trials, 1)
@@ -684,7 +698,7 @@ def evaluate(
     command = (
         "houston eval " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["eval"] else f"houston eval {suite}"
     )
-    run = json_module.loads((out / RUN).read_text())
+    run = read_run_json(out / RUN)
     report = write_report(out, records, run, command, compare)
     print(f"{len(records)} trials in {out}; report: {report}")
 
@@ -771,7 +785,7 @@ def drive(
     if not url.startswith(("http://", "https://")):
         raise HoustonError(f"--url must be http://HOST:PORT, got {url!r}")
     _positive("timeout-s", timeout_s)
-    client = ScriptedConsoleClient(url)
+    client = ScriptedConsoleClient(url, timeout_s=timeout_s)
     try:
         client.click("Take control")
         client.wait_for_text("control: browser")
@@ -856,11 +870,13 @@ def main(argv: list[str] | None = None) -> int:
     except (Interrupted, KeyboardInterrupt) as exc:
         print(f"houston: interrupted ({exc})" if str(exc) else "houston: interrupted", file=sys.stderr)
         code = 130
-        if argv is None:  # the process's own command line: this process ends here
+        left = [t for t in threading.enumerate() if not t.daemon and t is not threading.main_thread()]
+        if argv is None and (left or isinstance(exc, Interrupted)):
+            # The process's own command line, closed in order already (Interrupted comes after
+            # the command's own shutdown): threads an interrupted startup left behind (a web
+            # server, a bus session) and a slow interpreter teardown must not hold the exit up.
             sys.stdout.flush()
             sys.stderr.flush()
-            # What the command started is closed; threads an interrupted startup left behind (a
-            # web server, a bus session) must not hold the exit up.
             os._exit(code)
     except HoustonError as exc:
         print(f"houston: error: {exc}", file=sys.stderr)

@@ -45,9 +45,21 @@ class ScriptedConsoleClient:
         self._thread = threading.Thread(target=self._loop.run_forever, daemon=True)
         self._thread.start()
         self._ws: Any = None
-        asyncio.run_coroutine_threadsafe(self._run(), self._loop)
+        self._failure = ""
+        asyncio.run_coroutine_threadsafe(self._connect_and_run(), self._loop)
         if not self._connected.wait(timeout_s):
-            raise ConsoleClientError(f"cannot connect to the console at {url}")
+            raise ConsoleClientError(
+                f"cannot connect to the console at {url}: {self._failure or 'no answer'}"
+            )
+        if self._failure:
+            raise ConsoleClientError(f"cannot connect to the console at {url}: {self._failure}")
+
+    async def _connect_and_run(self) -> None:
+        try:
+            await self._run()
+        except (OSError, websockets.WebSocketException) as exc:
+            self._failure = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
+            self._connected.set()  # wake the constructor: it raises with the reason
 
     async def _run(self) -> None:
         async with websockets.connect(

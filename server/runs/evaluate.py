@@ -31,6 +31,19 @@ from houston.server.runs.plan import TrialSpec, plan
 
 RESULTS = "results.jsonl"
 RUN = "run.json"
+# What every trial's record carries (the report reads these of each); a results line without
+# them is damaged: reported and skipped.
+RECORD_FIELDS = (
+    "key",
+    "suite",
+    "method",
+    "config_id",
+    "giver",
+    "needle_id",
+    "success",
+    "handovers",
+    "failure_mode",
+)
 RECORDINGS = "recordings"
 RecordWhat = Literal["failures", "all", "none"]
 
@@ -80,7 +93,7 @@ class ResultStore:
         """Finished trials, first record per key (a duplicate could only come from a crash
         between two appends of one trial, and is ignored)."""
         seen: dict[str, dict[str, Any]] = {}
-        for r in self.manifest.entries():
+        for r in self.manifest.entries(required=RECORD_FIELDS):
             seen.setdefault(r["key"], r)
         return list(seen.values())
 
@@ -91,6 +104,21 @@ class ResultStore:
         self.manifest.append(record)
 
 
+def read_run_json(path: Path) -> dict[str, Any]:
+    """A run's run.json; ConfigError naming it if it is damaged."""
+    try:
+        data = json.loads(Path(path).read_bytes().decode("utf-8"))
+    except OSError as exc:
+        raise ConfigError(f"cannot read {path}: {exc.strerror or exc}") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        kind = exc.__class__.__name__
+        raise ConfigError(f"{path} is damaged ({kind}); move it away or use another --out") from None
+    if not isinstance(data, dict) or not isinstance(data.get("sessions", []), list):
+        raise ConfigError(f"{path} is damaged (not a run's record); move it away or use another --out")
+    data.setdefault("sessions", [])
+    return data
+
+
 class RunFile:
     """DIR/run.json: the base seed every command into DIR must share, and each command's wall
     time, trials run and workers (updated after every trial, so a killed command counts too)."""
@@ -99,7 +127,7 @@ class RunFile:
         self.path = Path(out) / RUN
         identity = cfg.run_identity()
         if self.path.exists():
-            self.data = json.loads(self.path.read_text())
+            self.data = read_run_json(self.path)
             started = {k: self.data.get(k) for k in identity}
             if started != identity:
                 raise ConfigError(
@@ -145,7 +173,11 @@ _worker: _Worker | None = None
 
 def _init_worker(out: str, record: RecordWhat) -> None:
     global _worker
+    import signal
+
     import torch
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's: one line, not one traceback each
 
     from houston.sim.world import SimWorld
 

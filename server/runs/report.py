@@ -477,13 +477,13 @@ def _rate_ci(s: ChainSummary) -> str:
 
 def load_run(directory: Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """The records and run.json of a run directory (for `compare`)."""
-    from houston.server.runs.evaluate import RESULTS, RUN, ResultStore
+    from houston.server.runs.evaluate import RESULTS, RUN, ResultStore, read_run_json
 
     directory = Path(directory)
     if not (directory / RESULTS).exists():
         raise ConfigError(f"--compare {directory}: no {RESULTS} there, so it is not a run directory")
     run_file = directory / RUN
-    run = json.loads(run_file.read_text()) if run_file.exists() else {}
+    run = read_run_json(run_file) if run_file.exists() else {}
     return ResultStore(directory).records(), run
 
 

@@ -1,5 +1,6 @@
 """The `houston` command line."""
 
+import json
 import subprocess
 import sys
 
@@ -209,3 +210,73 @@ def test_bench_perception_prints_the_table(capsys):
     out = capsys.readouterr().out
     for key in ("stereo RGB", "No-Sim-Data", "depth-based", "time per window pair", "time per 1280x720 pair"):
         assert key in out
+
+
+@pytest.fixture
+def damaged(tmp_path):
+    """Files that are not what a command expects: an image, random bytes, a run with bad lines."""
+    import cv2
+    import numpy as np
+
+    from houston.perception.calibration_yaml import write_camera_info
+    from houston.sim.world import SimWorld
+
+    image = tmp_path / "l.png"
+    cv2.imwrite(str(image), np.zeros((36, 64, 3), np.uint8))
+    (tmp_path / "junk.pt").write_bytes(b"hello, not a checkpoint")
+    world = SimWorld(SimWorld().bench.with_camera_scale(0.05))
+    for side in ("left", "right"):
+        write_camera_info(world.cameras[f"stereo_{side}"].info, tmp_path / f"{side}.yaml")
+    world.close()
+    (tmp_path / "a_file").write_text("")
+    run = tmp_path / "run"
+    run.mkdir()
+    from houston.server.runs.evaluate import RECORD_FIELDS
+
+    whole = json.dumps(
+        dict.fromkeys(RECORD_FIELDS, 0) | {"key": "single/x", "suite": "single", "success": True}
+    )
+    (run / "results.jsonl").write_bytes(
+        b'{"key": "single/y"}\n\x89\xffgarbage\n[1, 2]\n' + whole.encode() + b"\n"
+    )
+    (run / "run.json").write_text("{not json")
+    return tmp_path
+
+
+def _estimate(d, **files):
+    paths = {
+        "left": d / "l.png",
+        "right": d / "l.png",
+        "left-info": d / "left.yaml",
+        "right-info": d / "right.yaml",
+    }
+    paths.update(files)
+    return ["estimate", *[f"--{k}={v}" for k, v in paths.items()], "--radius", "0.0125"]
+
+
+@pytest.mark.parametrize(
+    ("build", "message"),
+    [
+        (
+            lambda d: _estimate(d, **{"right-info": d / "l.png"}),
+            "not a camera_info YAML (not text; an image?)",
+        ),
+        (lambda d: [*_estimate(d), "--weights", str(d / "junk.pt")], "junk.pt: not a checkpoint"),
+        (lambda d: ["urdf", "--out", str(d / "missing" / "psm.urdf")], "does not exist"),
+        (lambda d: ["eval", "single", "--out", str(d / "a_file")], "is a file; name a folder"),
+        (lambda d: ["eval", "report", "--out", str(d / "run")], "run.json is damaged"),
+        (lambda d: ["drive", "reset", "--url", "http://127.0.0.1:9", "--timeout-s", "5"], "cannot connect"),
+    ],
+)
+def test_damaged_files_and_unreachable_peers_are_one_line_errors(capsys, damaged, build, message):
+    assert main(build(damaged)) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert message in err[-1] and not any("Traceback" in line for line in err), err
+    assert len([line for line in err if not line.startswith("WARNING")]) == 1
+
+
+def test_skipped_damaged_result_lines_are_reported(damaged, caplog):
+    from houston.server.runs.evaluate import ResultStore
+
+    assert [r["key"] for r in ResultStore(damaged / "run").records()] == ["single/x"]
+    assert "skipped 3 damaged line(s): 1, 2, 3" in caplog.text

@@ -49,13 +49,18 @@ def test_a_killed_run_resumes_without_losing_or_repeating_trials(tmp_path):
 
 
 def test_a_torn_last_line_is_dropped_and_duplicates_count_once(tmp_path):
+    from houston.server.runs.evaluate import RECORD_FIELDS
+
+    def record(success: bool) -> dict:
+        return dict.fromkeys(RECORD_FIELDS, 0) | {"key": "a", "success": success}
+
     store = ResultStore(tmp_path)
-    store.append({"key": "a", "success": True})
-    store.append({"key": "a", "success": False})
+    store.append(record(True))
+    store.append(record(False))
     with open(tmp_path / RESULTS, "a") as f:
         f.write('{"key": "b", "succ')
     again = ResultStore(tmp_path)
-    assert again.records() == [{"key": "a", "success": True}]
+    assert again.records() == [record(True)]
 
 
 def test_another_seed_into_the_same_directory_is_refused(tmp_path):
@@ -122,3 +127,27 @@ def test_eval_report_rewrites_the_report_beside_a_second_run_without_running(tmp
     assert "not a run directory" in capsys.readouterr().err
     assert main(["eval", "report", "--out", str(tmp_path / "empty")]) == 2
     assert "holds no finished trials" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_ctrl_c_on_eval_is_one_line_and_exit_130(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    cmd = [sys.executable, "-m", "houston.server.cli", "eval", "single", "--out", str(tmp_path / "run")]
+    cmd += ["--trials", "1", "--workers", "2", "--methods", "open_loop", "--record", "none"]
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
+    deadline = time.monotonic() + 120
+    results = tmp_path / "run" / "results.jsonl"
+    while time.monotonic() < deadline and not (results.exists() and results.read_text().strip()):
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130, err
+    lines = [line for line in err.splitlines() if line.strip() and not line.startswith("eval single")]
+    assert "Traceback" not in err and "houston: interrupted" in err and len(lines) <= 1, err
