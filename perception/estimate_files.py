@@ -13,6 +13,7 @@ from houston.core.needle_state import NeedleState
 from houston.perception.calibration_yaml import read_camera_info
 from houston.perception.estimator import StereoNeedleEstimator
 from houston.perception.segnet import Segmenter
+from houston.perception.stereo_check import check_rectified_pair
 
 
 def _read_rgb(path: Path) -> np.ndarray:
@@ -59,5 +60,6 @@ def estimate_files(
                 f"{name} image is {rgb.shape[1]}x{rgb.shape[0]} "
                 f"but its calibration says {info.width}x{info.height}"
             )
+    check_rectified_pair(rgb_l, rgb_r)
     estimator = StereoNeedleEstimator(Segmenter(weights))
     return estimator.estimate(rgb_l, rgb_r, info_l, info_r, radius_m, gripper)
