@@ -288,6 +288,41 @@ def bench_console(
         print(line)
 
 
+def bench_faults(
+    fuzz_per_key: int = 1000,
+    eval_kills: int = 10,
+    collect_kills: int = 20,
+    flood_messages: int = 1000,
+    seed: int = 0,
+) -> None:
+    """The fault suite: bus fuzz, kill -9 of eval and collect, websocket abuse, loopback-only
+    listening; prints one row per case.
+
+    Args:
+        fuzz_per_key: malformed samples on each bus command and query key, >= 1
+        eval_kills: kill -9 of houston eval at random moments, >= 1
+        collect_kills: kill -9 of houston collect at random moments, >= 1
+        flood_messages: malformed websocket messages sent to the console, >= 1
+        seed: random seed, an integer >= 0
+    """
+    from houston.server.runs.bench_faults import FaultConfig, faults_markdown
+    from houston.server.runs.bench_faults import bench_faults as run_bench_faults
+
+    for option, value in (
+        ("fuzz-per-key", fuzz_per_key),
+        ("eval-kills", eval_kills),
+        ("collect-kills", collect_kills),
+        ("flood-messages", flood_messages),
+    ):
+        _at_least(option, value, 1)
+    _at_least("seed", seed, 0)
+    results = run_bench_faults(FaultConfig(fuzz_per_key, eval_kills, collect_kills, flood_messages, seed))
+    for line in faults_markdown(results):
+        print(line)
+    if not all(r.passed for r in results):
+        raise HoustonError("a fault case did not hold (marked **no** above)")
+
+
 def bench_perception(
     scenes: int = 40,
     seed: int = 0,
@@ -832,7 +867,13 @@ COMMANDS: dict[str, Callable[..., Any] | Group] = {
     "estimate": estimate,
     "bench": Group(
         "Print performance figures of the simulator, the bus or perception.",
-        {"sim": bench_sim, "bus": bench_bus, "perception": bench_perception, "console": bench_console},
+        {
+            "sim": bench_sim,
+            "bus": bench_bus,
+            "perception": bench_perception,
+            "console": bench_console,
+            "faults": bench_faults,
+        },
     ),
     "snapshot": snapshot,
     "urdf": urdf,

@@ -1,0 +1,427 @@
+"""`houston bench faults`: how the system holds up under faults and bad input, as a table.
+
+Cases (each returns one row: passed or not, and its figures):
+- bus fuzz: malformed samples on every command and query key of a simulator node;
+- kill -9 of `houston eval` at random moments, then resume: no trial lost or counted twice;
+- kill -9 of `houston collect` mid-write: no label lost or torn, the dataset loads;
+- the console's websocket: two browsers contending, malformed messages and a flood, a browser
+  that leaves; share links refused;
+- security: every process `houston console` starts listens on loopback only (from /proc/net).
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from houston.core.bench import load_bench_config
+from houston.core.dh import PSM_LND_DH
+
+
+@dataclass(frozen=True)
+class FaultResult:
+    """One case: its name, whether it held, and what was measured (name -> value as text)."""
+
+    name: str
+    passed: bool
+    figures: dict[str, str] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class FaultConfig:
+    """How hard each case pushes: samples per bus key, kills of eval and of collect."""
+
+    fuzz_per_key: int = 1000
+    eval_kills: int = 10
+    collect_kills: int = 20
+    flood_messages: int = 1000
+    seed: int = 0
+
+
+def _cli(*args: str) -> list[str]:
+    return [sys.executable, "-m", "houston.server.cli", *args]
+
+
+# ---------------------------------------------------------------------------------------- bus fuzz
+def _fuzz_payloads(rng: random.Random, valid: list[bytes], n: int) -> list[bytes]:
+    """Malformed payloads: truncated or bit-flipped valid CDR, random bytes, empty, huge, the
+    valid messages of other keys (wrong types)."""
+    out: list[bytes] = []
+    for i in range(n):
+        base = valid[i % len(valid)]
+        kind = i % 6
+        if kind == 0:
+            out.append(base[: rng.randrange(0, max(1, len(base)))])
+        elif kind == 1:
+            flipped = bytearray(base)
+            for _ in range(4):
+                flipped[rng.randrange(len(flipped))] ^= 1 << rng.randrange(8)
+            out.append(bytes(flipped))
+        elif kind == 2:
+            out.append(bytes(rng.getrandbits(8) for _ in range(rng.randrange(1, 300))))
+        elif kind == 3:
+            out.append(b"")
+        elif kind == 4:
+            out.append(b"\x00\x01\x00\x00" + bytes(rng.randrange(2_000_000, 4_000_000)))
+        else:
+            out.append(valid[(i + 1) % len(valid)])
+    return out
+
+
+def _valid_messages(home: np.ndarray) -> list[bytes]:
+    """Valid CDR of every command type, some with NaN / inf / out-of-order stamps."""
+    from houston.core.safety import JOINT_NAMES
+    from houston.server.bus import ros_convert as rc
+    from houston.server.bus.cdr import encode, msg_class
+
+    nan = home.copy()
+    nan[1] = np.nan
+    inf = home.copy()
+    inf[0] = np.inf
+    T = np.eye(4)
+    T[:3, 3] = (np.nan, 0.0, 0.0)
+    String = msg_class("crtk_msgs/msg/StringStamped")
+    return [
+        encode(rc.joint_state_msg(JOINT_NAMES, nan, 5.0)),
+        encode(rc.joint_state_msg(JOINT_NAMES, inf, -1.0)),
+        encode(rc.joint_state_msg(("jaw",), np.array([np.nan]), 3.0)),
+        encode(rc.pose_stamped_msg(T, 1e9, "world")),
+        encode(String(header=rc.header(0.0), string="\x00" * 50)),
+        encode(rc.image_msg(np.zeros((8, 8, 3), np.uint8), 0.0, "nowhere")),
+    ]
+
+
+def fuzz_bus(per_key: int, seed: int = 0) -> FaultResult:
+    """`per_key` malformed samples on every command and query key of a node."""
+    from houston.core.interfaces import OperatingState
+    from houston.server.bus.client import BusConnection, BusSimControl, bus_arm
+    from houston.server.bus.keys import ARM_KEYS, SIM_KEYS, Direction
+    from houston.server.bus.session import client_bus, open_session
+    from houston.server.console.launch import free_local_port
+
+    endpoint = f"tcp/127.0.0.1:{free_local_port()}"
+    node = subprocess.Popen(
+        _cli("sim", "--listen", endpoint, "--camera-scale", "0.2"),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    bench = load_bench_config()
+    bus = client_bus(endpoint)
+    session = open_session(bus)
+    rng = random.Random(seed)
+    lower = np.array([j.lower for j in PSM_LND_DH]) - 1e-6
+    upper = np.array([j.upper for j in PSM_LND_DH]) + 1e-6
+    outside = sent = 0
+    try:
+        connection = BusConnection(session, bus)
+        arms = {name: bus_arm(connection, name, bench) for name in ("PSM1", "PSM2")}
+        if not all(arm.wait_connected(60) for arm in arms.values()):
+            return FaultResult("bus fuzz", False, {"error": "the node did not come up"})
+        valid = _valid_messages(arms["PSM1"].measured_jp())
+        keys = [k.for_arm(a) for a in arms for k in ARM_KEYS if k.direction is Direction.TO_ROBOT]
+        queries = [k.name for k in SIM_KEYS]
+        t0 = time.monotonic()
+        for key in keys + queries:
+            for payload in _fuzz_payloads(rng, valid, per_key):
+                if key in queries:
+                    for _ in session.get(bus.key(key), payload=payload, timeout=2.0):
+                        pass
+                else:
+                    session.put(bus.key(key), payload)
+                sent += 1
+                if sent % 200 == 0:
+                    q = [arm.measured_jp() for arm in arms.values()]
+                    outside += sum(bool(np.any((v < lower) | (v > upper))) for v in q)
+        time.sleep(1.0)
+        alive = node.poll() is None
+        publishing = all(connection.fresh(f"{a}/measured_js") for a in arms)
+        enabled = all(arm.operating_state() is OperatingState.ENABLED for arm in arms.values())
+        sim = BusSimControl(connection, list(arms.values()))
+        dropped = sum(d for _, d in sim.diagnostics().values()) if alive else 0
+        wall = time.monotonic() - t0
+    finally:
+        session.close()
+        node.kill()
+        node.wait()
+    return FaultResult(
+        "bus fuzz",
+        alive and publishing and enabled and outside == 0,
+        {
+            "samples": f"{sent} on {len(keys) + len(queries)} keys",
+            "node crashes": str(0 if alive else 1),
+            "still publishing": str(publishing),
+            "joints outside limits": str(outside),
+            "commands dropped": str(dropped),
+            "wall": f"{wall:.0f} s",
+        },
+    )
+
+
+# -------------------------------------------------------------------------------- kill -9 of writers
+def _kill_at_random(
+    cmd: list[str], kills: int, rng: random.Random, ready: Callable[[], bool], window_s: float
+) -> int:
+    """Start `cmd`, kill -9 it after a random time once `ready()` (bounded by window_s), `kills`
+    times; returns how many kills landed on a running process."""
+    landed = 0
+    for _ in range(kills):
+        proc = subprocess.Popen(
+            cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+        )
+        deadline = time.monotonic() + 120
+        while not ready() and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(rng.uniform(0.0, window_s))
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            landed += 1
+        proc.wait()
+    return landed
+
+
+def kill_eval(kills: int, seed: int = 0) -> FaultResult:
+    """kill -9 of `houston eval` at random moments, then a run to the end: every trial once."""
+    from houston.server.runs.evaluate import RESULTS, ResultStore
+
+    rng = random.Random(seed)
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "run"
+        cmd = _cli("eval", "single", "--out", str(out), "--trials", "1", "--methods", "open_loop")
+        cmd += ["--record", "failures", "--workers", "2", "--configs", *map(str, range(8))]
+        results = out / RESULTS
+        landed = _kill_at_random(cmd, kills, rng, lambda: results.exists(), 6.0)
+        final = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+        raw = [line for line in results.read_text().splitlines() if line.strip()] if results.exists() else []
+        records = ResultStore(out).records()
+    planned = 8 * 2  # 8 configurations, both directions
+    unique = len({r["key"] for r in records})
+    held = final.returncode == 0 and unique == planned and len(records) == planned
+    return FaultResult(
+        "kill -9 of houston eval",
+        held,
+        {
+            "kills": f"{landed} of {kills} landed",
+            "trials": f"{unique}/{planned} once each",
+            "duplicate lines": str(len(raw) - len(records)),
+        },
+    )
+
+
+def kill_collect(kills: int, seed: int = 0) -> FaultResult:
+    """kill -9 of `houston collect` mid-write: every label has its crop, the dataset loads."""
+    import cv2
+
+    from houston.control.demos import DemoDataset
+
+    rng = random.Random(seed)
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "demos"
+        cmd = _cli("collect", "--out", str(out), "--demos", "50", "--arms", "PSM2", "--seed", str(seed))
+        manifest = out / "manifest.jsonl"
+        landed = _kill_at_random(cmd, kills, rng, lambda: manifest.exists(), 4.0)
+        dataset = DemoDataset(out)
+        entries = dataset.entries()
+        unreadable = sum(cv2.imread(str(out / e["crop"])) is None for e in entries)
+        lines = (
+            [line for line in manifest.read_text().splitlines() if line.strip()] if manifest.exists() else []
+        )
+        orphans = len(lines) - len(entries)
+    return FaultResult(
+        "kill -9 of houston collect",
+        unreadable == 0 and len(entries) > 0,
+        {
+            "kills": f"{landed} of {kills} landed",
+            "labels kept": str(len(entries)),
+            "torn or unreadable": str(unreadable),
+            "lines without a crop": str(orphans),
+        },
+    )
+
+
+# --------------------------------------------------------------------------------------- websocket
+def websocket_abuse(flood: int) -> FaultResult:
+    """Two browsers contend for control; malformed messages and a flood; one leaves."""
+    import asyncio
+
+    import viser
+    import websockets
+    from websockets.typing import Subprotocol
+
+    from houston.server.console.app import ConsoleApp, ShareRefused
+    from houston.server.console.client import ScriptedConsoleClient
+    from houston.server.console.launch import free_local_port
+    from houston.server.console.session import ConsoleConfig, ConsoleSession
+    from houston.sim.rig import sim_rig
+    from houston.sim.world import SimWorld
+
+    world = SimWorld(load_bench_config().with_camera_scale(0.2))
+    world.reset(0)
+    with tempfile.TemporaryDirectory() as tmp:
+        session = ConsoleSession(sim_rig(world), ConsoleConfig(method="open_loop", demos=Path(tmp) / "demos"))
+        app = ConsoleApp(session, port=free_local_port())
+        try:
+            first, second = ScriptedConsoleClient(app.url), ScriptedConsoleClient(app.url)
+            first.click("Take control")
+            first.wait_for_text("control: browser")
+            holder = app.lock.holder
+            second.click("Take control")
+            time.sleep(0.5)
+            one_operator = app.lock.holder == holder
+            try:
+                app.server.request_share_url()
+                share_refused = False
+            except ShareRefused:
+                share_refused = True
+
+            async def abuse() -> None:
+                protocol = [Subprotocol(f"viser-v{viser.__version__}")]
+                async with websockets.connect(
+                    app.url.replace("http://", "ws://"), subprotocols=protocol
+                ) as ws:
+                    rng = np.random.default_rng(0)
+                    for i in range(flood):
+                        await ws.send(rng.bytes(int(rng.integers(1, 2000))) if i % 2 else b"\x81\xa0")
+
+            try:
+                asyncio.run(abuse())
+            except (OSError, websockets.WebSocketException):
+                pass  # the console may close a connection that sends garbage
+            first.close()
+            time.sleep(1.0)
+            released = app.lock.holder is None
+            third = ScriptedConsoleClient(app.url)
+            third.wait_for_text("control: nobody")
+            serving = True
+            third.close()
+            second.close()
+        finally:
+            session.close()
+            app.close()
+            world.close()
+    return FaultResult(
+        "console websocket",
+        one_operator and released and serving and share_refused,
+        {
+            "contending browsers": "one operator" if one_operator else "two",
+            "share link": "refused" if share_refused else "**opened**",
+            "garbage messages": str(flood),
+            "control released on leaving": str(released),
+            "still serving": str(serving),
+        },
+    )
+
+
+# ---------------------------------------------------------------------------------------- security
+def _listening(pids: set[int]) -> list[str]:
+    """Local addresses (ip:port) of TCP sockets in LISTEN owned by `pids` (from /proc)."""
+    inodes: set[str] = set()
+    for pid in pids:
+        try:
+            for fd in os.listdir(f"/proc/{pid}/fd"):
+                link = os.readlink(f"/proc/{pid}/fd/{fd}")
+                if link.startswith("socket:["):
+                    inodes.add(link[8:-1])
+        except OSError:
+            continue
+    found = []
+    for table, width in (("/proc/net/tcp", 8), ("/proc/net/tcp6", 32)):
+        try:
+            rows = Path(table).read_text().splitlines()[1:]
+        except OSError:
+            continue
+        for row in rows:
+            cols = row.split()
+            if cols[3] != "0A" or cols[9] not in inodes:  # 0A: LISTEN
+                continue
+            address, port = cols[1].split(":")
+            found.append(f"{_ip(address, width)}:{int(port, 16)}")
+    return found
+
+
+def _ip(hex_address: str, width: int) -> str:
+    raw = bytes.fromhex(hex_address)
+    if width == 8:
+        return ".".join(str(b) for b in raw[::-1])
+    words = [raw[i : i + 4][::-1] for i in range(0, 16, 4)]
+    import ipaddress
+
+    return str(ipaddress.IPv6Address(b"".join(words)))
+
+
+def _descendants(pid: int) -> set[int]:
+    parents: dict[int, int] = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                parents[int(entry)] = int(
+                    Path(f"/proc/{entry}/stat").read_text().rsplit(")", 1)[1].split()[1]
+                )
+            except OSError:
+                continue
+    found, todo = {pid}, [pid]
+    while todo:
+        parent = todo.pop()
+        children = [p for p, pp in parents.items() if pp == parent]
+        found.update(children)
+        todo += children
+    return found
+
+
+def loopback_only() -> FaultResult:
+    """`houston console` and everything it starts listen on loopback addresses only."""
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, XDG_DATA_HOME=tmp)
+        proc = subprocess.Popen(
+            _cli("console", "--port", "0"),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            env=env,
+        )
+        try:
+            deadline = time.monotonic() + 120
+            while time.monotonic() < deadline and proc.stdout is not None:
+                if "HOUSTON console on" in proc.stdout.readline() or proc.poll() is not None:
+                    break
+            time.sleep(1.0)
+            addresses = _listening(_descendants(proc.pid))
+        finally:
+            proc.send_signal(signal.SIGTERM)
+            proc.wait(10)
+    loopback = [a for a in addresses if a.startswith(("127.", "::1:", "::ffff:127."))]
+    return FaultResult(
+        "security defaults",
+        bool(addresses) and len(loopback) == len(addresses),
+        {"listening": ", ".join(addresses) or "nothing", "non-loopback": str(len(addresses) - len(loopback))},
+    )
+
+
+# ----------------------------------------------------------------------------------------- the table
+def bench_faults(config: FaultConfig) -> list[FaultResult]:
+    """Every case, in order."""
+    return [
+        fuzz_bus(config.fuzz_per_key, config.seed),
+        kill_eval(config.eval_kills, config.seed),
+        kill_collect(config.collect_kills, config.seed),
+        websocket_abuse(config.flood_messages),
+        loopback_only(),
+    ]
+
+
+def faults_markdown(results: list[FaultResult]) -> list[str]:
+    """The table: case, held or not, figures."""
+    lines = ["| case | held | figures |", "|---|---|---|"]
+    for r in results:
+        figures = "; ".join(f"{k}: {v}" for k, v in r.figures.items())
+        lines.append(f"| {r.name} | {'yes' if r.passed else '**no**'} | {figures} |")
+    return lines

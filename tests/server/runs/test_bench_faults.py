@@ -1,0 +1,50 @@
+"""The fault suite's cases, small: each must hold (`houston bench faults` runs them at full size)."""
+
+import pytest
+
+from houston.server.runs.bench_faults import (
+    FaultResult,
+    faults_markdown,
+    fuzz_bus,
+    kill_collect,
+    kill_eval,
+    loopback_only,
+    websocket_abuse,
+)
+
+pytestmark = [pytest.mark.bus, pytest.mark.slow]
+
+
+def _held(result: FaultResult) -> None:
+    assert result.passed, result
+
+
+def test_a_node_fuzzed_on_every_key_keeps_publishing_within_limits():
+    result = fuzz_bus(per_key=24)
+    _held(result)
+    assert result.figures["node crashes"] == "0" and result.figures["joints outside limits"] == "0"
+
+
+def test_eval_killed_at_random_moments_resumes_with_every_trial_once():
+    _held(kill_eval(kills=2))
+
+
+def test_collect_killed_mid_write_keeps_every_label_whole():
+    result = kill_collect(kills=2)
+    _held(result)
+    assert result.figures["torn or unreadable"] == "0"
+
+
+def test_the_console_keeps_one_operator_and_serving_through_abuse():
+    _held(websocket_abuse(flood=60))
+
+
+def test_the_console_and_its_node_listen_on_loopback_only():
+    result = loopback_only()
+    _held(result)
+    assert result.figures["non-loopback"] == "0"
+
+
+def test_the_table_marks_a_case_that_did_not_hold():
+    lines = faults_markdown([FaultResult("a", True, {"x": "1"}), FaultResult("b", False)])
+    assert lines[2] == "| a | yes | x: 1 |" and lines[3] == "| b | **no** |  |"
