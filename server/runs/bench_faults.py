@@ -358,7 +358,8 @@ def _ip(hex_address: str, width: int) -> str:
     return str(ipaddress.IPv6Address(b"".join(words)))
 
 
-def _descendants(pid: int) -> set[int]:
+def descendants(pid: int) -> set[int]:
+    """`pid` and every process below it (from /proc)."""
     parents: dict[int, int] = {}
     for entry in os.listdir("/proc"):
         if entry.isdigit():
@@ -394,7 +395,7 @@ def loopback_only() -> FaultResult:
                 if "HOUSTON console on" in proc.stdout.readline() or proc.poll() is not None:
                     break
             time.sleep(1.0)
-            addresses = _listening(_descendants(proc.pid))
+            addresses = _listening(descendants(proc.pid))
         finally:
             proc.send_signal(signal.SIGTERM)
             proc.wait(10)

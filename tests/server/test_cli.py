@@ -276,7 +276,11 @@ def test_damaged_files_and_unreachable_peers_are_one_line_errors(capsys, damaged
 
 
 def test_skipped_damaged_result_lines_are_reported(damaged, caplog):
+    import logging
+
     from houston.server.runs.evaluate import ResultStore
+
+    caplog.set_level(logging.WARNING, logger="houston.core.records")  # whatever earlier tests set
 
     assert [r["key"] for r in ResultStore(damaged / "run").records()] == ["single/x"]
     assert "skipped 3 damaged line(s): 1, 2, 3" in caplog.text

@@ -11,26 +11,13 @@ import time
 import pytest
 
 from houston.server.console.launch import STOP_WITHIN_S
+from houston.server.runs.bench_faults import descendants
 
 pytestmark = [pytest.mark.bus, pytest.mark.slow]
 
 
 def _descendants(pid: int) -> list[int]:
-    parents: dict[int, int] = {}
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                with open(f"/proc/{entry}/stat") as f:
-                    parents[int(entry)] = int(f.read().rsplit(")", 1)[1].split()[1])
-            except OSError:
-                continue
-    found, todo = [], [pid]
-    while todo:
-        pid = todo.pop()
-        children = [p for p, parent in parents.items() if parent == pid]
-        found += children
-        todo += children
-    return found
+    return sorted(descendants(pid) - {pid})
 
 
 def _alive(pid: int) -> bool:
