@@ -442,6 +442,7 @@ class ConsoleApp:
         for button in self.action_buttons:
             button.disabled = busy
         holder = "nobody" if self.lock.holder is None else f"browser {self.lock.holder}"
+        arms = " · ".join(f"{name} {arm.operating_state().value}" for name, arm in session.rig.arms.items())
         self.control_button.label = control_label(self.lock.holder)
         self.status_md.content = (
             f"**{status.job or 'idle'}** · phase `{status.phase}` {status.arm} · "
@@ -449,7 +450,7 @@ class ConsoleApp:
             f"giver {status.giver} · handovers {status.handovers} · "
             f"configuration {'-' if status.config_id is None else status.config_id} · "
             f"needle {status.needle_id}\n\nlast failure: {status.last_failure or '-'}\n\n{status.message}\n\n"
-            f"control: {holder}"
+            f"control: {holder}\n\narms: {arms}"
         )
         counts = session.label_counts()
         label_md = self.label_tab.label_md

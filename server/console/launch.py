@@ -60,6 +60,14 @@ def start_sim_node(endpoint: str, bench: Path | None = None) -> subprocess.Popen
     return node
 
 
+def node_exit(node: subprocess.Popen) -> str:
+    """How a finished node ended: its exit status or the signal that killed it."""
+    code = node.returncode
+    if code is not None and code < 0:
+        return f"killed by {signal.Signals(-code).name}"
+    return f"exit status {code}"
+
+
 def node_error(node: subprocess.Popen) -> str:
     """The last lines the node wrote to stderr."""
     log = node.stderr
@@ -131,6 +139,9 @@ def connect_bus_rig(
     rig = Rig(arms, cameras, bench, depth=depth, sim=sim)
     return BusRig(rig, cameras, depth, connection, node)
 
+
+# How often (s) the console looks whether the simulator node it started still runs.
+NODE_WATCH_S = 0.5
 
 # The most a stop may take (s) from Ctrl-C or SIGTERM until the console and its simulator node
 # are gone: what has not closed by then is cut off.
@@ -207,7 +218,13 @@ def run_console(launch: ConsoleLaunch) -> None:
             print(f"HOUSTON console on {app.url} (Ctrl-C to stop)", flush=True)
             print(f"demonstrations go to {config.demos}", flush=True)
             while True:
-                time.sleep(1.0)
+                time.sleep(NODE_WATCH_S)
+                if node is not None and node.poll() is not None:
+                    # The arms already read DISABLED (their state stopped); a new node on the same
+                    # endpoint brings them back, and the operator resets to carry on.
+                    print(f"the simulator node exited ({node_exit(node)}); starting it again", flush=True)
+                    node = start_sim_node(launch.endpoint, launch.bench)
+                    bus_rig.node = node
         finally:
             stop_node(node)
             if session is not None:

@@ -4,6 +4,8 @@ Cases (each returns one row: passed or not, and its figures):
 - bus fuzz: malformed samples on every command and query key of a simulator node;
 - kill -9 of `houston eval` at random moments, then resume: no trial lost or counted twice;
 - kill -9 of `houston collect` mid-write: no label lost or torn, the dataset loads;
+- kill -9 of the simulator node during a console handover: arms shown lost, Stop, the node
+  started again, Reset;
 - the console's websocket: two browsers contending, malformed messages and a flood, a browser
   that leaves; share links refused;
 - security: every process `houston console` starts listens on loopback only (from /proc/net).
@@ -321,6 +323,81 @@ def websocket_abuse(flood: int) -> FaultResult:
     )
 
 
+# ------------------------------------------------------------------------ the node dies under a console
+def _line_with(proc: subprocess.Popen, text: str, timeout_s: float) -> str:
+    """The first line of the process's stdout holding `text` ("" if it ended or the time ran out)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and proc.stdout is not None:
+        line = proc.stdout.readline()
+        if text in line or proc.poll() is not None:
+            return line if text in line else ""
+    return ""
+
+
+def node_pid(console_pid: int) -> int | None:
+    """The simulator node below a console process (None if there is none)."""
+    for pid in sorted(descendants(console_pid) - {console_pid}):
+        try:
+            if b"sim\0--listen" in Path(f"/proc/{pid}/cmdline").read_bytes():
+                return pid
+        except OSError:
+            continue
+    return None
+
+
+def kill_node_under_console(during_handover_s: float = 3.0) -> FaultResult:
+    """kill -9 of the simulator node while the console runs a full handover: the arms read lost,
+    Stop works, the console starts the node again and Reset carries on."""
+    from houston.server.console.client import ConsoleClientError, ScriptedConsoleClient
+
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, XDG_DATA_HOME=tmp)
+        proc = subprocess.Popen(
+            _cli("console", "--port", "0"),
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+        figures: dict[str, str] = {}
+        held = False
+        try:
+            ready = _line_with(proc, "HOUSTON console on", 120)
+            client = ScriptedConsoleClient(ready.split(" on ", 1)[1].split()[0])
+            try:
+                client.click("Take control")
+                client.wait_for_text("PSM2 ENABLED", timeout_s=30)
+                client.click("Full handover")
+                time.sleep(during_handover_s)
+                node = node_pid(proc.pid)
+                if node is None:
+                    return FaultResult("kill -9 of the simulator node", False, {"error": "no node found"})
+                os.kill(node, signal.SIGKILL)
+                killed = time.monotonic()
+                client.wait_for_text("DISABLED", timeout_s=10)
+                figures["arms shown lost after"] = f"{time.monotonic() - killed:.2f} s"
+                client.click("Stop")
+                client.wait_for_text("stop requested", timeout_s=10)
+                figures["stop"] = "works"
+                restarted = bool(_line_with(proc, "starting it again", 30))
+                client.wait_for_text("PSM1 ENABLED · PSM2 ENABLED", timeout_s=60)
+                figures["node back after"] = f"{time.monotonic() - killed:.1f} s"
+                client.wait_for(lambda: any(m.startswith("**idle**") for m in client.markdown()), "idle", 60)
+                client.set("Configuration", 3)
+                client.click("Reset")
+                client.wait_for_text("reset to configuration 3", timeout_s=60)
+                figures["reset afterwards"] = "works"
+                held = restarted and node_pid(proc.pid) not in (None, node)
+            except ConsoleClientError as exc:
+                figures["error"] = str(exc)
+            finally:
+                client.close()
+        finally:
+            proc.send_signal(signal.SIGTERM)
+            proc.wait(10)
+    return FaultResult("kill -9 of the simulator node", held, figures)
+
+
 # ---------------------------------------------------------------------------------------- security
 def _listening(pids: set[int]) -> list[str]:
     """Local addresses (ip:port) of TCP sockets in LISTEN owned by `pids` (from /proc)."""
@@ -415,6 +492,7 @@ def bench_faults(config: FaultConfig) -> list[FaultResult]:
         kill_eval(config.eval_kills, config.seed),
         kill_collect(config.collect_kills, config.seed),
         websocket_abuse(config.flood_messages),
+        kill_node_under_console(),
         loopback_only(),
     ]
 
