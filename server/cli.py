@@ -293,16 +293,18 @@ def bench_faults(
     eval_kills: int = 10,
     collect_kills: int = 20,
     flood_messages: int = 1000,
+    soak_handovers: int = 200,
     seed: int = 0,
 ) -> None:
-    """The fault suite: bus fuzz, kill -9 of eval and collect, websocket abuse, loopback-only
-    listening; prints one row per case.
+    """The fault suite: bus fuzz, kill -9 of eval, collect and the simulator node, websocket
+    abuse, loopback-only listening, a soak; prints one row per case.
 
     Args:
         fuzz_per_key: malformed samples on each bus command and query key, >= 1
         eval_kills: kill -9 of houston eval at random moments, >= 1
         collect_kills: kill -9 of houston collect at random moments, >= 1
         flood_messages: malformed websocket messages sent to the console, >= 1
+        soak_handovers: consecutive handovers of the soak (about 12 s each), >= 0 (0: no soak)
         seed: random seed, an integer >= 0
     """
     from houston.server.runs.bench_faults import FaultConfig, faults_markdown
@@ -316,7 +318,9 @@ def bench_faults(
     ):
         _at_least(option, value, 1)
     _at_least("seed", seed, 0)
-    results = run_bench_faults(FaultConfig(fuzz_per_key, eval_kills, collect_kills, flood_messages, seed))
+    _at_least("soak-handovers", soak_handovers, 0)
+    config = FaultConfig(fuzz_per_key, eval_kills, collect_kills, flood_messages, soak_handovers, seed)
+    results = run_bench_faults(config)
     for line in faults_markdown(results):
         print(line)
     if not all(r.passed for r in results):

@@ -8,7 +8,8 @@ Cases (each returns one row: passed or not, and its figures):
   started again, Reset;
 - the console's websocket: two browsers contending, malformed messages and a flood, a browser
   that leaves; share links refused;
-- security: every process `houston console` starts listens on loopback only (from /proc/net).
+- security: every process `houston console` starts listens on loopback only (from /proc/net);
+- soak: consecutive handovers in one console session over the bus, memory growth.
 """
 
 from __future__ import annotations
@@ -41,12 +42,14 @@ class FaultResult:
 
 @dataclass(frozen=True)
 class FaultConfig:
-    """How hard each case pushes: samples per bus key, kills of eval and of collect."""
+    """How hard each case pushes: samples per bus key, kills of eval and of collect, garbage
+    websocket messages, handovers of the soak (0: not run)."""
 
     fuzz_per_key: int = 1000
     eval_kills: int = 10
     collect_kills: int = 20
     flood_messages: int = 1000
+    soak_handovers: int = 200
     seed: int = 0
 
 
@@ -323,6 +326,64 @@ def websocket_abuse(flood: int) -> FaultResult:
     )
 
 
+# ------------------------------------------------------------------------------------------- soak
+def _rss_mb() -> float:
+    """This process's resident memory (MB)."""
+    pages = int(Path("/proc/self/statm").read_text().split()[1])
+    return pages * os.sysconf("SC_PAGE_SIZE") / 1e6
+
+
+# Handovers before the soak's memory baseline: models, caches and buffers fill up first.
+SOAK_WARMUP = 5
+
+
+def soak(handovers: int) -> FaultResult:
+    """`handovers` consecutive Reset + Full handover in one console session over the bus (its web
+    server running): memory growth after the warm-up, and any failure that is not a scored
+    outcome (an error instead of a verdict)."""
+    from houston.server.console.app import ConsoleApp
+    from houston.server.console.launch import connect_bus_rig, free_local_port, start_sim_node
+    from houston.server.console.session import ConsoleConfig, ConsoleSession
+    from houston.sim.configurations import N_CONFIGURATIONS
+
+    endpoint = f"tcp/127.0.0.1:{free_local_port()}"
+    bus_rig = connect_bus_rig(endpoint, load_bench_config(), simulator=True, node=start_sim_node(endpoint))
+    with tempfile.TemporaryDirectory() as tmp:
+        session = ConsoleSession(bus_rig.rig, ConsoleConfig(demos=Path(tmp) / "demos"))
+        app = ConsoleApp(session, port=free_local_port())
+        done = errors = 0
+        baseline = peak = _rss_mb()
+        t0 = time.monotonic()
+        try:
+            for i in range(handovers):
+                giver = ("PSM1", "PSM2")[(i // N_CONFIGURATIONS) % 2]
+                session.reset(i % N_CONFIGURATIONS, giver=giver)
+                session.worker.wait_idle(120)
+                session.handover()
+                session.worker.wait_idle(600)
+                message = session.status().message
+                done += message == "handover 1/1: done"
+                errors += not message.startswith("handover 1/1: ")  # a job error, not a verdict
+                if i + 1 == min(SOAK_WARMUP, handovers):
+                    baseline = _rss_mb()
+                peak = max(peak, _rss_mb())
+        finally:
+            session.close()
+            app.close()
+            bus_rig.close()
+    growth = peak - baseline
+    return FaultResult(
+        "soak",
+        errors == 0 and growth <= 50.0,
+        {
+            "handovers": f"{done}/{handovers} succeeded",
+            "errors (not scored)": str(errors),
+            "memory growth after warm-up": f"{growth:.0f} MB",
+            "wall": f"{(time.monotonic() - t0) / 60:.0f} min",
+        },
+    )
+
+
 # ------------------------------------------------------------------------ the node dies under a console
 def _line_with(proc: subprocess.Popen, text: str, timeout_s: float) -> str:
     """The first line of the process's stdout holding `text` ("" if it ended or the time ran out)."""
@@ -494,6 +555,7 @@ def bench_faults(config: FaultConfig) -> list[FaultResult]:
         websocket_abuse(config.flood_messages),
         kill_node_under_console(),
         loopback_only(),
+        *([soak(config.soak_handovers)] if config.soak_handovers else []),
     ]
 
 

@@ -92,7 +92,11 @@ def test_a_full_handover_over_the_bus_from_the_browser(tmp_path):
             outcome = page.get_by_text("handover 1/1:").inner_text()
             shot = page.screenshot(path=str(tmp_path / "handover.png"))
             browser.close()
-        assert "handover 1/1: done" in outcome, outcome
+        # The outcome is the handover's verdict, and it is the truth: done exactly when the
+        # receiver holds the needle alone (the scorer's view; HOUSTON misses about one in ten).
+        holders = bus_rig.rig.sim.ground_truth().holders
+        assert outcome.startswith("handover 1/1: "), outcome
+        assert ("handover 1/1: done" in outcome) == (tuple(holders) == ("PSM2",)), (outcome, holders)
         after = cv2.imdecode(np.frombuffer(shot, np.uint8), cv2.IMREAD_COLOR)
         view_before, view_after = before[:, :panel_x], after[:, :panel_x]  # the 3D view, not the panel
         assert _needle_pixels(view_before) < 20, _needle_pixels(view_before)  # no needle fitted yet

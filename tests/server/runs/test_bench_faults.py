@@ -48,3 +48,10 @@ def test_the_console_and_its_node_listen_on_loopback_only():
 def test_the_table_marks_a_case_that_did_not_hold():
     lines = faults_markdown([FaultResult("a", True, {"x": "1"}), FaultResult("b", False)])
     assert lines[2] == "| a | yes | x: 1 |" and lines[3] == "| b | **no** |  |"
+
+
+def test_a_short_soak_keeps_scoring_every_handover():
+    from houston.server.runs.bench_faults import soak
+
+    result = soak(handovers=2)
+    assert result.figures["errors (not scored)"] == "0", result
