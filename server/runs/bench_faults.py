@@ -14,6 +14,7 @@ Cases (each returns one row: passed or not, and its figures):
 
 from __future__ import annotations
 
+import ipaddress
 import os
 import random
 import signal
@@ -226,13 +227,13 @@ def kill_collect(kills: int, seed: int = 0) -> FaultResult:
     """kill -9 of `houston collect` mid-write: every label has its crop, the dataset loads."""
     import cv2
 
-    from houston.control.demos import DemoDataset
+    from houston.control.demos import MANIFEST, DemoDataset
 
     rng = random.Random(seed)
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "demos"
         cmd = _cli("collect", "--out", str(out), "--demos", "50", "--arms", "PSM2", "--seed", str(seed))
-        manifest = out / "manifest.jsonl"
+        manifest = out / MANIFEST
         landed = _kill_at_random(cmd, kills, rng, lambda: manifest.exists(), 4.0)
         dataset = DemoDataset(out)
         entries = dataset.entries()
@@ -482,17 +483,16 @@ def _listening(pids: set[int]) -> list[str]:
             if cols[3] != "0A" or cols[9] not in inodes:  # 0A: LISTEN
                 continue
             address, port = cols[1].split(":")
-            found.append(f"{_ip(address, width)}:{int(port, 16)}")
+            found.append(f"{proc_net_ip(address, width)}:{int(port, 16)}")
     return found
 
 
-def _ip(hex_address: str, width: int) -> str:
+def proc_net_ip(hex_address: str, width: int) -> str:
+    """An address as /proc/net/tcp (width 8) or tcp6 (width 32) writes it, in the usual form."""
     raw = bytes.fromhex(hex_address)
     if width == 8:
         return ".".join(str(b) for b in raw[::-1])
-    words = [raw[i : i + 4][::-1] for i in range(0, 16, 4)]
-    import ipaddress
-
+    words = [raw[i : i + 4][::-1] for i in range(0, 16, 4)]  # /proc/net/tcp6: four host-order words
     return str(ipaddress.IPv6Address(b"".join(words)))
 
 

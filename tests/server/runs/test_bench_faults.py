@@ -55,3 +55,11 @@ def test_a_short_soak_keeps_scoring_every_handover():
 
     result = soak(handovers=2)
     assert result.figures["errors (not scored)"] == "0", result
+
+
+def test_proc_net_addresses_read_as_written():
+    from houston.server.runs.bench_faults import proc_net_ip
+
+    assert proc_net_ip("0100007F", 8) == "127.0.0.1"
+    assert proc_net_ip("00000000", 8) == "0.0.0.0"
+    assert proc_net_ip("00000000000000000000000001000000", 32) == "::1"
