@@ -235,3 +235,10 @@ def run_console(launch: ConsoleLaunch) -> None:
                 bus_rig.close(timeout_s=1.0)
             else:
                 reap_node(node, 1.0)
+
+
+def local_sim_rig(bench: BenchConfig) -> BusRig:
+    """A simulator node started on a free loopback port and the bus rig connected to it, as
+    `houston console` runs them (for benches and tests)."""
+    endpoint = f"tcp/127.0.0.1:{free_local_port()}"
+    return connect_bus_rig(endpoint, bench, simulator=True, node=start_sim_node(endpoint))

@@ -30,7 +30,7 @@ from houston.server.bus.client import BusConnection
 from houston.server.bus.keys import MEASURED_JS
 from houston.server.console.app import ConsoleApp
 from houston.server.console.chromium import chromium_path, open_console_page
-from houston.server.console.launch import BusRig, connect_bus_rig, free_local_port, start_sim_node
+from houston.server.console.launch import BusRig, free_local_port, local_sim_rig
 from houston.server.console.session import ConsoleConfig, ConsoleSession
 
 
@@ -146,8 +146,7 @@ def bench_console(
 ) -> ConsoleBenchResult:
     """Full handovers in each configuration of `configs`, idle and beside `hogs` CPU hogs."""
     bench = load_bench_config()
-    endpoint = f"tcp/127.0.0.1:{free_local_port()}"
-    bus_rig = connect_bus_rig(endpoint, bench, simulator=True, node=start_sim_node(endpoint))
+    bus_rig = local_sim_rig(bench)
     scratch = tempfile.TemporaryDirectory()
     session = ConsoleSession(bus_rig.rig, ConsoleConfig(demos=demos or Path(scratch.name) / "demos"))
     app = ConsoleApp(session, port=free_local_port())

@@ -210,14 +210,13 @@ def kill_eval(kills: int, seed: int = 0) -> FaultResult:
         raw = [line for line in results.read_text().splitlines() if line.strip()] if results.exists() else []
         records = ResultStore(out).records()
     planned = 8 * 2  # 8 configurations, both directions
-    unique = len({r["key"] for r in records})
-    held = final.returncode == 0 and unique == planned and len(records) == planned
+    held = final.returncode == 0 and len(records) == planned  # records: one per key
     return FaultResult(
         "kill -9 of houston eval",
         held,
         {
             "kills": f"{landed} of {kills} landed",
-            "trials": f"{unique}/{planned} once each",
+            "trials": f"{len(records)}/{planned} once each",
             "duplicate lines": str(len(raw) - len(records)),
         },
     )
@@ -343,12 +342,11 @@ def soak(handovers: int) -> FaultResult:
     server running): memory growth after the warm-up, and any failure that is not a scored
     outcome (an error instead of a verdict)."""
     from houston.server.console.app import ConsoleApp
-    from houston.server.console.launch import connect_bus_rig, free_local_port, start_sim_node
+    from houston.server.console.launch import free_local_port, local_sim_rig
     from houston.server.console.session import ConsoleConfig, ConsoleSession
     from houston.sim.configurations import N_CONFIGURATIONS
 
-    endpoint = f"tcp/127.0.0.1:{free_local_port()}"
-    bus_rig = connect_bus_rig(endpoint, load_bench_config(), simulator=True, node=start_sim_node(endpoint))
+    bus_rig = local_sim_rig(load_bench_config())
     with tempfile.TemporaryDirectory() as tmp:
         session = ConsoleSession(bus_rig.rig, ConsoleConfig(demos=Path(tmp) / "demos"))
         app = ConsoleApp(session, port=free_local_port())

@@ -66,10 +66,9 @@ def test_a_full_handover_over_the_bus_from_the_browser(tmp_path):
     from playwright.sync_api import sync_playwright
 
     from houston.core.bench import load_bench_config
-    from houston.server.console.launch import connect_bus_rig, free_local_port, start_sim_node
+    from houston.server.console.launch import local_sim_rig
 
-    endpoint = f"tcp/127.0.0.1:{free_local_port()}"
-    bus_rig = connect_bus_rig(endpoint, load_bench_config(), simulator=True, node=start_sim_node(endpoint))
+    bus_rig = local_sim_rig(load_bench_config())
     session = ConsoleSession(bus_rig.rig, ConsoleConfig(demos=tmp_path / "demos"))
     app = ConsoleApp(session, port=free_port())
     try:
