@@ -22,6 +22,22 @@ def _matrix(data: dict, key: str, shape: tuple[int, ...], path: Path) -> np.ndar
     return values.reshape(shape)
 
 
+# plumb_bob's k1 k2 t1 t2 k3: the coefficients a calibration without distortion_coefficients has.
+PLUMB_BOB_COEFFICIENTS = 5
+
+
+def _distortion(data: dict, path: Path) -> np.ndarray:
+    """distortion_coefficients.data as a flat array (none given: plumb_bob's, all zero)."""
+    entry = data.get("distortion_coefficients", {})
+    try:
+        values = np.asarray(entry.get("data", [0.0] * PLUMB_BOB_COEFFICIENTS), dtype=float).ravel()
+    except (AttributeError, TypeError, ValueError):
+        raise CalibrationError(f"{path}: non-numeric distortion_coefficients.data") from None
+    if not np.all(np.isfinite(values)):
+        raise CalibrationError(f"{path}: distortion_coefficients must be finite numbers")
+    return values
+
+
 def read_camera_info(path: Path | str) -> CameraInfo:
     """CameraInfo of a ROS calibration YAML; CalibrationError naming the file and field."""
     path = Path(path)
@@ -41,7 +57,7 @@ def read_camera_info(path: Path | str) -> CameraInfo:
         raise CalibrationError(f"{path}: missing image_width / image_height") from None
     K = _matrix(data, "camera_matrix", (3, 3), path)
     P = _matrix(data, "projection_matrix", (3, 4), path)
-    D = np.asarray(data.get("distortion_coefficients", {}).get("data", [0.0] * 5), dtype=float)
+    D = _distortion(data, path)
     R = _matrix(data, "rectification_matrix", (3, 3), path) if "rectification_matrix" in data else np.eye(3)
     if P[0, 0] <= 0 or P[1, 1] <= 0:
         raise CalibrationError(f"{path}: projection_matrix has no positive focal length")

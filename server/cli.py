@@ -10,6 +10,10 @@ if __name__ == "__main__" or os.path.basename(sys.argv[0]) == "houston":
     # Ctrl-C while the modules below load (seconds on a busy machine) ends quietly: nothing runs yet.
     signal.signal(signal.SIGINT, lambda *_: os._exit(130))
 
+import contextlib
+import functools
+import io
+import itertools
 import logging
 import re
 import threading
@@ -49,12 +53,38 @@ def _at_least(option: str, value: int, low: int) -> None:
         raise HoustonError(f"--{option} must be >= {low}, got {value}")
 
 
-def _output_file(option: str, path: Path) -> None:
-    """A file a command will write: its folder must exist and it must not be a folder."""
+def _writable(option: str, path: Path, folder: Path) -> None:
+    """`folder`, or the nearest existing one above it where it is still to be made, is a folder
+    this process may write in (`path`: the option's value, for the message)."""
+    above = next(p for p in (folder, *folder.parents) if p.exists())
+    if not above.is_dir():
+        raise HoustonError(f"--{option} {path}: {above} is a file, not a folder")
+    if not os.access(above, os.W_OK | os.X_OK):
+        raise HoustonError(f"--{option} {path}: no permission to write in {above}")
+
+
+def _output_file(option: str, path: Path, new_folders: bool = False) -> None:
+    """A file a command will write: not a folder, in a folder it may write in, which must exist
+    unless the command makes it (`new_folders`)."""
     if path.is_dir():
         raise HoustonError(f"--{option} {path} is a folder; name a file")
-    if not path.parent.is_dir():
+    if not new_folders and not path.parent.exists():
         raise HoustonError(f"--{option} {path}: the folder {path.parent} does not exist")
+    _writable(option, path, path.parent)  # a file where its folder should be, too
+
+
+def _output_folder(option: str, path: Path) -> None:
+    """A folder a command writes into (made if new): not a file, and one it may write in."""
+    if path.exists() and not path.is_dir():
+        raise HoustonError(f"--{option} {path} is a file; name a folder")
+    _writable(option, path, path)
+
+
+def _input_folder(option: str, path: Path) -> None:
+    """A folder a command reads: it must exist (a command that only reads makes none)."""
+    if not path.is_dir():
+        what = "is a file, not a folder" if path.exists() else "does not exist"
+        raise HoustonError(f"--{option} {path} {what}")
 
 
 def _positive(option: str, value: float) -> None:
@@ -292,17 +322,20 @@ def bench_faults(
     fuzz_per_key: int = 1000,
     eval_kills: int = 10,
     collect_kills: int = 20,
+    labeller_kills: int = 20,
     flood_messages: int = 1000,
     soak_handovers: int = 200,
     seed: int = 0,
 ) -> None:
-    """The fault suite: bus fuzz, kill -9 of eval, collect and the simulator node, websocket
-    abuse, loopback-only listening, a soak; prints one row per case.
+    """The fault suite: bus fuzz, kill -9 of eval, collect, the console while it labels and the
+    simulator node, websocket abuse, loopback-only listening, bad input to every command, a soak;
+    prints one row per case.
 
     Args:
         fuzz_per_key: malformed samples on each bus command and query key, >= 1
         eval_kills: kill -9 of houston eval at random moments, >= 1
         collect_kills: kill -9 of houston collect at random moments, >= 1
+        labeller_kills: kill -9 of houston console while a browser labels (about 30 s each), >= 0 (0: not run)
         flood_messages: malformed websocket messages sent to the console, >= 1
         soak_handovers: consecutive handovers of the soak (about 12 s each), >= 0 (0: no soak)
         seed: random seed, an integer >= 0
@@ -319,7 +352,16 @@ def bench_faults(
         _at_least(option, value, 1)
     _at_least("seed", seed, 0)
     _at_least("soak-handovers", soak_handovers, 0)
-    config = FaultConfig(fuzz_per_key, eval_kills, collect_kills, flood_messages, soak_handovers, seed)
+    _at_least("labeller-kills", labeller_kills, 0)
+    config = FaultConfig(
+        fuzz_per_key=fuzz_per_key,
+        eval_kills=eval_kills,
+        collect_kills=collect_kills,
+        labeller_kills=labeller_kills,
+        flood_messages=flood_messages,
+        soak_handovers=soak_handovers,
+        seed=seed,
+    )
     results = run_bench_faults(config)
     for line in faults_markdown(results):
         print(line)
@@ -381,8 +423,8 @@ def snapshot(
     from houston.server.runs.snapshot import render_snapshot
 
     _scene(config, needle)
-    world = _world(bench)
     _output_file("out", out)
+    world = _world(bench)
     render_snapshot(world, out, camera, config, giver, needle, present)
     print(f"wrote {out}")
 
@@ -475,6 +517,7 @@ def datagen(
     _at_least("floating", floating, 0)
     _at_least("in-gripper", in_gripper, 0)
     _at_least("seed", seed, 0)
+    _output_folder("out", out)
     sizes = generate(out, DatagenConfig(floating=floating, in_gripper=in_gripper, seed=seed), _world(bench))
     print(", ".join(f"{kind}: {n} pairs" for kind, n in sizes.items()) + f" in {out}")
 
@@ -507,6 +550,8 @@ def train_segmentation(
     config = TrainConfig(
         pretrain_epochs=pretrain_epochs, finetune_epochs=finetune_epochs, seed=seed, no_sim=no_sim
     )
+    _input_folder("data", data)
+    _output_file("out", out, new_folders=True)
     manifest = run_train_segmentation(data, out, config)
     print(f"wrote {out}: held-out in-gripper IoU {manifest['iou_in_gripper_val']:.3f}")
 
@@ -540,6 +585,8 @@ def train_grasp(
     config = GraspTrainConfig(seed=seed, only=only, threads=threads)
     if grasp_epochs is not None:
         config = replace(config, epochs=grasp_epochs)
+    _input_folder("data", data)
+    _output_folder("out", out)
     for name, m in run_train_grasp(data, out, config).items():
         print(f"{name}: {m['train_samples']} demonstrations, held-out accuracy {m['val_accuracy']:.3f}")
 
@@ -574,6 +621,7 @@ def collect(
     torch.set_num_threads(threads)
     if not arms:
         raise HoustonError("--arms must name at least one of PSM1 PSM2")
+    _output_folder("out", out)
     counts = collect_demonstrations(_world(bench), out, demos_per_arm=demos, seed=seed, receivers=arms)
     print(", ".join(f"{arm}: {n} labelled crops" for arm, n in sorted(counts.items())) + f" in {out}")
 
@@ -696,6 +744,7 @@ def evaluate(
     record: Literal["failures", "all", "none"] = "failures",
     configs: tuple[int, ...] | None = None,
     compare: Path | None = None,
+    ray: str | None = None,
 ) -> None:
     """Run the paper's experiments in simulation into OUT (resumable: run the same command again
     after a kill) and write OUT/report.md, OUT/results.json and plots. By default the paper's
@@ -703,24 +752,27 @@ def evaluate(
     Depth-Based 28, unseen needles 28 each, multi 5 + 5); multi and unseen run the first method
     (HOUSTON by default) and HOUSTON verified when it is among the methods.
     `houston eval report --out DIR --compare DIR2` runs nothing and rewrites DIR's report with a
-    second run (another seed) beside it.
+    second run (another seed) beside it. `--ray auto` (or a lab cluster's HOST:PORT) runs the
+    trials on a Ray cluster into the same OUT, one simulator per actor.
 
     Args:
         suite: which experiments, single, multi, unseen or all; report: run nothing, write the report
         out: folder of the trials and the report (run again to resume)
-        workers: worker processes, >= 1
+        workers: simulators, >= 1: worker processes here, or Ray actors with --ray
         methods: methods to compare, names in the methods registry (multi, unseen: first and houston_verified)
         trials: passes K over the 28 configurations for every method, >= 1 (quick); none: the paper's counts
         seed: random seed, an integer >= 0
         record: which trials to record (MCAP), failures, all or none
         configs: configuration ids for single and unseen, each 0..27; none: all 28
         compare: folder of a second run (e.g. another --seed) to show beside this one; none: no second run
+        ray: Ray cluster for the trials (ray extra): auto, HOST:PORT or ray://HOST:PORT; none: local processes
     """
     from houston.server.runs.evaluate import RUN, EvalConfig, ResultStore, read_run_json, run_eval
     from houston.server.runs.report import load_run, write_report
 
     if out.exists() and not out.is_dir():
         raise HoustonError(f"--out {out} is a file; name a folder (new or of an earlier run)")
+    _output_folder("out", out)
     _at_least("seed", seed, 0)
     if trials is not None:
         _at_least("trials", trials, 1)
@@ -733,7 +785,8 @@ def evaluate(
                 f"eval report: {out} holds no finished trials; run `houston eval` into it first"
             )
     else:
-        records = run_eval(EvalConfig(suite, tuple(methods), trials, seed, workers, record, configs), out)
+        cfg = EvalConfig(suite, tuple(methods), trials, seed, workers, record, configs, ray)
+        records = run_eval(cfg, out)
     command = (
         "houston eval " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["eval"] else f"houston eval {suite}"
     )
@@ -776,6 +829,8 @@ def console(
     if host not in ("127.0.0.1", "localhost", "::1"):
         print(f"warning: listening on {host}: anyone who can reach it can move the arms (no authentication)")
     load_bench_config(bench)  # a bad bench file is one line before anything starts
+    if demos is not None:
+        _output_folder("demos", demos)
     endpoint = connect or (DEFAULT_ENDPOINT if robot else f"tcp/127.0.0.1:{free_local_port()}")
     run_console(ConsoleLaunch(robot, endpoint, host, port, method, demos or default_demos_dir(), bench))
 
@@ -889,6 +944,61 @@ def _constant(value: Any) -> Callable[[], Any]:
     return lambda: value
 
 
+def _parse_only(target: Callable[..., Any]) -> Callable[..., Callable[[], Any]]:
+    """`target` as tyro reads it (same signature and docstring), giving the call to make rather
+    than making it: parsing, usage errors included, ends before the command starts."""
+
+    @functools.wraps(target)
+    def parsed(*args: Any, **kwargs: Any) -> Callable[[], Any]:
+        return functools.partial(target, *args, **kwargs)
+
+    return parsed
+
+
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")
+_BOX_SIDES = "│ "
+_BOX_TITLE = re.compile(r"╭─ (?P<title>.+?) ─")
+_RULE = re.compile(r"[─-]{3,}")
+_HELP_COMMAND = re.compile(r"houston(?: [\w-]+)* --help")
+
+
+def usage_error_line(text: str) -> str:
+    """A usage error as tyro prints it (a title, the message, where the help is; in a box, or
+    without one under rules of dashes) in one line: the message's first paragraph, the title
+    where the message lacks it (a title "... error" adds nothing), the help command."""
+    lines = [_ANSI.sub("", line).strip().strip(_BOX_SIDES) for line in text.splitlines()]
+    titles = [m["title"] for line in lines if (m := _BOX_TITLE.match(line))]
+    body = [line for line in lines if not line.startswith(("╭", "╰"))]
+    filled = [i for i, line in enumerate(body) if line]
+    if not titles and len(filled) > 1 and _RULE.fullmatch(body[filled[1]]):  # a title over a rule
+        titles, body = [body[filled[0]]], body[filled[1] + 1 :]
+    in_message = itertools.dropwhile(lambda line: not line, body)
+    first = list(itertools.takewhile(lambda line: bool(line) and not _RULE.fullmatch(line), in_message))
+    message = " ".join(" ".join(first or body).split())
+    title = titles[0] if titles else ""
+    if title and not title.lower().endswith("error") and title.lower() not in message.lower():
+        message = f"{title.lower()}: {message}"
+    helps = _HELP_COMMAND.findall(" ".join(body))
+    return f"{message} (see `{helps[-1]}`)" if helps else message
+
+
+def _parse(argv: list[str] | None) -> Callable[[], Any]:
+    """The command line parsed into the command to run; a usage error is one line on stderr
+    and then the SystemExit tyro gives (status 2)."""
+    captured = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(captured):
+            command = tyro.cli(_subcommands(COMMANDS), args=argv, prog="houston")
+    except SystemExit as exc:
+        if not exc.code:
+            sys.stderr.write(captured.getvalue())
+            raise
+        print(f"houston: error: {usage_error_line(captured.getvalue())}", file=sys.stderr)
+        raise SystemExit(exc.code) from None
+    sys.stderr.write(captured.getvalue())  # tyro's warnings, if any
+    return command
+
+
 def _subcommands(commands: Mapping[str, Callable[..., Any] | Group]) -> Any:
     """The Union type tyro turns into `commands` as subcommands, groups nested."""
     arms: list[Any] = []
@@ -899,19 +1009,20 @@ def _subcommands(commands: Mapping[str, Callable[..., Any] | Group]) -> Any:
                 name, description=target.help, constructor_factory=_constant(nested)
             )
         else:
-            marker = tyro.conf.subcommand(name, constructor=target)
+            marker = tyro.conf.subcommand(name, constructor=_parse_only(target))
         arms.append(Annotated[Any, marker])
     return Union[tuple(arms)]  # noqa: UP007 (a Union built at run time)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the `houston` console script (argv None: sys.argv); the exit status: 0, 2
-    for a HoustonError (one line), 130 for Ctrl-C or SIGTERM (one line)."""
+    for a HoustonError (one line; a usage error: one line, then SystemExit(2)), 130 for Ctrl-C
+    or SIGTERM (one line)."""
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     signal.signal(signal.SIGINT, signal.default_int_handler)
     code = 0
     try:
-        tyro.cli(_subcommands(COMMANDS), args=argv, prog="houston")
+        _parse(argv)()
     except (Interrupted, KeyboardInterrupt) as exc:
         print(f"houston: interrupted ({exc})" if str(exc) else "houston: interrupted", file=sys.stderr)
         code = 130

@@ -7,8 +7,9 @@ enqueue actions on the session's control worker; the view refreshes on its own t
 `update_hz` and never waits for the control loop. One browser holds control at a time
 (take / release); the others watch. Stop works from every browser. There is no
 authentication: the console listens on 127.0.0.1 unless told otherwise, and the Share button
-is hidden and share requests refused. Brand (title, colour, logo), the Help tab's text and its
-evaluation report page come from `web_assets/` (see `assets.py`).
+is hidden and share requests refused. A websocket message no viser client sends is ignored
+with one short line on stderr, no traceback (`ws_guard.py`). Brand (title, colour, logo), the
+Help tab's text and its evaluation report page come from `web_assets/` (see `assets.py`).
 
 This module holds the server, theme, control lock, scene and refresh loop, and composes the
 tabs, one module each: `tab_run.py`, `tab_label.py`, `tab_review.py`, `tab_help.py`; they act
@@ -64,6 +65,7 @@ from houston.server.console.tab_label import LabelTab
 from houston.server.console.tab_review import ReviewTab
 from houston.server.console.tab_run import RunTab
 from houston.server.console.tool_geometry import needle_tube, part_poses, tool_parts
+from houston.server.console.ws_guard import install_ws_guard
 from houston.server.runs.recording_reader import Moment
 from houston.sim.needle import needle_by_id
 
@@ -138,6 +140,7 @@ class ConsoleApp:
         self.session = session
         self.lock = ControlLock()
         self.assets = load_assets()  # web_assets/: brand, logo, help (a bad brand file: ConfigError)
+        self.ws_guard = install_ws_guard()  # messages no viser client sends: one line, no traceback
         self.server = viser.ViserServer(host=host, port=port, label=self.assets.title, verbose=False)
         if port and self.server.get_port() != port:  # viser moves to the next free port by itself
             taken = self.server.get_port()
@@ -490,3 +493,4 @@ class ConsoleApp:
         self._running = False
         self._thread.join(timeout=2.0)
         self.server.stop()
+        self.ws_guard.report()

@@ -4,32 +4,45 @@ Cases (each returns one row: passed or not, and its figures):
 - bus fuzz: malformed samples on every command and query key of a simulator node;
 - kill -9 of `houston eval` at random moments, then resume: no trial lost or counted twice;
 - kill -9 of `houston collect` mid-write: no label lost or torn, the dataset loads;
+- kill -9 of `houston console` while a browser labels with the arrows: no label it showed is
+  lost, none torn, the dataset loads;
 - kill -9 of the simulator node during a console handover: arms shown lost, Stop, the node
   started again, Reset;
-- the console's websocket: two browsers contending, malformed messages and a flood, a browser
-  that leaves; share links refused;
+- the console's websocket: two browsers contending, undecodable messages and a flood, a
+  browser that leaves; share links refused; no traceback on stderr;
 - security: every process `houston console` starts listens on loopback only (from /proc/net);
+- bad input to every command (`bad_input`): exit status 2, one line naming the problem, no
+  traceback;
 - soak: consecutive handovers in one console session over the bus, memory growth.
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 import ipaddress
+import logging
 import os
 import random
+import re
 import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from houston.core.bench import load_bench_config
 from houston.core.dh import PSM_LND_DH
+
+if TYPE_CHECKING:
+    from houston.server.console.client import ScriptedConsoleClient
 
 
 @dataclass(frozen=True)
@@ -43,12 +56,14 @@ class FaultResult:
 
 @dataclass(frozen=True)
 class FaultConfig:
-    """How hard each case pushes: samples per bus key, kills of eval and of collect, garbage
-    websocket messages, handovers of the soak (0: not run)."""
+    """How hard each case pushes: samples per bus key, kills of eval, of collect and of the
+    console's labeller (0: not run), garbage websocket messages, handovers of the soak (0: not
+    run)."""
 
     fuzz_per_key: int = 1000
     eval_kills: int = 10
     collect_kills: int = 20
+    labeller_kills: int = 20
     flood_messages: int = 1000
     soak_handovers: int = 200
     seed: int = 0
@@ -253,10 +268,220 @@ def kill_collect(kills: int, seed: int = 0) -> FaultResult:
     )
 
 
+# The Label tab's arrow buttons, and the arrows pressed in turn (opposite steps keep the
+# receiver near where it started).
+LABEL_BUTTON = "Move the receiver and label"
+LABEL_ARROWS = ("→", "←", "↑", "↓")
+# Between two arrow presses (s): faster than the console writes a label, so a press often finds
+# the last one still being written (and the console refuses it as busy).
+LABEL_PRESS_S = 0.05
+# Once the console writes labels, the kill comes within this many seconds (uniformly random).
+LABEL_KILL_WINDOW_S = 3.0
+
+
+def labels_shown(markdown: list[str]) -> int:
+    """The labels the Label tab counts, all arms and axes together (-1 before it shows them)."""
+    for text in markdown:
+        if text.startswith("labels: "):
+            return sum(int(n) for n in re.findall(r": (\d+)", text.split("\n", 1)[0]))
+    return -1
+
+
+def child_with_arg(arg: str) -> int | None:
+    """A process below this one with `arg` among its command line's arguments (None if none)."""
+    needle = b"\0" + arg.encode() + b"\0"
+    for pid in sorted(descendants(os.getpid()) - {os.getpid()}):
+        try:
+            if needle in b"\0" + Path(f"/proc/{pid}/cmdline").read_bytes():
+                return pid
+        except OSError:
+            continue
+    return None
+
+
+def _accepting(port: int) -> bool:
+    """Whether something accepts TCP connections on 127.0.0.1:`port` now."""
+    import socket
+
+    with socket.socket() as s:
+        s.settimeout(0.5)
+        return s.connect_ex(("127.0.0.1", port)) == 0
+
+
+class ArrowPresser:
+    """A browser labelling on the console at 127.0.0.1:`port` as fast as it can, on its own
+    thread until `close()`: it takes control and presses LABEL_ARROWS in turn every
+    LABEL_PRESS_S, and after the console dies connects to the next one. `labelling` is the
+    process id (`console_pid()` when it connected) of the console it has seen write a label,
+    None before; `cut_off` how many consoles died while it labelled on them; `shown` the most
+    labels any console showed."""
+
+    def __init__(self, port: int, console_pid: Callable[[], int | None]) -> None:
+        self.port = port
+        self._console_pid = console_pid
+        self.labelling: int | None = None
+        self.cut_off = 0
+        self.shown = 0
+        self._connected = threading.Event()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="houston-arrow-presser", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        import websockets
+
+        from houston.server.console.client import ConsoleClientError, ScriptedConsoleClient
+
+        while not self._stop.is_set():
+            pid = self._console_pid()
+            if pid is None or not _accepting(self.port):
+                self._stop.wait(0.1)
+                continue
+            try:
+                client = ScriptedConsoleClient(f"http://127.0.0.1:{self.port}", timeout_s=5.0)
+            except ConsoleClientError:
+                self._stop.wait(0.1)
+                continue
+            self._connected.set()
+            try:
+                self._press(client, pid)
+            except (ConsoleClientError, OSError, TimeoutError, websockets.WebSocketException):
+                self.cut_off += self.labelling == pid  # the console died: on to the next one
+            finally:
+                with contextlib.suppress(OSError, TimeoutError, websockets.WebSocketException):
+                    client.close()
+                self._connected.clear()
+
+    def _press(self, client: ScriptedConsoleClient, pid: int) -> None:
+        client.click("Take control")
+        client.wait_for_text("control: browser", timeout_s=30)
+        client.wait_for(lambda: labels_shown(client.markdown()) >= 0, "the label counts", 30)
+        before = labels_shown(client.markdown())
+        presses = 0
+        while not self._stop.is_set():
+            client.click(LABEL_BUTTON, LABEL_ARROWS[presses % len(LABEL_ARROWS)])
+            presses += 1
+            shown = labels_shown(client.markdown())
+            self.shown = max(self.shown, shown)
+            if shown > before:
+                self.labelling = pid
+            time.sleep(LABEL_PRESS_S)
+
+    def close(self, notice_s: float = 5.0) -> None:
+        """Stop pressing and leave, once the presser noticed (or `notice_s` passed) that the
+        console it is connected to died."""
+        deadline = time.monotonic() + notice_s
+        while self._connected.is_set() and time.monotonic() < deadline:
+            time.sleep(LABEL_PRESS_S)
+        self._stop.set()
+        self._thread.join(timeout=15.0)
+
+
+def kill_labeller(kills: int, seed: int = 0) -> FaultResult:
+    """kill -9 of `houston console` (its process group: the simulator node too) at a random
+    moment while a browser labels with the arrows as fast as it can, `kills` times: every label
+    the console showed is kept, no manifest line is torn or without its crop, every crop reads,
+    the dataset loads."""
+    import cv2
+
+    from houston.control.demos import MANIFEST, DemoDataset
+    from houston.core.records import read_jsonl
+    from houston.server.console.launch import free_local_port
+
+    rng = random.Random(seed)
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "demos"
+        port = free_local_port()  # every start serves here: the presser finds each one
+        cmd = _cli("console", "--port", str(port), "--demos", str(out), "--method", "open_loop")
+        presser = ArrowPresser(port, lambda: child_with_arg(str(out)))
+
+        def labelling() -> bool:
+            pid = child_with_arg(str(out))
+            return pid is not None and presser.labelling == pid
+
+        t0 = time.monotonic()
+        try:
+            landed = _kill_at_random(cmd, kills, rng, labelling, LABEL_KILL_WINDOW_S)
+        finally:
+            presser.close()
+        wall = time.monotonic() - t0
+        manifest = out / MANIFEST
+        raw = (
+            [line for line in manifest.read_bytes().splitlines() if line.strip()] if manifest.exists() else []
+        )
+        lines = read_jsonl(manifest)  # before the dataset opens and drops a torn last line
+        entries = DemoDataset(out).entries()
+        unreadable = sum(cv2.imread(str(out / e["crop"])) is None for e in entries)
+        torn = len(raw) - len(lines)
+        orphans = len(lines) - len(entries)
+    held = (
+        torn == unreadable == orphans == 0
+        and len(entries) >= presser.shown
+        and len(entries) > 0
+        and presser.cut_off > 0
+    )
+    return FaultResult(
+        "kill -9 of the console's labeller",
+        held,
+        {
+            "kills": f"{landed} of {kills} landed, {presser.cut_off} while labelling",
+            "labels kept": f"{len(entries)} (the console showed {presser.shown})",
+            "torn or unreadable": str(torn + unreadable),
+            "lines without a crop": str(orphans),
+            "wall": f"{wall:.0f} s",
+        },
+    )
+
+
 # --------------------------------------------------------------------------------------- websocket
+# How `houston` prints log records on stderr (server/cli.py, main).
+CLI_LOG_FORMAT = "%(levelname)s %(name)s: %(message)s"
+
+
+class StderrCapture:
+    """From its making until `stop()`: what this process writes to sys.stderr and every log
+    record as `houston` would print it on stderr (tracebacks included)."""
+
+    def __init__(self) -> None:
+        self._text = io.StringIO()
+        self._handler = logging.StreamHandler(self._text)
+        self._handler.setFormatter(logging.Formatter(CLI_LOG_FORMAT))
+        logging.getLogger().addHandler(self._handler)
+        self._redirect = contextlib.redirect_stderr(self._text)
+        self._redirect.__enter__()
+
+    def stop(self) -> str:
+        """Stop capturing; the text captured."""
+        self._redirect.__exit__(None, None, None)
+        logging.getLogger().removeHandler(self._handler)
+        return self._text.getvalue()
+
+
+def undecodable_messages(input_uuid: str) -> list[bytes | str]:
+    """Websocket messages no viser client sends, one of each kind: random bytes, truncated
+    msgpack, msgpack that is no viser message (an unknown type, not a map), a text frame, a
+    viser message short of fields, an update of the GUI input `input_uuid` to a value of the
+    wrong kind."""
+    import msgspec
+
+    encode = msgspec.msgpack.encode
+    return [
+        np.random.default_rng(0).bytes(300),
+        b"\x81\xa0",
+        encode({"type": "NoSuchMessage"}),
+        encode([1, 2, 3]),
+        "a text frame",
+        encode({"type": "ScenePointerMessage", "event_type": "click"}),
+        encode({"type": "GuiUpdateMessage", "uuid": input_uuid, "updates": {"value": "seven"}}),
+    ]
+
+
 def websocket_abuse(flood: int) -> FaultResult:
-    """Two browsers contend for control; malformed messages and a flood; one leaves."""
+    """Two browsers contend for control; undecodable messages (each kind on its own connection)
+    and a flood of garbage; one browser leaves. The console's stderr meanwhile must hold no
+    traceback."""
     import asyncio
+    import gc
 
     import viser
     import websockets
@@ -273,7 +498,9 @@ def websocket_abuse(flood: int) -> FaultResult:
     world.reset(0)
     with tempfile.TemporaryDirectory() as tmp:
         session = ConsoleSession(sim_rig(world), ConsoleConfig(method="open_loop", demos=Path(tmp) / "demos"))
+        stderr = StderrCapture()
         app = ConsoleApp(session, port=free_local_port())
+        ignored_before = app.ws_guard.ignored
         try:
             first, second = ScriptedConsoleClient(app.url), ScriptedConsoleClient(app.url)
             first.click("Take control")
@@ -288,8 +515,23 @@ def websocket_abuse(flood: int) -> FaultResult:
             except ShareRefused:
                 share_refused = True
 
+            undecodable = undecodable_messages(first.element("Configuration")["uuid"])
+            protocol = [Subprotocol(f"viser-v{viser.__version__}")]
+
+            async def one_each() -> None:
+                for message in undecodable:
+                    try:
+                        async with websockets.connect(
+                            app.url.replace("http://", "ws://"), subprotocols=protocol, max_size=None
+                        ) as ws:
+                            await ws.send(message)
+                            await asyncio.sleep(0.2)
+                    except (OSError, websockets.WebSocketException):
+                        pass  # the console closes a connection whose message it cannot decode
+
+            asyncio.run(one_each())
+
             async def abuse() -> None:
-                protocol = [Subprotocol(f"viser-v{viser.__version__}")]
                 async with websockets.connect(
                     app.url.replace("http://", "ws://"), subprotocols=protocol
                 ) as ws:
@@ -313,15 +555,20 @@ def websocket_abuse(flood: int) -> FaultResult:
             session.close()
             app.close()
             world.close()
+            gc.collect()  # a failed task nobody awaited is reported when it is collected
+            tracebacks = stderr.stop().count("Traceback (most recent call last)")
+    ignored = app.ws_guard.ignored - ignored_before
     return FaultResult(
         "console websocket",
-        one_operator and released and serving and share_refused,
+        one_operator and released and serving and share_refused and tracebacks == 0,
         {
             "contending browsers": "one operator" if one_operator else "two",
             "share link": "refused" if share_refused else "**opened**",
+            "undecodable messages": f"{len(undecodable)} kinds, {ignored} ignored",
             "garbage messages": str(flood),
             "control released on leaving": str(released),
             "still serving": str(serving),
+            "tracebacks on stderr": str(tracebacks),
         },
     )
 
@@ -459,7 +706,7 @@ def kill_node_under_console(during_handover_s: float = 3.0) -> FaultResult:
 
 
 # ---------------------------------------------------------------------------------------- security
-def _listening(pids: set[int]) -> list[str]:
+def listening(pids: set[int]) -> list[str]:
     """Local addresses (ip:port) of TCP sockets in LISTEN owned by `pids` (from /proc)."""
     inodes: set[str] = set()
     for pid in pids:
@@ -483,6 +730,13 @@ def _listening(pids: set[int]) -> list[str]:
             address, port = cols[1].split(":")
             found.append(f"{proc_net_ip(address, width)}:{int(port, 16)}")
     return found
+
+
+def is_loopback(address: str) -> bool:
+    """Whether "ip:port" (as `listening` gives it) is a loopback address, IPv4-mapped included."""
+    ip = ipaddress.ip_address(address.rsplit(":", 1)[0])
+    mapped = ip.ipv4_mapped if isinstance(ip, ipaddress.IPv6Address) else None
+    return (mapped or ip).is_loopback
 
 
 def proc_net_ip(hex_address: str, width: int) -> str:
@@ -531,11 +785,11 @@ def loopback_only() -> FaultResult:
                 if "HOUSTON console on" in proc.stdout.readline() or proc.poll() is not None:
                     break
             time.sleep(1.0)
-            addresses = _listening(descendants(proc.pid))
+            addresses = listening(descendants(proc.pid))
         finally:
             proc.send_signal(signal.SIGTERM)
             proc.wait(10)
-    loopback = [a for a in addresses if a.startswith(("127.", "::1:", "::ffff:127."))]
+    loopback = [a for a in addresses if is_loopback(a)]
     return FaultResult(
         "security defaults",
         bool(addresses) and len(loopback) == len(addresses),
@@ -546,13 +800,17 @@ def loopback_only() -> FaultResult:
 # ----------------------------------------------------------------------------------------- the table
 def bench_faults(config: FaultConfig) -> list[FaultResult]:
     """Every case, in order."""
+    from houston.server.runs.bad_input import bad_input_case  # it imports FaultResult from here
+
     return [
         fuzz_bus(config.fuzz_per_key, config.seed),
         kill_eval(config.eval_kills, config.seed),
         kill_collect(config.collect_kills, config.seed),
+        *([kill_labeller(config.labeller_kills, config.seed)] if config.labeller_kills else []),
         websocket_abuse(config.flood_messages),
         kill_node_under_console(),
         loopback_only(),
+        bad_input_case(),
         *([soak(config.soak_handovers)] if config.soak_handovers else []),
     ]
 

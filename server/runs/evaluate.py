@@ -1,6 +1,7 @@
 """`houston eval`: trials fanned out over worker processes, each with its own simulator;
 results appended durably, one JSON line per finished trial, so a killed run resumes where it
-stopped and no trial is lost or counted twice.
+stopped and no trial is lost or counted twice. With `--ray ADDRESS` the trials run on a Ray
+cluster instead (`ray_trials`), into the same files.
 
 ```
 DIR/
@@ -51,8 +52,8 @@ RecordWhat = Literal["failures", "all", "none"]
 @dataclass(frozen=True)
 class EvalConfig:
     """Suite (single, multi, unseen or all), methods (HOUSTON first), passes K per scene (none:
-    the paper's counts, `plan.PAPER_SINGLE`), base seed, worker processes, which trials to
-    record."""
+    the paper's counts, `plan.PAPER_SINGLE`), base seed, simulators (worker processes, or Ray
+    actors), which trials to record, and the Ray cluster's address (none: a local process pool)."""
 
     suite: str = "all"
     methods: tuple[str, ...] = METHOD_NAMES
@@ -61,6 +62,7 @@ class EvalConfig:
     workers: int = 2
     record: RecordWhat = "failures"
     configs: tuple[int, ...] | None = None
+    ray: str | None = None
 
     def __post_init__(self) -> None:
         unknown = [m for m in self.methods if m not in METHODS]
@@ -69,6 +71,8 @@ class EvalConfig:
             raise ConfigError(f"eval: unknown method(s) {unknown}; expected some of {choices}")
         if self.workers < 1:
             raise ConfigError(f"eval: --workers must be >= 1, got {self.workers}")
+        if self.ray is not None and not self.ray.strip():
+            raise ConfigError("eval: --ray takes a cluster address (auto, HOST:PORT or ray://HOST:PORT)")
         if self.record not in ("failures", "all", "none"):
             raise ConfigError(f"eval: --record must be failures, all or none, got {self.record!r}")
         self.trials_to_run()  # validates the suite, passes and configurations
@@ -141,12 +145,22 @@ class RunFile:
             "suite": cfg.suite,
             "trials": cfg.trials,  # passes per method; None: the paper's counts
             "workers": cfg.workers,
+            "engine": f"ray {cfg.ray}" if cfg.ray else "local",
             "elapsed_s": 0.0,
             "trials_run": 0,
         }
         self.data["sessions"].append(self.session)
         self._t0 = time.monotonic()
         self.save()
+
+    def account_for(self, finished: int) -> None:
+        """Bring the earlier sessions up to `finished`, the trials in results.jsonl: a command
+        killed between a trial's result line and this file's update left its session short."""
+        earlier = self.data["sessions"][:-1]
+        missing = finished - sum(s.get("trials_run", 0) for s in earlier)
+        if earlier and missing > 0:
+            earlier[-1]["trials_run"] = earlier[-1].get("trials_run", 0) + missing
+            self.save()
 
     def trial_done(self) -> None:
         self.session["trials_run"] += 1
@@ -210,6 +224,16 @@ def _run_in_worker(spec: TrialSpec) -> dict[str, Any]:
 
 
 def _results(todo: list[TrialSpec], cfg: EvalConfig, out: Path) -> Iterator[dict[str, Any]]:
+    """The finished trials' records as they come; on Ray, connected before this returns (so a
+    cluster that is not there is reported before any progress is shown)."""
+    if cfg.ray is not None:
+        from houston.server.runs.ray_trials import RayTrials
+
+        return RayTrials(cfg.ray, cfg.workers, run_one, cfg.record, out).results(todo)
+    return _local_results(todo, cfg, out)
+
+
+def _local_results(todo: list[TrialSpec], cfg: EvalConfig, out: Path) -> Iterator[dict[str, Any]]:
     if cfg.workers == 1:
         _init_worker(str(out), cfg.record)
         yield from map(_run_in_worker, todo)
@@ -225,9 +249,11 @@ def run_eval(cfg: EvalConfig, out: Path, progress: bool = True) -> list[dict[str
     run = RunFile(out, cfg)
     store = ResultStore(out)
     done = store.done_keys()
+    run.account_for(len(done))
     todo = [t for t in cfg.trials_to_run() if t.key not in done]
     finished = store.records()
     successes = sum(bool(r["success"]) for r in finished)
+    results = _results(todo, cfg, out)
     bar = tqdm(
         total=len(todo) + len(done),
         initial=len(done),
@@ -235,7 +261,7 @@ def run_eval(cfg: EvalConfig, out: Path, progress: bool = True) -> list[dict[str
         unit="trial",
         disable=not progress,
     )
-    for result in _results(todo, cfg, out):
+    for result in results:
         store.append(result)
         run.trial_done()
         successes += bool(result["success"])

@@ -1,6 +1,7 @@
 """The `houston` command line."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -284,3 +285,64 @@ def test_skipped_damaged_result_lines_are_reported(damaged, caplog):
 
     assert [r["key"] for r in ResultStore(damaged / "run").records()] == ["single/x"]
     assert "skipped 3 damaged line(s): 1, 2, 3" in caplog.text
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["eval", "single", "--out", "x", "--trials", "abc"], "Error parsing --trials:"),
+        (["collect", "--out", "x", "--arms", "PSM3"], "invalid choice 'PSM3' for argument '--arms'"),
+        (["keys", "--bogus"], "Unrecognized options: --bogus"),
+        (["urdf"], "Missing from houston urdf: --out PATH"),
+        (["train"], "missing subcommand: Expected one of {segmentation, grasp}"),
+    ],
+)
+def test_a_usage_error_is_one_line_naming_it(capsys, args, message):
+    with pytest.raises(SystemExit) as exit_info:
+        main(args)
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("houston: error: ") and message in err[0], err
+    assert "(see `houston" in err[0]
+
+
+def test_a_usage_error_not_in_a_box_is_kept_as_its_lines():
+    from houston.server.cli import usage_error_line
+
+    assert usage_error_line("\x1b[31musage: houston\x1b[0m\nerror: no\n") == "usage: houston error: no"
+
+
+@pytest.mark.parametrize(
+    "build",
+    [
+        lambda d: ["datagen", "--out", str(d / "a_file" / "sub")],
+        lambda d: ["collect", "--out", str(d / "a_file" / "sub")],
+        lambda d: ["eval", "single", "--out", str(d / "a_file" / "sub"), "--trials", "1"],
+        lambda d: ["train", "grasp", "--data", str(d), "--out", str(d / "a_file" / "sub")],
+        lambda d: ["train", "segmentation", "--data", str(d), "--out", str(d / "a_file" / "w.pt")],
+        lambda d: ["snapshot", "--out", str(d / "a_file" / "s.png")],
+        lambda d: ["console", "--port", "0", "--demos", str(d / "a_file" / "demos")],
+    ],
+)
+def test_an_out_that_cannot_be_made_is_refused_before_any_work(tmp_path, capsys, build):
+    (tmp_path / "a_file").write_text("")
+    assert main(build(tmp_path)) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(tmp_path / "a_file") in err[0], err
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes in read-only folders")
+def test_an_out_in_a_read_only_folder_is_refused(tmp_path, capsys):
+    (tmp_path / "ro").mkdir(mode=0o555)
+    assert main(["urdf", "--out", str(tmp_path / "ro" / "psm.urdf")]) == 2
+    assert main(["datagen", "--out", str(tmp_path / "ro" / "data")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert all("no permission to write in" in line for line in err) and len(err) == 2
+
+
+@pytest.mark.parametrize("command", ["segmentation", "grasp"])
+def test_training_from_a_missing_folder_is_refused_and_makes_none(tmp_path, capsys, command):
+    data = tmp_path / "missing"
+    assert main(["train", command, "--data", str(data), "--out", str(tmp_path / "out")]) == 2
+    assert f"--data {data} does not exist" in capsys.readouterr().err
+    assert not data.exists()

@@ -1,5 +1,7 @@
 """The fault suite's cases, small: each must hold (`houston bench faults` runs them at full size)."""
 
+import re
+
 import pytest
 
 from houston.server.runs.bench_faults import (
@@ -8,6 +10,7 @@ from houston.server.runs.bench_faults import (
     fuzz_bus,
     kill_collect,
     kill_eval,
+    kill_labeller,
     loopback_only,
     websocket_abuse,
 )
@@ -35,8 +38,21 @@ def test_collect_killed_mid_write_keeps_every_label_whole():
     assert result.figures["torn or unreadable"] == "0"
 
 
+def test_the_console_killed_while_a_browser_labels_keeps_every_label_whole():
+    result = kill_labeller(kills=2)
+    _held(result)
+    landed, while_labelling = (
+        int(n) for n in re.findall(r"(\d+) (?:of \d+ landed|while labelling)", result.figures["kills"])
+    )
+    assert landed >= 1 and while_labelling >= 1, result
+    assert int(result.figures["labels kept"].split()[0]) >= 1, result
+    assert result.figures["torn or unreadable"] == "0" and result.figures["lines without a crop"] == "0"
+
+
 def test_the_console_keeps_one_operator_and_serving_through_abuse():
-    _held(websocket_abuse(flood=60))
+    result = websocket_abuse(flood=60)
+    _held(result)
+    assert result.figures["tracebacks on stderr"] == "0", result
 
 
 def test_the_console_and_its_node_listen_on_loopback_only():

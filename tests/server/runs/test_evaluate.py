@@ -69,6 +69,17 @@ def test_another_seed_into_the_same_directory_is_refused(tmp_path):
         RunFile(tmp_path, EvalConfig(seed=1))
 
 
+def test_a_session_killed_before_counting_its_last_trial_is_brought_up_to_the_results(tmp_path):
+    RunFile(tmp_path, EvalConfig())  # killed after writing one result line, before counting it
+    again = RunFile(tmp_path, EvalConfig())
+    again.account_for(1)
+    again.trial_done()
+    sessions = json.loads((tmp_path / "run.json").read_text())["sessions"]
+    assert [s["trials_run"] for s in sessions] == [1, 1]
+    again.account_for(1)  # nothing missing: nothing changes
+    assert [s["trials_run"] for s in again.data["sessions"]] == [1, 1]
+
+
 def test_bad_eval_arguments_are_named():
     with pytest.raises(ConfigError, match="unknown method"):
         EvalConfig(methods=("magic",))
