@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from houston.server.console.app import ConsoleApp
-from houston.server.console.chromium import chromium_path, open_console_page
+from houston.server.console.chromium import chromium_path, open_console_page, wait_for_visible
 from houston.server.console.session import ConsoleConfig, ConsoleSession
 from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
@@ -33,12 +33,12 @@ def test_acquire_and_label_from_the_browser(tmp_path):
         with sync_playwright() as p:
             browser, page = open_console_page(p, app.url)
             page.get_by_role("button", name="Take control").click()
-            page.get_by_text("control: browser").wait_for(timeout=10_000)
+            wait_for_visible(page.get_by_text("control: browser"), 10_000)
             page.get_by_role("button", name="Acquire").click()
-            page.get_by_text("acquire: done").wait_for(timeout=90_000)
+            wait_for_visible(page.get_by_text("acquire: done"), 90_000)
             page.get_by_role("tab", name="Label").click()
             page.get_by_role("button", name="→").click()
-            page.get_by_text("PSM2 x: 1").wait_for(timeout=30_000)
+            wait_for_visible(page.get_by_text("PSM2 x: 1"), 30_000)
             shot = page.screenshot(path=str(tmp_path / "console.png"))
             browser.close()
         assert session.dataset.entries()[-1]["axis"] == "x"
@@ -75,7 +75,7 @@ def test_a_full_handover_over_the_bus_from_the_browser(tmp_path):
         with sync_playwright() as p:
             browser, page = open_console_page(p, app.url)
             page.get_by_role("button", name="Take control").click()
-            page.get_by_role("button", name="Release control (browser").wait_for(timeout=10_000)
+            wait_for_visible(page.get_by_role("button", name="Release control (browser"), 10_000)
             for close in page.locator(".mantine-Notification-closeButton").all():
                 close.click()  # software WebGL's warning, orange
             panel_x = int(page.get_by_role("button", name="Stop").bounding_box()["x"]) - 20
@@ -84,9 +84,9 @@ def test_a_full_handover_over_the_bus_from_the_browser(tmp_path):
             page.get_by_text("Follow the needle").click()
             page.get_by_label("Configuration", exact=True).fill("5")
             page.get_by_role("button", name="Reset").click()
-            page.get_by_text("reset to configuration 5").wait_for(timeout=60_000)
+            wait_for_visible(page.get_by_text("reset to configuration 5"), 60_000)
             page.get_by_role("button", name="Full handover").click()
-            page.get_by_text("handover 1/1:").wait_for(timeout=180_000)
+            wait_for_visible(page.get_by_text("handover 1/1:"), 180_000)
             page.wait_for_timeout(1000)  # the last view update
             outcome = page.get_by_text("handover 1/1:").inner_text()
             shot = page.screenshot(path=str(tmp_path / "handover.png"))
