@@ -35,8 +35,8 @@ from houston.core.errors import ConfigError
 from houston.core.interfaces import Camera
 from houston.core.rig import Rig
 
-# The networks' modules import torch (about 1.5 s): they are imported when a method is built,
-# so reading the registry (the CLI's choices) stays fast.
+# The networks' modules import onnxruntime and open their models: they are imported when a
+# method is built, so reading the registry (the CLI's choices) stays fast.
 
 ObserverFactory = Callable[[Rig, float], Observer]
 CorrectionFactory = Callable[[Mapping[str, Camera]], GraspCorrection]

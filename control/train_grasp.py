@@ -1,7 +1,8 @@
 """`houston train grasp`: voting ensembles of five classifiers per arm and axis, and the Shared
 (x,y) baseline (one network on both crops) per arm.
 
-Each member trains on its own bootstrap sample of the demonstrations. The held-out split is by
+Each member trains on its own bootstrap sample of the demonstrations; each ensemble is written
+as a checkpoint (.pt) and its ONNX export (.onnx) for the runtime. The held-out split is by
 demonstration (whole scenes), so the accuracy written to the manifest is on scenes the
 ensemble never saw.
 """
@@ -23,7 +24,8 @@ from tqdm import tqdm
 
 from houston.control.crops import AXES
 from houston.control.demos import COLLECT_MANIFEST, DemoDataset
-from houston.control.grasp_net import NETS, Ensemble, GraspNet, SharedGraspNet
+from houston.control.grasp_export import export_ensemble
+from houston.control.grasp_net_torch import NETS, GraspNet, SharedGraspNet, TorchEnsemble
 from houston.core.bench import ARM_NAMES
 from houston.core.errors import ConfigError
 
@@ -149,7 +151,7 @@ def _member_accuracy(net: nn.Module, inputs: list[torch.Tensor], labels: np.ndar
 
 
 def accuracy(
-    ensemble: Ensemble,
+    ensemble: TorchEnsemble,
     crops: list[tuple[np.ndarray, ...]],
     labels: np.ndarray,
     mask: np.ndarray | None = None,
@@ -182,7 +184,7 @@ def _fit(
     salt: int,
     axes: tuple[str, ...],
     offsets_mm: np.ndarray,
-) -> tuple[Ensemble, dict[str, Any]]:
+) -> tuple[TorchEnsemble, dict[str, Any]]:
     train, held = np.nonzero(~val)[0], np.nonzero(val)[0]
     inputs = [_uint8_tensor([samples[i][c] for i in train]) for c in range(len(samples[0]))]
     held_inputs = (
@@ -201,7 +203,7 @@ def _fit(
         )
         for m in range(cfg.members)
     ]
-    ensemble = Ensemble([net for net, _ in trained])
+    ensemble = TorchEnsemble([net for net, _ in trained])
     held_crops = [samples[i] for i in held]
     far = np.abs(offsets_mm[held]) >= FAR_OFFSET_MM  # nan (offset unknown) is not far
     stats = {
@@ -222,7 +224,7 @@ def _rounded(value: float) -> float | None:
 
 def train_grasp(data: Path, out_dir: Path, cfg: GraspTrainConfig, progress: bool = True) -> dict[str, dict]:
     """Train and write out_dir/grasp_{arm}_{x,y}.pt (and grasp_{arm}_xy.pt for Shared), each with
-    a .json manifest, for both arms."""
+    a .json manifest and its ONNX export (.onnx, with .onnx.json), for both arms."""
     torch.set_num_threads(cfg.threads)
     dataset = DemoDataset(data)
     jobs = ensemble_jobs(cfg.shared)
@@ -266,6 +268,7 @@ def train_grasp(data: Path, out_dir: Path, cfg: GraspTrainConfig, progress: bool
             "machine": f"{platform.machine()}, torch {torch.__version__}, {cfg.threads} CPU threads",
         }
         ensemble.save(Path(out_dir) / f"grasp_{arm}_{axis}.pt", manifest)
+        export_ensemble(Path(out_dir) / f"grasp_{arm}_{axis}.pt")
         manifests[f"{arm}_{axis}"] = manifest
     return manifests
 

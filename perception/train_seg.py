@@ -1,7 +1,8 @@
 """`houston train segmentation`: pre-train on floating needles, fine-tune on in-gripper ones.
 
 Writes a checkpoint after every epoch, then the final weights and a JSON manifest beside them
-saying how they were made (data, epochs, seed, held-out IoU). `no_sim=True` is the paper's
+saying how they were made (data, epochs, seed, held-out IoU), and their ONNX export for the
+runtime (`houston.perception.onnx_export`). `no_sim=True` is the paper's
 No-Sim-Data ablation: the in-gripper set alone, for as many steps as pre-training plus
 fine-tuning take.
 """
@@ -22,7 +23,8 @@ from tqdm import tqdm
 
 from houston.core.errors import ConfigError
 from houston.perception.dataset import Sample, load_dataset
-from houston.perception.segnet import SegNet, to_tensor
+from houston.perception.onnx_export import export_segmentation
+from houston.perception.segnet_torch import SegNet, to_tensor
 
 
 @dataclass(frozen=True)
@@ -148,7 +150,8 @@ def _git_commit() -> str:
 
 
 def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool = True) -> dict:
-    """Train and write `out` (.pt) with `out` (.json) beside it; returns the manifest."""
+    """Train and write `out` (.pt) with its manifest (.json) and its ONNX export (.onnx, with
+    .onnx.json) beside it; returns the manifest."""
     torch.manual_seed(cfg.seed)
     torch.set_num_threads(cfg.threads)
     rng = np.random.default_rng(cfg.seed)
@@ -238,4 +241,5 @@ def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool =
     Path(out).parent.mkdir(parents=True, exist_ok=True)
     torch.save({"model": net.state_dict(), "width": cfg.width}, out)
     Path(out).with_suffix(".json").write_text(json.dumps(manifest, indent=2) + "\n")
+    export_segmentation(Path(out))
     return manifest

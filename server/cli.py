@@ -87,6 +87,27 @@ def _input_folder(option: str, path: Path) -> None:
         raise HoustonError(f"--{option} {path} {what}")
 
 
+# What training and export need beyond the runtime, and how to install it.
+TRAINING_MODULES = ("torch", "onnx", "onnxscript")
+TRAINING_EXTRA = 'pip install -e ".[train]"'
+
+
+def _training_extra(command: str) -> None:
+    """Check that the `train` extra (torch, onnx, onnxscript) imports, before `command` needs
+    it: without it, one line saying how to install it."""
+    import importlib
+
+    missing = []
+    for module in TRAINING_MODULES:
+        try:
+            importlib.import_module(module)
+        except ImportError:
+            missing.append(module)
+    if missing:
+        needed = ", ".join(missing)
+        raise HoustonError(f"houston {command} needs {needed} (the train extra): {TRAINING_EXTRA}")
+
+
 def _positive(option: str, value: float) -> None:
     if not (np.isfinite(value) and value > 0):
         raise HoustonError(f"--{option} must be a positive number, got {value}")
@@ -374,58 +395,85 @@ def bench_perception(
     seed: int = 0,
     weights: Path | None = None,
     bench_file: Path | None = None,
+    renderer: str = "all",
+    empty_scenes: int = 10,
 ) -> None:
-    """The stereo RGB estimator and the depth baseline on fresh renders.
+    """The stereo RGB estimator and the depth baseline on fresh renders, side by side per renderer.
 
     Args:
         scenes: fresh bench scenes to render, >= 1
         seed: random seed, an integer >= 0
         weights: file path of segmentation weights (.pt); none: the shipped ones, and No-Sim-Data's too
         bench_file: file path of a bench TOML; none: the shipped core/bench.toml
+        renderer: pybullet (trained on), raycast (ray caster, random looks), raycast-bench (bench look) or all
+        empty_scenes: scenes without a needle, for false positives, >= 0
     """
     from houston.perception.estimator import StereoNeedleEstimator
     from houston.perception.segnet import NO_SIM_WEIGHTS, Segmenter, shipped_weights
     from houston.server.runs.bench_perception import bench_perception as run_bench_perception
+    from houston.sim.renderers import renderer_names
 
     _at_least("scenes", scenes, 1)
     _at_least("seed", seed, 0)
+    _at_least("empty-scenes", empty_scenes, 0)
+    renderers = renderer_names(renderer)
     world = _world(bench_file)
     estimators = {"stereo RGB": StereoNeedleEstimator(Segmenter(weights, threads=2))}
     if weights is None:
         estimators["stereo RGB, No-Sim-Data"] = StereoNeedleEstimator(
             Segmenter(shipped_weights(NO_SIM_WEIGHTS))
         )
-    result = run_bench_perception(world, estimators, scenes, seed)
+    result = run_bench_perception(
+        world, estimators, scenes, seed, renderers=renderers, empty_scenes=empty_scenes
+    )
     for line in result.lines():
         print(line)
 
 
 def snapshot(
     out: Path,
-    camera: Literal["stereo_left", "stereo_right", "overhead"] = "stereo_left",
+    stereo: bool = False,
+    camera: Literal["stereo_left", "stereo_right", "overhead"] | None = None,
     config: int = 0,
     giver: ArmName = "PSM1",
     needle: int = 1,
     present: bool = True,
+    seed: int = 0,
+    camera_scale: float = 1.0,
     bench: Path | None = None,
 ) -> None:
-    """Render one camera of the bench to a PNG, after the giver presents the needle.
+    """Render one camera of the bench to a PNG, after the giver presents the needle; `--stereo`
+    writes the rectified stereo pair into the folder OUT instead (left.png, right.png, left.yaml,
+    right.yaml, gripper.json with the gripper's encoder position and the needle's truth), the
+    input of `houston estimate --dir OUT`.
 
     Args:
-        out: file path of the PNG to write
-        camera: the camera, stereo_left, stereo_right or overhead
+        out: file path of the PNG to write; with --stereo: the folder to write the pair into (made if new)
+        stereo: write the stereo pair, its camera_info YAMLs and gripper.json into the folder OUT
+        camera: the camera, stereo_left, stereo_right or overhead (not with --stereo); none: stereo_left
         config: start configuration id, 0..27
         giver: the arm that presents the needle, PSM1 or PSM2
         needle: needle id, 1..4 (1: the training needle)
         present: present the needle first; --no-present: the start pose
+        seed: random seed of the arms' cable error, an integer >= 0
+        camera_scale: factor on every camera's resolution, in (0, 4]
         bench: file path of a bench TOML; none: the shipped core/bench.toml
     """
-    from houston.server.runs.snapshot import render_snapshot
+    from houston.server.runs.snapshot import render_snapshot, render_stereo_snapshot
 
-    _scene(config, needle)
-    _output_file("out", out)
-    world = _world(bench)
-    render_snapshot(world, out, camera, config, giver, needle, present)
+    _scene(config, needle, seed)
+    if stereo and camera is not None:
+        raise HoustonError("--camera names one camera; --stereo writes both stereo cameras: give one of them")
+    if stereo:
+        _output_folder("out", out)
+    else:
+        _output_file("out", out)
+    world = _world(bench, camera_scale=camera_scale)
+    if stereo:
+        written = render_stereo_snapshot(world, out, config, giver, needle, present, seed)
+        print(f"wrote {out}: {', '.join(path.name for path in written)}")
+        return
+    render_snapshot(world, out, camera or "stereo_left", config, giver, needle, present, seed)
     print(f"wrote {out}")
 
 
@@ -541,6 +589,7 @@ def train_segmentation(
         seed: random seed, an integer >= 0
         no_sim: the No-Sim-Data ablation: in-gripper needles only, for as many steps
     """
+    _training_extra("train segmentation")
     from houston.perception.train_seg import TrainConfig
     from houston.perception.train_seg import train_segmentation as run_train_segmentation
 
@@ -575,6 +624,7 @@ def train_grasp(
         threads: CPU threads, >= 1
         grasp_epochs: epochs per ensemble member, >= 1; none: GraspTrainConfig's default
     """
+    _training_extra("train grasp")
     from houston.control.train_grasp import GraspTrainConfig
     from houston.control.train_grasp import train_grasp as run_train_grasp
 
@@ -609,16 +659,16 @@ def collect(
         seed: random seed, an integer >= 0
         bench: file path of a bench TOML; none: the shipped core/bench.toml
         arms: the receiving arms, one or both of PSM1 PSM2
-        threads: CPU threads for perception, >= 1 (1 lets collectors run side by side, one per core)
+        threads: CPU threads for perception, 1..64 (1 lets collectors run side by side, one per core)
     """
-    import torch
-
+    from houston.perception.onnx_session import MAX_THREADS, set_default_threads
     from houston.server.runs.collect import collect_demonstrations
 
     _at_least("demos", demos, 1)
     _at_least("seed", seed, 0)
-    _at_least("threads", threads, 1)
-    torch.set_num_threads(threads)
+    if not 1 <= threads <= MAX_THREADS:
+        raise HoustonError(f"--threads must be within 1..{MAX_THREADS}, got {threads}")
+    set_default_threads(threads)
     if not arms:
         raise HoustonError("--arms must name at least one of PSM1 PSM2")
     _output_folder("out", out)
@@ -676,33 +726,96 @@ def handover(
     )
 
 
+_PAIR_OPTIONS = ("left", "right", "left-info", "right-info")
+
+
+def _estimate_folders(folder: Path, radius: float | None, weights: Path | None, json: bool) -> None:
+    """`houston estimate --dir`: every snapshot under `folder`, one line each, then the summary;
+    HoustonError at the end where a pair could not be read."""
+    import json as json_module
+
+    from tqdm import tqdm
+
+    from houston.perception.estimate_files import (
+        FolderSummary,
+        check_radius,
+        estimate_pair_folder,
+        make_estimator,
+    )
+    from houston.perception.pair_folder import pair_folders
+
+    if radius is not None:
+        check_radius(radius)
+    folders = pair_folders(folder)
+    estimator = make_estimator(weights)
+    results = []
+    for pair in tqdm(folders, desc="estimate", unit="pair", disable=None):  # a bar on a terminal only
+        result = estimate_pair_folder(pair, estimator, radius)
+        results.append(result)
+        tqdm.write(json_module.dumps(result.to_json()) if json else result.line())
+    summary = FolderSummary.of(results)
+    print(json_module.dumps(summary.to_json()) if json else summary.line())
+    if summary.unreadable:
+        raise HoustonError(f"{summary.unreadable} of {summary.pairs} pairs not estimated: see their lines")
+
+
 def estimate(
-    left: Path,
-    right: Path,
-    left_info: Path,
-    right_info: Path,
-    radius: float,
+    left: Path | None = None,
+    right: Path | None = None,
+    left_info: Path | None = None,
+    right_info: Path | None = None,
+    radius: float | None = None,
     gripper: str | None = None,
     weights: Path | None = None,
     json: bool = False,
+    dir_: Annotated[Path | None, tyro.conf.arg(name="dir")] = None,
 ) -> None:
     """Estimate the needle from a rectified stereo pair and ROS camera_info YAML files; prints
-    centre, normal and tip in the left camera's optical frame (m).
+    centre, normal and tip in the left camera's optical frame (m). `--dir DIR` instead estimates
+    every `houston snapshot --stereo` folder in DIR (DIR itself, or its subfolders in sorted
+    order) in one process: one line per pair, its errors where its gripper.json holds the truth,
+    and a summary; a pair that cannot be read is reported on its line, the others go on, and the
+    exit status is then 2.
 
     Args:
-        left: file path of the rectified left image (PNG)
-        right: file path of the rectified right image (PNG), the left one's size
-        left_info: file path of a ROS camera_info YAML of the left camera
-        right_info: file path of a ROS camera_info YAML of the right camera
-        radius: needle radius in metres, 0.001..0.05
+        left: file path of the rectified left image (PNG); not with --dir
+        right: file path of the rectified right image (PNG), the left one's size; not with --dir
+        left_info: file path of a ROS camera_info YAML of the left camera; not with --dir
+        right_info: file path of a ROS camera_info YAML of the right camera; not with --dir
+        radius: needle radius in metres, 0.001..0.05; none: with --dir, each pair's gripper.json radius_m
         gripper: gripper position in the left optical frame, X,Y,Z in metres (picks the tip); none: no hint
         weights: file path of segmentation weights (.pt); none: the shipped ones
-        json: print the result as one JSON object
+        json: print the result as one JSON object (--dir: one per pair, then the summary)
+        dir_: folder of one `houston snapshot --stereo` pair, or of subfolders each holding one
     """
     import json as json_module
 
-    from houston.perception.estimate_files import estimate_files, parse_point
+    from houston.perception.estimate_files import check_radius, estimate_files, parse_point
 
+    files = dict(zip(_PAIR_OPTIONS, (left, right, left_info, right_info), strict=True))
+    given = [f"--{option}" for option, path in files.items() if path is not None]
+    if dir_ is not None:
+        if given or gripper is not None:
+            extra = ", ".join([*given, *(["--gripper"] if gripper is not None else [])])
+            raise HoustonError(
+                f"--dir and {extra} are alternatives: --dir reads each pair's files and gripper.json "
+                "from its folder; give --dir or the four files"
+            )
+        _estimate_folders(dir_, radius, weights, json)
+        return
+    if not given:
+        raise HoustonError("give --dir DIR, or --left, --right, --left-info and --right-info")
+    missing = [f"--{option}" for option, path in files.items() if path is None]
+    if missing:
+        raise HoustonError(
+            f"--left, --right, --left-info and --right-info go together: missing {', '.join(missing)}"
+        )
+    if radius is None:
+        raise HoustonError(
+            "--radius (the needle radius in metres, 0.001..0.05) is required with --left/--right"
+        )
+    check_radius(radius)
+    assert left and right and left_info and right_info
     point = parse_point(gripper) if gripper is not None else None
     state = estimate_files(left, right, left_info, right_info, radius, point, weights)
     if json:
@@ -712,6 +825,32 @@ def estimate(
         print(f"{state.inliers} inliers of {state.points} points, confidence {state.confidence:.2f}")
     else:
         print(f"no needle: {state.reason}")
+
+
+def export(
+    model_format: tyro.conf.Positional[Literal["onnx"]], weights: Path, out: Path | None = None
+) -> None:
+    """Export a checkpoint, segmentation weights or a grasp-policy ensemble, to the ONNX model
+    the runtime runs (`houston export onnx`), with its manifest (.onnx.json) beside it; needs the
+    train extra.
+
+    Args:
+        model_format: the format to export to: onnx
+        weights: file path of the checkpoint (.pt)
+        out: file path of the ONNX model to write (.onnx); none: beside the checkpoint
+    """
+    _training_extra("export onnx")
+    from houston.control.grasp_export import export_checkpoint
+
+    if not weights.is_file():
+        what = "is a folder" if weights.exists() else "does not exist"
+        raise HoustonError(f"--weights {weights} {what}")
+    if out is not None:
+        if out.suffix != ".onnx":
+            raise HoustonError(f"--out {out} must end in .onnx")
+        _output_file("out", out)
+    path = export_checkpoint(weights, out)
+    print(f"wrote {path} and {path.with_suffix('.onnx.json').name}")
 
 
 def keys() -> None:
@@ -919,6 +1058,7 @@ COMMANDS: dict[str, Callable[..., Any] | Group] = {
         "Train the segmentation network or the grasp-policy ensembles.",
         {"segmentation": train_segmentation, "grasp": train_grasp},
     ),
+    "export": export,
     "collect": collect,
     "handover": handover,
     "eval": evaluate,

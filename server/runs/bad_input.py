@@ -241,6 +241,13 @@ BAD_INPUTS: tuple[BadInput, ...] = (
     ),
     BadInput(("urdf",), NO_PERMISSION, "--out (not writable)", ("--out", "{blocked}.urdf"), "{blocked}.urdf"),
     BadInput(("urdf",), UNKNOWN_OPTION, "without --out", (), "--out"),
+    BadInput(
+        ("export",),
+        DAMAGED_WEIGHTS,
+        "--weights (not a checkpoint)",
+        ("onnx", "--weights", "{bad_weights}"),
+        "{bad_weights}",
+    ),
 )
 
 

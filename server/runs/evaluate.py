@@ -189,13 +189,12 @@ def _init_worker(out: str, record: RecordWhat) -> None:
     global _worker
     import signal
 
-    import torch
-
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's: one line, not one traceback each
 
+    from houston.perception.onnx_session import set_default_threads
     from houston.sim.world import SimWorld
 
-    torch.set_num_threads(1)
+    set_default_threads(1)
     logging.getLogger().setLevel(logging.ERROR)
     _worker = _Worker(Path(out), record, SimWorld())
 

@@ -27,7 +27,7 @@ from houston.server.runs.plan import TrialSpec
 # Runs one trial: (spec, world, folder for its recording, which trials to record) -> its record.
 TrialRunner = Callable[[TrialSpec, Any, Path, Any], dict[str, Any]]
 
-ACTOR_CPUS = 1.0  # one simulator and its single-threaded torch per actor
+ACTOR_CPUS = 1.0  # one simulator and its single-threaded networks per actor
 # Ray retries a cluster address that does not answer for minutes; the driver asks once first.
 REACH_TIMEOUT_S = 5.0
 RECORDING_FIELD = "recording"  # the record's path of its recording, relative to the run folder
@@ -51,11 +51,10 @@ class TrialActor:
     """One simulator on a Ray worker, reused for every trial it is given."""
 
     def __init__(self, runner: TrialRunner, record: str) -> None:
-        import torch
-
+        from houston.perception.onnx_session import set_default_threads
         from houston.sim.world import SimWorld
 
-        torch.set_num_threads(1)
+        set_default_threads(1)
         logging.getLogger().setLevel(logging.ERROR)
         self._runner = runner
         self._record = record

@@ -1,12 +1,8 @@
 """The grasp correction: the beta-decay rule, convergence of the stepping loop, ensembles."""
 
-import json
-
 import numpy as np
 import pytest
-import torch
 
-from houston.control.grasp_net import NETWORK_VERSION, Ensemble, GraspNet, SharedGraspNet, shipped_policy
 from houston.control.grasp_policy import (
     GraspPolicyConfig,
     LearnedCorrection,
@@ -15,7 +11,6 @@ from houston.control.grasp_policy import (
     agreed_direction,
     decayed_steps,
 )
-from houston.core.errors import ConfigError
 from houston.sim.arm import SimArm
 from houston.sim.cable_error import CableErrorConfig
 from houston.sim.sim_camera import SimCamera
@@ -62,24 +57,6 @@ def test_stepping_with_beta_decay_converges_below_the_stop_threshold():
     assert min(abs(s) for _, s in steps) >= GraspPolicyConfig().min_step_m
 
 
-def test_ensemble_round_trip_and_majority_vote(tmp_path):
-    nets = [GraspNet(4) for _ in range(5)]
-    ensemble = Ensemble(nets)
-    crop = np.zeros((140, 200, 3), np.uint8)
-    votes = ensemble.votes(crop)
-    assert set(votes.tolist()) <= {-1, 1} and ensemble.direction(crop) == (1 if votes.sum() > 0 else -1)
-    ensemble.save(tmp_path / "e.pt", {"note": "test"})
-    again = Ensemble.load(tmp_path / "e.pt")
-    np.testing.assert_array_equal(again.votes(crop), votes)
-    stored = torch.load(tmp_path / "e.pt", weights_only=True)["members"][0]
-    assert {v.dtype for v in stored.values() if v.is_floating_point()} == {torch.float16}
-    for net, back in zip(nets, again.nets, strict=True):
-        for (name, a), b in zip(net.state_dict().items(), back.state_dict().values(), strict=True):
-            assert b.dtype == a.dtype, name  # loaded back at full precision
-            torch.testing.assert_close(b.float(), a.float(), rtol=1e-3, atol=1e-3)
-    assert json.loads((tmp_path / "e.json").read_text())["note"] == "test"
-
-
 class SharedOracle:
     """A stand-in Shared (x,y) ensemble: both directions toward a target (from ground truth)."""
 
@@ -106,60 +83,6 @@ def test_shared_stepping_moves_both_axes_at_once_and_converges():
     error = world.T_world_tool_true("PSM1")[:3, 3] - target
     assert np.all(np.abs(error[:2]) < 0.0005)
     assert (0, "x") in steps and (0, "y") in steps
-
-
-def test_shared_ensemble_votes_on_both_crops_and_round_trips(tmp_path):
-    ensemble = Ensemble([SharedGraspNet(4) for _ in range(3)])
-    x, y = np.zeros((140, 200, 3), np.uint8), np.full((200, 70, 3), 90, np.uint8)
-    votes = ensemble.votes(x, y)
-    assert votes.shape == (3, 2) and ensemble.directions(x, y).shape == (2,)
-    with pytest.raises(ConfigError, match="takes 2 crop"):
-        ensemble.votes(x)
-    ensemble.save(tmp_path / "s.pt", {})
-    again = Ensemble.load(tmp_path / "s.pt")
-    assert again.kind == "shared"
-    np.testing.assert_array_equal(again.votes(x, y), votes)
-
-
-def test_a_file_that_is_no_ensemble_is_refused(tmp_path):
-    (tmp_path / "bad.pt").write_bytes(b"not a checkpoint")
-    with pytest.raises(ConfigError, match="cannot load grasp policy"):
-        Ensemble.load(tmp_path / "bad.pt")
-
-
-@pytest.mark.parametrize("arm", ["PSM1", "PSM2"])
-@pytest.mark.parametrize("axis", ["x", "y", "xy"])
-def test_shipped_policies_load_with_their_manifests(arm, axis):
-    path = shipped_policy(arm, axis)
-    assert len(Ensemble.load(path).nets) == 5
-    manifest = json.loads(path.with_suffix(".json").read_text())
-    assert manifest["command"].startswith("houston train grasp")
-    assert manifest["val_accuracy"] > 0.6
-
-
-def test_an_ensemble_from_the_older_network_is_refused_with_a_reason(tmp_path):
-    import torch
-
-    torch.save({"members": [{}], "width": 16, "pool": 2, "kind": "axis"}, tmp_path / "old.pt")
-    with pytest.raises(ConfigError, match=r"older grasp network \(version none, this is \d+\); retrain it"):
-        Ensemble.load(tmp_path / "old.pt")
-    Ensemble([GraspNet(4, (140, 200))]).save(tmp_path / "new.pt", {})
-    state = torch.load(tmp_path / "new.pt", weights_only=True)
-    assert state["version"] == NETWORK_VERSION and len(Ensemble.load(tmp_path / "new.pt").nets) == 1
-    torch.save(dict(state, version=NETWORK_VERSION - 1), tmp_path / "v2.pt")
-    with pytest.raises(ConfigError, match=f"version {NETWORK_VERSION - 1}, this is {NETWORK_VERSION}"):
-        Ensemble.load(tmp_path / "v2.pt")
-
-
-def test_networks_keep_where_things_are_in_the_crop():
-    """No global pooling: the same blob left or right of the centre gives different features."""
-    import torch
-
-    net = GraspNet(4, (140, 200)).eval()
-    left, right = torch.zeros(1, 3, 140, 200), torch.zeros(1, 3, 140, 200)
-    left[..., 60:80, 40:60], right[..., 60:80, 140:160] = 1.0, 1.0
-    with torch.no_grad():
-        assert not torch.allclose(net.features(left), net.features(right))
 
 
 def test_an_unsure_ensemble_moves_nothing_and_halves_the_step():

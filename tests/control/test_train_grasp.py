@@ -67,7 +67,7 @@ def test_a_tiny_training_learns_which_side_of_the_wire_the_jaw_is(tmp_path):
         assert [p["epoch"] for p in curve] == list(range(1, 15))
         assert curve[-1]["train_loss"] < curve[0]["train_loss"]
         assert all(0.0 <= p["val_accuracy"] <= 1.0 for p in curve)
-    ensemble = Ensemble.load(tmp_path / "out" / "grasp_PSM1_x.pt")
+    ensemble = Ensemble.load(tmp_path / "out" / "grasp_PSM1_x.pt")  # runs the .onnx written beside it
     assert ensemble.direction(_jaw_and_wire(rng, 9)) == -1 and ensemble.direction(_jaw_and_wire(rng, -9)) == 1
     written = json.loads((tmp_path / "out" / "grasp_PSM1_x.json").read_text())
     assert written["command"].endswith("--only PSM1_x --grasp-epochs 14")

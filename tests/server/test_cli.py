@@ -69,6 +69,18 @@ def test_demo_runs_houston_and_says_what_happened(capsys):
             ],
             "--radius must be within 0.001..0.05 m",
         ),
+        (["estimate", "--dir", "unused", "--left", "l.png"], "--dir and --left are alternatives"),
+        (["estimate", "--dir", "unused", "--gripper", "0,0,0.2"], "--dir and --gripper are alternatives"),
+        (["estimate"], "give --dir DIR, or --left, --right, --left-info and --right-info"),
+        (["estimate", "--left", "l.png", "--right", "r.png"], "missing --left-info, --right-info"),
+        (
+            ["estimate", *[f"--{k}=unused" for k in ("left", "right", "left-info", "right-info")]],
+            "--radius (the needle radius in metres, 0.001..0.05) is required",
+        ),
+        (["estimate", "--dir", "/no/such/folder"], "--dir /no/such/folder does not exist"),
+        (["estimate", "--dir", "/", "--radius", "0"], "--radius must be within 0.001..0.05 m"),
+        (["snapshot", "--stereo", "--out", "x", "--camera", "overhead"], "--camera names one camera"),
+        (["snapshot", "--stereo", "--out", "x", "--camera-scale", "0"], "--camera-scale must be in (0, 4]"),
     ],
 )
 def test_bad_input_is_a_one_line_error(capsys, args, message):
@@ -207,10 +219,14 @@ def test_estimate_bad_input_exits_2(pair_on_disk, tmp_path, capsys):
 
 @pytest.mark.slow
 def test_bench_perception_prints_the_table(capsys):
-    assert main(["bench", "perception", "--scenes", "2"]) == 0
+    assert main(["bench", "perception", "--scenes", "2", "--empty-scenes", "1", "--renderer", "all"]) == 0
     out = capsys.readouterr().out
     for key in ("stereo RGB", "No-Sim-Data", "depth-based", "time per window pair", "time per 1280x720 pair"):
         assert key in out
+    for renderer in ("pybullet", "raycast", "raycast-bench"):
+        assert f" {renderer} " in out
+    assert main(["bench", "perception", "--renderer", "blender"]) == 2
+    assert "renderer" in capsys.readouterr().err
 
 
 @pytest.fixture
@@ -262,7 +278,7 @@ def _estimate(d, **files):
             lambda d: _estimate(d, **{"right-info": d / "l.png"}),
             "not a camera_info YAML (not text; an image?)",
         ),
-        (lambda d: [*_estimate(d), "--weights", str(d / "junk.pt")], "junk.pt: not a checkpoint"),
+        (lambda d: [*_estimate(d), "--weights", str(d / "junk.pt")], "junk.pt: no junk.onnx beside it"),
         (lambda d: ["urdf", "--out", str(d / "missing" / "psm.urdf")], "does not exist"),
         (lambda d: ["eval", "single", "--out", str(d / "a_file")], "is a file; name a folder"),
         (lambda d: ["eval", "report", "--out", str(d / "run")], "run.json is damaged"),
@@ -346,3 +362,62 @@ def test_training_from_a_missing_folder_is_refused_and_makes_none(tmp_path, caps
     assert main(["train", command, "--data", str(data), "--out", str(tmp_path / "out")]) == 2
     assert f"--data {data} does not exist" in capsys.readouterr().err
     assert not data.exists()
+
+
+# A process in which torch and onnx are not there (the base install): a finder that refuses them.
+NO_TORCH = """
+import sys
+class NoTorch:
+    def find_spec(self, name, path=None, target=None):
+        if name.partition(".")[0] in ("torch", "onnx"):
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+sys.meta_path.insert(0, NoTorch())
+"""
+
+
+def _without_torch(*args: str) -> subprocess.CompletedProcess:
+    """`houston ARGS` in a process where torch and onnx cannot be imported."""
+    code = NO_TORCH + f"from houston.server.cli import main; sys.exit(main({list(args)!r}))"
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+
+
+def test_estimate_runs_without_torch(pair_on_disk):
+    root, entry = pair_on_disk
+    done = _without_torch(*estimate_args(root, "--radius", str(entry["radius_m"]), "--json"))
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["found"] is True
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("train", "segmentation", "--data", "d", "--out", "w.pt"),
+        ("train", "grasp", "--data", "d", "--out", "g"),
+        ("export", "onnx", "--weights", "w.pt"),
+    ],
+)
+def test_training_and_export_without_torch_say_how_to_install_it(args):
+    done = _without_torch(*args)
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        f"houston: error: houston {' '.join(args[:2])} needs torch, onnx, onnxscript (the train extra): "
+        'pip install -e ".[train]"'
+    ]
+
+
+@pytest.mark.slow
+def test_export_onnx_writes_the_model_and_its_manifest(tmp_path, capsys):
+    import shutil
+
+    from houston.perception.onnx_session import sha256_file
+    from houston.perception.segnet import Segmenter, shipped_weights
+
+    shutil.copy(shipped_weights(), tmp_path / "w.pt")
+    export = ["export", "onnx", "--weights", str(tmp_path / "w.pt"), "--out"]
+    assert main([*export, str(tmp_path / "m.onnx")]) == 0
+    assert f"wrote {tmp_path / 'm.onnx'} and m.onnx.json" in capsys.readouterr().out
+    manifest = json.loads((tmp_path / "m.onnx.json").read_text())
+    assert manifest["source_sha256"] == sha256_file(tmp_path / "w.pt")
+    Segmenter(tmp_path / "m.onnx")
+    assert main([*export, str(tmp_path / "m.bin")]) == 2
+    assert "must end in .onnx" in capsys.readouterr().err

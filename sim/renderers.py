@@ -1,0 +1,75 @@
+"""The renderers of the bench, by name: one registry that every caller looks a renderer up in.
+
+- "pybullet": the simulator's own (pybullet's TinyRenderer through `SimWorld.render_model`), what
+  perception is trained on; its look is the world's `SceneStyle` (set by `SimWorld.reset`).
+- "raycast": `houston.sim.raycast`, a second renderer that shares no code with it, for testing
+  perception on images it never saw; its look is drawn from the scene seed over wide ranges
+  (`RaycastConfig`: drapes, lamps, clutter, camera effects).
+- "raycast-bench": the same renderer with its ranges narrowed to the bench's own look
+  (`BENCH_LOOK`), which tells an unseen renderer's cost from an unseen look's.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Protocol
+
+from houston.core.errors import ConfigError
+from houston.core.interfaces import Roi
+from houston.sim.camera import CameraModel
+from houston.sim.raycast.look import BENCH_LOOK
+from houston.sim.raycast.renderer import RaycastRenderer
+from houston.sim.world import RenderResult, SimWorld
+
+
+class Renderer(Protocol):
+    """Draws a world's current state through a camera model (or its window `roi`); `seed` picks
+    the look of a renderer that randomises it."""
+
+    name: str
+
+    def render(
+        self, world: SimWorld, model: CameraModel, roi: Roi | None = None, seed: int = 0
+    ) -> RenderResult: ...
+
+
+class PybulletRenderer:
+    """pybullet's TinyRenderer, as `SimWorld.render_model` uses it; `seed` is not used (the look
+    is the world's `SceneStyle`)."""
+
+    name = "pybullet"
+
+    def render(
+        self, world: SimWorld, model: CameraModel, roi: Roi | None = None, seed: int = 0
+    ) -> RenderResult:
+        return world.render_model(model, roi)
+
+
+RENDERERS: dict[str, Callable[[], Renderer]] = {
+    PybulletRenderer.name: PybulletRenderer,
+    RaycastRenderer.name: RaycastRenderer,
+    "raycast-bench": lambda: RaycastRenderer(BENCH_LOOK, name="raycast-bench"),
+}
+
+
+def make_renderer(name: str) -> Renderer:
+    """A new renderer `name` (a `RENDERERS` key)."""
+    try:
+        factory = RENDERERS[name]
+    except KeyError:
+        raise ConfigError(f"renderer: unknown {name!r}; expected one of {sorted(RENDERERS)}") from None
+    return factory()
+
+
+ALL_RENDERERS = "all"
+
+
+def renderer_names(choice: str) -> tuple[str, ...]:
+    """The renderers a choice names: `ALL_RENDERERS` for every one, else the one `RENDERERS` key."""
+    if choice == ALL_RENDERERS:
+        return tuple(RENDERERS)
+    if choice not in RENDERERS:
+        raise ConfigError(
+            f"renderer: unknown {choice!r}; expected {ALL_RENDERERS} or one of {sorted(RENDERERS)}"
+        )
+    return (choice,)
