@@ -21,7 +21,7 @@ from houston.control.grasp_net_torch import GraspNet, SharedGraspNet, TorchEnsem
 from houston.core.errors import ConfigError
 from houston.perception.onnx_export import export_onnx, export_segmentation
 from houston.perception.onnx_session import onnx_path
-from houston.perception.segnet_torch import is_segmentation_checkpoint
+from houston.perception.segnet_torch import is_segmentation_checkpoint, read_checkpoint
 
 # The batch an ensemble is traced with (any batch works afterwards) and the largest it takes.
 EXAMPLE_BATCH = 2
@@ -123,12 +123,7 @@ def export_checkpoint(weights: Path, out: Path | None = None) -> Path:
     """Export a checkpoint of either kind, segmentation weights or a grasp-policy ensemble;
     returns the model's path. ConfigError on a file that is neither."""
     weights = Path(weights)
-    try:
-        state = torch.load(weights, map_location="cpu", weights_only=True)
-    except OSError as exc:
-        raise ConfigError(f"cannot read {weights}: {exc.strerror or exc}") from None
-    except Exception as exc:  # torch.load raises anything on a file that is not a checkpoint
-        raise ConfigError(f"cannot read {weights}: not a checkpoint ({type(exc).__name__})") from None
+    state = read_checkpoint(weights, "read")
     if is_segmentation_checkpoint(state):
         return export_segmentation(weights, out)
     if isinstance(state, dict) and "members" in state:

@@ -15,6 +15,7 @@ from torch import nn
 
 from houston.control.grasp_net import NETWORK_VERSION, majority
 from houston.core.errors import ConfigError
+from houston.perception.segnet_torch import read_checkpoint
 
 
 def _grid(crop_hw: tuple[int, int]) -> tuple[int, int]:
@@ -152,13 +153,7 @@ class TorchEnsemble:
     @staticmethod
     def load(path: Path) -> TorchEnsemble:
         """Read an ensemble written by `save`."""
-        try:
-            state = torch.load(path, map_location="cpu", weights_only=True)
-        except OSError as exc:
-            raise ConfigError(f"cannot load grasp policy {path}: {exc.strerror or exc}") from None
-        except Exception as exc:  # torch.load raises anything on a file that is not a checkpoint
-            kind = type(exc).__name__
-            raise ConfigError(f"cannot load grasp policy {path}: not a checkpoint ({kind})") from None
+        state = read_checkpoint(path, "load grasp policy")
         if not isinstance(state, dict) or "members" not in state or state.get("kind", "axis") not in NETS:
             raise ConfigError(f"{path} is not a HOUSTON grasp-policy ensemble")
         net_type = NETS[state.get("kind", "axis")]

@@ -9,6 +9,7 @@ windows around the gripper.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -57,17 +58,22 @@ def to_tensor(rgb: np.ndarray) -> torch.Tensor:
     return torch.from_numpy(np.ascontiguousarray(rgb)).permute(2, 0, 1).float().div(255.0).unsqueeze(0)
 
 
+def read_checkpoint(path: Path, action: str) -> Any:
+    """What a torch checkpoint file holds (tensors and plain values only); ConfigError
+    "cannot {action} {path}: ..." on a file that cannot be read or is not a checkpoint."""
+    try:
+        return torch.load(path, map_location="cpu", weights_only=True)
+    except OSError as exc:
+        raise ConfigError(f"cannot {action} {path}: {exc.strerror or exc}") from None
+    except Exception as exc:  # torch.load raises anything on a file that is not a checkpoint
+        raise ConfigError(f"cannot {action} {path}: not a checkpoint ({type(exc).__name__})") from None
+
+
 def load_segnet(path: Path) -> SegNet:
     """The network of a checkpoint written by `houston train segmentation`, in eval mode;
     ConfigError on a file that is not one."""
     path = Path(path)
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except OSError as exc:
-        raise ConfigError(f"cannot load segmentation weights {path}: {exc.strerror or exc}") from None
-    except Exception as exc:  # torch.load raises anything on a file that is not a checkpoint
-        kind = type(exc).__name__
-        raise ConfigError(f"cannot load segmentation weights {path}: not a checkpoint ({kind})") from None
+    state = read_checkpoint(path, "load segmentation weights")
     if not is_segmentation_checkpoint(state):
         raise ConfigError(f"{path} is not a HOUSTON segmentation checkpoint")
     net = SegNet(int(state["width"]))
