@@ -30,6 +30,7 @@ ARGS = ["single", "--methods", "open_loop", "--record", "failures"]
 OUTCOME = ("success", "failure_mode", "handovers", "giver_holds", "receiver_holds")
 START_TIMEOUT_S = 120.0
 RUN_TIMEOUT_S = 900.0
+ACTOR_AT_WORK = b"TrialActor.run"
 
 
 def _free_port() -> int:
@@ -102,6 +103,28 @@ class LocalCluster:
     def kill_node(self, node: subprocess.Popen) -> None:
         """kill -9 of the node: its raylet, object store and workers."""
         self._kill(node)
+
+    def running_a_trial(self, node: subprocess.Popen) -> bool:
+        """Whether a worker under the node's process is inside `TrialActor.run` (Ray titles a
+        worker process after the actor method it is executing)."""
+        parents: dict[int, int] = {}
+        titles: dict[int, bytes] = {}
+        for entry in Path("/proc").iterdir():
+            if entry.name.isdigit():
+                try:
+                    stat = (entry / "stat").read_text()
+                    titles[int(entry.name)] = (entry / "cmdline").read_bytes()
+                except OSError:
+                    continue
+                parents[int(entry.name)] = int(stat.rsplit(")", 1)[1].split()[1])
+        for pid, title in titles.items():
+            if ACTOR_AT_WORK in title:
+                ancestor = parents.get(pid)
+                while ancestor and ancestor != node.pid:
+                    ancestor = parents.get(ancestor)
+                if ancestor == node.pid:
+                    return True
+        return False
 
     def pids(self) -> set[int]:
         """Every process that carries this cluster's token (cluster processes and drivers)."""
@@ -182,11 +205,12 @@ def test_ray_gives_the_local_pools_outcomes_into_the_same_durable_results(cluste
 def test_a_worker_node_killed_mid_run_loses_no_trial(cluster, tmp_path):
     doomed = cluster.add_node(1)  # head, the fixture's node and this one: one actor each
     out = tmp_path / "run"
-    configs = ["--configs", "0", "1"]
+    configs = ["--configs", "0", "1", "2"]  # six trials: the new node's actor gets one however late it starts
     run = _eval(cluster, out, *configs, "--workers", "3", "--ray", cluster.address)
     deadline = time.monotonic() + RUN_TIMEOUT_S
-    while not (out / RESULTS).exists() and run.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.2)
+    while not cluster.running_a_trial(doomed) and run.poll() is None:
+        assert time.monotonic() < deadline, "the new node's actor never ran a trial"
+        time.sleep(0.1)
     assert run.poll() is None, run.communicate()
     cluster.kill_node(doomed)
     _, err = run.communicate(timeout=RUN_TIMEOUT_S)
@@ -195,7 +219,7 @@ def test_a_worker_node_killed_mid_run_loses_no_trial(cluster, tmp_path):
     assert "running it again" in err, "a trial was in flight on the killed node"
     lines = (out / RESULTS).read_text().splitlines()
     keys = [json.loads(line)["key"] for line in lines]
-    assert len(keys) == len(set(keys)) == 4
+    assert len(keys) == len(set(keys)) == 6
 
 
 def test_no_cluster_is_one_line_and_exit_2(tmp_path):
