@@ -14,7 +14,7 @@ import numpy as np
 from houston.core.interfaces import Arm, Camera
 from houston.core.needle_state import NeedleState
 from houston.core.transforms import inv_T
-from houston.core.windows import stereo_windows
+from houston.core.windows import GRIPPER_WINDOW_PX, stereo_windows
 from houston.perception.estimator import StereoNeedleEstimator
 
 
@@ -30,8 +30,8 @@ class Observer(Protocol):
 class ObserverConfig:
     """Window size (px) around the gripper in each stereo image."""
 
-    window_width: int = 256
-    window_height: int = 192
+    window_width: int = GRIPPER_WINDOW_PX[0]
+    window_height: int = GRIPPER_WINDOW_PX[1]
 
 
 class NeedleObserver:

@@ -132,6 +132,10 @@ class Roi:
         if self.width <= 0 or self.height <= 0:
             raise ValueError(f"Roi: width and height must be positive, got {self.width}x{self.height}")
 
+    def slices(self) -> tuple[slice, slice]:
+        """(rows, columns) of the window in its image: `image[roi.slices()]`."""
+        return slice(self.v0, self.v0 + self.height), slice(self.u0, self.u0 + self.width)
+
 
 @dataclass(frozen=True)
 class CameraImage:

@@ -6,6 +6,10 @@ import numpy as np
 
 from houston.core.interfaces import CameraInfo, Roi, stereo_baseline_m
 
+# The window (width, height px) around the gripper that perception segments in each image of
+# the pair: the servo loops', the bench's and `houston estimate --gripper`'s.
+GRIPPER_WINDOW_PX = (256, 192)
+
 
 def stereo_windows(
     left: CameraInfo,

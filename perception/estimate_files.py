@@ -14,7 +14,9 @@ import numpy as np
 from houston.core.errors import CalibrationError, HoustonError
 from houston.core.interfaces import CameraInfo, stereo_baseline_m
 from houston.core.needle_state import NeedleState
+from houston.core.windows import GRIPPER_WINDOW_PX, stereo_windows
 from houston.perception.calibration_yaml import read_camera_info
+from houston.perception.coarse_fine import CoarseFineSegmenter
 from houston.perception.estimator import StereoNeedleEstimator
 from houston.perception.evaluation import NeedleErrors, needle_errors
 from houston.perception.pair_folder import (
@@ -87,13 +89,45 @@ def load_pair(left: Path, right: Path, left_info: Path, right_info: Path) -> Ste
                 f"{name} image is {rgb.shape[1]}x{rgb.shape[0]} "
                 f"but its calibration says {info.width}x{info.height}"
             )
-    check_rectified_pair(rgb_l, rgb_r)
+    check_rectified_pair(rgb_l, rgb_r, float(info_r.P[0, 2] - info_l.P[0, 2]))
     return StereoPair(rgb_l, rgb_r, info_l, info_r)
 
 
+def gripper_window(pair: StereoPair, gripper_m: np.ndarray) -> StereoPair:
+    """The pair cut to the windows (`GRIPPER_WINDOW_PX`, on the same rows) that show the
+    gripper at `gripper_m` (3,) in the left optical frame, with the windows' calibrations: the
+    part of the frame the controller itself segments, where a needle held there is."""
+    roi_l, roi_r = stereo_windows(pair.info_left, pair.info_right, gripper_m, *GRIPPER_WINDOW_PX)
+    return StereoPair(
+        pair.rgb_left[roi_l.slices()],
+        pair.rgb_right[roi_r.slices()],
+        pair.info_left.window(roi_l),
+        pair.info_right.window(roi_r),
+    )
+
+
+def _estimate(
+    estimator: StereoNeedleEstimator,
+    pair: StereoPair,
+    radius_m: float,
+    gripper: np.ndarray | None,
+    full_frame: bool,
+) -> NeedleState:
+    """The estimate on the gripper's window when a gripper is given (unless `full_frame`),
+    else on the whole pair."""
+    if gripper is not None and not full_frame:
+        if gripper[2] <= 0:
+            raise HoustonError(f"--gripper must be in front of the left camera (Z > 0), got Z = {gripper[2]}")
+        pair = gripper_window(pair, gripper)
+    return estimator.estimate(
+        pair.rgb_left, pair.rgb_right, pair.info_left, pair.info_right, radius_m, gripper
+    )
+
+
 def make_estimator(weights: Path | None = None) -> StereoNeedleEstimator:
-    """The estimator `houston estimate` runs, on segmentation `weights` (None: the shipped ones)."""
-    return StereoNeedleEstimator(Segmenter(weights))
+    """The estimator `houston estimate` runs, on segmentation `weights` (None: the shipped ones):
+    coarse-to-fine on full frames, the whole image at full resolution on gripper windows."""
+    return StereoNeedleEstimator(CoarseFineSegmenter(Segmenter(weights)))
 
 
 def estimate_files(
@@ -104,13 +138,13 @@ def estimate_files(
     radius_m: float,
     gripper: np.ndarray | None = None,
     weights: Path | None = None,
+    full_frame: bool = False,
 ) -> NeedleState:
-    """Needle state in the left camera's optical frame; HoustonError on bad input."""
+    """Needle state in the left camera's optical frame, found in the window around `gripper`
+    when it is given (unless `full_frame`); HoustonError on bad input."""
     check_radius(radius_m)
     pair = load_pair(left, right, left_info, right_info)
-    return make_estimator(weights).estimate(
-        pair.rgb_left, pair.rgb_right, pair.info_left, pair.info_right, radius_m, gripper
-    )
+    return _estimate(make_estimator(weights), pair, radius_m, gripper, full_frame)
 
 
 def _vector(v: np.ndarray | None) -> str:
@@ -170,11 +204,12 @@ class PairEstimate:
 
 
 def estimate_pair_folder(
-    folder: Path, estimator: StereoNeedleEstimator, radius_m: float | None = None
+    folder: Path, estimator: StereoNeedleEstimator, radius_m: float | None = None, full_frame: bool = False
 ) -> PairEstimate:
-    """Estimate the snapshot in `folder` (its four files and, if there, gripper.json: the tip
-    hint, the radius unless `radius_m` overrides it, the truth). A pair that cannot be read or
-    is refused comes back with its `problem`, never as an exception."""
+    """Estimate the snapshot in `folder` (its four files and, if there, gripper.json: the
+    gripper, whose window is segmented unless `full_frame`, the radius unless `radius_m`
+    overrides it, the truth). A pair that cannot be read or is refused comes back with its
+    `problem`, never as an exception."""
     name = str(folder)
     try:
         gripper = read_gripper_file(folder / GRIPPER_FILE) if (folder / GRIPPER_FILE).exists() else None
@@ -186,10 +221,10 @@ def estimate_pair_folder(
         if missing:
             raise HoustonError(f"{folder}: missing {', '.join(missing)}")
         pair = load_pair(folder / LEFT_IMAGE, folder / RIGHT_IMAGE, folder / LEFT_INFO, folder / RIGHT_INFO)
+        point = gripper.gripper_m if gripper else None
+        state = _estimate(estimator, pair, radius, point, full_frame)
     except HoustonError as exc:
         return PairEstimate(name, None, problem=str(exc))
-    point = gripper.gripper_m if gripper else None
-    state = estimator.estimate(pair.rgb_left, pair.rgb_right, pair.info_left, pair.info_right, radius, point)
     truth = gripper.truth if gripper else None
     errors = None
     if state.found and truth is not None:

@@ -26,10 +26,20 @@ CHECKPOINT_SUFFIX = ".pt"
 MANIFEST_SUFFIX = ".onnx.json"
 PROVIDERS = ["CPUExecutionProvider"]
 # Intra-op threads of a session: one per process, since evaluation runs one trial process per
-# core, and on 2 cores a second thread gains nothing on the 256x192 window pairs the servo loops
-# segment (~50-80 ms a pair on one thread, 1280x720 pairs ~1.1 s).
+# core and a second thread pays only on an idle machine (docs/calibration.md, Perception).
 DEFAULT_INTRA_OP_THREADS = 1
 INTER_OP_THREADS = 1
+# Pool threads sleep between operators instead of busy-waiting, which takes CPU time from
+# whatever runs beside them.
+ALLOW_SPINNING = "0"
+SPINNING_KEYS = ("session.intra_op.allow_spinning", "session.inter_op.allow_spinning")
+# All graph optimisations (operator fusion, the blocked NCHWc layout).
+GRAPH_OPTIMIZATION = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+# The sessions of a process share one CPU arena that grows by what is asked (not to the next
+# power of two), so that sessions that once ran a large frame do not each keep its memory.
+ARENA_SAME_AS_REQUESTED = 1
+USE_ENV_ALLOCATORS_KEY = "session.use_env_allocators"
+_arena_registered = False
 MAX_THREADS = 64
 KIND_KEY = "houston_kind"
 SOURCE_SHA256_KEY = "houston_source_sha256"
@@ -62,6 +72,15 @@ def set_default_threads(threads: int) -> None:
 def default_threads() -> int:
     """Intra-op threads of a session opened without a count of its own."""
     return _default.intra_op_threads
+
+
+def _register_shared_arena() -> None:
+    """Register the process-wide CPU arena the sessions use (once per process)."""
+    global _arena_registered
+    if not _arena_registered:
+        info = ort.OrtMemoryInfo("Cpu", ort.OrtAllocatorType.ORT_ARENA_ALLOCATOR, 0, ort.OrtMemType.DEFAULT)
+        ort.create_and_register_allocator(info, ort.OrtArenaCfg(0, ARENA_SAME_AS_REQUESTED, -1, -1))
+        _arena_registered = True
 
 
 def image_batch(images: list[np.ndarray]) -> np.ndarray:
@@ -120,6 +139,11 @@ def open_session(
     options.intra_op_num_threads = SessionConfig(threads).intra_op_threads if threads else default_threads()
     options.inter_op_num_threads = INTER_OP_THREADS
     options.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
+    options.graph_optimization_level = GRAPH_OPTIMIZATION
+    for key in SPINNING_KEYS:
+        options.add_session_config_entry(key, ALLOW_SPINNING)
+    _register_shared_arena()
+    options.add_session_config_entry(USE_ENV_ALLOCATORS_KEY, "1")
     options.log_severity_level = 3  # errors only: a model's load is reported through ConfigError
     try:
         session = ort.InferenceSession(str(model), options, providers=PROVIDERS)

@@ -13,7 +13,7 @@ import json
 import platform
 import subprocess
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -22,14 +22,24 @@ from torch import nn
 from tqdm import tqdm
 
 from houston.core.errors import ConfigError
+from houston.core.segmentation_data import is_bench_look
+from houston.perception.augment import AugmentConfig, augment, resize_crop, unit_rgb, zoom
 from houston.perception.dataset import Sample, load_dataset
 from houston.perception.onnx_export import export_segmentation
 from houston.perception.segnet_torch import SegNet, to_tensor
 
+MIN_CROP_PX = 32
+MAX_CROP_PX = 512
+# Share of crops taken around needle pixels (the rest anywhere: background, tools, clutter).
+NEEDLE_CROP_FRACTION = 0.8
+
 
 @dataclass(frozen=True)
 class TrainConfig:
-    """Epochs, batch, crop size (px), learning rates, held-out fraction, seed, threads."""
+    """Epochs, batch, crop size (px), learning rates, held-out fraction, seed, threads; the
+    camera effects drawn on every crop (`augment`, off with `augment_camera=False`) and the
+    share (0..1) of fine-tuning crops still drawn from the floating set, which keeps what
+    pre-training learnt of other looks."""
 
     pretrain_epochs: int = 4
     finetune_epochs: int = 20
@@ -42,14 +52,19 @@ class TrainConfig:
     seed: int = 0
     threads: int = 2
     no_sim: bool = False
+    finetune_floating_share: float = 0.5
+    augment_camera: bool = True
+    augment: AugmentConfig = field(default_factory=AugmentConfig)
 
     def __post_init__(self) -> None:
         if self.pretrain_epochs < 0 or self.finetune_epochs < 0 or self.batch_size < 1:
             raise ConfigError("train: epochs must be >= 0 and batch_size >= 1")
         if not 0 < self.val_fraction < 0.5:
             raise ConfigError("train: val_fraction must be in (0, 0.5)")
-        if self.crop_px % 4:
-            raise ConfigError("train: crop_px must be a multiple of 4")
+        if self.crop_px % 4 or not MIN_CROP_PX <= self.crop_px <= MAX_CROP_PX:
+            raise ConfigError(f"train: crop_px must be a multiple of 4 within {MIN_CROP_PX}..{MAX_CROP_PX}")
+        if not 0.0 <= self.finetune_floating_share < 1.0:
+            raise ConfigError("train: finetune_floating_share must be within [0, 1)")
 
 
 def _images(samples: list[Sample]) -> tuple[list[np.ndarray], list[np.ndarray]]:
@@ -63,9 +78,12 @@ def _images(samples: list[Sample]) -> tuple[list[np.ndarray], list[np.ndarray]]:
 def _crop(
     rgb: np.ndarray, mask: np.ndarray, size: int, rng: np.random.Generator
 ) -> tuple[np.ndarray, np.ndarray]:
+    """A square crop of side `size` (at most the image's), mostly around needle pixels, maybe
+    mirrored."""
     h, w = mask.shape
+    size = min(size, h - h % 4, w - w % 4)
     ys, xs = np.nonzero(mask)
-    if len(ys) and rng.random() < 0.8:
+    if len(ys) and rng.random() < NEEDLE_CROP_FRACTION:
         k = rng.integers(len(ys))
         cy, cx = (
             ys[k] + rng.integers(-size // 3, size // 3 + 1),
@@ -81,13 +99,24 @@ def _crop(
     return img, m
 
 
-def _batch(rgb, masks, cfg: TrainConfig, rng: np.random.Generator) -> tuple[torch.Tensor, torch.Tensor]:
-    idx = rng.integers(len(rgb), size=cfg.batch_size)
-    crops = [_crop(rgb[i], masks[i], cfg.crop_px, rng) for i in idx]
-    x = torch.from_numpy(np.stack([c[0] for c in crops])).permute(0, 3, 1, 2).float().div(255.0)
-    gain = torch.from_numpy(rng.uniform(0.7, 1.3, (cfg.batch_size, 1, 1, 1))).float()
-    bias = torch.from_numpy(rng.uniform(-0.1, 0.1, (cfg.batch_size, 1, 1, 1))).float()
-    x = (x * gain + bias).clamp(0, 1)
+def _sample(rgb, masks, cfg: TrainConfig, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """One augmented training crop (crop_px, crop_px, 3) float32 and its mask from a random image."""
+    i = int(rng.integers(len(rgb)))
+    side = max(4, round(cfg.crop_px / zoom(cfg.augment, rng)))
+    img, m = _crop(rgb[i], masks[i], side, rng)
+    if cfg.augment_camera:
+        return augment(img, m, cfg.crop_px, cfg.augment, rng)
+    return resize_crop(unit_rgb(img), m, cfg.crop_px)
+
+
+def _batch(
+    sets: list[tuple[list, list, float]], cfg: TrainConfig, rng: np.random.Generator
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """A batch drawn from image sets `(rgb, masks, share)`, each crop's set picked by share."""
+    shares = np.array([share for _, _, share in sets], dtype=float)
+    picks = rng.choice(len(sets), size=cfg.batch_size, p=shares / shares.sum())
+    crops = [_sample(sets[k][0], sets[k][1], cfg, rng) for k in picks]
+    x = torch.from_numpy(np.stack([c[0] for c in crops])).permute(0, 3, 1, 2).contiguous()
     y = torch.from_numpy(np.stack([c[1] for c in crops]).astype(np.float32)).unsqueeze(1)
     return x, y
 
@@ -119,16 +148,14 @@ def _split(samples: list[Sample], fraction: float, seed: int) -> tuple[list[Samp
     return [samples[i] for i in order[n_val:]], [samples[i] for i in order[:n_val]]
 
 
-def _run_epochs(
-    net, rgb, masks, epochs, steps, lr, cfg, rng, checkpoints: Path, tag: str, progress: bool
-) -> None:
+def _run_epochs(net, sets, epochs, steps, lr, cfg, rng, checkpoints: Path, tag: str, progress: bool) -> None:
     opt = torch.optim.Adam(net.parameters(), lr=lr)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, max(1, epochs * steps))
     for epoch in range(epochs):
         net.train()
         bar = tqdm(range(steps), desc=f"{tag} epoch {epoch + 1}/{epochs}", disable=not progress, unit="batch")
         for _ in bar:
-            x, y = _batch(rgb, masks, cfg, rng)
+            x, y = _batch(sets, cfg, rng)
             loss = _loss(net(x), y)
             opt.zero_grad()
             loss.backward()
@@ -138,6 +165,20 @@ def _run_epochs(
         torch.save(
             {"model": net.state_dict(), "width": cfg.width}, checkpoints / f"{tag}_epoch{epoch + 1:02d}.pt"
         )
+
+
+def _command(data: Path, out: Path, cfg: TrainConfig) -> str:
+    """The `houston train segmentation` command line that trains with `cfg`."""
+    words = [f"houston train segmentation --data {data} --out {out}"]
+    words.append(f"--pretrain-epochs {cfg.pretrain_epochs} --finetune-epochs {cfg.finetune_epochs}")
+    words.append(f"--seed {cfg.seed} --threads {cfg.threads} --crop-px {cfg.crop_px}")
+    if cfg.no_sim:
+        words.append("--no-sim")
+    else:
+        words.append(f"--floating-share {cfg.finetune_floating_share}")
+    if not cfg.augment_camera:
+        words.append("--no-augment")
+    return " ".join(words)
 
 
 def _git_commit() -> str:
@@ -155,7 +196,10 @@ def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool =
     torch.manual_seed(cfg.seed)
     torch.set_num_threads(cfg.threads)
     rng = np.random.default_rng(cfg.seed)
-    gripper_train, gripper_val = _split(load_dataset(Path(data) / "in_gripper"), cfg.val_fraction, cfg.seed)
+    in_gripper = load_dataset(Path(data) / "in_gripper")
+    if cfg.no_sim:  # the paper's real images alone: the bench's look, no randomised ones
+        in_gripper = [s for s in in_gripper if is_bench_look(s.entry)]
+    gripper_train, gripper_val = _split(in_gripper, cfg.val_fraction, cfg.seed)
     checkpoints = Path(out).with_suffix("").parent / (Path(out).stem + "_checkpoints")
     checkpoints.mkdir(parents=True, exist_ok=True)
     net = SegNet(cfg.width)
@@ -179,8 +223,7 @@ def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool =
         )
         _run_epochs(
             net,
-            g_rgb,
-            g_masks,
+            [(g_rgb, g_masks, 1.0)],
             epochs,
             steps_finetune,
             cfg.pretrain_lr,
@@ -199,8 +242,7 @@ def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool =
         steps = max(1, len(f_rgb) // cfg.batch_size)
         _run_epochs(
             net,
-            f_rgb,
-            f_masks,
+            [(f_rgb, f_masks, 1.0)],
             cfg.pretrain_epochs,
             steps,
             cfg.pretrain_lr,
@@ -214,8 +256,10 @@ def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool =
         manifest["iou_floating_val_after_pretrain"] = round(iou(net, floating_val), 4)
         _run_epochs(
             net,
-            g_rgb,
-            g_masks,
+            [
+                (g_rgb, g_masks, 1.0 - cfg.finetune_floating_share),
+                (f_rgb, f_masks, cfg.finetune_floating_share),
+            ],
             cfg.finetune_epochs,
             steps_finetune,
             cfg.finetune_lr,
@@ -235,7 +279,7 @@ def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool =
         data_made_by=json.loads(made_by.read_text())
         if (made_by := Path(data) / "datagen.json").exists()
         else None,
-        command=f"houston train segmentation --data {data} --out {out}" + (" --no-sim" if cfg.no_sim else ""),
+        command=_command(data, out, cfg),
         parameters=sum(p.numel() for p in net.parameters()),
     )
     Path(out).parent.mkdir(parents=True, exist_ok=True)

@@ -48,6 +48,14 @@ ArmName = Literal["PSM1", "PSM2"]
 _ENDPOINT = re.compile(r"[a-z][a-z0-9-]*/(?P<host>[^/]+):(?P<port>[0-9]{1,5})")
 
 
+def _check_threads(threads: int) -> None:
+    """HoustonError unless `--threads` is a thread count a session or torch takes."""
+    from houston.perception.onnx_session import MAX_THREADS
+
+    if not 1 <= threads <= MAX_THREADS:
+        raise HoustonError(f"--threads must be within 1..{MAX_THREADS}, got {threads}")
+
+
 def _at_least(option: str, value: int, low: int) -> None:
     if value < low:
         raise HoustonError(f"--{option} must be >= {low}, got {value}")
@@ -397,25 +405,33 @@ def bench_perception(
     bench_file: Path | None = None,
     renderer: str = "all",
     empty_scenes: int = 10,
+    speed: bool = True,
+    speed_repeats: int = 3,
 ) -> None:
-    """The stereo RGB estimator and the depth baseline on fresh renders, side by side per renderer.
+    """The stereo RGB estimator and the depth baseline on fresh renders, side by side per renderer;
+    then the segmentation speed table (backends and variants x window, 1280x720 and 2208x1242
+    pairs x idle and beside a CPU hog) against the speed targets, each met or missed.
 
     Args:
         scenes: fresh bench scenes to render, >= 1
         seed: random seed, an integer >= 0
-        weights: file path of segmentation weights (.pt); none: the shipped ones, and No-Sim-Data's too
+        weights: segmentation weights, .pt (its .onnx beside it) or .onnx; none: shipped, and No-Sim-Data's
         bench_file: file path of a bench TOML; none: the shipped core/bench.toml
         renderer: pybullet (trained on), raycast (ray caster, random looks), raycast-bench (bench look) or all
         empty_scenes: scenes without a needle, for false positives, >= 0
+        speed: print the segmentation speed table too (--no-speed: leave it out)
+        speed_repeats: timings per variant, pair and condition in the speed table, 1..1000 (median printed)
     """
     from houston.perception.estimator import StereoNeedleEstimator
     from houston.perception.segnet import NO_SIM_WEIGHTS, Segmenter, shipped_weights
     from houston.server.runs.bench_perception import bench_perception as run_bench_perception
+    from houston.server.runs.bench_segmentation_speed import SpeedConfig, rendered_pairs, run_speed_bench
     from houston.sim.renderers import renderer_names
 
     _at_least("scenes", scenes, 1)
     _at_least("seed", seed, 0)
     _at_least("empty-scenes", empty_scenes, 0)
+    speed_config = SpeedConfig(repeats=speed_repeats)
     renderers = renderer_names(renderer)
     world = _world(bench_file)
     estimators = {"stereo RGB": StereoNeedleEstimator(Segmenter(weights, threads=2))}
@@ -428,6 +444,9 @@ def bench_perception(
     )
     for line in result.lines():
         print(line)
+    if speed:
+        for line in run_speed_bench(*rendered_pairs(world, seed=seed), weights, speed_config).lines():
+            print(line)
 
 
 def snapshot(
@@ -550,6 +569,7 @@ def datagen(
     in_gripper: int = 200,
     seed: int = 0,
     bench: Path | None = None,
+    in_gripper_randomised: float = 0.5,
 ) -> None:
     """Render the segmentation data sets (floating and in-gripper needles) into OUT; resumes.
 
@@ -559,6 +579,7 @@ def datagen(
         in_gripper: in-gripper needle stereo pairs, >= 0
         seed: random seed, an integer >= 0
         bench: file path of a bench TOML; none: the shipped core/bench.toml
+        in_gripper_randomised: share of in-gripper pairs in a randomised look (drape, light, tools), 0..1
     """
     from houston.server.runs.datagen import DatagenConfig, generate
 
@@ -566,7 +587,13 @@ def datagen(
     _at_least("in-gripper", in_gripper, 0)
     _at_least("seed", seed, 0)
     _output_folder("out", out)
-    sizes = generate(out, DatagenConfig(floating=floating, in_gripper=in_gripper, seed=seed), _world(bench))
+    sizes = generate(
+        out,
+        DatagenConfig(
+            floating=floating, in_gripper=in_gripper, seed=seed, in_gripper_randomised=in_gripper_randomised
+        ),
+        _world(bench),
+    )
     print(", ".join(f"{kind}: {n} pairs" for kind, n in sizes.items()) + f" in {out}")
 
 
@@ -577,9 +604,14 @@ def train_segmentation(
     finetune_epochs: int = 20,
     seed: int = 0,
     no_sim: bool = False,
+    floating_share: float = 0.5,
+    augment: bool = True,
+    threads: int = 2,
+    crop_px: int = 128,
 ) -> None:
     """Train the segmentation network: pre-train on floating needles, fine-tune on in-gripper
-    ones; OUT is the weights file.
+    ones (with a share of floating ones), camera effects drawn on every crop; OUT is the weights
+    file, written with its manifest (.json) and ONNX export (.onnx).
 
     Args:
         data: folder made by `houston datagen` (floating/ and in_gripper/)
@@ -587,7 +619,11 @@ def train_segmentation(
         pretrain_epochs: epochs on the floating set, >= 0
         finetune_epochs: epochs on the in-gripper set, >= 0
         seed: random seed, an integer >= 0
-        no_sim: the No-Sim-Data ablation: in-gripper needles only, for as many steps
+        no_sim: the No-Sim-Data ablation: bench-look in-gripper needles only, for as many steps
+        floating_share: share of fine-tuning crops from the floating set, 0 <= share < 1
+        augment: draw camera effects (zoom, colour, blur, noise, JPEG) on the crops
+        threads: CPU threads for torch, 1..64
+        crop_px: side of the square training crops in px, a multiple of 4 within 32..512
     """
     _training_extra("train segmentation")
     from houston.perception.train_seg import TrainConfig
@@ -596,8 +632,18 @@ def train_segmentation(
     _at_least("pretrain-epochs", pretrain_epochs, 0)
     _at_least("finetune-epochs", finetune_epochs, 0)
     _at_least("seed", seed, 0)
+    _check_threads(threads)
+    if not 0.0 <= floating_share < 1.0:
+        raise HoustonError(f"--floating-share must be within [0, 1), got {floating_share}")
     config = TrainConfig(
-        pretrain_epochs=pretrain_epochs, finetune_epochs=finetune_epochs, seed=seed, no_sim=no_sim
+        pretrain_epochs=pretrain_epochs,
+        finetune_epochs=finetune_epochs,
+        seed=seed,
+        no_sim=no_sim,
+        finetune_floating_share=floating_share,
+        augment_camera=augment,
+        threads=threads,
+        crop_px=crop_px,
     )
     _input_folder("data", data)
     _output_file("out", out, new_folders=True)
@@ -621,7 +667,7 @@ def train_grasp(
         out: folder to write the ensembles into
         seed: random seed, an integer >= 0
         only: ensembles to train, names ARM_AXIS (PSM1_x, PSM1_y, PSM1_xy, PSM2_x, ...); empty: all
-        threads: CPU threads, >= 1
+        threads: CPU threads for torch, 1..64
         grasp_epochs: epochs per ensemble member, >= 1; none: GraspTrainConfig's default
     """
     _training_extra("train grasp")
@@ -629,7 +675,7 @@ def train_grasp(
     from houston.control.train_grasp import train_grasp as run_train_grasp
 
     _at_least("seed", seed, 0)
-    _at_least("threads", threads, 1)
+    _check_threads(threads)
     if grasp_epochs is not None:
         _at_least("grasp-epochs", grasp_epochs, 1)
     config = GraspTrainConfig(seed=seed, only=only, threads=threads)
@@ -661,13 +707,12 @@ def collect(
         arms: the receiving arms, one or both of PSM1 PSM2
         threads: CPU threads for perception, 1..64 (1 lets collectors run side by side, one per core)
     """
-    from houston.perception.onnx_session import MAX_THREADS, set_default_threads
+    from houston.perception.onnx_session import set_default_threads
     from houston.server.runs.collect import collect_demonstrations
 
     _at_least("demos", demos, 1)
     _at_least("seed", seed, 0)
-    if not 1 <= threads <= MAX_THREADS:
-        raise HoustonError(f"--threads must be within 1..{MAX_THREADS}, got {threads}")
+    _check_threads(threads)
     set_default_threads(threads)
     if not arms:
         raise HoustonError("--arms must name at least one of PSM1 PSM2")
@@ -729,7 +774,9 @@ def handover(
 _PAIR_OPTIONS = ("left", "right", "left-info", "right-info")
 
 
-def _estimate_folders(folder: Path, radius: float | None, weights: Path | None, json: bool) -> None:
+def _estimate_folders(
+    folder: Path, radius: float | None, weights: Path | None, json: bool, full_frame: bool
+) -> None:
     """`houston estimate --dir`: every snapshot under `folder`, one line each, then the summary;
     HoustonError at the end where a pair could not be read."""
     import json as json_module
@@ -750,7 +797,7 @@ def _estimate_folders(folder: Path, radius: float | None, weights: Path | None, 
     estimator = make_estimator(weights)
     results = []
     for pair in tqdm(folders, desc="estimate", unit="pair", disable=None):  # a bar on a terminal only
-        result = estimate_pair_folder(pair, estimator, radius)
+        result = estimate_pair_folder(pair, estimator, radius, full_frame)
         results.append(result)
         tqdm.write(json_module.dumps(result.to_json()) if json else result.line())
     summary = FolderSummary.of(results)
@@ -769,6 +816,7 @@ def estimate(
     weights: Path | None = None,
     json: bool = False,
     dir_: Annotated[Path | None, tyro.conf.arg(name="dir")] = None,
+    full_frame: bool = False,
 ) -> None:
     """Estimate the needle from a rectified stereo pair and ROS camera_info YAML files; prints
     centre, normal and tip in the left camera's optical frame (m). `--dir DIR` instead estimates
@@ -783,10 +831,11 @@ def estimate(
         left_info: file path of a ROS camera_info YAML of the left camera; not with --dir
         right_info: file path of a ROS camera_info YAML of the right camera; not with --dir
         radius: needle radius in metres, 0.001..0.05; none: with --dir, each pair's gripper.json radius_m
-        gripper: gripper position in the left optical frame, X,Y,Z in metres (picks the tip); none: no hint
-        weights: file path of segmentation weights (.pt); none: the shipped ones
+        gripper: gripper in the left optical frame, X,Y,Z in m: search its windows, tip nearest it; none: none
+        weights: segmentation weights, .pt (its .onnx beside it) or .onnx; none: the shipped ones
         json: print the result as one JSON object (--dir: one per pair, then the summary)
         dir_: folder of one `houston snapshot --stereo` pair, or of subfolders each holding one
+        full_frame: segment whole frames even with a gripper position from --gripper or gripper.json
     """
     import json as json_module
 
@@ -801,7 +850,7 @@ def estimate(
                 f"--dir and {extra} are alternatives: --dir reads each pair's files and gripper.json "
                 "from its folder; give --dir or the four files"
             )
-        _estimate_folders(dir_, radius, weights, json)
+        _estimate_folders(dir_, radius, weights, json, full_frame)
         return
     if not given:
         raise HoustonError("give --dir DIR, or --left, --right, --left-info and --right-info")
@@ -817,7 +866,7 @@ def estimate(
     check_radius(radius)
     assert left and right and left_info and right_info
     point = parse_point(gripper) if gripper is not None else None
-    state = estimate_files(left, right, left_info, right_info, radius, point, weights)
+    state = estimate_files(left, right, left_info, right_info, radius, point, weights, full_frame)
     if json:
         print(json_module.dumps(state.to_json()))
     elif state.found:

@@ -18,6 +18,7 @@ import numpy as np
 from houston.core.bench import ARM_NAMES
 from houston.core.errors import ConfigError
 from houston.core.interfaces import Roi
+from houston.core.segmentation_data import BENCH_LOOK, LOOK_FIELD, RANDOMISED_LOOK
 from houston.core.transforms import inv_T, look_at_R, make_T, quat_xyzw_to_R
 from houston.core.windows import stereo_windows
 from houston.sim.camera import CameraModel
@@ -26,19 +27,25 @@ from houston.sim.scene_style import SceneStyle, float3, random_style
 from houston.sim.world import SimWorld
 
 KINDS = ("floating", "in_gripper")
+# Steel under coloured light: each channel of a floating needle's grey off by up to this share.
+NEEDLE_TINT = 0.12
 
 
 @dataclass(frozen=True)
 class DatagenConfig:
-    """Sizes of the two sets, the window (px) and the seed."""
+    """Sizes of the two sets, the window (px), the seed, and the share (0..1) of in-gripper
+    pairs drawn in a domain-randomised style (`random_style`) rather than the bench's."""
 
     floating: int = 2000
     in_gripper: int = 200
     window_width: int = 320
     window_height: int = 240
     seed: int = 0
+    in_gripper_randomised: float = 0.5
 
     def __post_init__(self) -> None:
+        if not 0.0 <= self.in_gripper_randomised <= 1.0:
+            raise ConfigError("datagen: in_gripper_randomised must be a share within 0..1")
         if self.floating < 0 or self.in_gripper < 0:
             raise ConfigError("datagen: set sizes must be >= 0")
         if not (32 <= self.window_width <= 1280 and 32 <= self.window_height <= 720):
@@ -53,10 +60,9 @@ def _windows(
 
 
 def _random_needle(rng: np.random.Generator) -> NeedleSpec:
-    grey = rng.uniform(0.35, 0.8)
-    look = NeedleLook(
-        rgba=(grey, grey, grey + rng.uniform(0, 0.04), 1.0), specular=float(rng.uniform(0.3, 1.0))
-    )
+    grey = rng.uniform(0.3, 0.85)
+    r, g, b = np.clip(grey * (1.0 + rng.uniform(-NEEDLE_TINT, NEEDLE_TINT, 3)), 0.0, 1.0)
+    look = NeedleLook(rgba=(float(r), float(g), float(b), 1.0), specular=float(rng.uniform(0.3, 1.0)))
     return NeedleSpec(
         radius_m=float(rng.uniform(0.006, 0.02)),
         wire_diameter_m=float(rng.uniform(0.0006, 0.001)),
@@ -119,7 +125,12 @@ def floating_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenConfi
 def in_gripper_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenConfig) -> tuple:
     """One bench sample: the needle in a gripper at a random start configuration and pose."""
     giver = ARM_NAMES[int(rng.integers(2))]
-    light = SceneStyle(light_direction=float3(rng.normal(size=3) * 0.5 + [0, 0, 1]))
+    randomised = bool(rng.random() < cfg.in_gripper_randomised)
+    light = (
+        random_style(rng)
+        if randomised
+        else SceneStyle(light_direction=float3(rng.normal(size=3) * 0.5 + [0, 0, 1]))
+    )
     needle_id = int(rng.choice([1, 2, 3, 4], p=[0.7, 0.1, 0.1, 0.1]))
     world.reset(
         int(rng.integers(28)), needle_id=needle_id, seed=int(rng.integers(1 << 30)), giver=giver, style=light
@@ -135,6 +146,7 @@ def in_gripper_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenCon
     entry = _entry("in_gripper", left, right, rois, world)
     entry["gripper_left"] = (inv_T(left.T_world_camera) @ np.append(tool, 1.0))[:3].tolist()
     entry["giver"] = giver
+    entry[LOOK_FIELD] = RANDOMISED_LOOK if randomised else BENCH_LOOK
     return a.rgb, b.rgb, a.needle_mask, b.needle_mask, entry
 
 

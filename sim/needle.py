@@ -67,7 +67,7 @@ class NeedleSpec:
         return self.point(np.linspace(0.0, self.arc_rad, n))
 
     def mesh(self, segments: int = 96, sides: int = 10) -> trimesh.Trimesh:
-        """Closed tube mesh of the wire in the needle frame."""
+        """Closed tube mesh of the wire in the needle frame, faces wound outward."""
         angles = np.linspace(0.0, self.arc_rad, segments + 1)
         centres = self.point(angles)
         radial = centres / self.radius_m
@@ -88,9 +88,7 @@ class NeedleSpec:
         for j in range(sides):
             faces.append((tip_idx, j, (j + 1) % sides))
             faces.append((tail_idx, last + (j + 1) % sides, last + j))
-        mesh = trimesh.Trimesh(vertices=vertices, faces=np.array(faces), process=False)
-        mesh.fix_normals()
-        return mesh
+        return trimesh.Trimesh(vertices=vertices, faces=np.array(faces), process=False)
 
 
 NEEDLES: dict[int, NeedleSpec] = {

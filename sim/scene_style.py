@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import cv2
@@ -17,6 +17,8 @@ class SceneStyle:
 
     The defaults are the bench: a light grey drape (fine fabric grain, which stereo matching
     needs) under a diffuse overhead light, against which the steel needle has low contrast.
+    `texture_pattern` (a `PATTERNS` key) lays a woven or printed pattern over the grain;
+    `tool_tint` multiplies the colours of the arms' links (shaft, wrist, jaws), 0..4 each.
     """
 
     light_direction: tuple[float, float, float] = (0.3, -0.5, 1.0)
@@ -31,8 +33,16 @@ class SceneStyle:
     texture_contrast: float = 0.08
     distractors: int = 0
     distractor_seed: int = 0
+    texture_pattern: str = "noise"
+    tool_tint: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
     def __post_init__(self) -> None:
+        if self.texture_pattern not in PATTERNS:
+            raise ConfigError(
+                f"style.texture_pattern: unknown {self.texture_pattern!r}; expected one of {sorted(PATTERNS)}"
+            )
+        if not all(0.0 <= t <= MAX_TOOL_TINT for t in self.tool_tint):
+            raise ConfigError(f"style.tool_tint: each within 0..{MAX_TOOL_TINT}, got {self.tool_tint!r}")
         if np.linalg.norm(self.light_direction) < 1e-9:
             raise ConfigError("style.light_direction: must be non-zero")
         for name in ("ambient", "diffuse", "specular", "texture_contrast"):
@@ -43,6 +53,55 @@ class SceneStyle:
             raise ConfigError("style.distractors: must be >= 0")
         if self.light_distance_m <= 0:
             raise ConfigError("style.light_distance_m: must be positive")
+
+
+MAX_TOOL_TINT = 4.0
+
+
+def _no_pattern(size_px: int, rng: np.random.Generator) -> np.ndarray:
+    return np.zeros((size_px, size_px), dtype=np.float32)
+
+
+def _grid(size_px: int, rng: np.random.Generator) -> np.ndarray:
+    """Printed grid lines (a cutting mat, a calibration sheet): +-1 on the lines, 0 between."""
+    period = int(rng.integers(6, 40))
+    width = int(rng.integers(1, max(2, period // 4)))
+    idx = np.arange(size_px)
+    on = (idx % period) < width
+    return np.where(on[:, None] | on[None, :], float(rng.choice([-1.0, 1.0])), 0.0).astype(np.float32)
+
+
+def _checker(size_px: int, rng: np.random.Generator) -> np.ndarray:
+    period = int(rng.integers(4, 48))
+    idx = np.arange(size_px) // period
+    return np.where((idx[:, None] + idx[None, :]) % 2 == 0, 1.0, -1.0).astype(np.float32)
+
+
+def _stripes(size_px: int, rng: np.random.Generator) -> np.ndarray:
+    period = rng.uniform(3.0, 40.0)
+    angle = rng.uniform(0.0, np.pi)
+    yy, xx = np.mgrid[0:size_px, 0:size_px]
+    phase = (xx * np.cos(angle) + yy * np.sin(angle)) * (2 * np.pi / period)
+    return np.sign(np.sin(phase)).astype(np.float32)
+
+
+def _weave(size_px: int, rng: np.random.Generator) -> np.ndarray:
+    """A coarse woven cloth: alternating over-under threads."""
+    period = int(rng.integers(2, 8))
+    idx = np.arange(size_px) // period
+    warp = np.sin(np.arange(size_px) * np.pi / period) ** 2
+    over = (idx[:, None] + idx[None, :]) % 2 == 0
+    return np.where(over, warp[None, :], warp[:, None]).astype(np.float32) * 2.0 - 1.0
+
+
+# Patterns over the drape's grain: (size, rng) -> (size, size) in -1..1.
+PATTERNS: dict[str, Callable[[int, np.random.Generator], np.ndarray]] = {
+    "noise": _no_pattern,
+    "grid": _grid,
+    "checker": _checker,
+    "stripes": _stripes,
+    "weave": _weave,
+}
 
 
 def float3(values: Iterable[float]) -> tuple[float, float, float]:
@@ -69,7 +128,17 @@ def random_style(rng: np.random.Generator, max_distractors: int = 6) -> SceneSty
         texture_contrast=float(rng.uniform(0.05, 0.5)),
         distractors=int(rng.integers(0, max_distractors + 1)),
         distractor_seed=int(rng.integers(1 << 30)),
+        texture_pattern=str(rng.choice(list(PATTERNS))),
+        tool_tint=_random_tint(rng),
     )
+
+
+def _random_tint(rng: np.random.Generator) -> tuple[float, float, float]:
+    """Half the time the bench's tools; else a grey or coloured multiplier (lighter or darker)."""
+    if rng.random() < 0.5:
+        return (1.0, 1.0, 1.0)
+    grey = np.exp(rng.uniform(np.log(0.5), np.log(MAX_TOOL_TINT)))
+    return float3(np.clip(grey * (1.0 + rng.uniform(-0.3, 0.3, 3)), 0.0, MAX_TOOL_TINT))
 
 
 def table_texture(style: SceneStyle, size_px: int = 512) -> np.ndarray:
@@ -85,5 +154,7 @@ def table_texture(style: SceneStyle, size_px: int = 512) -> np.ndarray:
         tint = rng.normal(size=(cells, cells, 3)) * 0.2
         layer = (grey + tint).astype(np.float32)
         noise += weight * cv2.resize(layer, (size_px, size_px), interpolation=cv2.INTER_CUBIC)
-    img = np.clip(base + style.texture_contrast * noise, 0.0, 1.0)
+    pattern = PATTERNS[style.texture_pattern](size_px, rng)
+    pattern_rgb = rng.uniform(0.5, 1.0) * rng.uniform(0.3, 1.0, 3).astype(np.float32)
+    img = np.clip(base + style.texture_contrast * noise + pattern[..., None] * pattern_rgb * 0.5, 0.0, 1.0)
     return (img * 255).astype(np.uint8)

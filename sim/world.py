@@ -109,6 +109,10 @@ class _ArmState:
         self.joint_index: dict[str, int] = {}
         for j in range(world.p.getNumJoints(uid)):
             self.joint_index[world.p.getJointInfo(uid, j)[1].decode()] = j
+        # Link index -> the URDF's RGBA, what a style's tool tint multiplies.
+        self.link_rgba: dict[int, tuple[float, ...]] = {
+            int(shape[1]): tuple(shape[7]) for shape in world.p.getVisualShapeData(uid)
+        }
 
 
 class SimWorld:
@@ -173,18 +177,26 @@ class SimWorld:
 
     def _apply_style(self, style: SceneStyle) -> None:
         self.style = style
-        key = hash((style.texture_seed, style.table_rgb, style.texture_contrast))
+        key = hash((style.texture_seed, style.table_rgb, style.texture_contrast, style.texture_pattern))
         if key not in self._texture_cache:
             path = Path(tempfile.gettempdir()) / f"houston-texture-{key & 0xFFFFFFFF:08x}.png"
             cv2.imwrite(str(path), cv2.cvtColor(table_texture(style), cv2.COLOR_RGB2BGR))
             self._texture_cache[key] = self.p.loadTexture(str(path))
         self.p.changeVisualShape(self._table, -1, textureUniqueId=self._texture_cache[key])
+        self._tint_tools(style.tool_tint)
         for uid in self._distractors:
             self.p.removeBody(uid)
         self._distractors = []
         rng = np.random.default_rng(style.distractor_seed)
         for _ in range(style.distractors):
             self._distractors.append(self._make_distractor(rng))
+
+    def _tint_tools(self, tint: tuple[float, float, float]) -> None:
+        """Every arm link's colour: its URDF colour times `tint`."""
+        for arm in self.arms.values():
+            for link, rgba in arm.link_rgba.items():
+                rgb = np.clip(np.asarray(rgba[:3]) * tint, 0.0, 1.0)
+                self.p.changeVisualShape(arm.uid, link, rgbaColor=[*rgb.tolist(), rgba[3]])
 
     def _make_distractor(self, rng: np.random.Generator) -> int:
         size = rng.uniform(0.004, 0.02)

@@ -381,7 +381,7 @@ def _window(image: np.ndarray, roi: Roi | None, what: str) -> tuple[np.ndarray, 
     """The window `roi` of an (H, W, ...) image (all of it if None), copied; HoustonError if the
     window leaves the image."""
     roi = _inside(roi, image.shape[1], image.shape[0], what)
-    return image[roi.v0 : roi.v0 + roi.height, roi.u0 : roi.u0 + roi.width].copy(), roi
+    return image[roi.slices()].copy(), roi
 
 
 class BusCamera:

@@ -21,7 +21,8 @@ from tqdm import tqdm
 from houston.core.bench import ARM_NAMES
 from houston.core.needle_state import NeedleState
 from houston.core.transforms import inv_T, make_T
-from houston.core.windows import stereo_windows
+from houston.core.windows import GRIPPER_WINDOW_PX, stereo_windows
+from houston.perception.coarse_fine import full_frame_segmenter
 from houston.perception.depth_baseline import depth_needle_state
 from houston.perception.estimator import StereoNeedleEstimator
 from houston.perception.evaluation import NeedleErrors, needle_errors, summarize
@@ -39,7 +40,8 @@ HIDDEN_NEEDLE_POSE = make_T(p=np.array([0.0, 0.0, -1.0]))
 class PerceptionBenchResult:
     """Per method and renderer, `summarize`'s figures over the scenes not seen edge-on plus
     `false_positives` (count) and `false_positive_rate` on the empty scenes; per-stage timings
-    of the first estimator (ms, median) on windows and on the 1280x720 pair; render times per
+    of the first estimator (ms, median) on windows and on the 1280x720 pair (its segmentation
+    coarse-to-fine there, as full frames run it); render times per
     renderer (ms: median per window image, and one 1280x720 pair of a fresh scene)."""
 
     methods: dict[str, dict[str, dict[str, float]]]
@@ -77,7 +79,7 @@ class PerceptionBenchResult:
                 )
         for label, timings in (
             ("window pair", self.timings_window_ms),
-            ("1280x720 pair", self.timings_full_ms),
+            ("1280x720 pair (coarse-to-fine)", self.timings_full_ms),
         ):
             stages = ", ".join(f"{k} {v:.1f}" for k, v in timings.items())
             out.append(f"time per {label} (ms, median): {stages}")
@@ -132,7 +134,7 @@ def bench_perception(
     estimators: dict[str, StereoNeedleEstimator],
     scenes: int = 40,
     seed: int = 0,
-    window: tuple[int, int] = (256, 192),
+    window: tuple[int, int] = GRIPPER_WINDOW_PX,
     progress: bool = True,
     renderers: tuple[str, ...] = ("pybullet",),
     empty_scenes: int = 10,
@@ -190,11 +192,12 @@ def bench_perception(
         drawer.render(world, right, None, seed)
         full_render[rname] = (time.perf_counter() - t0) * 1e3
     full_l, full_r = world.render("stereo_left").rgb, world.render("stereo_right").rgb
+    full_estimator = StereoNeedleEstimator(full_frame_segmenter(estimator.segment), estimator.config)
     full_timings = []
     for _ in range(2):
         t0 = time.perf_counter()
-        estimator.estimate(full_l, full_r, left.info, right.info, world.needle.radius_m)
-        full_timings.append(dict(estimator.last_timings_ms, wall=(time.perf_counter() - t0) * 1e3))
+        full_estimator.estimate(full_l, full_r, left.info, right.info, world.needle.radius_m)
+        full_timings.append(dict(full_estimator.last_timings_ms, wall=(time.perf_counter() - t0) * 1e3))
     median = {k: statistics.median(t[k] for t in timings) for k in timings[0]} if timings else {}
     full = {k: statistics.median(t[k] for t in full_timings) for k in full_timings[0] if k != "wall"}
     renders = {r: {"window": statistics.median(render_ms[r]), "full_pair": full_render[r]} for r in drawers}

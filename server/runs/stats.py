@@ -2,15 +2,78 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import beta
 
 from houston.core.errors import ConfigError
 
 FAILURE_MODES = ("P", "X", "Y")
+# The incomplete beta's continued fraction (modified Lentz): stop when a step changes it by less
+# than FRACTION_EPS (relative); it needs about sqrt(max(a, b)) terms, at most MAX_FRACTION_TERMS.
+FRACTION_EPS = 1e-15
+MAX_FRACTION_TERMS = 100_000
+_FRACTION_TINY = 1e-300  # stands in for a zero denominator
+# The beta quantile's bisection stops when its bracket is narrower than QUANTILE_REL_TOL of its
+# upper end.
+QUANTILE_REL_TOL = 1e-13
+MAX_BISECTIONS = 2000
+
+
+def _beta_fraction(x: float, a: float, b: float) -> float:
+    """The continued fraction of the incomplete beta I_x(a, b) (Numerical Recipes' betacf),
+    for 0 < x < (a + 1) / (a + b + 2), where it converges fast."""
+
+    def nonzero(v: float) -> float:
+        return v if abs(v) >= _FRACTION_TINY else _FRACTION_TINY
+
+    c, d = 1.0, 1.0 / nonzero(1.0 - (a + b) * x / (a + 1.0))
+    h = d
+    for m in range(1, MAX_FRACTION_TERMS + 1):
+        even = m * (b - m) * x / ((a + 2 * m - 1) * (a + 2 * m))
+        d, c = 1.0 / nonzero(1.0 + even * d), nonzero(1.0 + even / c)
+        h *= d * c
+        odd = -(a + m) * (a + b + m) * x / ((a + 2 * m) * (a + 2 * m + 1))
+        d, c = 1.0 / nonzero(1.0 + odd * d), nonzero(1.0 + odd / c)
+        h *= d * c
+        if abs(d * c - 1.0) < FRACTION_EPS:
+            return h
+    raise ConfigError(f"beta_cdf: no convergence in {MAX_FRACTION_TERMS} terms for a={a}, b={b}")
+
+
+def beta_cdf(x: float, a: float, b: float) -> float:
+    """The Beta(a, b) distribution's cumulative probability at x: the regularised incomplete beta
+    function I_x(a, b), for shape parameters a, b > 0; 0 below x = 0, 1 above x = 1."""
+    if x <= 0.0:
+        return 0.0
+    if x >= 1.0:
+        return 1.0
+    log_front = math.lgamma(a + b) - math.lgamma(a) - math.lgamma(b) + a * math.log(x) + b * math.log1p(-x)
+    if x < (a + 1.0) / (a + b + 2.0):
+        return math.exp(log_front) * _beta_fraction(x, a, b) / a
+    return 1.0 - math.exp(log_front) * _beta_fraction(1.0 - x, b, a) / b
+
+
+def beta_quantile(p: float, a: float, b: float) -> float:
+    """The x in [0, 1] where the Beta(a, b) distribution's cumulative probability is p (its
+    inverse CDF, scipy's `beta.ppf`), for 0 < p < 1 and shape parameters a, b > 0; found by
+    bisection to QUANTILE_REL_TOL of x."""
+    if not (0.0 < p < 1.0 and a > 0.0 and b > 0.0):
+        raise ConfigError(f"beta_quantile: need 0 < p < 1 and a, b > 0; got p={p}, a={a}, b={b}")
+    low, high = 0.0, 1.0
+    for _ in range(MAX_BISECTIONS):
+        if high - low <= QUANTILE_REL_TOL * high:
+            break
+        mid = 0.5 * (low + high)
+        if mid in (low, high):
+            break
+        if beta_cdf(mid, a, b) < p:
+            low = mid
+        else:
+            high = mid
+    return 0.5 * (low + high)
 
 
 def clopper_pearson(successes: int, total: int, confidence: float = 0.95) -> tuple[float, float]:
@@ -20,8 +83,8 @@ def clopper_pearson(successes: int, total: int, confidence: float = 0.95) -> tup
             f"clopper_pearson: need 0 <= successes <= total, total >= 1; got {successes}/{total}"
         )
     alpha = 1.0 - confidence
-    low = 0.0 if successes == 0 else float(beta.ppf(alpha / 2, successes, total - successes + 1))
-    high = 1.0 if successes == total else float(beta.ppf(1 - alpha / 2, successes + 1, total - successes))
+    low = 0.0 if successes == 0 else beta_quantile(alpha / 2, successes, total - successes + 1)
+    high = 1.0 if successes == total else beta_quantile(1 - alpha / 2, successes + 1, total - successes)
     return low, high
 
 

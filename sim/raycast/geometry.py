@@ -13,7 +13,8 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 
 import numpy as np
-from scipy.spatial import ConvexHull
+
+from houston.sim.raycast.hull import hull_planes
 
 NO_HIT = np.inf
 # Sphere tracing of the needle: a hit is a point within HIT_TOLERANCE_M of the surface; each step
@@ -142,9 +143,8 @@ class ConvexPolyhedron(Shape):
 
     def __init__(self, points: np.ndarray) -> None:
         pts = np.asarray(points, dtype=float)
-        equations = ConvexHull(pts).equations  # n . x + b <= 0 inside, |n| = 1
-        self.normals = equations[:, :3]
-        self.offsets = -equations[:, 3]
+        self.normals, plane_b = hull_planes(pts)  # n . x + b <= 0 inside, |n| = 1
+        self.offsets = -plane_b
         self.bound_center = (pts.max(axis=0) + pts.min(axis=0)) / 2
         self.bound_radius = float(np.linalg.norm(pts - self.bound_center, axis=1).max())
 

@@ -10,6 +10,7 @@ import pytest
 from houston.core.bench import load_bench_config
 from houston.core.needle_state import NeedleState
 from houston.core.transforms import make_T
+from houston.core.windows import GRIPPER_WINDOW_PX
 from houston.perception.estimate_files import FolderSummary, PairEstimate, estimate_pair_folder
 from houston.perception.evaluation import NeedleErrors
 from houston.perception.pair_folder import (
@@ -36,13 +37,14 @@ class FixedEstimator:
 
     def estimate(self, left_rgb, right_rgb, left, right, radius_m, gripper=None):
         self.calls.append((left_rgb.shape, radius_m, gripper))
+        self.infos = (left, right)
         center = T_LEFT_NEEDLE[:3, 3] + OFFSET_M
         tip = center + np.array([radius_m, 0.0, 0.0])
         return NeedleState(True, "", center, np.array([0.0, 0.0, -1.0]), tip, 30, 40, 0.5, left.frame_id)
 
 
-def _snapshot(folder, truth=True, radius=True):
-    left, right = stereo_pair_from_config(load_bench_config().with_camera_scale(0.1).stereo)
+def _snapshot(folder, truth=True, radius=True, camera_scale=0.1):
+    left, right = stereo_pair_from_config(load_bench_config().with_camera_scale(camera_scale).stereo)
     rng = np.random.default_rng(0)
     image = rng.integers(0, 255, (left.height, left.width, 3), dtype=np.uint8)
     gripper = GripperFile(
@@ -118,3 +120,17 @@ def test_the_summary_counts_and_takes_medians_of_the_scored():
     empty = FolderSummary.of([PairEstimate("d", NeedleState(False, "none"))])
     assert empty.line().endswith("no truth to score against")
     assert empty.to_json()["summary"]["tip_mm_median"] is None  # JSON has no NaN
+
+
+def test_a_known_gripper_narrows_the_search_to_its_windows(tmp_path):
+    folder = _snapshot(tmp_path / "p", camera_scale=0.5)  # 640x360: larger than the window
+    estimator = FixedEstimator()
+    estimate_pair_folder(folder, estimator)
+    assert estimator.calls[-1][0] == (GRIPPER_WINDOW_PX[1], GRIPPER_WINDOW_PX[0], 3)
+    left, right = estimator.infos
+    gripper = np.array([0.0, 0.0, 0.21])
+    u, v = left.project(gripper)[0]  # the window's calibration still projects into the window
+    assert 0 <= u < left.width and 0 <= v < left.height
+    assert (left.width, left.height) == (right.width, right.height) == GRIPPER_WINDOW_PX
+    estimate_pair_folder(folder, estimator, full_frame=True)
+    assert estimator.calls[-1][0] == (360, 640, 3)

@@ -219,14 +219,18 @@ def test_estimate_bad_input_exits_2(pair_on_disk, tmp_path, capsys):
 
 @pytest.mark.slow
 def test_bench_perception_prints_the_table(capsys):
-    assert main(["bench", "perception", "--scenes", "2", "--empty-scenes", "1", "--renderer", "all"]) == 0
+    bench = ["bench", "perception", "--scenes", "2", "--empty-scenes", "1", "--renderer", "all", "--no-speed"]
+    assert main(bench) == 0
     out = capsys.readouterr().out
+    assert "segmentation time per pair" not in out  # tests/server/runs/test_bench_segmentation_speed.py
     for key in ("stereo RGB", "No-Sim-Data", "depth-based", "time per window pair", "time per 1280x720 pair"):
         assert key in out
     for renderer in ("pybullet", "raycast", "raycast-bench"):
         assert f" {renderer} " in out
     assert main(["bench", "perception", "--renderer", "blender"]) == 2
     assert "renderer" in capsys.readouterr().err
+    assert main(["bench", "perception", "--speed-repeats", "0"]) == 2
+    assert "speed repeats must be within 1..1000" in capsys.readouterr().err
 
 
 @pytest.fixture

@@ -148,8 +148,8 @@ def test_every_option_has_its_own_help(capsys, monkeypatch, words, target):
         (("bench", "perception"), ["--scenes", "--weights", "--seed"], ["--repeats", "--camera-scale"]),
         (
             ("train", "segmentation"),
-            ["--pretrain-epochs", "--no-sim"],
-            ["--only", "--threads", "--grasp-epochs"],
+            ["--pretrain-epochs", "--no-sim", "--threads", "--crop-px"],
+            ["--only", "--grasp-epochs"],
         ),
         (("train", "grasp"), ["--only", "--threads", "--grasp-epochs"], ["--pretrain-epochs", "--no-sim"]),
     ],
@@ -189,7 +189,10 @@ def test_another_subcommands_option_is_refused(capsys, args):
             ["train", "segmentation", "--data", "d", "--out", "o", "--pretrain-epochs", "-1"],
             "--pretrain-epochs",
         ),
-        (["train", "grasp", "--data", "d", "--out", "o", "--threads", "0"], "--threads must be >= 1, got 0"),
+        (
+            ["train", "grasp", "--data", "d", "--out", "o", "--threads", "0"],
+            "--threads must be within 1..64, got 0",
+        ),
         (
             ["train", "grasp", "--data", "d", "--out", "o", "--grasp-epochs", "0"],
             "--grasp-epochs must be >= 1",

@@ -33,3 +33,24 @@ def test_resume_produces_the_same_samples(tmp_path):
     np.testing.assert_array_equal(
         load_dataset(tmp_path / "a" / "floating")[2].left, load_dataset(tmp_path / "b" / "floating")[2].left
     )
+
+
+def test_in_gripper_pairs_say_whether_they_show_the_bench_look(tmp_path):
+    from houston.core.segmentation_data import BENCH_LOOK, LOOK_FIELD, RANDOMISED_LOOK, is_bench_look
+
+    cfg = DatagenConfig(floating=0, in_gripper=6, window_width=160, window_height=120, seed=3)
+    generate(tmp_path / "mixed", cfg, progress=False)
+    looks = [s.entry[LOOK_FIELD] for s in load_dataset(tmp_path / "mixed" / "in_gripper")]
+    assert set(looks) <= {BENCH_LOOK, RANDOMISED_LOOK}
+    bench_only = DatagenConfig(
+        floating=0, in_gripper=3, window_width=160, window_height=120, in_gripper_randomised=0.0
+    )
+    generate(tmp_path / "bench", bench_only, progress=False)
+    assert all(is_bench_look(s.entry) for s in load_dataset(tmp_path / "bench" / "in_gripper"))
+    every = DatagenConfig(
+        floating=0, in_gripper=3, window_width=160, window_height=120, in_gripper_randomised=1.0
+    )
+    generate(tmp_path / "random", every, progress=False)
+    samples = load_dataset(tmp_path / "random" / "in_gripper")
+    assert not any(is_bench_look(s.entry) for s in samples)
+    assert is_bench_look({})  # entries from before the field are the bench's

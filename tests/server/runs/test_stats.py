@@ -6,7 +6,13 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from houston.core.errors import ConfigError
-from houston.server.runs.stats import clopper_pearson, summarize_chains, summarize_single
+from houston.server.runs.stats import (
+    beta_cdf,
+    beta_quantile,
+    clopper_pearson,
+    summarize_chains,
+    summarize_single,
+)
 
 
 @pytest.mark.parametrize(
@@ -33,6 +39,51 @@ def test_the_ends_are_exact():
     assert lo == 0.0 and hi == pytest.approx(1 - 0.025 ** (1 / 10))
     lo, hi = clopper_pearson(10, 10)
     assert hi == 1.0 and lo == pytest.approx(0.025 ** (1 / 10))
+
+
+@pytest.mark.parametrize(
+    ("k", "n", "low", "high"),
+    [(0, 10, 0.0, 0.3085), (10, 10, 0.6915, 1.0), (5, 10, 0.1871, 0.8129), (1, 20, 0.0013, 0.2487)],
+)
+def test_intervals_match_textbook_values(k, n, low, high):
+    lo, hi = clopper_pearson(k, n)
+    assert (round(lo, 4), round(hi, 4)) == (low, high)
+
+
+def test_intervals_match_scipy():
+    stats = pytest.importorskip("scipy.stats")
+    for k, n in [(1, 3), (7, 40), (28, 56), (131, 136), (1, 5000), (4999, 5000), (2500, 5000)]:
+        for confidence in (0.9, 0.95, 0.99):
+            alpha = 1 - confidence
+            want = (
+                stats.beta.ppf(alpha / 2, k, n - k + 1),
+                stats.beta.ppf(1 - alpha / 2, k + 1, n - k),
+            )
+            np.testing.assert_allclose(clopper_pearson(k, n, confidence), want, rtol=1e-8, atol=1e-12)
+
+
+@pytest.mark.parametrize("x", [1e-6, 0.1, 0.37, 0.5, 0.9, 1 - 1e-6])
+def test_beta_cdf_matches_closed_forms(x):
+    # I_x(a, 1) = x^a and I_x(1, b) = 1 - (1 - x)^b; Beta(a, a) is symmetric about 1/2.
+    assert beta_cdf(x, 3.0, 1.0) == pytest.approx(x**3, rel=1e-12)
+    assert beta_cdf(x, 1.0, 4.0) == pytest.approx(1 - (1 - x) ** 4, rel=1e-12)
+    assert beta_cdf(x, 2.5, 7.0) + beta_cdf(1 - x, 7.0, 2.5) == pytest.approx(1.0, abs=1e-14)
+    assert beta_cdf(0.5, 40.0, 40.0) == pytest.approx(0.5, abs=1e-14)
+    assert (beta_cdf(0.0, 2.0, 3.0), beta_cdf(1.0, 2.0, 3.0)) == (0.0, 1.0)
+
+
+@given(st.floats(0.001, 0.999), st.integers(1, 2000), st.integers(1, 2000))
+def test_beta_quantile_inverts_the_cdf(p, a, b):
+    x = beta_quantile(p, a, b)
+    assert 0.0 < x < 1.0
+    assert beta_cdf(x, a, b) == pytest.approx(p, abs=1e-9)
+
+
+def test_beta_quantile_refuses_probabilities_outside_0_1():
+    with pytest.raises(ConfigError, match="beta_quantile"):
+        beta_quantile(1.0, 2.0, 3.0)
+    with pytest.raises(ConfigError, match="beta_quantile"):
+        beta_quantile(0.5, 0.0, 3.0)
 
 
 @given(st.integers(1, 300).flatmap(lambda n: st.tuples(st.integers(0, n), st.just(n))))

@@ -1,0 +1,195 @@
+"""Coarse-to-fine needle segmentation of large images: the network on the image downscaled by
+`factor`, then at full resolution only in boxes around the needle candidates the coarse pass
+found; zero elsewhere.
+
+A 1280x720 pair costs the plain network ~13 GMAC (about 7 k multiply-adds per pixel); the coarse
+pass at factor 2 costs a quarter of that and the boxes around a needle a few percent of the frame.
+Inside a box, at least `margin_px` from its edge, the result is the plain segmenter's: boxes start
+on the network's pooling grid (multiples of `SIDE_MULTIPLE`) and the default margin exceeds the
+network's receptive-field radius (~30 px at full resolution).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from houston.core.errors import ConfigError
+from houston.perception.segnet import SIDE_MULTIPLE, Segmenter
+
+MAX_FACTOR = 8
+MAX_MARGIN_PX = 256
+MAX_BOXES = 64
+# Images below a quarter of a 1280x720 frame go straight to the full-resolution network: on
+# 256x192 windows (49 k pixels) the coarse pass at factor 2 misses the needle in some (mask IoU
+# with the full-resolution pass 0.91 on average over 16 rendered window pairs, down to 0.03).
+FULL_FRAME_MIN_PIXELS = 640 * 360
+# Candidates of the coarse pass are taken apart as 8-connected components.
+_CONNECTIVITY = 8
+
+
+@dataclass(frozen=True)
+class CoarseFineConfig:
+    """`factor` (2..8): the coarse pass's downscaling; `candidate_threshold` (0..1, below the
+    segmenter's threshold): coarse probability that makes a pixel a needle candidate;
+    `margin_px` (0..256, full-resolution pixels) around the candidates, boxes closer than twice
+    that merged; at most `max_boxes` (1..64) boxes, the most probable first, together at most
+    `max_area_fraction` (0..1] of the image (the first box is always kept); images of fewer
+    than `min_pixels` (>= 0) pixels are segmented whole at full resolution."""
+
+    factor: int = 2
+    candidate_threshold: float = 0.1
+    margin_px: int = 32
+    max_boxes: int = 8
+    max_area_fraction: float = 0.25
+    min_pixels: int = FULL_FRAME_MIN_PIXELS
+
+    def __post_init__(self) -> None:
+        if not 2 <= self.factor <= MAX_FACTOR:
+            raise ConfigError(f"factor must be within 2..{MAX_FACTOR}, got {self.factor}")
+        if not 0.0 < self.candidate_threshold < 1.0:
+            raise ConfigError(f"candidate_threshold must be within (0, 1), got {self.candidate_threshold}")
+        if not 0 <= self.margin_px <= MAX_MARGIN_PX:
+            raise ConfigError(f"margin_px must be within 0..{MAX_MARGIN_PX}, got {self.margin_px}")
+        if not 1 <= self.max_boxes <= MAX_BOXES:
+            raise ConfigError(f"max_boxes must be within 1..{MAX_BOXES}, got {self.max_boxes}")
+        if not 0.0 < self.max_area_fraction <= 1.0:
+            raise ConfigError(f"max_area_fraction must be within (0, 1], got {self.max_area_fraction}")
+        if self.min_pixels < 0:
+            raise ConfigError(f"min_pixels must be >= 0, got {self.min_pixels}")
+
+
+@dataclass(frozen=True)
+class Box:
+    """A full-resolution box of an image: rows y0..y1, columns x0..x1 (end exclusive, px)."""
+
+    y0: int
+    y1: int
+    x0: int
+    x1: int
+
+    @property
+    def area(self) -> int:
+        return (self.y1 - self.y0) * (self.x1 - self.x0)
+
+    def overlaps(self, other: Box) -> bool:
+        return self.y0 < other.y1 and other.y0 < self.y1 and self.x0 < other.x1 and other.x0 < self.x1
+
+    def union(self, other: Box) -> Box:
+        return Box(
+            min(self.y0, other.y0), max(self.y1, other.y1), min(self.x0, other.x0), max(self.x1, other.x1)
+        )
+
+
+def _align_down(v: int) -> int:
+    return v - v % SIDE_MULTIPLE
+
+
+def _align_up(v: int, limit: int) -> int:
+    return min(limit, v + -v % SIDE_MULTIPLE)
+
+
+def _merge(boxes: list[tuple[float, Box]]) -> list[tuple[float, Box]]:
+    """Overlapping boxes (score, box) joined until none overlap; scores add up."""
+    merged = list(boxes)
+    joined = True
+    while joined:
+        joined = False
+        for i in range(len(merged)):
+            for j in range(i + 1, len(merged)):
+                if merged[i][1].overlaps(merged[j][1]):
+                    (si, bi), (sj, bj) = merged[i], merged.pop(j)
+                    merged[i] = (si + sj, bi.union(bj))
+                    joined = True
+                    break
+            if joined:
+                break
+    return merged
+
+
+def candidate_boxes(coarse: np.ndarray, shape: tuple[int, int], config: CoarseFineConfig) -> list[Box]:
+    """Full-resolution boxes around the candidates of a coarse probability map (h, w) of an image
+    of `shape` (H, W): each component with `margin_px` around it, starts aligned to the
+    network's pooling grid, merged where they overlap, capped by `config`'s count and area; the
+    most probable (summed coarse probability) first."""
+    height, width = shape
+    candidates = (coarse > config.candidate_threshold).astype(np.uint8)
+    if not candidates.any():
+        return []
+    scale_y, scale_x = height / coarse.shape[0], width / coarse.shape[1]
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(candidates, connectivity=_CONNECTIVITY)
+    scores = np.bincount(labels.ravel(), weights=coarse.ravel(), minlength=count)
+    boxes = []
+    for label in range(1, count):
+        x, y, w, h = (int(v) for v in stats[label, :4])
+        box = Box(
+            _align_down(max(0, int(np.floor(y * scale_y)) - config.margin_px)),
+            _align_up(int(np.ceil((y + h) * scale_y)) + config.margin_px, height),
+            _align_down(max(0, int(np.floor(x * scale_x)) - config.margin_px)),
+            _align_up(int(np.ceil((x + w) * scale_x)) + config.margin_px, width),
+        )
+        boxes.append((float(scores[label]), box))
+    merged = sorted(_merge(boxes), key=lambda sb: -sb[0])
+    kept: list[Box] = []
+    area_left = config.max_area_fraction * height * width
+    for _, box in merged:
+        if len(kept) == config.max_boxes or (kept and box.area > area_left):
+            continue
+        kept.append(box)
+        area_left -= box.area
+    return kept
+
+
+class CoarseFineSegmenter:
+    """Callable RGB (H, W, 3) uint8 -> needle mask (H, W) bool, as `Segmenter`, segmenting at
+    full resolution only near the needle candidates of a pass at 1/`factor` resolution; for
+    full camera frames (1280x720 and larger). `segmenter` runs both passes (none: the shipped
+    weights); its threshold makes the mask."""
+
+    def __init__(self, segmenter: Segmenter | None = None, config: CoarseFineConfig | None = None) -> None:
+        self.segmenter = segmenter or Segmenter()
+        self.config = config or CoarseFineConfig()
+        self.threshold = self.segmenter.threshold
+        self.last_boxes: list[list[Box]] = []
+
+    def _downscaled(self, rgb: np.ndarray) -> np.ndarray:
+        h, w = rgb.shape[:2]
+        size = (max(1, round(w / self.config.factor)), max(1, round(h / self.config.factor)))
+        return cv2.resize(rgb, size, interpolation=cv2.INTER_AREA)
+
+    def probabilities(self, *images: np.ndarray) -> list[np.ndarray]:
+        """(H, W) float32 needle probability of each image: the network's at full resolution
+        inside the boxes (`last_boxes`, per image), 0 elsewhere; images below `min_pixels` whole."""
+        h, w = images[0].shape[:2]
+        if h * w < self.config.min_pixels:
+            self.last_boxes = [[Box(0, im.shape[0], 0, im.shape[1])] for im in images]
+            return self.segmenter.probabilities(*images)
+        coarse = self.segmenter.probabilities(*(self._downscaled(im) for im in images))
+        out, self.last_boxes = [], []
+        for im, prob in zip(images, coarse, strict=True):
+            full = np.zeros(im.shape[:2], np.float32)
+            boxes = candidate_boxes(prob, im.shape[:2], self.config)
+            crops = [np.ascontiguousarray(im[b.y0 : b.y1, b.x0 : b.x1]) for b in boxes]
+            fine = self.segmenter.probabilities(*crops) if crops else []
+            for box, p in zip(boxes, fine, strict=True):
+                full[box.y0 : box.y1, box.x0 : box.x1] = p
+            out.append(full)
+            self.last_boxes.append(boxes)
+        return out
+
+    def pair(self, left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Masks of a stereo pair; the coarse pass runs the two images as one batch."""
+        p_left, p_right = self.probabilities(left, right)
+        return p_left > self.threshold, p_right > self.threshold
+
+    def __call__(self, rgb: np.ndarray) -> np.ndarray:
+        return self.probabilities(rgb)[0] > self.threshold
+
+
+def full_frame_segmenter(segment: Callable[[np.ndarray], np.ndarray]) -> Callable[[np.ndarray], np.ndarray]:
+    """`segment` as full camera frames run it: coarse-to-fine (default settings) around a
+    `Segmenter`, any other segmentation function as it is."""
+    return CoarseFineSegmenter(segment) if isinstance(segment, Segmenter) else segment
