@@ -78,6 +78,10 @@ class Box:
     def overlaps(self, other: Box) -> bool:
         return self.y0 < other.y1 and other.y0 < self.y1 and self.x0 < other.x1 and other.x0 < self.x1
 
+    def slices(self) -> tuple[slice, slice]:
+        """(rows, columns) of the box in its image: `image[box.slices()]`."""
+        return slice(self.y0, self.y1), slice(self.x0, self.x1)
+
     def union(self, other: Box) -> Box:
         return Box(
             min(self.y0, other.y0), max(self.y1, other.y1), min(self.x0, other.x0), max(self.x1, other.x1)
@@ -172,10 +176,10 @@ class CoarseFineSegmenter:
         for im, prob in zip(images, coarse, strict=True):
             full = np.zeros(im.shape[:2], np.float32)
             boxes = candidate_boxes(prob, im.shape[:2], self.config)
-            crops = [np.ascontiguousarray(im[b.y0 : b.y1, b.x0 : b.x1]) for b in boxes]
+            crops = [np.ascontiguousarray(im[b.slices()]) for b in boxes]
             fine = self.segmenter.probabilities(*crops) if crops else []
             for box, p in zip(boxes, fine, strict=True):
-                full[box.y0 : box.y1, box.x0 : box.x1] = p
+                full[box.slices()] = p
             out.append(full)
             self.last_boxes.append(boxes)
         return out

@@ -9,6 +9,7 @@ windows alike), and gives the needle probability (B, 1, H, W).
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cache
 from importlib import resources
@@ -26,12 +27,22 @@ INPUT_NAME = "rgb"
 OUTPUT_NAME = "probability"
 # The network halves the resolution twice: each side a multiple of this.
 SIDE_MULTIPLE = 4
+# Needle probability above which a pixel is needle.
+DEFAULT_THRESHOLD = 0.5
 
 
 def shipped_weights(name: str = DEFAULT_WEIGHTS) -> Path:
     """Path of weights shipped with the package (perception/weights/); their ONNX export is
     beside them."""
     return Path(str(resources.files("houston.perception").joinpath("weights", name)))
+
+
+def padded_batch(images: Sequence[np.ndarray]) -> np.ndarray:
+    """Same-sized RGB images (H, W, 3) uint8 as the network's input (B, 3, H', W') float32 in
+    [0, 1], each side edge-padded up to a multiple of SIDE_MULTIPLE."""
+    h, w = images[0].shape[:2]
+    pad = ((0, -h % SIDE_MULTIPLE), (0, -w % SIDE_MULTIPLE), (0, 0))
+    return image_batch([np.pad(im, pad, mode="edge") for im in images])
 
 
 @dataclass(frozen=True)
@@ -54,7 +65,10 @@ class Segmenter:
     threads (none: `houston.perception.onnx_session.default_threads()`)."""
 
     def __init__(
-        self, weights: Path | str | None = None, threshold: float = 0.5, threads: int | None = None
+        self,
+        weights: Path | str | None = None,
+        threshold: float = DEFAULT_THRESHOLD,
+        threads: int | None = None,
     ) -> None:
         self.path = Path(weights) if weights is not None else shipped_weights()
         self.session, _ = open_session(self.path, "segmentation weights", (SEGMENTATION_KIND,), threads)
@@ -65,9 +79,7 @@ class Segmenter:
         h, w = images[0].shape[:2]
         if any(im.shape[:2] != (h, w) for im in images):
             return [p for im in images for p in self.probabilities(im)]
-        pad = ((0, -h % SIDE_MULTIPLE), (0, -w % SIDE_MULTIPLE), (0, 0))
-        batch = image_batch([np.pad(im, pad, mode="edge") for im in images])
-        (probs,) = self.session.run([OUTPUT_NAME], {INPUT_NAME: batch})
+        (probs,) = self.session.run([OUTPUT_NAME], {INPUT_NAME: padded_batch(images)})
         return list(probs[:, 0, :h, :w])
 
     def pair(self, left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

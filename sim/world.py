@@ -131,6 +131,7 @@ class SimWorld:
         self.style = SceneStyle()
         self._table = self._make_table()
         self._texture_cache: dict[int | None, int] = {}
+        self._tool_tint = SceneStyle().tool_tint  # the URDF's own colours
         urdf = str(psm_urdf_path())
         self.arms: dict[str, _ArmState] = {}
         for i, name in enumerate(ARM_NAMES):
@@ -192,7 +193,10 @@ class SimWorld:
             self._distractors.append(self._make_distractor(rng))
 
     def _tint_tools(self, tint: tuple[float, float, float]) -> None:
-        """Every arm link's colour: its URDF colour times `tint`."""
+        """Every arm link's colour: its URDF colour times `tint` (unchanged tints are not sent)."""
+        if tint == self._tool_tint:
+            return
+        self._tool_tint = tint
         for arm in self.arms.values():
             for link, rgba in arm.link_rgba.items():
                 rgb = np.clip(np.asarray(rgba[:3]) * tint, 0.0, 1.0)

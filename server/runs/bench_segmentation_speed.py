@@ -29,8 +29,8 @@ from houston.core.errors import ConfigError
 from houston.core.transforms import inv_T
 from houston.core.windows import GRIPPER_WINDOW_PX, stereo_windows
 from houston.perception.coarse_fine import CoarseFineConfig, CoarseFineSegmenter
-from houston.perception.onnx_session import CHECKPOINT_SUFFIX, image_batch, onnx_path
-from houston.perception.segnet import SIDE_MULTIPLE, Segmenter, shipped_weights
+from houston.perception.onnx_session import CHECKPOINT_SUFFIX, MAX_THREADS, onnx_path
+from houston.perception.segnet import DEFAULT_THRESHOLD, Segmenter, padded_batch, shipped_weights
 from houston.sim.arm import sim_arm
 from houston.sim.world import SimWorld
 
@@ -57,8 +57,6 @@ TORCH_THREADS = 1
 # The bench's process id is its argument.
 HOG_CODE = "import os, sys\nwhile os.getppid() == int(sys.argv[1]):\n    for _ in range(10**6): pass"
 MAX_REPEATS = 1000
-MAX_THREADS = 64
-PROBABILITY_THRESHOLD = 0.5
 # Full frames calibrate int8 at 1/4 size: the calibrator keeps every intermediate tensor of
 # every image (GBs for a 1280x720 frame).
 CALIBRATION_DOWNSCALE = 4
@@ -234,14 +232,8 @@ def bench_segmentation_speed(
     )
 
 
-def _padded_batch(left: np.ndarray, right: np.ndarray) -> np.ndarray:
-    h, w = left.shape[:2]
-    pad = ((0, -h % SIDE_MULTIPLE), (0, -w % SIDE_MULTIPLE), (0, 0))
-    return image_batch([np.pad(left, pad, mode="edge"), np.pad(right, pad, mode="edge")])
-
-
 def _masks(probs: np.ndarray, h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
-    masks = probs[:, 0, :h, :w] > PROBABILITY_THRESHOLD
+    masks = probs[:, 0, :h, :w] > DEFAULT_THRESHOLD
     return masks[0], masks[1]
 
 
@@ -256,7 +248,7 @@ def torch_variant(weights: Path, threads: int) -> PairSegmenter:
     def segment(left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         torch.set_num_threads(threads)
         with torch.inference_mode():
-            logits = net(torch.from_numpy(_padded_batch(left, right)))
+            logits = net(torch.from_numpy(padded_batch((left, right))))
         return _masks(torch.sigmoid(logits).numpy(), *left.shape[:2])
 
     return segment
@@ -276,7 +268,7 @@ def openvino_variant(model: Path, threads: int) -> PairSegmenter:
     request = compiled.create_infer_request()
 
     def segment(left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        probs = request.infer({0: _padded_batch(left, right)})[0]
+        probs = request.infer({0: padded_batch((left, right))})[0]
         return _masks(np.asarray(probs), *left.shape[:2])
 
     return segment
