@@ -21,7 +21,7 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import TYPE_CHECKING, Annotated, Any, Literal, Union
 
 import numpy as np
 import tyro
@@ -32,13 +32,12 @@ from houston.core.errors import BusUnavailable, HoustonError, Interrupted
 from houston.core.urdf import psm_urdf
 from houston.server.bus.keys import key_table_markdown
 from houston.server.bus.session import DEFAULT_ENDPOINT, client_bus, node_bus
-from houston.server.bus.sim_node import NodeConfig
-from houston.server.runs.scripted import HandoverOutcome, scripted_grid
-from houston.sim.cable_error import CableErrorConfig
 from houston.sim.configurations import N_CONFIGURATIONS, StartConfiguration
 from houston.sim.needle import needle_by_id
-from houston.sim.rig import sim_rig
-from houston.sim.world import SimOptions, SimWorld
+
+if TYPE_CHECKING:
+    from houston.server.runs.scripted import HandoverOutcome
+    from houston.sim.world import SimWorld
 
 # Every option's help is one line of its command's docstring (Args section) and gives the
 # range or format; the checks below hold each option to it, as one HoustonError line.
@@ -59,6 +58,13 @@ def _check_threads(threads: int) -> None:
 def _at_least(option: str, value: int, low: int) -> None:
     if value < low:
         raise HoustonError(f"--{option} must be >= {low}, got {value}")
+
+
+def _hogs(hogs: int) -> None:
+    from houston.server.runs.cpu_load import MAX_HOGS
+
+    if not 0 <= hogs <= MAX_HOGS:
+        raise HoustonError(f"--hogs must be in 0..{MAX_HOGS}, got {hogs}")
 
 
 def _writable(option: str, path: Path, folder: Path) -> None:
@@ -101,15 +107,18 @@ TRAINING_EXTRA = 'pip install -e ".[train]"'
 
 
 def _training_extra(command: str) -> None:
-    """Check that the `train` extra (torch, onnx, onnxscript) imports, before `command` needs
-    it: without it, one line saying how to install it."""
-    import importlib
+    """Check that the `train` extra (torch, onnx, onnxscript) is installed, before `command`
+    needs it: without it, one line saying how to install it. Found, not imported: torch's import
+    takes seconds, and a command's other options are checked before it."""
+    import importlib.util
 
     missing = []
     for module in TRAINING_MODULES:
         try:
-            importlib.import_module(module)
-        except ImportError:
+            found = importlib.util.find_spec(module) is not None
+        except (ImportError, ValueError):
+            found = False
+        if not found:
             missing.append(module)
     if missing:
         needed = ", ".join(missing)
@@ -139,6 +148,9 @@ def _world(bench: Path | None, cable_scale: float = 1.0, camera_scale: float = 1
         raise HoustonError(f"--cable-scale must be a non-negative number, got {cable_scale}")
     if not (np.isfinite(camera_scale) and 0 < camera_scale <= 4):
         raise HoustonError(f"--camera-scale must be in (0, 4], got {camera_scale}")
+    from houston.sim.cable_error import CableErrorConfig
+    from houston.sim.world import SimOptions, SimWorld
+
     options = SimOptions(cable=CableErrorConfig().scaled(cable_scale))
     bench_config = load_bench_config(bench)
     if camera_scale != 1.0:
@@ -279,6 +291,9 @@ def grid(
         cable_scale: factor on the simulated cable-driven error, >= 0 (0: none)
         bench: file path of a bench TOML; none: the shipped core/bench.toml
     """
+    from houston.server.runs.scripted import scripted_grid
+    from houston.sim.rig import sim_rig
+
     _scene(needle=needle, seed=seed)
     world = _world(bench, cable_scale)
     for line in format_grid(scripted_grid(sim_rig(world), needle_id=needle, seed=seed)):
@@ -341,9 +356,24 @@ def bench_console(
 
     if not configs or any(not 0 <= c < N_CONFIGURATIONS for c in configs):
         raise HoustonError(f"--configs must be configuration ids 0..{N_CONFIGURATIONS - 1}, got {configs}")
-    if not 0 <= hogs <= 16:
-        raise HoustonError(f"--hogs must be in 0..16, got {hogs}")
+    _hogs(hogs)
     for line in run_bench_console(configs, hogs, browser).lines():
+        print(line)
+
+
+def bench_deadlines(hogs: int = 2) -> None:
+    """The wall-clock promises, each against its target, idle and beside CPU-bound processes:
+    the simulator faster than real time, a dead or hung node read DISABLED within the freshness
+    rule, the console stopped by a signal at any moment within its limit.
+
+    Args:
+        hogs: CPU-bound processes beside the cases under load, 0..16 (0: idle only)
+    """
+    from houston.server.runs.bench_deadlines import bench_deadlines as run_bench_deadlines
+
+    _hogs(hogs)
+    result = run_bench_deadlines(hogs)
+    for line in result.lines():
         print(line)
 
 
@@ -522,7 +552,7 @@ def sim(
         seed: random seed, an integer >= 0
         bench: file path of a bench TOML; none: the shipped core/bench.toml
     """
-    from houston.server.bus.sim_node import serve_forever
+    from houston.server.bus.sim_node import NodeConfig, serve_forever
 
     for option, endpoint in (("listen", listen), *(("connect", c) for c in connect)):
         _endpoint(option, endpoint)
@@ -626,15 +656,17 @@ def train_segmentation(
         crop_px: side of the square training crops in px, a multiple of 4 within 32..512
     """
     _training_extra("train segmentation")
-    from houston.perception.train_seg import TrainConfig
-    from houston.perception.train_seg import train_segmentation as run_train_segmentation
-
     _at_least("pretrain-epochs", pretrain_epochs, 0)
     _at_least("finetune-epochs", finetune_epochs, 0)
     _at_least("seed", seed, 0)
     _check_threads(threads)
     if not 0.0 <= floating_share < 1.0:
         raise HoustonError(f"--floating-share must be within [0, 1), got {floating_share}")
+    _input_folder("data", data)
+    _output_file("out", out, new_folders=True)
+    from houston.perception.train_seg import TrainConfig
+    from houston.perception.train_seg import train_segmentation as run_train_segmentation
+
     config = TrainConfig(
         pretrain_epochs=pretrain_epochs,
         finetune_epochs=finetune_epochs,
@@ -645,8 +677,6 @@ def train_segmentation(
         threads=threads,
         crop_px=crop_px,
     )
-    _input_folder("data", data)
-    _output_file("out", out, new_folders=True)
     manifest = run_train_segmentation(data, out, config)
     print(f"wrote {out}: held-out in-gripper IoU {manifest['iou_in_gripper_val']:.3f}")
 
@@ -671,18 +701,18 @@ def train_grasp(
         grasp_epochs: epochs per ensemble member, >= 1; none: GraspTrainConfig's default
     """
     _training_extra("train grasp")
-    from houston.control.train_grasp import GraspTrainConfig
-    from houston.control.train_grasp import train_grasp as run_train_grasp
-
     _at_least("seed", seed, 0)
     _check_threads(threads)
     if grasp_epochs is not None:
         _at_least("grasp-epochs", grasp_epochs, 1)
+    _input_folder("data", data)
+    _output_folder("out", out)
+    from houston.control.train_grasp import GraspTrainConfig
+    from houston.control.train_grasp import train_grasp as run_train_grasp
+
     config = GraspTrainConfig(seed=seed, only=only, threads=threads)
     if grasp_epochs is not None:
         config = replace(config, epochs=grasp_epochs)
-    _input_folder("data", data)
-    _output_folder("out", out)
     for name, m in run_train_grasp(data, out, config).items():
         print(f"{name}: {m['train_samples']} demonstrations, held-out accuracy {m['val_accuracy']:.3f}")
 
@@ -1121,6 +1151,7 @@ COMMANDS: dict[str, Callable[..., Any] | Group] = {
             "perception": bench_perception,
             "console": bench_console,
             "faults": bench_faults,
+            "deadlines": bench_deadlines,
         },
     ),
     "snapshot": snapshot,

@@ -8,11 +8,14 @@ arc angle 0, i.e. (r, 0, 0), and the arc runs counter-clockwise to the swaged ta
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from houston.core.errors import ConfigError
+
+if TYPE_CHECKING:
+    import trimesh
 
 
 @dataclass(frozen=True)
@@ -68,6 +71,8 @@ class NeedleSpec:
 
     def mesh(self, segments: int = 96, sides: int = 10) -> trimesh.Trimesh:
         """Closed tube mesh of the wire in the needle frame, faces wound outward."""
+        import trimesh  # its import (with scipy's) is most of a bare `houston` start-up
+
         angles = np.linspace(0.0, self.arc_rad, segments + 1)
         centres = self.point(angles)
         radial = centres / self.radius_m

@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 TRAIN_EXTRA = frozenset({"torch", "onnx", "onnxscript"})
 # The modules that need the train extra, and the only ones that may import them or it.
@@ -50,6 +52,7 @@ def _imports(path: Path) -> list[tuple[int, str, bool]]:
     return found
 
 
+@pytest.mark.slow
 def test_only_training_modules_import_torch_or_the_training_modules():
     bad = []
     for module, path in _modules().items():
@@ -86,6 +89,7 @@ print("ok", len({modules!r}), len(METHODS))
 """
 
 
+@pytest.mark.slow
 def test_every_runtime_module_imports_and_every_method_builds_without_torch():
     modules = sorted(m for m in _modules() if m not in TRAINING)
     code = NO_TORCH.format(extra=tuple(TRAIN_EXTRA)) + CHECK.format(modules=modules)

@@ -66,6 +66,10 @@ JAW_DONE_TOLERANCE_RAD = 0.05
 # wait here instead of at its timeout.
 SETTLED_SAMPLES = 5
 
+# A key with no sample for this long (s) is stale: an arm whose state is stale reads DISABLED, so
+# a node that dies or hangs stops the controller within about this long.
+STALE_AFTER_S = 1.0
+
 
 def header_stamp_s(payload: bytes) -> float:
     """Stamp (s) of a CDR message whose first field is a std_msgs/Header."""
@@ -81,7 +85,7 @@ class BusConnection:
         session: zenoh.Session,
         bus: BusConfig,
         expect_sim_token: bool = True,
-        stale_after_s: float = 1.0,
+        stale_after_s: float = STALE_AFTER_S,
     ) -> None:
         self.session = session
         self.bus = bus

@@ -48,12 +48,18 @@ def serving_port(host: str, port: int) -> int:
         return int(s.getsockname()[1])
 
 
-def start_sim_node(endpoint: str, bench: Path | None = None) -> subprocess.Popen:
-    """`houston sim --listen ENDPOINT` in a child process; its stderr goes to an unnamed temporary
-    file (a pipe nobody reads would block the node once full), read by `node_error`."""
+def start_sim_node(
+    endpoint: str, bench: Path | None = None, realtime_factor: float = 1.0
+) -> subprocess.Popen:
+    """`houston sim --listen ENDPOINT` in a child process, `realtime_factor` simulated seconds per
+    wall second (> 1 only for tests and benches of the plumbing: a robot runs at 1); its stderr
+    goes to an unnamed temporary file (a pipe nobody reads would block the node once full), read
+    by `node_error`."""
     cmd = [sys.executable, "-m", "houston.server.cli", "sim", "--listen", endpoint]
     if bench is not None:
         cmd += ["--bench", str(bench)]
+    if realtime_factor != 1.0:
+        cmd += ["--realtime-factor", f"{realtime_factor:g}"]
     log = tempfile.TemporaryFile()
     node = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=log)
     node.stderr = log  # a file, where Popen would put a pipe
@@ -237,8 +243,9 @@ def run_console(launch: ConsoleLaunch) -> None:
                 reap_node(node, 1.0)
 
 
-def local_sim_rig(bench: BenchConfig) -> BusRig:
+def local_sim_rig(bench: BenchConfig, realtime_factor: float = 1.0) -> BusRig:
     """A simulator node started on a free loopback port and the bus rig connected to it, as
-    `houston console` runs them (for benches and tests)."""
+    `houston console` runs them (for benches and tests; `realtime_factor` as `start_sim_node`)."""
     endpoint = f"tcp/127.0.0.1:{free_local_port()}"
-    return connect_bus_rig(endpoint, bench, simulator=True, node=start_sim_node(endpoint))
+    node = start_sim_node(endpoint, realtime_factor=realtime_factor)
+    return connect_bus_rig(endpoint, bench, simulator=True, node=node)

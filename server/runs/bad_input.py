@@ -236,6 +236,7 @@ BAD_INPUTS: tuple[BadInput, ...] = (
     ),
     BadInput(("bench", "console"), OUT_OF_RANGE, "--configs 99", ("--configs", "99"), "--configs"),
     BadInput(("bench", "faults"), OUT_OF_RANGE, "--eval-kills 0", ("--eval-kills", "0"), "--eval-kills"),
+    BadInput(("bench", "deadlines"), OUT_OF_RANGE, "--hogs 17", ("--hogs", "17"), "--hogs"),
     BadInput(
         ("snapshot",), NO_PERMISSION, "--out (not writable)", ("--out", "{blocked}.png"), "{blocked}.png"
     ),

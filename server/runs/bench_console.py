@@ -12,13 +12,10 @@ from __future__ import annotations
 
 import itertools
 import statistics
-import subprocess
-import sys
 import tempfile
 import threading
 import time
-from collections.abc import Iterator, Mapping
-from contextlib import contextmanager
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,12 +23,14 @@ from typing import Any
 from houston.core.bench import load_bench_config
 from houston.core.errors import HoustonError
 from houston.core.interfaces import Arm, OperatingState
-from houston.server.bus.client import BusConnection
+from houston.server.bus.client import STALE_AFTER_S, BusConnection
 from houston.server.bus.keys import MEASURED_JS
 from houston.server.console.app import ConsoleApp
 from houston.server.console.chromium import chromium_path, open_console_page
 from houston.server.console.launch import BusRig, free_local_port, local_sim_rig
 from houston.server.console.session import ConsoleConfig, ConsoleSession
+from houston.server.runs.bench_target import Target
+from houston.server.runs.cpu_load import cpu_hogs
 
 
 @dataclass(frozen=True)
@@ -72,6 +71,17 @@ class ConsoleBenchResult:
                 f"{min(r.state_hz for r in runs):.0f} | {max(r.longest_state_gap_s for r in runs):.3f} | "
                 f"{min(r.view_hz for r in runs):.1f} | {sum(r.not_enabled for r in runs)} |"
             )
+        every = [r for runs in self.conditions.values() for r in runs]
+        gap = max(r.longest_state_gap_s for r in every)
+        not_enabled = sum(r.not_enabled for r in every)
+        out += [
+            Target(
+                f"longest state gap < {STALE_AFTER_S:.1f} s (the client's freshness rule), every condition",
+                f"{gap:.3f} s",
+                gap < STALE_AFTER_S,
+            ).line(),
+            Target("no arm read not ENABLED, any condition", str(not_enabled), not not_enabled).line(),
+        ]
         for name, runs in self.conditions.items():
             for r in runs:
                 out.append(
@@ -79,18 +89,6 @@ class ConsoleBenchResult:
                     f"{r.state_hz:.0f} Hz (gap <= {r.longest_state_gap_s:.3f} s), view {r.view_hz:.1f} Hz"
                 )
         return out
-
-
-@contextmanager
-def cpu_hogs(count: int) -> Iterator[None]:
-    """`count` CPU-bound processes (busy loops) for the duration."""
-    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(count)]
-    try:
-        yield
-    finally:
-        for hog in hogs:
-            hog.kill()
-            hog.wait()
 
 
 class _StateWatch:

@@ -584,16 +584,16 @@ def _rss_mb() -> float:
 SOAK_WARMUP = 5
 
 
-def soak(handovers: int) -> FaultResult:
+def soak(handovers: int, realtime_factor: float = 1.0) -> FaultResult:
     """`handovers` consecutive Reset + Full handover in one console session over the bus (its web
-    server running): memory growth after the warm-up, and any failure that is not a scored
-    outcome (an error instead of a verdict)."""
+    server running; the node at `realtime_factor`, 1 as on a robot): memory growth after the
+    warm-up, and any failure that is not a scored outcome (an error instead of a verdict)."""
     from houston.server.console.app import ConsoleApp
     from houston.server.console.launch import free_local_port, local_sim_rig
     from houston.server.console.session import ConsoleConfig, ConsoleSession
     from houston.sim.configurations import N_CONFIGURATIONS
 
-    bus_rig = local_sim_rig(load_bench_config())
+    bus_rig = local_sim_rig(load_bench_config(), realtime_factor)
     with tempfile.TemporaryDirectory() as tmp:
         session = ConsoleSession(bus_rig.rig, ConsoleConfig(demos=Path(tmp) / "demos"))
         app = ConsoleApp(session, port=free_local_port())

@@ -1,6 +1,7 @@
 """The Depth-Based observer: stereo depth from any camera pair, the depth baseline, world frame."""
 
 import numpy as np
+import pytest
 
 from houston.control.depth_observer import DepthNeedleObserver
 from houston.core.transforms import inv_T
@@ -12,6 +13,7 @@ from houston.sim.stereo_depth import StereoDepthCamera, stereo_depth
 from houston.sim.world import SimWorld
 
 
+@pytest.mark.slow
 def test_depth_through_the_camera_interface_equals_the_simulated_stereo_depth():
     world = SimWorld()
     world.reset(5, seed=2)

@@ -50,6 +50,7 @@ def _torch_logits(ensemble: TorchEnsemble, *crops: np.ndarray) -> np.ndarray:
         return np.stack([net(*x)[0].numpy() for net in ensemble.nets])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("arm", ["PSM1", "PSM2"])
 @pytest.mark.parametrize("axis", ["x", "y", "xy"])
 def test_the_shipped_export_votes_as_the_checkpoint_beside_it(arm, axis, crops):

@@ -11,6 +11,7 @@ from houston.control.grasp_net_torch import GraspNet, SharedGraspNet, TorchEnsem
 from houston.core.errors import ConfigError
 
 
+@pytest.mark.slow
 def test_ensemble_round_trip_and_majority_vote(tmp_path):
     nets = [GraspNet(4) for _ in range(5)]
     ensemble = TorchEnsemble(nets)

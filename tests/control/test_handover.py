@@ -20,6 +20,7 @@ def bench(gentle_sim_options):
     world.close()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("config_id", [5, 15])
 def test_a_handover_from_perception_and_its_verdict_agree_with_ground_truth(bench, config_id):
     world, controller, events = bench
@@ -73,6 +74,7 @@ class _SidestepCorrection:
         translate(receiver, 0.015 * receiver.measured_cp()[:3, 1])
 
 
+@pytest.mark.slow
 def test_a_missed_grasp_is_caught_by_the_hold_check():
     world = SimWorld()
     try:
@@ -143,6 +145,7 @@ def _verified_run(world, correction, config_id=5):
     return result, events, holders_seen
 
 
+@pytest.mark.slow
 def test_a_verified_grasp_catches_a_miss_and_retries_while_the_giver_holds(gentle_sim_options):
     world = SimWorld(options=gentle_sim_options)
     try:
@@ -161,6 +164,7 @@ def test_a_verified_grasp_catches_a_miss_and_retries_while_the_giver_holds(gentl
         world.close()
 
 
+@pytest.mark.slow
 def test_a_verified_grasp_that_keeps_missing_gives_up_with_the_giver_holding(gentle_sim_options):
     world = SimWorld(options=gentle_sim_options)
     try:
@@ -194,6 +198,7 @@ class _BlindUntilReacquired:
         return self.observer.observe(holder)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("method", "recovers"), [("houston_verified", True), ("houston", False)])
 def test_a_needle_lost_before_the_grasp_is_acquired_again_by_the_verified_method(
     gentle_sim_options, method, recovers

@@ -77,6 +77,7 @@ def test_observer_sees_the_needle_where_it_is(rig):
     np.testing.assert_allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("config_id", [5, 20])
 def test_presentation_faces_the_camera_then_positioning_lays_the_needle_flat(rig, config_id):
     world, observer = rig
@@ -110,6 +111,7 @@ def test_presentation_faces_the_camera_then_positioning_lays_the_needle_flat(rig
     assert {e[0] for e in events} == {"acquire", "position"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("config_id", [0, 17, 23, 25])
 @pytest.mark.parametrize("giver", ["PSM1", "PSM2"])
 def test_flat_pose_ik_keeps_the_tool_in_its_box_and_above_the_table(config_id, giver):

@@ -19,6 +19,7 @@ def _crops(n: int, h: int, w: int) -> torch.Tensor:
     return crops
 
 
+@pytest.mark.slow
 def test_mirror_flips_the_crop_along_its_axis_and_that_axis_label_only():
     x, y = _crops(64, 14, 20), _crops(64, 20, 7)
     targets = torch.tensor(np.random.default_rng(1).integers(0, 2, (64, 2)), dtype=torch.float32)

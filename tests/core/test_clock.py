@@ -89,12 +89,16 @@ def test_a_bad_latency_is_refused_naming_the_stage(field, value):
         LatencyModel(**{field: value})
 
 
-def test_a_robots_clock_lets_nothing_pass_that_did_not_pass_already():
+def test_a_robots_clock_lets_nothing_pass_that_did_not_pass_already(monkeypatch):
     clock = WallClock()
     assert isinstance(clock, Clock)
-    before, wall = clock.now_s(), time.perf_counter()
-    clock.elapse(30.0)  # no sleep: the work it reports already took its time
-    assert time.perf_counter() - wall < 0.5
+    before = clock.now_s()
+
+    def no_sleep(_seconds: float) -> None:
+        raise AssertionError("WallClock.elapse slept")
+
+    monkeypatch.setattr(time, "sleep", no_sleep)
+    clock.elapse(30.0)  # the work it reports already took its time
     assert clock.now_s() >= before
     with pytest.raises(ValueError):
         clock.elapse(-1.0)

@@ -103,6 +103,7 @@ def test_inverse_of_unreachable_pose_raises(psm):
         psm.inverse(T, np.array([0, 0, 0.12, 0, 0, 0]))
 
 
+@pytest.mark.slow
 def test_box_ik_keeps_tip_in_box_and_beats_exact_position(psm):
     rng = np.random.default_rng(4)
     box = np.array([0.06, 0.06, 0.08])

@@ -49,6 +49,7 @@ def test_malformed_joint_command_is_refused(bad):
         check_joint_command(bad, HOME, LIMITS, servo=False)
 
 
+@pytest.mark.slow
 @given(st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=6, max_size=6))
 def test_accepted_commands_are_always_within_limits(values):
     try:

@@ -25,6 +25,7 @@ def renders():
     return out
 
 
+@pytest.mark.slow
 def test_true_masks_give_the_needle_within_tolerance(renders):
     errs = []
     for _, _, mask_l, mask_r, entry in renders:

@@ -42,6 +42,7 @@ def fresh():
     return out
 
 
+@pytest.mark.slow
 def test_shipped_weights_segment_fresh_bench_renders(fresh):
     segment = Segmenter()
     inter = union = 0

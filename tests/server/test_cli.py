@@ -89,6 +89,7 @@ def test_bad_input_is_a_one_line_error(capsys, args, message):
     assert message in err and len(err.splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_bench_sim_prints_figures(capsys):
     assert main(["bench", "sim", "--repeats", "1", "--camera-scale", "0.1"]) == 0
     out = capsys.readouterr().out
@@ -102,6 +103,7 @@ def test_bench_sim_prints_figures(capsys):
         assert key in out
 
 
+@pytest.mark.slow
 def test_urdf_and_snapshot(tmp_path, capsys):
     assert main(["urdf", "--out", str(tmp_path / "psm.urdf")]) == 0
     assert "<robot" in (tmp_path / "psm.urdf").read_text()
@@ -385,6 +387,7 @@ def _without_torch(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.slow
 def test_estimate_runs_without_torch(pair_on_disk):
     root, entry = pair_on_disk
     done = _without_torch(*estimate_args(root, "--radius", str(entry["radius_m"]), "--json"))
@@ -400,11 +403,12 @@ def test_estimate_runs_without_torch(pair_on_disk):
         ("export", "onnx", "--weights", "w.pt"),
     ],
 )
+@pytest.mark.slow
 def test_training_and_export_without_torch_say_how_to_install_it(args):
     done = _without_torch(*args)
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == [
-        f"houston: error: houston {' '.join(args[:2])} needs torch, onnx, onnxscript (the train extra): "
+        f"houston: error: houston {' '.join(args[:2])} needs torch, onnx (the train extra): "
         'pip install -e ".[train]"'
     ]
 

@@ -28,6 +28,7 @@ def test_a_negative_error_is_refused():
         CameraCalibrationError(along_axis_m=-1.0)
 
 
+@pytest.mark.slow
 def test_the_interface_reports_the_calibrated_pose_while_the_render_moves():
     exact, off = SimWorld(), SimWorld(options=SimOptions(camera_calibration=CameraCalibrationError(0.005)))
     try:

@@ -22,6 +22,7 @@ def test_names_and_lookup():
         make_renderer("blender")
 
 
+@pytest.mark.slow
 def test_every_renderer_sees_the_needle_in_the_same_pixels():
     world = SimWorld(SimWorld().bench.with_camera_scale(0.5))
     world.reset(3, seed=1, giver="PSM1")

@@ -115,14 +115,12 @@ def test_hysteresis_shows_in_the_true_pose(cable_world):
     assert np.linalg.norm(poses[0] - poses[1]) > 2e-4
 
 
-def test_simulated_time_advances_faster_than_real_time(exact_world):
-    import time
-
+def test_run_until_advances_simulated_time_by_the_span(exact_world):
+    """How fast against the wall clock is `houston bench deadlines`'s to say."""
     exact_world.reset(0)
-    t0, wall = exact_world.time_s, time.perf_counter()
+    t0 = exact_world.time_s
     exact_world.run_until(lambda: False, 2.0)
     assert exact_world.time_s - t0 == pytest.approx(2.0, abs=2 * exact_world.dt_s)
-    assert time.perf_counter() - wall < 2.0
 
 
 def test_jaws_stop_on_the_wire_and_the_encoder_tells_held_from_empty(exact_world):

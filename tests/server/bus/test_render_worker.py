@@ -70,6 +70,7 @@ def test_window_and_stream_jobs_encode_what_the_world_renders(world):
         mirror.close()
 
 
+@pytest.mark.slow
 def test_the_worker_process_answers_and_stops(world):
     got: list = []
     arrived = threading.Event()

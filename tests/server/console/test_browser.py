@@ -1,5 +1,7 @@
-"""The console in a real browser (Debian's Chromium through Playwright): the page loads, a
-person takes control, runs an acquisition, labels an arrow, and sees the status change."""
+"""The console in a real browser (Debian's Chromium through Playwright), as an operator uses it:
+the page loads, a person takes control, runs a full handover over the bus and sees it, then
+labels an arrow. One browser for all of it: Chromium drawing the view in software takes most of
+a core while it shows the page."""
 
 import numpy as np
 import pytest
@@ -7,8 +9,6 @@ import pytest
 from houston.server.console.app import ConsoleApp
 from houston.server.console.chromium import chromium_path, open_console_page, wait_for_visible
 from houston.server.console.session import ConsoleConfig, ConsoleSession
-from houston.sim.rig import sim_rig
-from houston.sim.world import SimWorld
 from tests.conftest import free_port
 
 pytestmark = [
@@ -19,56 +19,28 @@ pytestmark = [
 ]
 
 
-def test_acquire_and_label_from_the_browser(tmp_path):
-    from playwright.sync_api import sync_playwright
-
-    world = SimWorld()
-    world.reset(15, seed=15)
-    session = ConsoleSession(
-        sim_rig(world),
-        ConsoleConfig(method="open_loop", demos=tmp_path / "demos"),
-    )
-    app = ConsoleApp(session, port=free_port())
-    try:
-        with sync_playwright() as p:
-            browser, page = open_console_page(p, app.url)
-            page.get_by_role("button", name="Take control").click()
-            wait_for_visible(page.get_by_text("control: browser"), 10_000)
-            page.get_by_role("button", name="Acquire").click()
-            wait_for_visible(page.get_by_text("acquire: done"), 90_000)
-            page.get_by_role("tab", name="Label").click()
-            page.get_by_role("button", name="→").click()
-            wait_for_visible(page.get_by_text("PSM2 x: 1"), 30_000)
-            shot = page.screenshot(path=str(tmp_path / "console.png"))
-            browser.close()
-        assert session.dataset.entries()[-1]["axis"] == "x"
-        import cv2
-
-        image = cv2.imdecode(np.frombuffer(shot, np.uint8), cv2.IMREAD_COLOR)
-        assert image.shape[:2] == (800, 1280) and image.std() > 10  # not a blank page
-    finally:
-        session.close()
-        app.close()
-        world.close()
-
-
 def _needle_pixels(image_bgr: np.ndarray) -> int:
     """Pixels of the fitted needle's gold tube (FITTED_NEEDLE_RGB under the view's shading)."""
     b, g, r = (image_bgr[..., i].astype(int) for i in range(3))
     return int(np.sum((r > 120) & (r - b > 80) & (g > 0.45 * r) & (g < 0.95 * r)))
 
 
+# Simulated seconds per wall second of the test's node: the arms' motions at the dVRK's
+# trajectory limits are most of a handover's wall time, and this test is of the page, not of pace.
+REALTIME_FACTOR = 4.0
+
+
 @pytest.mark.bus
-def test_a_full_handover_over_the_bus_from_the_browser(tmp_path):
+def test_a_full_handover_over_the_bus_then_a_label_from_the_browser(tmp_path):
     """As an operator does: take control, follow the needle, reset, full handover; the outcome
-    reads done and the needle is on screen."""
+    reads the verdict and the needle is on screen; then an arrow on the Label tab records a label."""
     import cv2
     from playwright.sync_api import sync_playwright
 
     from houston.core.bench import load_bench_config
     from houston.server.console.launch import local_sim_rig
 
-    bus_rig = local_sim_rig(load_bench_config())
+    bus_rig = local_sim_rig(load_bench_config(), REALTIME_FACTOR)
     session = ConsoleSession(bus_rig.rig, ConsoleConfig(demos=tmp_path / "demos"))
     app = ConsoleApp(session, port=free_port())
     try:
@@ -90,7 +62,16 @@ def test_a_full_handover_over_the_bus_from_the_browser(tmp_path):
             page.wait_for_timeout(1000)  # the last view update
             outcome = page.get_by_text("handover 1/1:").inner_text()
             shot = page.screenshot(path=str(tmp_path / "handover.png"))
+            page.get_by_role("tab", name="Label").click()
+            receiver = session.receiver
+            page.get_by_role("button", name="→").click()
+            wait_for_visible(page.get_by_text(f"{receiver} x: 1"), 60_000)
+            label_shot = page.screenshot(path=str(tmp_path / "label.png"))
             browser.close()
+        entry = session.dataset.entries()[-1]
+        assert (entry["axis"], entry["arm"]) == ("x", receiver), entry
+        label_page = cv2.imdecode(np.frombuffer(label_shot, np.uint8), cv2.IMREAD_COLOR)
+        assert label_page.shape[:2] == (800, 1280) and label_page.std() > 10  # not a blank page
         # The outcome is the handover's verdict, and it is the truth: done exactly when the
         # receiver holds the needle alone (the scorer's view; HOUSTON misses about one in ten).
         holders = bus_rig.rig.sim.ground_truth().holders

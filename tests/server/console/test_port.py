@@ -31,6 +31,7 @@ def test_port_zero_picks_a_free_port():
     assert serving_port("127.0.0.1", port) == port
 
 
+@pytest.mark.slow
 def test_the_console_on_a_taken_port_exits_with_one_line_and_starts_nothing(listener):
     run = subprocess.run(
         [sys.executable, "-m", "houston.server.cli", "console", "--port", str(listener)],

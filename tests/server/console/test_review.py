@@ -10,6 +10,9 @@ from houston.server.runs.evaluate import ResultStore, run_one
 from houston.server.runs.plan import TrialSpec
 from houston.sim.world import SimWorld
 
+# Every test reads the module's two recorded trials (seconds to run).
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
@@ -26,7 +29,6 @@ def runs(tmp_path_factory):
     return root
 
 
-@pytest.mark.slow
 def test_runs_and_trials_failures_first(runs):
     review = ReviewSession(runs)
     assert review.runs() == ["eval-1"]

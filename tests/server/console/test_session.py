@@ -37,6 +37,7 @@ def _idle(session):
     assert session.worker.wait_idle(120)
 
 
+@pytest.mark.slow
 def test_reset_then_a_full_handover_updates_the_status(session, world):
     session.reset(15, seed=15, giver="PSM1")
     _idle(session)
@@ -61,6 +62,7 @@ def test_one_phase_at_a_time_and_busy_while_running(session):
         session.run_phase("dance")
 
 
+@pytest.mark.slow
 def test_stop_halts_a_running_handover(session, world):
     session.reset(5, seed=5)
     _idle(session)

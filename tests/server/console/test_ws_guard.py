@@ -112,6 +112,7 @@ def test_bad_messages_are_dropped_and_counted_in_one_line_per_interval(caplog):
     assert guard.filter(_record(bug)) and guard.filter(_record(None))  # left alone
 
 
+@pytest.mark.slow
 def test_a_viser_server_with_the_guard_logs_no_traceback_for_undecodable_messages(caplog):
     guard = install_ws_guard()
     assert install_ws_guard() is guard  # once per process

@@ -69,7 +69,7 @@ def test_the_table_marks_a_case_that_did_not_hold():
 def test_a_short_soak_keeps_scoring_every_handover():
     from houston.server.runs.bench_faults import soak
 
-    result = soak(handovers=2)
+    result = soak(handovers=2, realtime_factor=4.0)  # of the plumbing, not of pace
     assert result.figures["errors (not scored)"] == "0", result
 
 

@@ -142,6 +142,7 @@ def test_variants_on_the_shipped_weights_left_out_backends_noted(tmp_path, monke
     assert any(n.startswith("torch row left out") for n in notes)
 
 
+@pytest.mark.slow
 def test_the_hog_ends_itself_when_the_bench_that_started_it_is_killed():
     starter = (
         "import os, subprocess, sys\n"

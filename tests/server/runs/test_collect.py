@@ -2,11 +2,14 @@
 
 import json
 
+import pytest
+
 from houston.control.demos import COLLECT_MANIFEST, DemoDataset, OffsetConfig
 from houston.server.runs.collect import collect_demonstrations
 from houston.sim.world import SimWorld
 
 
+@pytest.mark.slow
 def test_collect_for_one_arm_writes_its_samples_and_how_they_were_made(tmp_path):
     world = SimWorld()
     offsets = OffsetConfig(placements=4)

@@ -1,6 +1,7 @@
 """Data generation: masks match the rendered needle, and an interrupted run resumes exactly."""
 
 import numpy as np
+import pytest
 
 from houston.perception.dataset import load_dataset, read_manifest
 from houston.server.runs.datagen import DatagenConfig, generate
@@ -23,6 +24,7 @@ def test_generates_both_sets_with_labels(tmp_path):
     assert sum(s.left_mask.sum() for s in load_dataset(tmp_path / "floating")) > 50
 
 
+@pytest.mark.slow
 def test_resume_produces_the_same_samples(tmp_path):
     generate(tmp_path / "a", SMALL, progress=False)
     partial = DatagenConfig(floating=1, in_gripper=0, window_width=160, window_height=120, seed=7)
@@ -35,6 +37,7 @@ def test_resume_produces_the_same_samples(tmp_path):
     )
 
 
+@pytest.mark.slow
 def test_in_gripper_pairs_say_whether_they_show_the_bench_look(tmp_path):
     from houston.core.segmentation_data import BENCH_LOOK, LOOK_FIELD, RANDOMISED_LOOK, is_bench_look
 

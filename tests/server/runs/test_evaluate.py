@@ -124,6 +124,7 @@ def _write_run(out, seed, successes):
     (out / "run.json").write_text(json.dumps({"seed": seed, "sessions": []}))
 
 
+@pytest.mark.slow
 def test_eval_report_rewrites_the_report_beside_a_second_run_without_running(tmp_path, capsys):
     first, second = tmp_path / "seed0", tmp_path / "seed1"
     _write_run(first, 0, 14)

@@ -44,6 +44,7 @@ def _messages(path):
         yield from reader.iter_messages()
 
 
+@pytest.mark.slow
 def test_the_recording_is_one_file_with_its_schemas(bag):
     path, _ = bag
     assert path.is_file() and not path.is_dir()

@@ -180,6 +180,7 @@ def test_the_plan_runs_at_least_the_papers_counts():
     assert all(len(p.trials) == MULTI_TRIALS for p in PAPER_TABLE_TWO.values())
 
 
+@pytest.mark.slow
 def test_the_mark_says_whether_the_paper_lies_inside_our_interval(tmp_path):
     # 14/28: our interval 30.6-69.4% holds the paper's 50%; 27/28: 81.7-99.9% does not.
     inside = {line.key: line for line in table_one_lines(_open_loop(14))}[("open_loop", None, 1)]
@@ -195,6 +196,7 @@ def test_the_mark_says_whether_the_paper_lies_inside_our_interval(tmp_path):
         assert paper.startswith("|  | paper | 28/56 | 50.0 | 36.3 | 63.7 | 14.85 ± 2.43 |")
 
 
+@pytest.mark.slow
 def test_the_report_files(tmp_path):
     path = write_report(tmp_path, _records(), RUN_JSON, "houston eval all --out X")
     text = path.read_text()
@@ -220,6 +222,7 @@ def _run_dir(path, records, seed):
     return path
 
 
+@pytest.mark.slow
 def test_a_second_run_beside_the_first(tmp_path):
     first = _open_loop(14) + [_record("houston", c, "PSM1", c < 20) for c in range(28)]
     second = _open_loop(20) + [_record("houston", c, "PSM1", c < 20) for c in range(28)]
@@ -257,6 +260,7 @@ def _drawn_texts(fig):
     return texts + [t for t in others if id(t) not in ticks and t.get_visible() and t.get_text().strip()]
 
 
+@pytest.mark.slow
 def test_plots_have_no_overlapping_text_and_legends_outside_the_axes():
     records = _records() + _open_loop(14)
     records += [

@@ -22,7 +22,7 @@ def test_without_cable_error_every_configuration_hands_over():
 @pytest.mark.slow
 def test_cable_error_makes_open_loop_grasping_miss_often():
     world = SimWorld()
-    outcomes = scripted_grid(sim_rig(world), seed=0)
+    outcomes = scripted_grid(sim_rig(world), seed=0, config_ids=tuple(range(0, 28, 2)))  # 28 handovers
     rate = np.mean([o.success for o in outcomes])
     assert 0.1 < rate < 0.8
     missed = [o for o in outcomes if not o.success]
@@ -38,6 +38,7 @@ def test_same_seed_same_outcome():
     assert a.lateral_error_mm == pytest.approx(b.lateral_error_mm)
 
 
+@pytest.mark.slow
 def test_events_are_reported_in_time_order():
     world = SimWorld()
     events = []

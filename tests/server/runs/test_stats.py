@@ -50,6 +50,7 @@ def test_intervals_match_textbook_values(k, n, low, high):
     assert (round(lo, 4), round(hi, 4)) == (low, high)
 
 
+@pytest.mark.slow
 def test_intervals_match_scipy():
     stats = pytest.importorskip("scipy.stats")
     for k, n in [(1, 3), (7, 40), (28, 56), (131, 136), (1, 5000), (4999, 5000), (2500, 5000)]:

@@ -50,6 +50,7 @@ def test_unknown_method_is_refused(world):
         run_trial(world, 0, "PSM1", "magic")
 
 
+@pytest.mark.slow
 def test_handover_command_prints_json(capsys):
     assert main(["handover", "--config", "21", "--from", "right", "--method", "open_loop", "--json"]) == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
@@ -69,6 +70,7 @@ def test_the_command_line_offers_exactly_the_registered_methods():
     assert METHOD_LABELS == {name: m.label for name, m in METHODS.items()}
 
 
+@pytest.mark.slow
 def test_phase_times_add_up_to_the_trial(world):
     outcome = run_trial(world, 20, "PSM2", "open_loop", seed=20)
     assert {"acquire", "position", "grasp"} <= set(outcome.phase_s)

@@ -99,6 +99,7 @@ def test_the_needle_mask_and_depth_follow_the_projected_needle(world):
     assert (result.depth_m[~result.needle_mask] > 0).all()
 
 
+@pytest.mark.slow
 def test_a_window_shows_the_same_pixels_as_the_whole_frame(world):
     renderer = RaycastRenderer(quality=RenderQuality(shadow_map_px=128))
     left = world.cameras["stereo_left"]
@@ -112,6 +113,7 @@ def test_a_window_shows_the_same_pixels_as_the_whole_frame(world):
     assert np.abs(part.rgb.astype(int) - whole.rgb[window].astype(int)).mean() < 6
 
 
+@pytest.mark.slow
 def test_looks_and_images_are_seeded(world):
     renderer = RaycastRenderer(quality=RenderQuality(shadow_map_px=128))
     right = world.cameras["stereo_right"]
@@ -124,6 +126,7 @@ def test_looks_and_images_are_seeded(world):
     assert renderer.look(world, 7) == renderer.look(world, 7) != renderer.look(world, 8)
 
 
+@pytest.mark.slow
 def test_an_empty_scene_has_no_needle_pixels(world):
     renderer = RaycastRenderer(quality=RenderQuality(shadow_map_px=128))
     world.place_needle(HIDDEN)

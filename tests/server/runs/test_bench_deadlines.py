@@ -1,0 +1,27 @@
+"""`houston bench deadlines`: its report, and the simulator case, which needs no processes."""
+
+from houston.server.runs.bench_deadlines import DeadlineResult, simulated_per_wall_s
+from houston.server.runs.bench_target import Target
+
+
+def test_the_report_gives_each_condition_its_targets_and_counts_the_misses():
+    result = DeadlineResult(
+        {
+            "idle": [Target("faster than real time", "8.0", True)],
+            "2 CPU hogs": [Target("faster than real time", "0.9", False), Target("stop", "1.1 s", True)],
+        }
+    )
+    lines = result.lines()
+    assert lines[1:] == [
+        "idle:",
+        "  target: faster than real time: 8.0, met",
+        "2 CPU hogs:",
+        "  target: faster than real time: 0.9, missed",
+        "  target: stop: 1.1 s, met",
+        "1 target(s) missed",
+    ]
+    assert DeadlineResult({"idle": [Target("x", "1", True)]}).lines()[-1] == "every target met"
+
+
+def test_the_simulator_ratio_is_simulated_over_wall_time():
+    assert simulated_per_wall_s(0.2) > 0
