@@ -10,6 +10,7 @@ processes against its target. The tests check that each thing happens; this says
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -104,7 +105,8 @@ def seconds_until_disabled(sig: signal.Signals, timeout_s: float = 10.0) -> floa
         return float("inf")
     finally:
         session.close()
-        os.kill(node.pid, signal.SIGCONT)
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(node.pid, signal.SIGCONT)
         node.kill()
         node.wait(10)
 
@@ -193,11 +195,15 @@ def stop(proc: subprocess.Popen, sig: signal.Signals, group: bool) -> tuple[floa
 def stop_targets() -> list[Target]:
     out = []
     for moment, sig, group in STOP_MOMENTS:
+        what = f"{sig.name} while {moment}: the console and its node gone within {STOP_WITHIN_S:.1f} s"
         with tempfile.TemporaryDirectory() as tmp:
             proc = start_console(Path(tmp))
-            wait_for_moment(proc, moment)
+            said = wait_for_moment(proc, moment)
+            if proc.poll() is not None:
+                last = said.strip().splitlines()[-1:] or [f"exit status {proc.returncode}"]
+                out.append(Target(what, f"the console ended before the signal: {last[0]}", False))
+                continue
             took, left = stop(proc, sig, group)
-        what = f"{sig.name} while {moment}: the console and its node gone within {STOP_WITHIN_S:.1f} s"
         measured = f"{took:.2f} s" + (f", {len(left)} process(es) left" if left else "")
         out.append(Target(what, measured, took < STOP_WITHIN_S and not left))
     return out
