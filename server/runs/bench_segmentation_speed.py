@@ -13,12 +13,9 @@ from __future__ import annotations
 
 import os
 import statistics
-import subprocess
-import sys
 import tempfile
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -31,6 +28,7 @@ from houston.core.windows import GRIPPER_WINDOW_PX, stereo_windows
 from houston.perception.coarse_fine import CoarseFineConfig, CoarseFineSegmenter
 from houston.perception.onnx_session import CHECKPOINT_SUFFIX, MAX_THREADS, onnx_path
 from houston.perception.segnet import DEFAULT_THRESHOLD, Segmenter, padded_batch, shipped_weights
+from houston.server.runs.cpu_load import cpu_hogs
 from houston.sim.arm import sim_arm
 from houston.sim.world import SimWorld
 
@@ -55,13 +53,10 @@ REFERENCE = "onnxruntime fp32, 1 thread"
 # torch's threads: beside other jobs a second one makes a window pair 350 ms (84-126 ms on one).
 TORCH_THREADS = 1
 # The bench's process id is its argument.
-HOG_CODE = "import os, sys\nwhile os.getppid() == int(sys.argv[1]):\n    for _ in range(10**6): pass"
 MAX_REPEATS = 1000
 # Full frames calibrate int8 at 1/4 size: the calibrator keeps every intermediate tensor of
 # every image (GBs for a 1280x720 frame).
 CALIBRATION_DOWNSCALE = 4
-# What the hog gets to start spinning before the first timing (s).
-HOG_START_S = 0.2
 
 
 @dataclass(frozen=True)
@@ -176,19 +171,6 @@ def speed_pairs(
     }
 
 
-@contextmanager
-def cpu_hog() -> Iterator[subprocess.Popen]:
-    """A second CPU-bound job (a Python busy loop on one core, its process given to the block)
-    for as long as the block runs (or the process that started it lives)."""
-    hog = subprocess.Popen([sys.executable, "-c", HOG_CODE, str(os.getpid())])
-    try:
-        time.sleep(HOG_START_S)
-        yield hog
-    finally:
-        hog.kill()
-        hog.wait()
-
-
 def _iou(a: np.ndarray, b: np.ndarray) -> float:
     union = int((a | b).sum())
     return 1.0 if union == 0 else int((a & b).sum()) / union
@@ -224,7 +206,7 @@ def bench_segmentation_speed(
     conditions = (IDLE, BESIDE_HOG) if config.hog else (IDLE,)
     by_condition = {IDLE: time_variants(variants, pairs, config.repeats)}
     if config.hog:
-        with cpu_hog():
+        with cpu_hogs(1):
             by_condition[BESIDE_HOG] = time_variants(variants, pairs, config.repeats)
     ms = {v: {s: {c: by_condition[c][v][s] for c in conditions} for s in pairs} for v in variants}
     return SpeedResult(

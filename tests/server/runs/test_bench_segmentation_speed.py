@@ -1,9 +1,7 @@
 """The segmentation speed table: every variant x pair x condition, agreement with the
 reference, the target lines, the CPU hog, and the optional backends left out with a note."""
 
-import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -20,14 +18,11 @@ from houston.server.runs.bench_segmentation_speed import (
     SpeedConfig,
     SpeedResult,
     bench_segmentation_speed,
-    cpu_hog,
     speed_pairs,
     speed_variants,
 )
 
 RNG = np.random.default_rng(0)
-# How long an orphaned hog may take to notice (s).
-HOG_EXIT_S = 5.0
 
 
 def _pair(h, w):
@@ -97,12 +92,6 @@ def test_a_variant_whose_masks_disagree_does_not_count_for_the_targets():
     assert "missed" in result.target_lines()[0] and "fastest: ref" in result.target_lines()[0]
 
 
-def test_the_hog_runs_while_the_block_does_and_is_gone_after():
-    with cpu_hog() as hog:
-        assert hog.poll() is None
-    assert hog.poll() is not None
-
-
 def test_speed_pairs_are_the_window_the_1280x720_and_the_2k_pair():
     window, full = _pair(192, 256), _pair(360, 640)
     pairs = speed_pairs(window, full)
@@ -140,29 +129,3 @@ def test_variants_on_the_shipped_weights_left_out_backends_noted(tmp_path, monke
     assert not any(n.startswith("torch") for n in without_torch)
     assert sum(n.startswith("onnxruntime fp32") for n in without_torch) == 1  # one thread: the reference
     assert any(n.startswith("torch row left out") for n in notes)
-
-
-@pytest.mark.slow
-def test_the_hog_ends_itself_when_the_bench_that_started_it_is_killed():
-    starter = (
-        "import os, subprocess, sys\n"
-        "from houston.server.runs.bench_segmentation_speed import HOG_CODE\n"
-        "hog = subprocess.Popen([sys.executable, '-c', HOG_CODE, str(os.getpid())])\n"
-        "print(hog.pid, flush=True)\n"
-        "os._exit(0)\n"
-    )
-    out = subprocess.run([sys.executable, "-c", starter], capture_output=True, text=True, check=True)
-    hog_pid = int(out.stdout)
-    deadline = time.monotonic() + HOG_EXIT_S
-    while time.monotonic() < deadline and _running(hog_pid):
-        time.sleep(0.05)
-    assert not _running(hog_pid)
-
-
-def _running(pid):
-    """Whether `pid` is a live process (a zombie, exited but not reaped, is not)."""
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except FileNotFoundError:
-        return False

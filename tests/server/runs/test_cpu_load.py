@@ -1,6 +1,25 @@
-"""CPU hogs run for the block and are gone after it."""
+"""CPU hogs run for the block and are gone after it, and a hog whose starter died ends itself."""
+
+import subprocess
+import sys
+import time
+
+import pytest
 
 from houston.server.runs.cpu_load import cpu_hogs
+
+# How long an orphaned hog may take to notice (s): it looks between bursts of a few ms; this
+# is a margin a loaded machine keeps, not a figure.
+HOG_EXIT_S = 30.0
+
+
+def _running(pid: int) -> bool:
+    """Whether `pid` is a live process (a zombie, exited but not reaped, is not)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
 
 
 def test_cpu_hogs_come_and_go():
@@ -12,3 +31,20 @@ def test_cpu_hogs_come_and_go():
 def test_no_hogs_is_nothing():
     with cpu_hogs(0) as hogs:
         assert hogs == []
+
+
+@pytest.mark.slow
+def test_a_hog_ends_itself_when_the_process_that_started_it_is_killed():
+    starter = (
+        "import os, subprocess, sys\n"
+        "from houston.server.runs.cpu_load import HOG_CODE\n"
+        "hog = subprocess.Popen([sys.executable, '-c', HOG_CODE, str(os.getpid())])\n"
+        "print(hog.pid, flush=True)\n"
+        "os._exit(0)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", starter], capture_output=True, text=True, check=True)
+    hog_pid = int(out.stdout)
+    deadline = time.monotonic() + HOG_EXIT_S
+    while time.monotonic() < deadline and _running(hog_pid):
+        time.sleep(0.05)
+    assert not _running(hog_pid)
