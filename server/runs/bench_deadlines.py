@@ -56,10 +56,12 @@ class DeadlineResult:
     """Each condition ("idle", "N CPU hogs") and the targets measured in it."""
 
     conditions: dict[str, list[Target]]
+    load_average: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def lines(self) -> list[str]:
         """The report: per condition, one line per target."""
-        out = ["houston bench deadlines: each promise timed, idle and under load"]
+        load = " ".join(f"{x:.2f}" for x in self.load_average)
+        out = [f"houston bench deadlines: each promise, idle and under load (load average before: {load})"]
         for name, targets in self.conditions.items():
             out.append(f"{name}:")
             out += [f"  {t.line()}" for t in targets]
@@ -104,11 +106,12 @@ def seconds_until_disabled(sig: signal.Signals, timeout_s: float = 10.0) -> floa
             time.sleep(0.01)
         return float("inf")
     finally:
-        session.close()
+        # The node goes first: closing a session whose peer is stopped waits for it and times out.
         with contextlib.suppress(ProcessLookupError):
             os.kill(node.pid, signal.SIGCONT)
         node.kill()
         node.wait(10)
+        session.close()
 
 
 def notice_targets() -> list[Target]:
@@ -214,6 +217,7 @@ CASES: tuple[Callable[[], Target | list[Target]], ...] = (realtime_target, notic
 
 def bench_deadlines(hogs: int = 2) -> DeadlineResult:
     """Every case idle, then beside `hogs` CPU-bound processes (if `hogs` > 0)."""
+    load_average = os.getloadavg()
     conditions: dict[str, list[Target]] = {}
     for name, load in [("idle", 0)] + ([(f"{hogs} CPU hogs", hogs)] if hogs else []):
         with cpu_hogs(load):
@@ -222,4 +226,4 @@ def bench_deadlines(hogs: int = 2) -> DeadlineResult:
                 found = case()
                 targets += found if isinstance(found, list) else [found]
             conditions[name] = targets
-    return DeadlineResult(conditions)
+    return DeadlineResult(conditions, load_average)

@@ -1,6 +1,12 @@
-"""`houston bench deadlines`: its report, and the simulator case, which needs no processes."""
+"""`houston bench deadlines`: its report, the simulator case, and the node case run (how fast it
+is, is the bench's to say)."""
 
-from houston.server.runs.bench_deadlines import DeadlineResult, simulated_per_wall_s
+import math
+import signal
+
+import pytest
+
+from houston.server.runs.bench_deadlines import DeadlineResult, seconds_until_disabled, simulated_per_wall_s
 from houston.server.runs.bench_target import Target
 
 
@@ -12,6 +18,7 @@ def test_the_report_gives_each_condition_its_targets_and_counts_the_misses():
         }
     )
     lines = result.lines()
+    assert "load average before: 0.00 0.00 0.00" in lines[0]
     assert lines[1:] == [
         "idle:",
         "  target: faster than real time: 8.0, met",
@@ -25,3 +32,9 @@ def test_the_report_gives_each_condition_its_targets_and_counts_the_misses():
 
 def test_the_simulator_ratio_is_simulated_over_wall_time():
     assert simulated_per_wall_s(0.2) > 0
+
+
+@pytest.mark.bus
+@pytest.mark.slow
+def test_a_hung_node_is_timed_and_its_client_closes():
+    assert math.isfinite(seconds_until_disabled(signal.SIGSTOP, timeout_s=60.0))
