@@ -26,10 +26,9 @@ import numpy as np
 from houston.control.crops import AXES, CROPS, ego_crop
 from houston.control.demos import axis_vector, translate
 from houston.control.grasp_net import load_shipped
+from houston.core.bench import ARM_NAMES
 from houston.core.errors import ConfigError
 from houston.core.interfaces import Arm, Camera
-
-ARMS = ("PSM1", "PSM2")
 
 
 class Policy(Protocol):
@@ -150,7 +149,7 @@ class LearnedCorrection:
     @staticmethod
     def shipped(cameras: Mapping[str, Camera], config: GraspPolicyConfig | None = None) -> LearnedCorrection:
         """The shipped ensembles for both arms and axes."""
-        policies = {(arm, axis): load_shipped(arm, axis) for arm in ARMS for axis in AXES}
+        policies = {(arm, axis): load_shipped(arm, axis) for arm in ARM_NAMES for axis in AXES}
         return LearnedCorrection(policies, cameras, config)
 
     def _crop(self, receiver: Arm, axis: str) -> np.ndarray:
@@ -196,7 +195,7 @@ class SharedCorrection(LearnedCorrection):
     @staticmethod
     def shipped(cameras: Mapping[str, Camera], config: GraspPolicyConfig | None = None) -> SharedCorrection:
         """The shipped Shared (x,y) ensembles for both arms."""
-        return SharedCorrection({arm: load_shipped(arm, "xy") for arm in ARMS}, cameras, config)
+        return SharedCorrection({arm: load_shipped(arm, "xy") for arm in ARM_NAMES}, cameras, config)
 
     def correct(self, receiver: Arm) -> None:
         cfg, policy = self.config, self.shared[receiver.name]

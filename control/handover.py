@@ -85,6 +85,11 @@ class VerifyConfig:
             raise ConfigError(f"verify.reacquisitions: must be within 0..5, got {self.reacquisitions!r}")
 
 
+# Where on the arc the receiver grasps (rad from the tip): the controller's grasp point, and the
+# one demonstrations are collected and the scripted handover grasps at.
+GRASP_ANGLE_RAD = float(np.deg2rad(35.0))
+
+
 @dataclass(frozen=True)
 class HandoverConfig:
     """Where on the arc the receiver grasps (rad from the tip); the turns of the jaws about the
@@ -96,7 +101,7 @@ class HandoverConfig:
     set: docs/calibration.md."""
 
     presentation: PresentationConfig = field(default_factory=PresentationConfig)
-    grasp_angle_rad: float = np.deg2rad(35.0)
+    grasp_angle_rad: float = GRASP_ANGLE_RAD
     approach_yaw_step_rad: float = np.deg2rad(10.0)
     approach_yaw_steps: int = 2
     approach_m: float = 0.01

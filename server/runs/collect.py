@@ -20,6 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from houston.control.demos import COLLECT_MANIFEST, DemoDataset, OffsetConfig, auto_offsets
+from houston.control.handover import GRASP_ANGLE_RAD
 from houston.control.methods import build_controller
 from houston.core.bench import ARM_NAMES, other_arm
 from houston.core.dh import LND_JAW
@@ -72,7 +73,7 @@ def collect_demonstrations(
     out: Path,
     demos_per_arm: int = 100,
     seed: int = 0,
-    grasp_angle_rad: float = np.deg2rad(35.0),
+    grasp_angle_rad: float = GRASP_ANGLE_RAD,
     progress: bool = True,
     offsets: OffsetConfig | None = None,
     receivers: tuple[str, ...] = ARM_NAMES,

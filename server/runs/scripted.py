@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from houston.control.grasp_geometry import arc_point, top_down_grasp
-from houston.control.handover import HandoverConfig, send_approach
+from houston.control.handover import GRASP_ANGLE_RAD, HandoverConfig, send_approach
 from houston.control.presentation import PresentationConfig, flat_pose_ik, handover_targets
 from houston.core.bench import ARM_NAMES, BenchConfig, other_arm
 from houston.core.dh import LND_JAW
@@ -34,7 +34,7 @@ class ScriptedHandoverConfig:
     """Geometry of the scripted handover (m, rad)."""
 
     box_size_m: tuple[float, float, float] = (0.06, 0.06, 0.08)
-    receiver_grasp_angle_rad: float = np.deg2rad(35.0)
+    receiver_grasp_angle_rad: float = GRASP_ANGLE_RAD
     approach_m: float = 0.01
     motion_timeout_s: float = 15.0
     lift_m: float = 0.01
