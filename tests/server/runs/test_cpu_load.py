@@ -6,20 +6,12 @@ import time
 
 import pytest
 
+from houston.server.runs.bench_deadlines import alive
 from houston.server.runs.cpu_load import cpu_hogs
 
 # How long an orphaned hog may take to notice (s): it looks between bursts of a few ms; this
 # is a margin a loaded machine keeps, not a figure.
 HOG_EXIT_S = 30.0
-
-
-def _running(pid: int) -> bool:
-    """Whether `pid` is a live process (a zombie, exited but not reaped, is not)."""
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except FileNotFoundError:
-        return False
 
 
 def test_cpu_hogs_come_and_go():
@@ -45,6 +37,6 @@ def test_a_hog_ends_itself_when_the_process_that_started_it_is_killed():
     out = subprocess.run([sys.executable, "-c", starter], capture_output=True, text=True, check=True)
     hog_pid = int(out.stdout)
     deadline = time.monotonic() + HOG_EXIT_S
-    while time.monotonic() < deadline and _running(hog_pid):
+    while time.monotonic() < deadline and alive(hog_pid):
         time.sleep(0.05)
-    assert not _running(hog_pid)
+    assert not alive(hog_pid)
