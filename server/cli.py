@@ -1202,9 +1202,34 @@ def usage_error_line(text: str) -> str:
     return f"{message} (see `{helps[-1]}`)" if helps else message
 
 
+def unknown_command(argv: list[str]) -> str | None:
+    """What is wrong with `argv`'s command words, if one names no command (`houston nosuch
+    --help` would otherwise print the top-level help and exit 0): None when they are right. The
+    words before a command's own options: the command, and a group's subcommand."""
+    level: Mapping[str, Callable[..., Any] | Group] = COMMANDS
+    path = ["houston"]
+    if any(word.startswith("--tyro-") for word in argv):
+        return None  # tyro's own options (shell completion), whose values are not commands
+    for word in argv:
+        if word.startswith("-"):
+            continue  # above a command only -h / --help, which take no value
+        target = level.get(word)
+        if target is None:
+            named, helps = " ".join([*path[1:], word]), " ".join(path)
+            return f"no command {named!r}; {helps}'s commands are {', '.join(level)} (see `{helps} --help`)"
+        if not isinstance(target, Group):
+            return None
+        level, path = target.commands, [*path, word]
+    return None
+
+
 def _parse(argv: list[str] | None) -> Callable[[], Any]:
     """The command line parsed into the command to run; a usage error is one line on stderr
     and then the SystemExit tyro gives (status 2)."""
+    problem = unknown_command(sys.argv[1:] if argv is None else argv)
+    if problem is not None:
+        print(f"houston: error: {problem}", file=sys.stderr)
+        raise SystemExit(2)
     captured = io.StringIO()
     try:
         with contextlib.redirect_stderr(captured):

@@ -203,3 +203,21 @@ def test_subcommand_ranges_are_one_line_errors(capsys, args, message):
     assert main(args) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("houston: error: ") and message in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    ("args", "named", "helps"),
+    [
+        (["nosuchcommand", "--help"], "'nosuchcommand'", "houston --help"),
+        (["nosuchcommand"], "'nosuchcommand'", "houston --help"),
+        (["bench", "nosuch", "--help"], "'bench nosuch'", "houston bench --help"),
+    ],
+)
+def test_a_command_that_does_not_exist_is_one_line_and_exit_2_even_with_help(capsys, args, named, helps):
+    with pytest.raises(SystemExit) as exc:
+        main(args)
+    assert exc.value.code == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and f"no command {named}" in lines[0] and f"(see `{helps}`)" in lines[0], lines
