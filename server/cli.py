@@ -32,6 +32,7 @@ from houston.core.errors import BusUnavailable, HoustonError, Interrupted
 from houston.core.urdf import psm_urdf
 from houston.server.bus.keys import key_table_markdown
 from houston.server.bus.session import DEFAULT_ENDPOINT, client_bus, node_bus
+from houston.server.runs.cpu_load import MAX_HOGS
 from houston.sim.configurations import N_CONFIGURATIONS, StartConfiguration
 from houston.sim.needle import needle_by_id
 
@@ -61,8 +62,6 @@ def _at_least(option: str, value: int, low: int) -> None:
 
 
 def _hogs(hogs: int) -> None:
-    from houston.server.runs.cpu_load import MAX_HOGS
-
     if not 0 <= hogs <= MAX_HOGS:
         raise HoustonError(f"--hogs must be in 0..{MAX_HOGS}, got {hogs}")
 

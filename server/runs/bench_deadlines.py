@@ -26,7 +26,7 @@ from houston.core.interfaces import OperatingState
 from houston.server.bus.client import STALE_AFTER_S, BusConnection, bus_arm
 from houston.server.bus.session import client_bus, open_session
 from houston.server.console.launch import STOP_WITHIN_S, free_local_port, start_sim_node
-from houston.server.runs.bench_faults import descendants
+from houston.server.runs.bench_faults import alive, descendants, read_until
 from houston.server.runs.bench_target import Target
 from houston.server.runs.cpu_load import cpu_hogs
 from houston.sim.world import SimWorld
@@ -74,10 +74,13 @@ class DeadlineResult:
 def simulated_per_wall_s(span_s: float = REALTIME_SPAN_S) -> float:
     """Simulated seconds per wall second over `span_s` of the bench at rest (no rendering)."""
     world = SimWorld(load_bench_config())
-    world.reset(0)
-    t0, wall = world.time_s, time.perf_counter()
-    world.run_until(lambda: False, span_s)
-    return (world.time_s - t0) / (time.perf_counter() - wall)
+    try:
+        world.reset(0)
+        t0, wall = world.time_s, time.perf_counter()
+        world.run_until(lambda: False, span_s)
+        return (world.time_s - t0) / (time.perf_counter() - wall)
+    finally:
+        world.close()
 
 
 def realtime_target() -> Target:
@@ -125,15 +128,6 @@ def notice_targets() -> list[Target]:
 
 
 # ------------------------------------------------------------------------- a console that stops
-def alive(pid: int) -> bool:
-    """Whether process `pid` exists and is not a zombie."""
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
-
-
 def start_console(cwd: Path) -> subprocess.Popen:
     """`houston console --port 0` started from `cwd`, its per-user data under `cwd/data`, in a
     session of its own (so a signal to its group reaches what it starts, as a terminal's does);
@@ -150,19 +144,6 @@ def start_console(cwd: Path) -> subprocess.Popen:
     )
 
 
-def read_until(proc: subprocess.Popen, text: str, timeout_s: float = CASE_TIMEOUT_S) -> str:
-    """The process's output up to and including the first line holding `text` (all of it if
-    the process ends first; what came if the time runs out)."""
-    lines = []
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline and proc.stdout is not None:
-        line = proc.stdout.readline()
-        lines.append(line)
-        if text in line or proc.poll() is not None:
-            break
-    return "".join(lines)
-
-
 def wait_for_moment(proc: subprocess.Popen, moment: str) -> str:
     """Let a console started by `start_console` reach `moment` (loading, connecting, serving);
     its output so far."""
@@ -170,10 +151,10 @@ def wait_for_moment(proc: subprocess.Popen, moment: str) -> str:
         time.sleep(1.0)
         return ""
     if moment == "connecting":
-        out = read_until(proc, "connecting to the simulator")
+        out = read_until(proc, "connecting to the simulator", CASE_TIMEOUT_S)
         time.sleep(0.5)
         return out
-    return read_until(proc, "HOUSTON console on")
+    return read_until(proc, "HOUSTON console on", CASE_TIMEOUT_S)
 
 
 def stop(proc: subprocess.Popen, sig: signal.Signals, group: bool) -> tuple[float, list[int]]:

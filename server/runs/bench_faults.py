@@ -631,14 +631,23 @@ def soak(handovers: int, realtime_factor: float = 1.0) -> FaultResult:
 
 
 # ------------------------------------------------------------------------ the node dies under a console
-def _line_with(proc: subprocess.Popen, text: str, timeout_s: float) -> str:
-    """The first line of the process's stdout holding `text` ("" if it ended or the time ran out)."""
+def read_until(proc: subprocess.Popen, text: str, timeout_s: float) -> str:
+    """The process's output up to and including the first line holding `text` (all of it if
+    the process ends first; what came if the time runs out)."""
+    lines = []
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline and proc.stdout is not None:
         line = proc.stdout.readline()
+        lines.append(line)
         if text in line or proc.poll() is not None:
-            return line if text in line else ""
-    return ""
+            break
+    return "".join(lines)
+
+
+def _line_with(proc: subprocess.Popen, text: str, timeout_s: float) -> str:
+    """The first line of the process's stdout holding `text` ("" if it ended or the time ran out)."""
+    last = read_until(proc, text, timeout_s).splitlines()[-1:]
+    return last[0] if last and text in last[0] else ""
 
 
 def node_pid(console_pid: int) -> int | None:
@@ -748,6 +757,15 @@ def proc_net_ip(hex_address: str, width: int) -> str:
     return str(ipaddress.IPv6Address(b"".join(words)))
 
 
+def alive(pid: int) -> bool:
+    """Whether process `pid` exists and is not a zombie (from /proc)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
 def descendants(pid: int) -> set[int]:
     """`pid` and every process below it (from /proc)."""
     parents: dict[int, int] = {}
@@ -780,10 +798,7 @@ def loopback_only() -> FaultResult:
             env=env,
         )
         try:
-            deadline = time.monotonic() + 120
-            while time.monotonic() < deadline and proc.stdout is not None:
-                if "HOUSTON console on" in proc.stdout.readline() or proc.poll() is not None:
-                    break
+            read_until(proc, "HOUSTON console on", 120)
             time.sleep(1.0)
             addresses = listening(descendants(proc.pid))
         finally:

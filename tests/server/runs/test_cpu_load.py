@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from houston.server.runs.bench_deadlines import alive
+from houston.server.runs.bench_faults import alive
 from houston.server.runs.cpu_load import cpu_hogs
 
 # How long an orphaned hog may take to notice (s): it looks between bursts of a few ms; this
