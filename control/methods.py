@@ -8,7 +8,7 @@ report's labels and the console's picker all read `METHODS`; the console, the ru
 demonstration collection all call `build_controller`.
 
 Where the rig has a clock, `build_controller` counts every look of the controller on it
-(`houston.control.looks`): the camera's frame interval at each read, the perception latency
+(`houston.control.look_timing`): the camera's frame interval at each read, the perception latency
 (`houston.core.clock.LatencyModel`) after each estimate and after each grasp-policy crop.
 """
 
@@ -28,7 +28,7 @@ from houston.control.handover import (
     OpenLoop,
     VerifyConfig,
 )
-from houston.control.looks import Looks
+from houston.control.look_timing import Looks
 from houston.control.needle_observer import NeedleObserver, Observer
 from houston.core.clock import LatencyModel
 from houston.core.errors import ConfigError

@@ -280,7 +280,7 @@ class _CameraPassThrough(Generic[CameraT]):
 
 class CameraWrapper(_CameraPassThrough[Camera]):
     """A camera around another: everything passes through; a subclass overrides `read`
-    (`TappedCamera`, `ClockedCamera`)."""
+    (`ListenedCamera`, `ClockedCamera`)."""
 
     def read(self, roi: Roi | None = None) -> CameraImage:
         return self._camera.read(roi)

@@ -1,8 +1,8 @@
-"""What a segmentation sample's manifest entry says about its look, shared by the renderer that
+"""What a segmentation sample's manifest entry says about its appearance, shared by the renderer that
 writes it (`houston.sim.datagen`) and the trainer that reads it (`houston.perception.train_seg`).
 
-An in-gripper entry's `look` is `BENCH_LOOK` (the bench as it is: the paper's hand-labelled real
-images) or `RANDOMISED_LOOK` (drape, light and tools drawn at random: simulated data, like the
+An in-gripper entry's `appearance` is `BENCH_APPEARANCE` (the bench as it is: the paper's hand-labelled real
+images) or `RANDOMISED_APPEARANCE` (drape, light and tools drawn at random: simulated data, like the
 floating set). Entries written before the field existed are the bench's.
 """
 
@@ -11,11 +11,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-LOOK_FIELD = "look"
-BENCH_LOOK = "bench"
-RANDOMISED_LOOK = "randomised"
+APPEARANCE_FIELD = "look"  # the key manifests are stored under
+BENCH_APPEARANCE = "bench"
+RANDOMISED_APPEARANCE = "randomised"
 
 
-def is_bench_look(entry: Mapping[str, Any]) -> bool:
-    """Whether a sample shows the bench's own look."""
-    return entry.get(LOOK_FIELD, BENCH_LOOK) == BENCH_LOOK
+def is_bench_appearance(entry: Mapping[str, Any]) -> bool:
+    """Whether a sample shows the bench's own appearance."""
+    return entry.get(APPEARANCE_FIELD, BENCH_APPEARANCE) == BENCH_APPEARANCE

@@ -22,7 +22,7 @@ from torch import nn
 from tqdm import tqdm
 
 from houston.core.errors import ConfigError
-from houston.core.segmentation_data import is_bench_look
+from houston.core.segmentation_data import is_bench_appearance
 from houston.perception.augment import AugmentConfig, augment, resize_crop, unit_rgb, zoom
 from houston.perception.dataset import Sample, load_dataset
 from houston.perception.onnx_export import export_segmentation
@@ -198,7 +198,7 @@ def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool =
     rng = np.random.default_rng(cfg.seed)
     in_gripper = load_dataset(Path(data) / "in_gripper")
     if cfg.no_sim:  # the paper's real images alone: the bench's look, no randomised ones
-        in_gripper = [s for s in in_gripper if is_bench_look(s.entry)]
+        in_gripper = [s for s in in_gripper if is_bench_appearance(s.entry)]
     gripper_train, gripper_val = _split(in_gripper, cfg.val_fraction, cfg.seed)
     checkpoints = Path(out).with_suffix("").parent / (Path(out).stem + "_checkpoints")
     checkpoints.mkdir(parents=True, exist_ok=True)

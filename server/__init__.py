@@ -1,1 +1,1 @@
-"""The bus, the console, the trial runner and the `houston` command line."""
+"""The server: bus, console, eval, recordings, datasets, bench and the `houston` command line."""

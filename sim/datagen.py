@@ -1,7 +1,7 @@
 """The renderer side of `houston datagen`: domain-randomised stereo renders of needles with
 ground-truth masks.
 
-Two sets, as in the paper: *floating* needles (random radius, wire, look and pose, displaced
+Two sets, as in the paper: *floating* needles (random radius, wire, appearance and pose, displaced
 stereo camera, random lighting, table texture and distractors) and *in_gripper* needles on the
 actual bench (the paper's hand-labelled real images; here labelled by the renderer). Each
 sample is a window of the full-resolution camera around the needle — the wire keeps its real
@@ -18,12 +18,12 @@ import numpy as np
 from houston.core.bench import ARM_NAMES
 from houston.core.errors import ConfigError
 from houston.core.interfaces import Roi
-from houston.core.segmentation_data import BENCH_LOOK, LOOK_FIELD, RANDOMISED_LOOK
+from houston.core.segmentation_data import APPEARANCE_FIELD, BENCH_APPEARANCE, RANDOMISED_APPEARANCE
 from houston.core.transforms import inv_T, look_at_R, make_T, quat_xyzw_to_R
 from houston.core.windows import stereo_windows
-from houston.sim.camera import CameraModel
-from houston.sim.needle import NeedleLook, NeedleSpec
-from houston.sim.scene_style import SceneStyle, float3, random_style
+from houston.sim.needle import NeedleAppearance, NeedleSpec
+from houston.sim.pinhole import CameraModel
+from houston.sim.pybullet_appearance import PybulletAppearance, float3, random_pybullet_appearance
 from houston.sim.world import SimWorld
 
 KINDS = ("floating", "in_gripper")
@@ -34,7 +34,7 @@ NEEDLE_TINT = 0.12
 @dataclass(frozen=True)
 class DatagenConfig:
     """Sizes of the two sets, the window (px), the seed, and the share (0..1) of in-gripper
-    pairs drawn in a domain-randomised style (`random_style`) rather than the bench's."""
+    pairs drawn in a domain-randomised style (`random_pybullet_appearance`) rather than the bench's."""
 
     floating: int = 2000
     in_gripper: int = 200
@@ -62,12 +62,14 @@ def _windows(
 def _random_needle(rng: np.random.Generator) -> NeedleSpec:
     grey = rng.uniform(0.3, 0.85)
     r, g, b = np.clip(grey * (1.0 + rng.uniform(-NEEDLE_TINT, NEEDLE_TINT, 3)), 0.0, 1.0)
-    look = NeedleLook(rgba=(float(r), float(g), float(b), 1.0), specular=float(rng.uniform(0.3, 1.0)))
+    appearance = NeedleAppearance(
+        rgba=(float(r), float(g), float(b), 1.0), specular=float(rng.uniform(0.3, 1.0))
+    )
     return NeedleSpec(
         radius_m=float(rng.uniform(0.006, 0.02)),
         wire_diameter_m=float(rng.uniform(0.0006, 0.001)),
         arc_fraction=float(rng.uniform(0.3, 0.5)),
-        look=look,
+        appearance=appearance,
     )
 
 
@@ -105,7 +107,7 @@ def _entry(kind: str, left: CameraModel, right: CameraModel, rois: tuple[Roi, Ro
 
 def floating_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenConfig) -> tuple:
     """One floating-needle sample: (left rgb, right rgb, left mask, right mask, entry)."""
-    world.reset(int(rng.integers(28)), seed=int(rng.integers(1 << 30)), style=random_style(rng))
+    world.reset(int(rng.integers(28)), seed=int(rng.integers(1 << 30)), style=random_pybullet_appearance(rng))
     for name in ARM_NAMES:  # arms in random poses: sometimes in view, as clutter
         home = world.arms[name].home
         world.teleport_arm(name, home + rng.uniform(-1, 1, 6) * np.array([0.5, 0.4, 0.05, 2.0, 1.0, 1.0]))
@@ -127,9 +129,9 @@ def in_gripper_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenCon
     giver = ARM_NAMES[int(rng.integers(2))]
     randomised = bool(rng.random() < cfg.in_gripper_randomised)
     light = (
-        random_style(rng)
+        random_pybullet_appearance(rng)
         if randomised
-        else SceneStyle(light_direction=float3(rng.normal(size=3) * 0.5 + [0, 0, 1]))
+        else PybulletAppearance(light_direction=float3(rng.normal(size=3) * 0.5 + [0, 0, 1]))
     )
     needle_id = int(rng.choice([1, 2, 3, 4], p=[0.7, 0.1, 0.1, 0.1]))
     world.reset(
@@ -146,7 +148,7 @@ def in_gripper_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenCon
     entry = _entry("in_gripper", left, right, rois, world)
     entry["gripper_left"] = (inv_T(left.T_world_camera) @ np.append(tool, 1.0))[:3].tolist()
     entry["giver"] = giver
-    entry[LOOK_FIELD] = RANDOMISED_LOOK if randomised else BENCH_LOOK
+    entry[APPEARANCE_FIELD] = RANDOMISED_APPEARANCE if randomised else BENCH_APPEARANCE
     return a.rgb, b.rgb, a.needle_mask, b.needle_mask, entry
 
 

@@ -19,25 +19,25 @@ if TYPE_CHECKING:
 
 
 @dataclass(frozen=True)
-class NeedleLook:
+class NeedleAppearance:
     """Surface appearance: base colour (RGBA, 0..1) and specular strength (0..1)."""
 
     rgba: tuple[float, float, float, float] = (0.66, 0.67, 0.69, 1.0)
     specular: float = 1.0
 
 
-STEEL = NeedleLook()
-DARK_STEEL = NeedleLook(rgba=(0.38, 0.38, 0.40, 1.0), specular=0.7)
+STEEL = NeedleAppearance()
+DARK_STEEL = NeedleAppearance(rgba=(0.38, 0.38, 0.40, 1.0), specular=0.7)
 
 
 @dataclass(frozen=True)
 class NeedleSpec:
-    """A needle: circle radius (m), wire diameter (m), arc as a fraction of the circle, look."""
+    """A needle: circle radius (m), wire diameter (m), arc as a fraction of the circle, appearance."""
 
     radius_m: float = 0.0125
     wire_diameter_m: float = 0.0008
     arc_fraction: float = 3 / 8
-    look: NeedleLook = STEEL
+    appearance: NeedleAppearance = STEEL
     mass_kg: float = 0.0005
 
     def __post_init__(self) -> None:
@@ -99,7 +99,7 @@ class NeedleSpec:
 NEEDLES: dict[int, NeedleSpec] = {
     1: NeedleSpec(radius_m=0.0125),
     2: NeedleSpec(radius_m=0.0175),
-    3: NeedleSpec(radius_m=0.0125, look=DARK_STEEL),
+    3: NeedleSpec(radius_m=0.0125, appearance=DARK_STEEL),
     4: NeedleSpec(radius_m=0.0075),
 }
 

@@ -1,12 +1,12 @@
 """The renderers of the bench, by name: one registry that every caller looks a renderer up in.
 
 - "pybullet": the simulator's own (pybullet's TinyRenderer through `SimWorld.render_model`), what
-  perception is trained on; its look is the world's `SceneStyle` (set by `SimWorld.reset`).
+  perception is trained on; its appearance is the world's `PybulletAppearance` (set by `SimWorld.reset`).
 - "raycast": `houston.sim.raycast`, a second renderer that shares no code with it, for testing
-  perception on images it never saw; its look is drawn from the scene seed over wide ranges
+  perception on images it never saw; its appearance is drawn from the scene seed over wide ranges
   (`RaycastConfig`: drapes, lamps, clutter, camera effects).
-- "raycast-bench": the same renderer with its ranges narrowed to the bench's own look
-  (`BENCH_LOOK`), which tells an unseen renderer's cost from an unseen look's.
+- "raycast-bench": the same renderer with its ranges narrowed to the bench's own appearance
+  (`BENCH_APPEARANCE`), which tells an unseen renderer's cost from an unseen appearance's.
 """
 
 from __future__ import annotations
@@ -16,15 +16,15 @@ from typing import Protocol
 
 from houston.core.errors import ConfigError
 from houston.core.interfaces import Roi
-from houston.sim.camera import CameraModel
-from houston.sim.raycast.look import BENCH_LOOK
+from houston.sim.pinhole import CameraModel
+from houston.sim.raycast.appearance import BENCH_APPEARANCE
 from houston.sim.raycast.renderer import RaycastRenderer
 from houston.sim.world import RenderResult, SimWorld
 
 
 class Renderer(Protocol):
     """Draws a world's current state through a camera model (or its window `roi`); `seed` picks
-    the look of a renderer that randomises it."""
+    the appearance of a renderer that randomises it."""
 
     name: str
 
@@ -34,8 +34,8 @@ class Renderer(Protocol):
 
 
 class PybulletRenderer:
-    """pybullet's TinyRenderer, as `SimWorld.render_model` uses it; `seed` is not used (the look
-    is the world's `SceneStyle`)."""
+    """pybullet's TinyRenderer, as `SimWorld.render_model` uses it; `seed` is not used (the appearance
+    is the world's `PybulletAppearance`)."""
 
     name = "pybullet"
 
@@ -48,7 +48,7 @@ class PybulletRenderer:
 RENDERERS: dict[str, Callable[[], Renderer]] = {
     PybulletRenderer.name: PybulletRenderer,
     RaycastRenderer.name: RaycastRenderer,
-    "raycast-bench": lambda: RaycastRenderer(BENCH_LOOK, name="raycast-bench"),
+    "raycast-bench": lambda: RaycastRenderer(BENCH_APPEARANCE, name="raycast-bench"),
 }
 
 

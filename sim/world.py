@@ -17,7 +17,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from houston.sim.quiet import c_output_silenced
+from houston.sim.pybullet_silence import c_output_silenced
 
 with c_output_silenced():
     import pybullet
@@ -35,14 +35,14 @@ from houston.core.safety import CommandLimits
 from houston.core.transforms import R_to_quat_xyzw, inv_T, make_T, quat_xyzw_to_R
 from houston.core.urdf import JAW_JOINTS, psm_urdf_path
 from houston.sim.cable_error import CableErrorConfig, CableErrorModel
-from houston.sim.camera import CameraModel, camera_from_config, stereo_pair_from_config
-from houston.sim.camera_calibration import CameraCalibrationError
+from houston.sim.calibration_error import CameraCalibrationError
 from houston.sim.configurations import StartConfiguration, T_jaw_needle
 from houston.sim.grasp import GraspRule, caught_points, grasp_offset
 from houston.sim.jaw_encoder import JawEncoder, JawEncoderConfig
 from houston.sim.motion import JointMotion, TrajectoryLimits
 from houston.sim.needle import NeedleSpec, needle_by_id
-from houston.sim.scene_style import SceneStyle, table_texture
+from houston.sim.pinhole import CameraModel, camera_from_config, stereo_pair_from_config
+from houston.sim.pybullet_appearance import PybulletAppearance, table_texture
 
 log = logging.getLogger(__name__)
 
@@ -72,7 +72,7 @@ class SceneSnapshot:
 
     time_s: float
     needle_id: int
-    style: SceneStyle
+    style: PybulletAppearance
     q_true: dict[str, np.ndarray]
     jaw_rad: dict[str, float]
     T_world_needle: np.ndarray
@@ -128,10 +128,10 @@ class SimWorld:
         self.p.setTimeStep(self.bench.world.physics_dt_s)
         self.dt_s = self.bench.world.physics_dt_s
         self.time_s = 0.0
-        self.style = SceneStyle()
+        self.style = PybulletAppearance()
         self._table = self._make_table()
         self._texture_cache: dict[int | None, int] = {}
-        self._tool_tint = SceneStyle().tool_tint  # the URDF's own colours
+        self._tool_tint = PybulletAppearance().tool_tint  # the URDF's own colours
         urdf = str(psm_urdf_path())
         self.arms: dict[str, _ArmState] = {}
         for i, name in enumerate(ARM_NAMES):
@@ -176,7 +176,7 @@ class SimWorld:
         vis = self.p.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=[1, 1, 1, 1])
         return self.p.createMultiBody(0, col, vis, [0, 0, -TABLE_THICKNESS_M / 2])
 
-    def _apply_style(self, style: SceneStyle) -> None:
+    def _apply_style(self, style: PybulletAppearance) -> None:
         self.style = style
         key = hash((style.texture_seed, style.table_rgb, style.texture_contrast, style.texture_pattern))
         if key not in self._texture_cache:
@@ -253,12 +253,12 @@ class SimWorld:
             collisionFramePositions=positions,
             collisionFrameOrientations=orientations,
         )
-        look = needle.look
+        appearance = needle.appearance
         vis = self.p.createVisualShape(
             pybullet.GEOM_MESH,
             fileName=str(obj),
-            rgbaColor=list(look.rgba),
-            specularColor=[look.specular] * 3,
+            rgbaColor=list(appearance.rgba),
+            specularColor=[appearance.specular] * 3,
             visualFramePosition=(-com).tolist(),
         )
         self._needle_uid = self.p.createMultiBody(needle.mass_kg, col, vis, [0, 0, 0.5])
@@ -271,7 +271,7 @@ class SimWorld:
         needle_id: int = 1,
         seed: int = 0,
         giver: str = "PSM1",
-        style: SceneStyle | None = None,
+        style: PybulletAppearance | None = None,
     ) -> None:
         """Start a trial: arms at home, the giver holding the needle in configuration
         `config_id` (0..27), cable-error state and noise drawn from `seed`."""
@@ -284,7 +284,7 @@ class SimWorld:
         self.seed = seed
         self.time_s = 0.0
         self.set_needle(needle)
-        self._apply_style(style or SceneStyle())
+        self._apply_style(style or PybulletAppearance())
         for name, arm in self.arms.items():
             arm.cable = CableErrorModel(self.options.cable, arm.index, seed)
             arm.encoder = JawEncoder(self.options.jaw_encoder, arm.index, seed)

@@ -13,7 +13,7 @@ import sys  # noqa: E402
 
 import pytest  # noqa: E402
 
-from houston.server.console.launch import free_local_port  # noqa: E402
+from houston.server.bus.local_rig import free_local_port  # noqa: E402
 
 
 def free_port() -> int:

@@ -1,5 +1,7 @@
-"""The import rule: core imports nothing of ours; sim and perception import core; control
-imports core and perception; server imports anything (DESIGN.md, docs/conventions.md).
+"""The import rule (docs/conventions.md, "Rooms and the import rule"): core imports nothing of
+ours; sim and perception import core; control imports core and perception; server imports
+anything. Inside server, by room: console and eval may import recordings, bus and datasets, not
+each other; bench and cli import anything; nothing imports bench or cli (but cli imports bench).
 `web_assets` is a data-only package (files the console serves): no code, and only server uses it."""
 
 from __future__ import annotations
@@ -17,6 +19,18 @@ ALLOWED: dict[str, frozenset[str]] = {
     "control": frozenset({"core", "perception", "control"}),
     "server": frozenset({"core", "sim", "perception", "control", "server", "web_assets"}),
 }
+# The rooms of server/ and what each may import of server (a room always its own); the modules
+# at server/'s top (SHARED) are for every room and import no room.
+SERVER_ROOMS: dict[str, frozenset[str]] = {
+    "bus": frozenset(),
+    "recordings": frozenset({"bus"}),
+    "datasets": frozenset({"bus", "recordings"}),
+    "console": frozenset({"bus", "recordings", "datasets"}),
+    "eval": frozenset({"bus", "recordings", "datasets"}),
+    "bench": frozenset({"bus", "recordings", "datasets", "console", "eval"}),
+    "cli": frozenset({"bus", "recordings", "datasets", "console", "eval", "bench"}),
+}
+SHARED = frozenset({"data_dir", "stats"})
 DATA_PACKAGES: dict[str, frozenset[str]] = {"web_assets": frozenset({"server"})}  # -> who may use it
 
 
@@ -43,6 +57,49 @@ def violations(layer: str) -> list[str]:
             if target not in ALLOWED[layer]:
                 bad.append(f"{path.relative_to(ROOT)}:{line} imports {module}")
     return bad
+
+
+def room_of(path: Path, server: Path) -> str:
+    """The room of a file under `server` (`server/eval/plan.py`: eval; `server/stats.py`: stats)."""
+    parts = path.relative_to(server).parts
+    return parts[0] if len(parts) > 1 else Path(parts[0]).stem
+
+
+def room_violations(server: Path = ROOT / "server") -> list[str]:
+    """Imports between server's rooms that the rule forbids, one line each."""
+    bad = []
+    for path in sorted(server.rglob("*.py")):
+        room = room_of(path, server)
+        if room == "__init__":
+            continue
+        for line, module in houston_imports(path):
+            parts = module.split(".")
+            if parts[1:2] != ["server"] or len(parts) < 3:
+                continue
+            target = parts[2]
+            if target == room or (target in SHARED and room not in SHARED):
+                continue
+            if target not in SERVER_ROOMS.get(room, frozenset()):
+                bad.append(f"{path.relative_to(server.parent)}:{line} ({room}) imports {module}")
+    return bad
+
+
+def test_server_rooms_import_by_the_rule() -> None:
+    assert room_violations() == []
+
+
+def test_every_server_folder_is_a_room() -> None:
+    rooms = {p.parent.name for p in (ROOT / "server").glob("*/__init__.py")}
+    shared = {p.stem for p in (ROOT / "server").glob("*.py")} - {"__init__"}
+    assert rooms == set(SERVER_ROOMS) and shared == SHARED
+
+
+def test_the_room_rule_sees_console_importing_eval(tmp_path: Path) -> None:
+    (tmp_path / "server" / "console").mkdir(parents=True)
+    (tmp_path / "server" / "console" / "x.py").write_text("from houston.server.eval.plan import plan\n")
+    assert room_violations(tmp_path / "server") == [
+        "server/console/x.py:1 (console) imports houston.server.eval.plan"
+    ]
 
 
 @pytest.mark.parametrize("layer", sorted(ALLOWED))

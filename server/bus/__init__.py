@@ -1,1 +1,1 @@
-"""The bus: CDR, key table, zenoh session, the client, the simulator node, the bridge and the robot check."""
+"""The bus: CDR, keys, zenoh sessions, the client, the simulator node, local rigs, the robot check."""

@@ -51,7 +51,7 @@ from houston.server.bus.keys import (
     image_key,
     info_key,
 )
-from houston.server.bus.session import BusConfig
+from houston.server.bus.zenoh_session import BusConfig
 
 _Sample = tuple[bytes, float, int]  # payload, monotonic receive time, sequence number
 

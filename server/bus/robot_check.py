@@ -8,7 +8,7 @@ from houston.core.bench import ARM_NAMES, BenchConfig
 from houston.core.interfaces import OperatingState
 from houston.server.bus.client import BusConnection, bus_arm
 from houston.server.bus.keys import CAMERA_TOPICS, MEASURED_JS, info_key
-from houston.server.bus.session import BusConfig, open_session
+from houston.server.bus.zenoh_session import BusConfig, open_session
 
 
 def check_robot(bus: BusConfig, bench: BenchConfig, timeout_s: float) -> tuple[list[str], bool]:

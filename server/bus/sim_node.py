@@ -52,7 +52,7 @@ from houston.server.bus.keys import (
     info_key,
 )
 from houston.server.bus.render_worker import Done, RenderWorker, StreamDone, StreamJob, WindowDone, WindowJob
-from houston.server.bus.session import BusConfig
+from houston.server.bus.zenoh_session import BusConfig
 from houston.sim.arm import sim_arms
 from houston.sim.world import SimWorld
 
@@ -393,7 +393,7 @@ def serve_forever(world: SimWorld, bus: BusConfig, config: NodeConfig) -> None:
     then withdraw from the bus and stop the render workers."""
     import signal
 
-    from houston.server.bus.session import open_session
+    from houston.server.bus.zenoh_session import open_session
 
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):

@@ -1,1 +1,1 @@
-"""The operator console (viser): session, control worker, scene, tabs, review, scripted client, launch."""
+"""The operator console (viser): the headless console, worker, scene, tabs, review, driver, launch."""

@@ -36,6 +36,7 @@ from houston.core.needle_state import NeedleState
 from houston.core.transforms import inv_T
 from houston.server.console.actions import Actions
 from houston.server.console.assets import load_assets
+from houston.server.console.headless import HeadlessConsole
 from houston.server.console.review import ReviewSession
 from houston.server.console.scene import (
     CIRCLE_RGB,
@@ -59,14 +60,13 @@ from houston.server.console.scene import (
     panel_image,
     viser_pose,
 )
-from houston.server.console.session import ConsoleSession
 from houston.server.console.tab_help import HelpTab
 from houston.server.console.tab_label import LabelTab
 from houston.server.console.tab_review import ReviewTab
 from houston.server.console.tab_run import RunTab
 from houston.server.console.tool_geometry import needle_tube, part_poses, tool_parts
 from houston.server.console.ws_guard import install_ws_guard
-from houston.server.runs.recording_reader import Moment
+from houston.server.recordings.reader import Moment
 from houston.sim.needle import needle_by_id
 
 log = logging.getLogger(__name__)
@@ -131,7 +131,7 @@ class ConsoleApp:
 
     def __init__(
         self,
-        session: ConsoleSession,
+        session: HeadlessConsole,
         host: str = "127.0.0.1",
         port: int = 8080,
         update_hz: float = 12.0,

@@ -9,14 +9,14 @@ from pathlib import Path
 from typing import Any
 
 from houston.core.errors import ConfigError
-from houston.server.runs.evaluate import RESULTS
-from houston.server.runs.recording_reader import (
+from houston.server.recordings.reader import (
     Moment,
     Recording,
     failed_trials,
     read_verdict,
     recordings_in,
 )
+from houston.server.recordings.results import RESULTS
 
 
 def outcome_text(trial: dict[str, Any]) -> str:

@@ -10,7 +10,7 @@ import viser
 
 from houston.control.crops import AXES
 from houston.server.console.actions import Actions
-from houston.server.console.session import ConsoleSession
+from houston.server.console.headless import HeadlessConsole
 
 ARROWS = {"←": ("x", -1), "→": ("x", 1), "↑": ("y", 1), "↓": ("y", -1)}
 HOTKEYS = {"arrowleft": "←", "arrowright": "→", "arrowup": "↑", "arrowdown": "↓"}
@@ -19,7 +19,7 @@ HOTKEYS = {"arrowleft": "←", "arrowright": "→", "arrowup": "↑", "arrowdown
 class LabelTab:
     """The Label tab's controls; an arrow only enqueues a session label (with control)."""
 
-    def __init__(self, gui: viser.GuiApi, session: ConsoleSession, actions: Actions) -> None:
+    def __init__(self, gui: viser.GuiApi, session: HeadlessConsole, actions: Actions) -> None:
         self.session, self.actions = session, actions
         self.label_md = gui.add_markdown("")
         self.arrows = gui.add_button_group("Move the receiver and label", tuple(ARROWS))

@@ -12,7 +12,7 @@ import viser
 from houston.core.errors import HoustonError
 from houston.server.console.actions import Actions
 from houston.server.console.review import ReviewSession
-from houston.server.runs.recording_reader import Moment
+from houston.server.recordings.reader import Moment
 
 
 class ReviewTab:

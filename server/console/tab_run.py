@@ -11,8 +11,8 @@ from viser import uplot
 
 from houston.control.methods import METHOD_NAMES, METHODS
 from houston.server.console.actions import Actions
+from houston.server.console.headless import HeadlessConsole, ServoSample, Tally
 from houston.server.console.scene import waiting_panel
-from houston.server.console.session import ConsoleSession, ServoSample, Tally
 
 ACTIONS = {"Acquire": "acquire", "Present": "present", "Position": "position", "Grasp": "grasp"}
 METHOD_HINT = "; ".join(f"{m.name}: {m.description}" for m in METHODS.values())
@@ -36,7 +36,7 @@ def tally_markdown(tally: Tally | None) -> str:
 class RunTab:
     """The Run tab's controls; every button only enqueues a session action (with control)."""
 
-    def __init__(self, gui: viser.GuiApi, session: ConsoleSession, actions: Actions) -> None:
+    def __init__(self, gui: viser.GuiApi, session: HeadlessConsole, actions: Actions) -> None:
         self.session, self.actions = session, actions
         on = actions.on
         self.config_id = gui.add_number("Configuration", 0, min=0, max=27, step=1)

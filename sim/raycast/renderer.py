@@ -4,7 +4,7 @@ not trained on.
 One ray per pixel centre (ROS convention: pixel (u, v) is centred at u, v) gives the z-depth and
 the needle mask; pixels at silhouette edges and every pixel whose ray passes the needle's bounds
 are shaded again from `supersampling`² stratified rays and averaged. Shading is Cook-Torrance
-under the look's lamps (with exponential shadow maps) and surroundings; the camera's effects
+under the appearance's lamps (with exponential shadow maps) and surroundings; the camera's effects
 follow. A window is rendered with a margin that its blurs reach into, on the frame's JPEG block
 grid, then cropped, so a window shows what the same pixels of the whole frame show (up to noise).
 """
@@ -22,10 +22,10 @@ import numpy as np
 from houston.core.errors import ConfigError
 from houston.core.interfaces import Roi
 from houston.core.transforms import inv_T
-from houston.sim.camera import CameraModel
+from houston.sim.pinhole import CameraModel
+from houston.sim.raycast.appearance import RaycastAppearance, RaycastConfig, sample_appearance
 from houston.sim.raycast.effects import JPEG_BLOCK_PX, Frame, apply_effects
 from houston.sim.raycast.geometry import cast, cone_mask, normals_at
-from houston.sim.raycast.look import RaycastConfig, RaycastLook, sample_look
 from houston.sim.raycast.scene import RaycastScene, build_scene, scene_drape
 from houston.sim.raycast.shading import PointLight, SurfacePoints, environment_radiance, shade, shade_parts
 from houston.sim.raycast.shadows import ShadowMap, ShadowMapSpec
@@ -92,7 +92,7 @@ def _state_key(world: SimWorld, seed: int) -> tuple:
 
 
 class RaycastRenderer:
-    """Renders a `SimWorld` through any `CameraModel`, its look drawn from `config` by a seed;
+    """Renders a `SimWorld` through any `CameraModel`, its appearance drawn from `config` by a seed;
     `name` is what reports call it."""
 
     name = "raycast"
@@ -107,11 +107,11 @@ class RaycastRenderer:
         self._prepared: PreparedScene | None = None
         self._look = lru_cache(maxsize=_LOOKS_CACHED)(self._sample_look)
 
-    def _sample_look(self, seed: int, center: tuple[float, float, float]) -> RaycastLook:
-        return sample_look(self.config, seed, np.asarray(center))
+    def _sample_look(self, seed: int, center: tuple[float, float, float]) -> RaycastAppearance:
+        return sample_appearance(self.config, seed, np.asarray(center))
 
-    def look(self, world: SimWorld, seed: int) -> RaycastLook:
-        """The look of scene `seed` on this world's bench."""
+    def appearance(self, world: SimWorld, seed: int) -> RaycastAppearance:
+        """The appearance of scene `seed` on this world's bench."""
         x, y, z = (float(v) for v in world.bench.world.workspace_center_m)
         return self._look(seed, (x, y, z))
 
@@ -122,22 +122,22 @@ class RaycastRenderer:
     def _prepare(self, world: SimWorld, seed: int) -> PreparedScene:
         key = _state_key(world, seed)
         if key != self._prepared_key or self._prepared is None:
-            look = self.look(world, seed)
+            appearance = self.appearance(world, seed)
             scene = build_scene(
                 world,
-                look.tools,
-                look.needle,
-                look.needle_taper_m,
-                scene_drape(world, look.drape),
-                look.drape_roughness,
-                look.clutter,
+                appearance.tools,
+                appearance.needle,
+                appearance.needle_taper_m,
+                scene_drape(world, appearance.drape),
+                appearance.drape_roughness,
+                appearance.clutter,
             )
             spec = ShadowMapSpec(
                 np.asarray(world.bench.world.workspace_center_m, float),
                 self.quality.shadow_radius_m,
                 self.quality.shadow_map_px,
             )
-            self._prepared, self._prepared_key = prepare_scene(scene, look.lamps, spec), key
+            self._prepared, self._prepared_key = prepare_scene(scene, appearance.lamps, spec), key
         return self._prepared
 
     def _surface(
@@ -165,7 +165,7 @@ class RaycastRenderer:
     def _radiance(
         self,
         prepared: PreparedScene,
-        look: RaycastLook,
+        appearance: RaycastAppearance,
         origin: np.ndarray,
         dirs: np.ndarray,
         t: np.ndarray,
@@ -174,16 +174,18 @@ class RaycastRenderer:
         """Radiance (N, 3) along rays (unit dirs (N, 3) from `origin`) that hit shapes `index` at `t`."""
         out = np.empty((len(dirs), 3), np.float32)
         hit = index >= 0
-        out[~hit] = environment_radiance(look.environment, dirs[~hit].astype(np.float32))
+        out[~hit] = environment_radiance(appearance.environment, dirs[~hit].astype(np.float32))
         if hit.any():
             s = self._surface(prepared, origin, dirs[hit], t[hit], index[hit])
-            out[hit] = shade(s, look.lamps, look.environment, self._visibility(prepared, s.position))
+            out[hit] = shade(
+                s, appearance.lamps, appearance.environment, self._visibility(prepared, s.position)
+            )
         return out
 
     def _drape_lighting(
         self,
         prepared: PreparedScene,
-        look: RaycastLook,
+        appearance: RaycastAppearance,
         origin: np.ndarray,
         rays: _Rays,
         u0: int,
@@ -205,7 +207,7 @@ class RaycastRenderer:
         if table.size:
             s = self._surface(prepared, origin, dirs[table], t[table], index[table])
             diffuse[table], specular[table] = shade_parts(
-                s, look.lamps, look.environment, self._visibility(prepared, s.position)
+                s, appearance.lamps, appearance.environment, self._visibility(prepared, s.position)
             )
         weight = np.zeros(hh * hw, np.float32)
         weight[table] = 1
@@ -223,27 +225,27 @@ class RaycastRenderer:
         self, world: SimWorld, model: CameraModel, roi: Roi | None = None, seed: int = 0
     ) -> RenderResult:
         """The image, z-depth (m; `far_m` where nothing is hit) and needle mask of window `roi`
-        (the whole image if None) of camera `model`, scene `seed`'s look, focused at the
-        workspace centre's depth plus the look's focus offset."""
-        look = self.look(world, seed)
+        (the whole image if None) of camera `model`, scene `seed`'s appearance, focused at the
+        workspace centre's depth plus the appearance's focus offset."""
+        appearance = self.appearance(world, seed)
         centre = np.r_[world.bench.world.workspace_center_m, 1.0]
-        focus = float((inv_T(model.T_world_camera) @ centre)[2]) + look.effects.focus_offset_m
-        return self.draw(self._prepare(world, seed), look, model, roi, seed, focus)
+        focus = float((inv_T(model.T_world_camera) @ centre)[2]) + appearance.effects.focus_offset_m
+        return self.draw(self._prepare(world, seed), appearance, model, roi, seed, focus)
 
     def draw(
         self,
         prepared: PreparedScene,
-        look: RaycastLook,
+        appearance: RaycastAppearance,
         model: CameraModel,
         roi: Roi | None,
         seed: int,
         focus_m: float,
     ) -> RenderResult:
-        """`render` of any prepared scene: its lamps and surroundings from `look`, the camera's
-        effects from `look.effects` focused at `focus_m` (m), noise and sampling from `seed`."""
+        """`render` of any prepared scene: its lamps and surroundings from `appearance`, the camera's
+        effects from `appearance.effects` focused at `focus_m` (m), noise and sampling from `seed`."""
         roi = roi or model.full_roi
         scene = prepared.scene
-        fx = look.effects
+        fx = appearance.effects
         margin = fx.margin_px
         u0 = (roi.u0 - margin) // JPEG_BLOCK_PX * JPEG_BLOCK_PX
         v0 = (roi.v0 - margin) // JPEG_BLOCK_PX * JPEG_BLOCK_PX
@@ -279,14 +281,15 @@ class RaycastRenderer:
         drape = ~fine & (index == scene.table_index)
         other = ~fine & ~drape
         multiply, add, known = (
-            a.reshape(h * w, -1) for a in self._drape_lighting(prepared, look, origin, rays, u0, v0, w, h)
+            a.reshape(h * w, -1)
+            for a in self._drape_lighting(prepared, appearance, origin, rays, u0, v0, w, h)
         )
         known = known[:, 0] & drape
         if known.any():
             points = origin[:2] + t[known, None] * dirs[known, :2]
             radiance[known] = scene.drape.albedo_at(points) * multiply[known] + add[known]
         other |= drape & ~known
-        radiance[other] = self._radiance(prepared, look, origin, dirs[other], t[other], index[other])
+        radiance[other] = self._radiance(prepared, appearance, origin, dirs[other], t[other], index[other])
         pixels = np.flatnonzero(fine)
         if pixels.size:
             s = self.quality.supersampling
@@ -298,7 +301,7 @@ class RaycastRenderer:
             sv = (vv[pixels, None] + ov + jitter[..., 1]).ravel()
             sub_dirs, _ = rays(su, sv)
             sub_t, sub_index = cast(scene.shapes, origin, sub_dirs, model.near_m)
-            sub = self._radiance(prepared, look, origin, sub_dirs, sub_t, sub_index)
+            sub = self._radiance(prepared, appearance, origin, sub_dirs, sub_t, sub_index)
             radiance[pixels] = sub.reshape(pixels.size, s * s, 3).mean(axis=1)
 
         noise = np.random.default_rng(

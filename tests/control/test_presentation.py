@@ -21,7 +21,7 @@ from houston.core.bench import load_bench_config
 from houston.core.dh import LND_JAW
 from houston.core.psm import PsmKinematics
 from houston.sim.arm import SimArm
-from houston.sim.camera_calibration import CameraCalibrationError
+from houston.sim.calibration_error import CameraCalibrationError
 from houston.sim.configurations import StartConfiguration, T_jaw_needle
 from houston.sim.needle import needle_by_id
 from houston.sim.rig import sim_rig

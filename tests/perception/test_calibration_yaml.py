@@ -6,7 +6,7 @@ import pytest
 from houston.core.bench import load_bench_config
 from houston.core.errors import CalibrationError
 from houston.perception.calibration_yaml import read_camera_info, write_camera_info
-from houston.sim.camera import stereo_pair_from_config
+from houston.sim.pinhole import stereo_pair_from_config
 
 
 def test_round_trip(tmp_path):

@@ -38,9 +38,9 @@ def test_clean_depth_finds_the_needle_and_sgbm_depth_matches_the_scene():
     assert state.found
     truth = T_left_world @ world.T_world_needle()
     assert np.linalg.norm(state.center - truth[:3, 3]) < 2e-3
-    from houston.sim.scene_style import SceneStyle
+    from houston.sim.pybullet_appearance import PybulletAppearance
 
-    world.reset(21, seed=3, style=SceneStyle(texture_seed=4, texture_contrast=0.5))
+    world.reset(21, seed=3, style=PybulletAppearance(texture_seed=4, texture_contrast=0.5))
     rendered = world.render("stereo_left", roi)
     sgbm = stereo_depth(world, roi)
     valid = np.isfinite(sgbm)

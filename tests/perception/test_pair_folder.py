@@ -23,7 +23,7 @@ from houston.perception.pair_folder import (
     read_gripper_file,
     write_pair_folder,
 )
-from houston.sim.camera import stereo_pair_from_config
+from houston.sim.pinhole import stereo_pair_from_config
 
 RADIUS_M = 0.0125
 

@@ -51,11 +51,13 @@ def test_windows_cut_around_a_near_point_are_judged_as_the_whole_pair(pattern):
     from houston.core.transforms import inv_T
     from houston.core.windows import stereo_windows
     from houston.sim.arm import sim_arm
-    from houston.sim.scene_style import SceneStyle
+    from houston.sim.pybullet_appearance import PybulletAppearance
 
     world = SimWorld()
     world.reset(
-        9, seed=4, style=SceneStyle(texture_pattern=pattern, texture_seed=2, table_rgb=(0.2, 0.4, 0.6))
+        9,
+        seed=4,
+        style=PybulletAppearance(texture_pattern=pattern, texture_seed=2, table_rgb=(0.2, 0.4, 0.6)),
     )
     left, right = world.cameras["stereo_left"], world.cameras["stereo_right"]
     tool = (inv_T(left.T_world_camera) @ sim_arm(world, "PSM1").measured_cp())[:3, 3]

@@ -6,10 +6,10 @@ import json
 import numpy as np
 import pytest
 
-from houston.core.segmentation_data import is_bench_look
+from houston.core.segmentation_data import is_bench_appearance
 from houston.perception.dataset import load_dataset
 from houston.perception.train_seg import TrainConfig, _batch, train_segmentation
-from houston.server.runs.datagen import DatagenConfig, generate
+from houston.server.datasets.segmentation_data import DatagenConfig, generate
 
 pytest.importorskip("torch")
 
@@ -56,7 +56,7 @@ def test_training_writes_weights_manifest_and_export_and_no_sim_keeps_the_bench_
     assert (tmp_path / "w.pt").exists() and (tmp_path / "w.onnx").exists()
     assert json.loads((tmp_path / "w.json").read_text())["config"]["augment"]["p_jpeg"] == cfg.augment.p_jpeg
     assert manifest["in_gripper_train"] + manifest["in_gripper_val"] == 8
-    bench = sum(is_bench_look(s.entry) for s in load_dataset(data / "in_gripper"))
+    bench = sum(is_bench_appearance(s.entry) for s in load_dataset(data / "in_gripper"))
     assert 0 < bench < 8, "the fixture's seed gives both looks"
     no_sim = TrainConfig(
         pretrain_epochs=0, finetune_epochs=1, batch_size=4, crop_px=64, threads=1, no_sim=True

@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from houston.server.cli import format_grid, main
-from houston.server.runs.scripted import HandoverOutcome
+from houston.server.datasets.open_loop_handover import HandoverOutcome
 
 
 @pytest.mark.slow  # one full HOUSTON trial: about 10 s
@@ -224,7 +224,7 @@ def test_bench_perception_prints_the_table(capsys):
     bench = ["bench", "perception", "--scenes", "2", "--empty-scenes", "1", "--renderer", "all", "--no-speed"]
     assert main(bench) == 0
     out = capsys.readouterr().out
-    assert "segmentation time per pair" not in out  # tests/server/runs/test_bench_segmentation_speed.py
+    assert "segmentation time per pair" not in out  # tests/server/bench/test_segmentation_speed.py
     for key in ("stereo RGB", "No-Sim-Data", "depth-based", "time per window pair", "time per 1280x720 pair"):
         assert key in out
     for renderer in ("pybullet", "raycast", "raycast-bench"):
@@ -254,7 +254,7 @@ def damaged(tmp_path):
     (tmp_path / "a_file").write_text("")
     run = tmp_path / "run"
     run.mkdir()
-    from houston.server.runs.evaluate import RECORD_FIELDS
+    from houston.server.recordings.results import RECORD_FIELDS
 
     whole = json.dumps(
         dict.fromkeys(RECORD_FIELDS, 0) | {"key": "single/x", "suite": "single", "success": True}
@@ -301,7 +301,7 @@ def test_damaged_files_and_unreachable_peers_are_one_line_errors(capsys, damaged
 def test_skipped_damaged_result_lines_are_reported(damaged, caplog):
     import logging
 
-    from houston.server.runs.evaluate import ResultStore
+    from houston.server.recordings.results import ResultStore
 
     caplog.set_level(logging.WARNING, logger="houston.core.records")  # whatever earlier tests set
 

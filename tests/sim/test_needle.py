@@ -20,7 +20,7 @@ def test_mesh_is_a_closed_tube_of_the_right_volume(needle_id):
 
 def test_catalogue_radii():
     assert [NEEDLES[i].radius_m for i in (1, 2, 3, 4)] == [0.0125, 0.0175, 0.0125, 0.0075]
-    assert NEEDLES[3].look != NEEDLES[1].look
+    assert NEEDLES[3].appearance != NEEDLES[1].appearance
     assert all(n.arc_fraction == pytest.approx(3 / 8) for n in NEEDLES.values())
 
 

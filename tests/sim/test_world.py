@@ -5,7 +5,7 @@ import pytest
 
 from houston.core.dh import LND_JAW
 from houston.core.transforms import inv_T, make_T
-from houston.server.runs.scripted import receiver_grasp_pose
+from houston.server.datasets.open_loop_handover import receiver_grasp_pose
 from houston.sim.arm import SimArm
 from houston.sim.cable_error import CableErrorConfig
 from houston.sim.configurations import StartConfiguration, T_jaw_needle

@@ -12,8 +12,8 @@ from houston.core.interfaces import Arm, Camera, OperatingState
 from houston.core.rig import Rig
 from houston.core.transforms import make_T
 from houston.server.bus.client import BusCamera, BusConnection, BusSimControl, bus_arm
-from houston.server.bus.session import client_bus, open_session
-from houston.server.runs.scripted import scripted_handover
+from houston.server.bus.zenoh_session import client_bus, open_session
+from houston.server.datasets.open_loop_handover import scripted_handover
 from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
 
@@ -108,7 +108,7 @@ def test_same_handover_in_process_and_over_the_bus(sim_node, client):
 def test_garbled_state_is_a_fault_not_a_crash():
     from houston.server.bus import ros_convert as rc
     from houston.server.bus.cdr import encode
-    from houston.server.bus.session import node_bus
+    from houston.server.bus.zenoh_session import node_bus
     from tests.conftest import free_port
 
     endpoint = f"tcp/127.0.0.1:{free_port()}"

@@ -7,7 +7,7 @@ import pytest
 
 from houston.server.bus import client as client_module
 from houston.server.bus.client import STALE_AFTER_S, BusConnection
-from houston.server.bus.session import BusConfig
+from houston.server.bus.zenoh_session import BusConfig
 
 
 class _Session:

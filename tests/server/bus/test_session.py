@@ -5,7 +5,7 @@ import json
 import pytest
 
 from houston.core.errors import ConfigError
-from houston.server.bus.session import DEFAULT_ENDPOINT, BusConfig, client_bus, node_bus
+from houston.server.bus.zenoh_session import DEFAULT_ENDPOINT, BusConfig, client_bus, node_bus
 
 
 def test_defaults_are_loopback_peer_without_scouting():

@@ -15,7 +15,7 @@ from houston.server.bus import ros_convert as rc
 from houston.server.bus.cdr import decode, msg_class
 from houston.server.bus.client import BusArm, BusConnection, BusSimControl
 from houston.server.bus.keys import ARM_KEYS, Direction
-from houston.server.bus.session import client_bus, open_session
+from houston.server.bus.zenoh_session import client_bus, open_session
 
 pytestmark = pytest.mark.bus
 

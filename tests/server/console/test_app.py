@@ -4,8 +4,8 @@ buttons that enqueue actions, labelling with the arrows, status text, no share l
 import pytest
 
 from houston.server.console.app import ConsoleApp, ShareRefused
-from houston.server.console.client import ScriptedConsoleClient
-from houston.server.console.session import ConsoleConfig, ConsoleSession
+from houston.server.console.driver import ConsoleDriver
+from houston.server.console.headless import ConsoleConfig, HeadlessConsole
 from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
 from tests.conftest import free_port
@@ -14,7 +14,7 @@ from tests.conftest import free_port
 @pytest.fixture(scope="module")
 def app(tmp_path_factory):
     world = SimWorld()
-    session = ConsoleSession(
+    session = HeadlessConsole(
         sim_rig(world),
         ConsoleConfig(method="open_loop", demos=tmp_path_factory.mktemp("demos")),
     )
@@ -26,7 +26,7 @@ def app(tmp_path_factory):
 
 
 def test_a_browser_takes_control_resets_acquires_and_labels(app):
-    a, b = ScriptedConsoleClient(app.url), ScriptedConsoleClient(app.url)
+    a, b = ConsoleDriver(app.url), ConsoleDriver(app.url)
     try:
         a.wait_for_text("control: nobody")
         a.set("Configuration", 15)
@@ -50,7 +50,7 @@ def test_a_browser_takes_control_resets_acquires_and_labels(app):
 
 
 def test_the_page_lists_every_control(app):
-    client = ScriptedConsoleClient(app.url)
+    client = ConsoleDriver(app.url)
     try:
         client.wait_for_text("control:")
         for label in (
@@ -74,7 +74,7 @@ def test_the_page_lists_every_control(app):
 def test_the_method_picker_offers_every_registered_method(app):
     from houston.control.methods import METHOD_NAMES
 
-    client = ScriptedConsoleClient(app.url)
+    client = ConsoleDriver(app.url)
     try:
         client.wait_for(lambda: client.has("Method"), "the method picker")
         picker = client.element("Method")
@@ -92,15 +92,16 @@ def test_share_links_are_refused(app):
 @pytest.mark.slow
 def test_a_recorded_trial_is_reviewed_from_the_browser(app, tmp_path):
     from houston.server.console.review import ReviewSession
-    from houston.server.runs.evaluate import ResultStore, run_one
-    from houston.server.runs.plan import TrialSpec
+    from houston.server.eval.evaluate import run_one
+    from houston.server.eval.plan import TrialSpec
+    from houston.server.recordings.results import ResultStore
 
     out = tmp_path / "eval-r"
     world = SimWorld()
     ResultStore(out).append(run_one(TrialSpec("single", "open_loop", 12, "PSM1", seed=12), world, out, "all"))
     world.close()
     app.review = ReviewSession(tmp_path)
-    client = ScriptedConsoleClient(app.url)
+    client = ConsoleDriver(app.url)
     try:
         client.click("Refresh runs")
         client.wait_for(lambda: "eval-r" in client.element("Run")["options"], "the run listed")

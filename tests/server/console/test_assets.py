@@ -21,9 +21,9 @@ from houston.core.errors import ConfigError
 from houston.server.console import assets
 from houston.server.console.app import ConsoleApp
 from houston.server.console.assets import ConsoleAssets, load_assets, report_page, web_assets_root
-from houston.server.console.client import ScriptedConsoleClient
+from houston.server.console.driver import ConsoleDriver
+from houston.server.console.headless import ConsoleConfig, HeadlessConsole
 from houston.server.console.review import ReviewSession
-from houston.server.console.session import ConsoleConfig, ConsoleSession
 from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
 from tests.conftest import free_port
@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[3]
 FILES = ("__init__.py", "brand.toml", "help.md", "logo.svg", "logo_dark.svg")
 
 
-class RecordingClient(ScriptedConsoleClient):
+class RecordingClient(ConsoleDriver):
     """The scripted client, also keeping every message the console sent (theme, commands...)."""
 
     def __init__(self, url: str) -> None:
@@ -152,7 +152,7 @@ def test_without_a_run_the_report_is_the_committed_one_or_says_how_to_make_one(t
 @pytest.fixture(scope="module")
 def served(tmp_path_factory):
     world = SimWorld()
-    session = ConsoleSession(
+    session = HeadlessConsole(
         sim_rig(world),
         ConsoleConfig(method="open_loop", demos=tmp_path_factory.mktemp("demos")),
     )

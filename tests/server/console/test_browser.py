@@ -8,7 +8,7 @@ import pytest
 
 from houston.server.console.app import ConsoleApp
 from houston.server.console.chromium import chromium_path, open_console_page, wait_for_visible
-from houston.server.console.session import ConsoleConfig, ConsoleSession
+from houston.server.console.headless import ConsoleConfig, HeadlessConsole
 from tests.conftest import free_port
 
 pytestmark = [
@@ -38,10 +38,10 @@ def test_a_full_handover_over_the_bus_then_a_label_from_the_browser(tmp_path):
     from playwright.sync_api import sync_playwright
 
     from houston.core.bench import load_bench_config
-    from houston.server.console.launch import local_sim_rig
+    from houston.server.bus.local_rig import local_sim_rig
 
     bus_rig = local_sim_rig(load_bench_config(), REALTIME_FACTOR)
-    session = ConsoleSession(bus_rig.rig, ConsoleConfig(demos=tmp_path / "demos"))
+    session = HeadlessConsole(bus_rig.rig, ConsoleConfig(demos=tmp_path / "demos"))
     app = ConsoleApp(session, port=free_port())
     try:
         with sync_playwright() as p:

@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from houston.server.console.client import ScriptedConsoleClient
+from houston.server.console.driver import ConsoleDriver
 from tests.conftest import free_port
 
 pytestmark = [pytest.mark.bus, pytest.mark.slow]
@@ -70,7 +70,7 @@ def test_the_console_command_brings_up_the_simulator_and_the_page(tmp_path):
         endpoint = re.search(r"on (tcp/\S+) \.\.\.", "".join(lines)).group(1)
         node_pids = _pids_with(f"sim --listen {endpoint}")
         assert node_pids, "the simulator node should be running"
-        client = ScriptedConsoleClient(f"http://127.0.0.1:{port}")
+        client = ConsoleDriver(f"http://127.0.0.1:{port}")
         try:
             client.click("Take control")
             client.wait_for_text("control: browser")

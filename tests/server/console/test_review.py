@@ -6,8 +6,9 @@ import pytest
 
 from houston.core.errors import ConfigError
 from houston.server.console.review import ReviewSession
-from houston.server.runs.evaluate import ResultStore, run_one
-from houston.server.runs.plan import TrialSpec
+from houston.server.eval.evaluate import run_one
+from houston.server.eval.plan import TrialSpec
+from houston.server.recordings.results import ResultStore
 from houston.sim.world import SimWorld
 
 # Every test reads the module's two recorded trials (seconds to run).

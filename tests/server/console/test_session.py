@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from houston.core.errors import ConfigError, HoustonError
-from houston.server.console.session import ConsoleConfig, ConsoleSession
+from houston.server.console.headless import ConsoleConfig, HeadlessConsole
 from houston.server.console.worker import Busy
 from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
@@ -23,7 +23,7 @@ def world(gentle_sim_options):
 @pytest.fixture
 def session(world, tmp_path):
     notes = []
-    s = ConsoleSession(
+    s = HeadlessConsole(
         sim_rig(world),
         ConsoleConfig(method="open_loop", demos=tmp_path / "demos"),
         on_notify=lambda title, body: notes.append((title, body)),
@@ -110,7 +110,7 @@ def test_a_failing_action_becomes_a_notification(session):
 
 def test_reset_needs_a_simulator(world, tmp_path):
     rig = replace(sim_rig(world), sim=None)
-    s = ConsoleSession(rig, ConsoleConfig(method="open_loop", demos=tmp_path))
+    s = HeadlessConsole(rig, ConsoleConfig(method="open_loop", demos=tmp_path))
     with pytest.raises(ConfigError, match="simulator"):
         s.reset(0)
     s.close()
@@ -133,7 +133,7 @@ def test_every_registered_method_can_be_picked(session):
 
 
 def test_a_tally_counts_outcomes_with_a_95_percent_interval():
-    from houston.server.console.session import Tally
+    from houston.server.console.headless import Tally
     from houston.server.console.tab_run import tally_markdown
 
     tally = Tally(4)

@@ -5,7 +5,7 @@ deadlines`'s to say."""
 
 import pytest
 
-from houston.server.runs.bench_deadlines import STOP_MOMENTS, start_console, stop, wait_for_moment
+from houston.server.bench.deadlines import STOP_MOMENTS, start_console, stop, wait_for_moment
 
 pytestmark = [pytest.mark.bus, pytest.mark.slow]
 

@@ -16,9 +16,9 @@ import websockets
 from websockets.typing import Subprotocol
 
 from houston.core.errors import ConfigError
-from houston.server.console.client import ScriptedConsoleClient
+from houston.server.bench.faults import undecodable_messages
+from houston.server.console.driver import ConsoleDriver
 from houston.server.console.ws_guard import UndecodableMessages, from_viser_intake, install_ws_guard
-from houston.server.runs.bench_faults import undecodable_messages
 
 
 def _send_each(url: str, messages: list[bytes | str]) -> None:
@@ -41,7 +41,7 @@ def _send_each(url: str, messages: list[bytes | str]) -> None:
 
 def _input_uuid(url: str, label: str) -> str:
     """The uuid of the GUI input labelled `label` on the viser server at `url`."""
-    client = ScriptedConsoleClient(url)
+    client = ConsoleDriver(url)
     try:
         client.wait_for(lambda: client.has(label), f"the input {label!r}", 30)
         return str(client.element(label)["uuid"])
@@ -65,7 +65,7 @@ def _bad_message():
 
 
 def _our_bug():
-    from houston.server.console.session import ConsoleConfig
+    from houston.server.console.headless import ConsoleConfig
 
     ConsoleConfig(method="no such method")  # raises inside HOUSTON's code
 
@@ -143,7 +143,7 @@ def test_a_console_sent_undecodable_messages_prints_no_traceback_and_still_serve
             line = proc.stdout.readline()
         url = line.split(" on ", 1)[1].split()[0]
         _send_each(url, undecodable_messages(_input_uuid(url, "Configuration")))
-        after = ScriptedConsoleClient(url)
+        after = ConsoleDriver(url)
         try:
             after.wait_for_text("control: nobody")  # still serving
         finally:

@@ -1,5 +1,5 @@
 """The ray-cast renderer: its pixels sit where the camera calibration says, its needle mask and
-depth are the needle's, its looks are seeded, and an empty scene shows no needle."""
+depth are the needle's, its appearances are seeded, and an empty scene shows no needle."""
 
 import numpy as np
 import pytest
@@ -7,10 +7,10 @@ import pytest
 from houston.core.errors import ConfigError
 from houston.core.interfaces import Roi
 from houston.core.transforms import inv_T, make_T
+from houston.sim.raycast.appearance import RaycastAppearance
 from houston.sim.raycast.drape import DrapeSpec, DrapeTexture
 from houston.sim.raycast.effects import CameraEffects
 from houston.sim.raycast.geometry import Sphere, TableTop
-from houston.sim.raycast.look import RaycastLook
 from houston.sim.raycast.renderer import RaycastRenderer, RenderQuality, prepare_scene
 from houston.sim.raycast.scene import Part, RaycastScene, ToolMaterials
 from houston.sim.raycast.shading import Environment, Material
@@ -29,7 +29,7 @@ def world():
     w.close()
 
 
-def ball_scene(centre: np.ndarray, radius_m: float) -> tuple[RaycastScene, RaycastLook]:
+def ball_scene(centre: np.ndarray, radius_m: float) -> tuple[RaycastScene, RaycastAppearance]:
     """A white ball over a black table, lit evenly from every side, through a perfect camera."""
     black = DrapeSpec("paper", (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.002, 0.0, 0.0, 0.05, 0)
     drape = DrapeTexture(black, 0.03, 0.03)
@@ -43,8 +43,8 @@ def ball_scene(centre: np.ndarray, radius_m: float) -> tuple[RaycastScene, Rayca
     )
     even = Environment((1.0, 1.0, 1.0), (1.0, 1.0, 1.0))
     tools = ToolMaterials(white, white, white)
-    look = RaycastLook((), even, white, 0.001, tools, black, 1.0, (), CameraEffects(exposure=0.5))
-    return scene, look
+    appearance = RaycastAppearance((), even, white, 0.001, tools, black, 1.0, (), CameraEffects(exposure=0.5))
+    return scene, appearance
 
 
 def centroid(image: np.ndarray) -> np.ndarray:
@@ -58,7 +58,7 @@ def centroid(image: np.ndarray) -> np.ndarray:
 def test_a_ball_lands_where_the_calibration_projects_it_with_the_baseline_disparity(world):
     left, right = world.cameras["stereo_left"], world.cameras["stereo_right"]
     centre = np.array([0.004, -0.003, 0.03])
-    scene, look = ball_scene(centre, 0.0015)
+    scene, appearance = ball_scene(centre, 0.0015)
     prepared = prepare_scene(scene, (), ShadowMapSpec(np.zeros(3), 0.05, 16))
     renderer = RaycastRenderer()
     p_left = (inv_T(left.T_world_camera) @ np.r_[centre, 1.0])[:3]
@@ -72,7 +72,7 @@ def test_a_ball_lands_where_the_calibration_projects_it_with_the_baseline_dispar
     found = []
     for model, expected in ((left, expected_l), (right, expected_r)):
         u0, v0 = int(expected[0]) - 20, int(expected[1]) - 15
-        result = renderer.draw(prepared, look, model, Roi(u0, v0, 40, 30), seed=0, focus_m=p_left[2])
+        result = renderer.draw(prepared, appearance, model, Roi(u0, v0, 40, 30), seed=0, focus_m=p_left[2])
         seen = centroid(result.rgb) + np.array([u0, v0])
         assert np.linalg.norm(seen - expected) < 1.0, (model.name, seen, expected)
         found.append(seen)
@@ -123,7 +123,7 @@ def test_looks_and_images_are_seeded(world):
     c = renderer.render(world, right, roi, seed=8)
     np.testing.assert_array_equal(a.rgb, b.rgb)
     assert not np.array_equal(a.rgb, c.rgb)
-    assert renderer.look(world, 7) == renderer.look(world, 7) != renderer.look(world, 8)
+    assert renderer.appearance(world, 7) == renderer.appearance(world, 7) != renderer.appearance(world, 8)
 
 
 @pytest.mark.slow

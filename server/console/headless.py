@@ -1,0 +1,362 @@
+"""The console's headless core: every operator action as a Python call, run on one control
+worker, and a snapshot of what the console shows. The browser's buttons, the arrow keys and
+scripts all call these methods; none of them touches the arms or cameras from its own thread.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from houston.control.crops import AXES, CROPS, crop_roi, jaw_point
+from houston.control.demos import DemoDataset, OperatorLabeller
+from houston.control.handover import PHASES, HandoverConfig, HandoverController, HandoverEvent
+from houston.control.methods import build_controller, method
+from houston.control.needle_observer import Observer
+from houston.control.read_listeners import ListenedCamera, ListenedObserver
+from houston.core.errors import ConfigError
+from houston.core.interfaces import Camera, CameraImage
+from houston.core.needle_state import NeedleState
+from houston.core.rig import Rig
+from houston.server.console.worker import ControlWorker
+from houston.server.data_dir import default_demos_dir
+from houston.server.stats import clopper_pearson
+from houston.sim.configurations import N_CONFIGURATIONS
+from houston.sim.needle import needle_by_id
+
+# Servo iterations the console keeps for its plots (the latest job's).
+SERVO_HISTORY = 500
+
+
+@dataclass(frozen=True)
+class ConsoleConfig:
+    """The method first in use (a name of `houston.control.methods.METHODS`), where labelled
+    demonstrations go (default: the per-user data folder, `houston.server.data_dir`), the arrow
+    step (m), N_max."""
+
+    method: str = "houston"
+    demos: Path = field(default_factory=default_demos_dir)
+    label_step_m: float = 0.001
+    n_max: int = 50
+
+    def __post_init__(self) -> None:
+        method(self.method)
+        if not 0 < self.label_step_m <= 0.005:
+            raise ConfigError(f"console.label_step_m: must be in (0, 5 mm], got {self.label_step_m}")
+
+
+@dataclass(frozen=True)
+class ConsoleStatus:
+    """What the status panel shows."""
+
+    job: str | None = None
+    phase: str = "idle"
+    arm: str = ""
+    iteration: int = 0
+    update_size: float = float("nan")
+    inliers: int = 0
+    handovers: int = 0
+    giver: str = "PSM1"
+    method: str = "houston"
+    needle_id: int = 1
+    config_id: int | None = None
+    last_failure: str = ""
+    message: str = ""
+    tally: Tally | None = None
+
+
+@dataclass(frozen=True)
+class Tally:
+    """Progress of a Run N or Run grid job: trials planned and done, successes, and the outcome
+    of each trial as (label, success), in order."""
+
+    planned: int
+    outcomes: tuple[tuple[str, bool], ...] = ()
+
+    @property
+    def done(self) -> int:
+        return len(self.outcomes)
+
+    @property
+    def successes(self) -> int:
+        return sum(ok for _, ok in self.outcomes)
+
+    def rate_with_interval(self) -> tuple[float, float, float]:
+        """Success rate and its 95% Clopper-Pearson interval (fractions; nan before a trial)."""
+        if not self.outcomes:
+            return float("nan"), float("nan"), float("nan")
+        lo, hi = clopper_pearson(self.successes, self.done)
+        return self.successes / self.done, lo, hi
+
+    def plus(self, label: str, success: bool) -> Tally:
+        return replace(self, outcomes=(*self.outcomes, (label, success)))
+
+
+@dataclass(frozen=True)
+class ServoSample:
+    """One servo iteration the controller reported: phase, arm, update size (rad or m) and
+    RANSAC inliers (0 where the phase fits no circle)."""
+
+    phase: str
+    arm: str
+    update_size: float
+    inliers: int
+
+
+@dataclass
+class _Seen:
+    """The latest things the controller saw (written by the control thread)."""
+
+    needle: NeedleState | None = None
+    target: np.ndarray | None = None
+    images: dict[str, CameraImage] = field(default_factory=dict)
+    events: deque[str] = field(default_factory=lambda: deque(maxlen=200))
+    servo: deque[ServoSample] = field(default_factory=lambda: deque(maxlen=SERVO_HISTORY))
+
+
+class HeadlessConsole:
+    """The operator's actions on two arms and three cameras (simulator or robot)."""
+
+    def __init__(
+        self,
+        rig: Rig,
+        config: ConsoleConfig | None = None,
+        on_notify: Callable[[str, str], None] | None = None,
+    ) -> None:
+        self.config = config or ConsoleConfig()
+        self.seen = _Seen()
+        self.cameras: dict[str, Camera] = {
+            name: ListenedCamera(name, cam, lambda n, _, image: self.seen.images.__setitem__(n, image))
+            for name, cam in rig.cameras.items()
+        }
+        self.rig = replace(rig, cameras=self.cameras)
+        self._status = ConsoleStatus(method=self.config.method)
+        self._lock = threading.Lock()
+        self._notify = on_notify
+        self.worker = ControlWorker(self._job_done)
+        self.dataset = DemoDataset(self.config.demos)
+        self._counts: dict[tuple[str, str], int] | None = None
+        self._radius_m = needle_by_id(1).radius_m
+        self.controller = self._make_controller()
+
+    # ------------------------------------------------------------------ state
+    def status(self) -> ConsoleStatus:
+        with self._lock:
+            return replace(self._status, job=self.worker.running)
+
+    def _update(self, **fields: object) -> None:
+        with self._lock:
+            self._status = replace(self._status, **fields)  # type: ignore[arg-type]  # fields are ConsoleStatus's
+
+    def _job_done(self, name: str, error: BaseException | None) -> None:
+        if error is not None:
+            self._update(message=f"{name} failed: {error}")
+            if self._notify is not None:
+                self._notify(f"{name} failed", str(error))
+
+    def _on_event(self, e: HandoverEvent) -> None:
+        self.seen.events.append(f"{e.arm} {e.phase} {e.iteration} {e.text}".strip())
+        if e.T_world_target is not None:
+            self.seen.target = e.T_world_target
+        fields: dict[str, object] = {"phase": e.phase, "arm": e.arm, "iteration": e.iteration}
+        if np.isfinite(e.update_size):
+            fields["update_size"] = e.update_size
+            self.seen.servo.append(ServoSample(e.phase, e.arm, float(e.update_size), int(e.inliers)))
+        if e.inliers:
+            fields["inliers"] = e.inliers
+        if e.phase == "failed":
+            fields["last_failure"] = e.text
+        self._update(**fields)
+
+    def _tap(self, observer: Observer) -> Observer:
+        return ListenedObserver(observer, lambda state: setattr(self.seen, "needle", state))
+
+    def _make_controller(self) -> HandoverController:
+        return build_controller(
+            self.rig,
+            self.status().method,
+            self._radius_m,
+            config=HandoverConfig(n_max=self.config.n_max),
+            on_event=self._on_event,
+            wrap_observer=self._tap,
+        )
+
+    def set_method(self, name: str) -> None:
+        """Use method `name` (a key of `houston.control.methods.METHODS`) from the next action."""
+        method(name)
+
+        def job() -> None:
+            self._update(method=name, message=f"method {name}")
+            self.controller = self._make_controller()
+
+        self._submit(f"method {name}", job)
+
+    @property
+    def receiver(self) -> str:
+        """The arm that grasps next (and that labelling moves)."""
+        return self.controller.other(self.status().giver)
+
+    # ------------------------------------------------------------------ actions
+    def _submit(self, name: str, fn: Callable[[], object]) -> None:
+        def job() -> None:
+            self.controller.stop.clear()
+            self.seen.servo.clear()
+            self._update(message=f"{name} …", tally=None)
+            fn()
+
+        self.worker.submit(name, job)
+
+    def reset(self, config_id: int = 0, needle_id: int = 1, seed: int = 0, giver: str = "PSM1") -> None:
+        """Put the needle in `giver`'s jaws in one of the 28 start configurations (simulator)."""
+        sim = self.rig.sim
+        if sim is None:
+            raise ConfigError("reset needs the simulator; on a robot, place the needle by hand")
+        if not 0 <= config_id < N_CONFIGURATIONS or giver not in self.rig.arms:
+            raise ConfigError(f"reset: configuration 0..{N_CONFIGURATIONS - 1} and giver PSM1/PSM2")
+        radius = needle_by_id(needle_id).radius_m
+
+        def job() -> None:
+            sim.reset(config_id, needle_id, seed, giver)
+            self._radius_m = radius
+            self.controller = self._make_controller()
+            self.seen.needle = None
+            self._update(
+                giver=giver,
+                needle_id=needle_id,
+                config_id=config_id,
+                handovers=0,
+                phase="reset",
+                last_failure="",
+                message=f"reset to configuration {config_id}, needle {needle_id}",
+            )
+
+        self._submit("reset", job)
+
+    def run_phase(self, phase: str) -> None:
+        """One phase (acquire, present, position or grasp) with the current giver."""
+        if phase not in PHASES:
+            raise ConfigError(f"unknown phase {phase!r}; expected one of {', '.join(PHASES)}")
+
+        def job() -> None:
+            result = self.controller.phase(phase, self.status().giver)
+            self._after(
+                result.success and phase == "grasp", f"{phase}: {'done' if result.success else result.reason}"
+            )
+
+        self._submit(phase, job)
+
+    def handover(self, count: int = 1) -> None:
+        """Full handovers, up to `count` in a row (stops at the first failure)."""
+        if count < 1:
+            raise ConfigError(f"handovers: count must be >= 1, got {count}")
+
+        def job() -> None:
+            tally = Tally(count)
+            for k in range(count):
+                giver = self.status().giver
+                result = self.controller.handover(giver)
+                tally = tally.plus(f"{k + 1}: {giver}", result.success)
+                self._update(tally=tally if count > 1 else None)
+                self._after(
+                    result.success, f"handover {k + 1}/{count}: {'done' if result.success else result.reason}"
+                )
+                if not result.success or self.controller.stop.requested:
+                    break
+
+        self._submit("handover" if count == 1 else f"{count} handovers", job)
+
+    def grid(self, needle_id: int = 1, seed: int = 0) -> None:
+        """One handover in every configuration, both directions (simulator)."""
+        sim = self.rig.sim
+        if sim is None:
+            raise ConfigError("the grid needs the simulator")
+
+        def job() -> None:
+            self._radius_m = needle_by_id(needle_id).radius_m
+            self.controller = self._make_controller()
+            tally = Tally(len(self.rig.arms) * N_CONFIGURATIONS)
+            self._update(tally=tally)
+            for giver in self.rig.arms:
+                for config_id in range(N_CONFIGURATIONS):
+                    if self.controller.stop.requested:
+                        return
+                    sim.reset(config_id, needle_id, seed, giver)
+                    self._update(giver=giver, config_id=config_id, needle_id=needle_id)
+                    success = self.controller.handover(giver).success
+                    tally = tally.plus(f"{giver} {config_id}", success)
+                    self._update(
+                        tally=tally, message=f"grid: {tally.successes}/{tally.done} handovers succeeded"
+                    )
+
+        self._submit("grid", job)
+
+    def stop(self) -> None:
+        """Halt motion at once (always allowed, from any thread)."""
+        self.controller.request_stop()
+        self._update(message="stop requested: arms holding")
+
+    def _after(self, handed_over: bool, message: str) -> None:
+        status = self.status()
+        if handed_over:
+            self._update(
+                giver=self.controller.other(status.giver), handovers=status.handovers + 1, message=message
+            )
+        else:
+            self._update(message=message)
+
+    # ------------------------------------------------------------------ labelling
+    def label(self, axis: str, direction: int) -> None:
+        """Record the receiver's current crop with an arrow's direction, then step that way."""
+        if axis not in AXES or direction not in (-1, 1):
+            raise ConfigError(f"arrow: axis x or y and direction +1 or -1, got {axis!r}, {direction!r}")
+        labeller = OperatorLabeller(
+            self.dataset, self.controller.arms[self.receiver], self.cameras, self.config.label_step_m
+        )
+
+        def job() -> None:
+            labeller.press(axis, direction)
+            self._counts = None
+
+        self._submit("label", job)
+
+    def undo_label(self) -> None:
+        """Forget the last label."""
+
+        def job() -> None:
+            self.dataset.undo_last()
+            self._counts = None
+
+        self._submit("undo label", job)
+
+    def label_counts(self) -> dict[tuple[str, str], int]:
+        """Labelled crops per (arm, axis) (read from disk once, then after each label or undo)."""
+        counts = self._counts
+        if counts is None:
+            counts = {(a, x): 0 for a in self.rig.arms for x in AXES}
+            for e in self.dataset.entries():
+                counts[(e["arm"], e["axis"])] = counts.get((e["arm"], e["axis"]), 0) + 1
+            self._counts = counts
+        return dict(counts)
+
+    def refresh_crops(self) -> None:
+        """Read the receiver's ego-centric crops (for the labelling panel)."""
+
+        def job() -> None:
+            arm = self.controller.arms[self.receiver]
+            for axis in AXES:
+                spec = CROPS[axis]
+                camera = self.cameras[spec.camera]
+                camera.read(crop_roi(camera, jaw_point(arm), spec))
+
+        self._submit("refresh", job)
+
+    def close(self, timeout_s: float = 5.0) -> None:
+        """Stop motion and the control worker (its thread is a daemon: a job stuck on a dead
+        bus is left behind after `timeout_s`)."""
+        self.stop()
+        self.worker.close(timeout_s)

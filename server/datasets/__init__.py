@@ -1,0 +1,1 @@
+"""Making data: segmentation renders, grasp demonstrations, stereo snapshots and their estimates."""

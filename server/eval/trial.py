@@ -1,0 +1,160 @@
+"""`houston handover`: one headless trial (or N in a row) in the simulator, scored after the fact.
+
+The controller sees only the arm and camera interfaces; the scorer reads ground truth: who
+holds the needle, the true wire where the controller planned the grasp (the approach event's
+`p_world_grasp`) and where the receiver's jaws really are when they close. `failure_mode.classify`
+names the mode from those: P (presentation: the needle lost, or the wire out of the correction's
+reach of the planned grasp point), X or Y (the correction still needed at the close lies mostly
+along that world axis, across the wire).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from houston.control.grasp_policy import GraspPolicyConfig
+from houston.control.handover import HandoverEvent
+from houston.control.methods import build_controller, method
+from houston.core.bench import other_arm
+from houston.core.dh import LND_JAW
+from houston.server.eval.failure_mode import FailureClassification, classify
+from houston.server.recordings.writer import TrialRecorder
+from houston.sim.rig import sim_rig
+from houston.sim.scorer import Scorer
+from houston.sim.world import SimWorld
+
+
+@dataclass(frozen=True)
+class TrialOutcome:
+    """A trial as the scorer sees it. `correction_x_mm` / `correction_y_mm`: the correction
+    still needed (world x, y; across the wire) when the receiver last closed, None if it did not
+    close in the last handover tried; `planned_miss_mm`: how far (per axis, horizontally) the
+    true wire was from that handover's planned grasp point, None if no grasp was planned."""
+
+    config_id: int
+    giver: str
+    method: str
+    handovers: int
+    success: bool
+    failure_mode: str | None
+    failure_phase: str | None
+    perceived_success: bool
+    sim_s_per_handover: float
+    phase_s: dict[str, float] = field(default_factory=dict)
+    events: list[str] = field(default_factory=list)
+    correction_x_mm: float | None = None
+    correction_y_mm: float | None = None
+    planned_miss_mm: float | None = None
+
+    def to_json(self) -> dict:
+        return {k: v for k, v in asdict(self).items() if k != "events"}
+
+
+def jaw_point_true(world: SimWorld, arm: str) -> np.ndarray:
+    """Ground truth: the middle of an arm's jaws (world, m, (3,))."""
+    return LND_JAW.grip_point(world.T_world_tool_true(arm))
+
+
+@dataclass
+class _GraspTruth:
+    """Ground truth about one handover's grasp, gathered from its events."""
+
+    giver: str
+    planned_world: np.ndarray | None = None
+    lost_at_plan: bool = False
+    jaws_world: np.ndarray | None = None
+    wire_world: np.ndarray | None = None
+
+    def classify(self, world: SimWorld, max_correction_m: float) -> FailureClassification:
+        lost = self.lost_at_plan if self.planned_world is not None else not world.holders
+        wire = world.needle_points_world() if self.wire_world is None else self.wire_world
+        return classify(lost, self.planned_world, self.jaws_world, wire, max_correction_m)
+
+
+def _mm(value: float | None) -> float | None:
+    return None if value is None else round(1e3 * value, 2)
+
+
+def run_trial(
+    world: SimWorld,
+    config_id: int,
+    giver: str,
+    method_name: str,
+    needle_id: int = 1,
+    seed: int = 0,
+    repeat: int = 1,
+    recorder: TrialRecorder | None = None,
+) -> TrialOutcome:
+    """Reset and run up to `repeat` handovers with a named method."""
+    method(method_name)
+    world.reset(config_id, needle_id=needle_id, seed=seed, giver=giver)
+    wrap = None if recorder is None else recorder.wrap_cameras
+    rig = sim_rig(world, wrap)
+    assert rig.sim is not None  # an in-process world always offers its services
+    scorer = Scorer(rig.sim)
+    max_correction_m = GraspPolicyConfig().max_correction_m
+    truth = _GraspTruth(giver)
+    log: list[str] = []
+    phase_s: dict[str, float] = {}
+    last_phase, last_t = "start", 0.0
+
+    def on_event(e: HandoverEvent) -> None:
+        nonlocal last_phase, last_t
+        log.append(f"{world.time_s:7.2f} s {e.arm} {e.phase} {e.text}".rstrip())
+        phase_s[last_phase] = round(phase_s.get(last_phase, 0.0) + world.time_s - last_t, 3)
+        last_phase, last_t = e.phase, world.time_s
+        if e.p_world_grasp is not None:  # the approach: the grasp is planned
+            truth.planned_world = np.asarray(e.p_world_grasp, float)
+            truth.lost_at_plan = truth.giver not in world.holders
+            truth.wire_world = world.needle_points_world()
+        if e.phase == "close":
+            truth.jaws_world = jaw_point_true(world, e.arm)
+            truth.wire_world = world.needle_points_world()
+        if recorder is not None:
+            recorder.event(e)
+
+    controller = build_controller(
+        rig,
+        method_name,
+        world.needle.radius_m,
+        on_event=on_event,
+        wrap_observer=None if recorder is None else recorder.wrap_observer,
+    )
+    if recorder is not None:
+        recorder.attach(world, controller.arms)
+    done, current, mode, phase, perceived = 0, giver, None, None, True
+    for _ in range(repeat):
+        truth = _GraspTruth(current)
+        receiver = other_arm(current)
+        result = controller.handover(current)
+        truly = scorer.verdict(receiver).success
+        if not truly:
+            phase = result.phase
+            mode = truth.classify(world, max_correction_m).mode
+            perceived = result.success
+            break
+        done += 1
+        perceived = result.success
+        if not result.success:
+            break
+        current = receiver
+    last = truth.classify(world, max_correction_m)
+    needed = last.correction_needed_xy_m or (None, None)
+    return TrialOutcome(
+        config_id,
+        giver,
+        method_name,
+        done,
+        done == repeat,
+        mode,
+        phase,
+        perceived,
+        world.time_s / max(done, 1),
+        phase_s,
+        log,
+        _mm(needed[0]),
+        _mm(needed[1]),
+        _mm(last.planned_miss_m),
+    )

@@ -1,1 +1,0 @@
-"""Runs: trials, evaluation plan / run / stats / report, recordings, demonstration collection, benches."""
