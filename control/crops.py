@@ -11,9 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houston.core.dh import LND_JAW
 from houston.core.interfaces import Arm, Camera, Roi
+from houston.core.tool import LND_JAW
 from houston.core.transforms import inv_T
+
+__all__ = ["AXES", "CROPS", "CropSpec", "crop_roi", "ego_crop", "jaw_point"]
 
 AXES = ("x", "y")
 

@@ -31,6 +31,17 @@ from houston.core.interfaces import Arm, Camera
 from houston.core.records import JsonlManifest, RecordError, write_png
 from houston.core.transforms import make_T, rot_z
 
+__all__ = [
+    "COLLECT_MANIFEST",
+    "MANIFEST",
+    "DemoDataset",
+    "OffsetConfig",
+    "OperatorLabeller",
+    "auto_offsets",
+    "axis_vector",
+    "translate",
+]
+
 MANIFEST = "manifest.jsonl"
 COLLECT_MANIFEST = "collect.json"  # how `houston collect` made the samples, if it did
 

@@ -14,6 +14,8 @@ from houston.core.transforms import inv_T
 from houston.core.windows import stereo_windows
 from houston.perception.depth_baseline import DepthBaselineConfig, depth_needle_state
 
+__all__ = ["DepthNeedleObserver"]
+
 
 class DepthNeedleObserver:
     """Estimates the needle held by an arm from stereo depth, in the world frame."""

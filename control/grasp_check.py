@@ -19,10 +19,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houston.core.dh import LND_JAW
 from houston.core.errors import ConfigError
 from houston.core.needle_state import NeedleState
+from houston.core.tool import LND_JAW
 from houston.perception.ransac import circle_distances
+
+__all__ = ["GraspCheck", "GraspCheckConfig", "check_grasp", "wire_distance_m"]
 
 
 @dataclass(frozen=True)

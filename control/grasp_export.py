@@ -23,6 +23,15 @@ from houston.perception.onnx_export import export_onnx, export_segmentation
 from houston.perception.onnx_session import onnx_path
 from houston.perception.segnet_torch import is_segmentation_checkpoint, read_checkpoint
 
+__all__ = [
+    "EXAMPLE_BATCH",
+    "MAX_BATCH",
+    "SeparableAdaptiveMaxPool2d",
+    "export_checkpoint",
+    "export_ensemble",
+    "members_module",
+]
+
 # The batch an ensemble is traced with (any batch works afterwards) and the largest it takes.
 EXAMPLE_BATCH = 2
 MAX_BATCH = 4096

@@ -7,6 +7,8 @@ import numpy as np
 from houston.core.needle_state import NeedleState
 from houston.core.transforms import make_T
 
+__all__ = ["across_wire_horizontal", "arc_point", "counter_clockwise_frame", "top_down_grasp"]
+
 
 def arc_point(T_world_needle: np.ndarray, radius_m: float, angle_rad: float) -> tuple[np.ndarray, np.ndarray]:
     """World point (3,) and unit tangent (3,) at arc angle `angle_rad` of a needle whose arc runs

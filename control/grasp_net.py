@@ -20,6 +20,18 @@ import onnxruntime as ort
 from houston.core.errors import ConfigError
 from houston.perception.onnx_session import KIND_KEY, image_batch, open_session
 
+__all__ = [
+    "INPUT_NAMES",
+    "KINDS",
+    "NETWORK_VERSION",
+    "OUTPUT_NAME",
+    "VERSION_KEY",
+    "Ensemble",
+    "load_shipped",
+    "majority",
+    "shipped_policy",
+]
+
 # Checkpoints and their exports carry this; one made for another version of the networks is refused.
 NETWORK_VERSION = 3
 # The model's `houston_kind` for each ensemble kind, the metadata key of its network version,

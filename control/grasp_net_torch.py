@@ -17,6 +17,8 @@ from houston.control.grasp_net import NETWORK_VERSION, majority
 from houston.core.errors import ConfigError
 from houston.perception.segnet_torch import read_checkpoint
 
+__all__ = ["NETS", "GraspNet", "SharedGraspNet", "TorchEnsemble", "crop_tensor"]
+
 
 def _grid(crop_hw: tuple[int, int]) -> tuple[int, int]:
     """Cells of the last feature map for a crop (H, W): one per 16 x 16 pixels."""

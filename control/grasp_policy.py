@@ -66,12 +66,12 @@ def across_wire(axis: str, wire_direction: np.ndarray) -> float:
 
 @dataclass(frozen=True)
 class GraspPolicyConfig:
-    """Initial step (m), decay β, stop threshold (m), iteration cap per axis, grip depth (m: the
-    jaw point the crops are centred on, as in the demonstrations), the largest total correction
-    per axis (m: more than the arm's positioning error can explain means the policy is wrong, so
-    the axis stops there), the fraction of ensemble members that
-    must agree for a step, and the least part of an axis that must run across the wire for the
-    axis to be corrected at all."""
+    """Initial step (m), decay β, stop threshold (m), iteration cap per axis, the largest total
+    correction per axis (m: more than the arm's positioning error can explain means the policy is
+    wrong, so the axis stops there), the fraction of ensemble members that must agree for a step,
+    and the least part of an axis that must run across the wire for the axis to be corrected at
+    all. The crops centre on the tool model's grip depth (`houston.core.tool.LND_JAW`), as in the
+    demonstrations."""
 
     initial_step_m: float = 0.002
     beta: float = 0.5

@@ -26,12 +26,27 @@ from houston.control.needle_track import TrackingObserver, seen
 from houston.control.presentation import PresentationConfig, acquire, position_for_handover, present_to_camera
 from houston.control.stop import StoppableArm, StopSignal
 from houston.core.bench import other_arm
-from houston.core.dh import LND_JAW
 from houston.core.errors import ConfigError, Stopped
 from houston.core.interfaces import Arm, CommandResult
 from houston.core.needle_state import MIN_INLIERS, NeedleState
 from houston.core.psm import PsmKinematics
+from houston.core.tool import LND_JAW
 from houston.core.transforms import make_T, rot_z
+
+__all__ = [
+    "GRASP_ANGLE_RAD",
+    "PHASES",
+    "GraspCorrection",
+    "HandoverConfig",
+    "HandoverController",
+    "HandoverEvent",
+    "HandoverResult",
+    "OpenLoop",
+    "VerifyConfig",
+    "along_approach",
+    "approach_candidates",
+    "send_approach",
+]
 
 PHASES = ("acquire", "present", "position", "grasp")
 
@@ -86,7 +101,7 @@ class VerifyConfig:
 
 
 # Where on the arc the receiver grasps (rad from the tip): the controller's grasp point, and the
-# one demonstrations are collected and the scripted handover grasps at.
+# one demonstrations are collected and the open-loop handover grasps at.
 GRASP_ANGLE_RAD = float(np.deg2rad(35.0))
 
 

@@ -32,6 +32,8 @@ from houston.core.interfaces import Arm, Camera
 from houston.core.needle_state import NeedleState
 from houston.core.rig import Rig
 
+__all__ = ["LatencyObserver", "Looks"]
+
 
 class LatencyObserver:
     """An observer whose every estimate then lets the perception latency pass on a clock: the

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
+from typing import Literal
 
 import numpy as np
 
@@ -34,6 +35,8 @@ from houston.core.clock import LatencyModel
 from houston.core.errors import ConfigError
 from houston.core.interfaces import Camera
 from houston.core.rig import Rig
+
+__all__ = ["METHODS", "METHOD_NAMES", "Method", "MethodName", "build_controller", "method", "rgb_observer"]
 
 # The networks' modules import onnxruntime and open their models: they are imported when a
 # method is built, so reading the registry (the CLI's choices) stays fast.
@@ -142,6 +145,9 @@ METHODS: dict[str, Method] = {
     )
 }
 METHOD_NAMES: tuple[str, ...] = tuple(METHODS)
+# The names as a type (the CLI's choices, checked by tyro), built from the registry, so a new
+# method is offered at once.
+MethodName = Literal[METHOD_NAMES]  # type: ignore[valid-type]
 
 
 def method(name: str) -> Method:

@@ -17,6 +17,8 @@ from houston.core.transforms import inv_T
 from houston.core.windows import GRIPPER_WINDOW_PX, stereo_windows
 from houston.perception.estimator import StereoNeedleEstimator
 
+__all__ = ["NeedleObserver", "Observer", "ObserverConfig", "needle_frame"]
+
 
 class Observer(Protocol):
     """Anything that estimates the needle held by an arm, in the world frame."""

@@ -17,6 +17,8 @@ from houston.core.interfaces import Arm
 from houston.core.needle_state import MIN_INLIERS, NeedleState
 from houston.core.transforms import inv_T
 
+__all__ = ["TrackingObserver", "seen"]
+
 
 def seen(state: NeedleState) -> bool:
     """Whether a state is a full estimate: found, with a tip and at least `MIN_INLIERS`."""

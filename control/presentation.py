@@ -26,6 +26,16 @@ from houston.core.needle_state import NeedleState
 from houston.core.psm import BoxIkResult, PsmKinematics
 from houston.core.transforms import inv_T, make_T, rot_x, rot_z, so3_exp, so3_log
 
+__all__ = [
+    "PresentationConfig",
+    "acquire",
+    "facing_target",
+    "flat_pose_ik",
+    "handover_targets",
+    "position_for_handover",
+    "present_to_camera",
+]
+
 Event = Callable[[str, dict], None]
 
 

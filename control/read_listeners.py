@@ -9,6 +9,8 @@ from houston.control.needle_observer import Observer
 from houston.core.interfaces import Arm, Camera, CameraImage, CameraWrapper, Roi
 from houston.core.needle_state import NeedleState
 
+__all__ = ["ListenedCamera", "ListenedObserver"]
+
 
 class ListenedCamera(CameraWrapper):
     """A camera whose every read is passed to `on_read(name, camera, image)`."""

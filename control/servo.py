@@ -20,6 +20,8 @@ from typing import Generic, TypeVar
 
 from houston.core.errors import ConfigError
 
+__all__ = ["FixedPointServo", "ServoConfig", "ServoResult", "ServoStep"]
+
 State = TypeVar("State")
 Update = TypeVar("Update")
 

@@ -13,6 +13,8 @@ import numpy as np
 from houston.core.errors import Stopped
 from houston.core.interfaces import Arm, ArmWrapper, CommandResult
 
+__all__ = ["StopSignal", "StoppableArm"]
+
 
 class StopSignal:
     """A latch: `request()` from any thread; `clear()` before the next run."""

@@ -13,7 +13,7 @@ import json
 import platform
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +26,7 @@ from houston.control.crops import AXES
 from houston.control.demos import COLLECT_MANIFEST, DemoDataset
 from houston.control.grasp_export import export_ensemble
 from houston.control.grasp_net_torch import NETS, GraspNet, SharedGraspNet, TorchEnsemble
-from houston.core.bench import ARM_NAMES
+from houston.control.grasp_train_config import GraspTrainConfig, ensemble_jobs
 from houston.core.errors import ConfigError
 
 # Held-out accuracy is also reported on the offsets at least this far from the goal (mm): the
@@ -35,44 +35,6 @@ FAR_OFFSET_MM = 1.0
 FAR_ACCURACY_KEY = f"val_accuracy_offset_ge_{FAR_OFFSET_MM:g}mm"
 # Demonstrations of one ensemble: entries, crops, labels (N, outputs) and offsets (N, outputs, mm).
 Samples = tuple[list[dict[str, Any]], list[tuple[np.ndarray, ...]], np.ndarray, np.ndarray]
-
-
-@dataclass(frozen=True)
-class GraspTrainConfig:
-    """Members per ensemble, epochs, batch size, peak learning rate (of a one-cycle schedule:
-    warm up, then anneal to near zero), weight decay, held-out fraction of the demonstrations,
-    network width, whether to mirror crops (see `mirror_batch`), seed, CPU threads, whether to
-    train the Shared baseline, and which ensembles to train (names like `PSM1_x`, `PSM2_xy`;
-    empty: all). The shipped ensembles' settings are in their manifests (`control/weights/`);
-    docs/calibration.md says how the defaults were chosen."""
-
-    members: int = 5
-    epochs: int = 10
-    batch_size: int = 32
-    lr: float = 3e-3
-    weight_decay: float = 1e-4
-    val_fraction: float = 0.15
-    width: int = 16
-    mirror: bool = True
-    seed: int = 0
-    threads: int = 2
-    shared: bool = True
-    only: tuple[str, ...] = ()
-
-    def __post_init__(self) -> None:
-        if self.members < 1 or self.epochs < 1 or self.batch_size < 1:
-            raise ConfigError("train grasp: members, epochs and batch_size must be >= 1")
-        known = {f"{arm}_{axis}" for arm, axis in ensemble_jobs(shared=True)}
-        if unknown := sorted(set(self.only) - known):
-            raise ConfigError(f"train grasp: unknown ensembles {unknown}; expected some of {sorted(known)}")
-        if not 0 < self.val_fraction < 1:
-            raise ConfigError(f"train grasp: val_fraction must be in (0, 1), got {self.val_fraction}")
-
-
-def ensemble_jobs(shared: bool) -> list[tuple[str, str]]:
-    """(arm, axis) of every ensemble to train, in order; axis "xy" is the Shared baseline."""
-    jobs = [(arm, axis) for arm in ARM_NAMES for axis in AXES]
-    return jobs + [(arm, "xy") for arm in ARM_NAMES] if shared else jobs
 
 
 def _uint8_tensor(crops: list[np.ndarray]) -> torch.Tensor:

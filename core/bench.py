@@ -16,8 +16,39 @@ import numpy as np
 from houston.core.errors import ConfigError
 from houston.core.transforms import look_at_R, make_T, rpy_to_R
 
+__all__ = [
+    "ARM_NAMES",
+    "DEFAULT_BENCH_FILE",
+    "SIDES",
+    "ArmMount",
+    "BenchConfig",
+    "CameraConfig",
+    "WorldConfig",
+    "arm_on_side",
+    "arm_side",
+    "load_bench_config",
+    "other_arm",
+    "parse_bench_config",
+]
+
 DEFAULT_BENCH_FILE = "bench.toml"
 ARM_NAMES = ("PSM1", "PSM2")
+# Where each arm stands, as the operator faces the bench (the stereo camera's view).
+SIDES = ("left", "right")
+
+
+def arm_side(name: str) -> str:
+    """The side the arm `name` stands on: PSM1 left, PSM2 right."""
+    if name not in ARM_NAMES:
+        raise ConfigError(f"no arm {name!r}; expected one of {', '.join(ARM_NAMES)}")
+    return SIDES[ARM_NAMES.index(name)]
+
+
+def arm_on_side(side: str) -> str:
+    """The arm standing on `side` (left or right)."""
+    if side not in SIDES:
+        raise ConfigError(f"no side {side!r}; expected left or right")
+    return ARM_NAMES[SIDES.index(side)]
 
 
 def other_arm(name: str) -> str:

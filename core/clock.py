@@ -40,6 +40,20 @@ from houston.core.interfaces import (
     Roi,
 )
 
+__all__ = [
+    "DEFAULT_FRAME_RATE_HZ",
+    "Clock",
+    "ClockedCamera",
+    "ClockedDepthCamera",
+    "FrameClock",
+    "LatencyModel",
+    "WallClock",
+    "camera_group",
+    "check_duration",
+    "frame_clocks",
+    "frame_interval_s",
+]
+
 T = TypeVar("T")
 
 DEFAULT_FRAME_RATE_HZ = 30.0

@@ -82,29 +82,3 @@ PSM_LND_DH: tuple[DhJoint, ...] = (
 # In the control-point frame: z runs along the jaws, x along the jaw (and wrist-yaw) axis,
 # y is the direction in which the jaws open and close.
 TOOLTIP_R = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]])
-
-
-@dataclass(frozen=True)
-class JawSpec:
-    """The Large Needle Driver's jaws: angle limits (rad), length and width (m), speed (rad/s), and
-    the grip depth (m along the jaws from the control point) where a grasp holds the wire: the
-    start configurations put it there, the handover aims it there and the grasp policies' crops
-    centre on it."""
-
-    lower_rad: float = -0.698
-    upper_rad: float = 1.396
-    open_rad: float = np.deg2rad(60.0)
-    closed_rad: float = np.deg2rad(-20.0)
-    length_m: float = 0.0102
-    width_m: float = 0.0025
-    grip_depth_m: float = 0.006
-    velocity_limit: float = 3 * TURN
-    acceleration_limit: float = 2 * TURN
-
-    def grip_point(self, T_world_tool: np.ndarray) -> np.ndarray:
-        """Where a grasp holds the wire (world, m, (3,)) for jaws at T_world_tool (4, 4): the grip
-        depth along the jaws from the control point."""
-        return T_world_tool[:3, 3] + T_world_tool[:3, 2] * self.grip_depth_m
-
-
-LND_JAW = JawSpec()

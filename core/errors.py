@@ -2,6 +2,17 @@
 
 from __future__ import annotations
 
+__all__ = [
+    "BusUnavailable",
+    "CalibrationError",
+    "CommandRejected",
+    "ConfigError",
+    "HoustonError",
+    "IKError",
+    "Interrupted",
+    "Stopped",
+]
+
 
 class HoustonError(Exception):
     """Root of all HOUSTON errors."""

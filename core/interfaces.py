@@ -15,6 +15,22 @@ import numpy as np
 
 from houston.core.errors import CalibrationError
 
+__all__ = [
+    "Arm",
+    "ArmWrapper",
+    "Camera",
+    "CameraImage",
+    "CameraInfo",
+    "CameraWrapper",
+    "CommandResult",
+    "DepthCamera",
+    "DepthCameraWrapper",
+    "DepthImage",
+    "OperatingState",
+    "Roi",
+    "stereo_baseline_m",
+]
+
 
 class OperatingState(Enum):
     """CRTK operating states."""

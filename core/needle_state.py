@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 
+__all__ = ["MIN_INLIERS", "NeedleState"]
+
 MIN_INLIERS = 20
 """RANSAC inliers (points on the fitted circle) below which the needle counts as not seen: the
 paper's n_thresh. Perception reports no needle below it; the controller acts on none below it."""

@@ -17,6 +17,8 @@ from houston.core.errors import IKError
 from houston.core.transforms import so3_log
 from houston.core.urdf import JAW_JOINTS, TOOL_TIP_LINK, psm_urdf, psm_urdf_path
 
+__all__ = ["BoxIkResult", "IkConfig", "PsmKinematics"]
+
 
 @dataclass(frozen=True)
 class IkConfig:

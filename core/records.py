@@ -17,6 +17,8 @@ import numpy as np
 
 from houston.core.errors import HoustonError
 
+__all__ = ["JsonlManifest", "RecordError", "read_jsonl", "write_png"]
+
 log = logging.getLogger(__name__)
 
 

@@ -16,6 +16,8 @@ from houston.core.clock import Clock
 from houston.core.interfaces import Arm, Camera, DepthCamera
 from houston.core.psm import PsmKinematics
 
+__all__ = ["GroundTruth", "Rig", "SimControl"]
+
 
 @dataclass(frozen=True)
 class GroundTruth:

@@ -11,10 +11,22 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from houston.core.bench import BenchConfig
-from houston.core.dh import LND_JAW, PSM_LND_DH
+from houston.core.dh import PSM_LND_DH
 from houston.core.errors import CommandRejected, HoustonError
 from houston.core.interfaces import Arm, ArmWrapper, CommandResult
 from houston.core.psm import PsmKinematics
+from houston.core.tool import LND_JAW
+
+__all__ = [
+    "JOINT_NAMES",
+    "CommandLimits",
+    "SafeArm",
+    "Workspace",
+    "check_in_workspace",
+    "check_jaw_command",
+    "check_joint_command",
+    "check_pose_command",
+]
 
 log = logging.getLogger(__name__)
 

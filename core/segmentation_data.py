@@ -11,6 +11,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+__all__ = ["APPEARANCE_FIELD", "BENCH_APPEARANCE", "RANDOMISED_APPEARANCE", "is_bench_appearance"]
+
 APPEARANCE_FIELD = "look"  # the key manifests are stored under
 BENCH_APPEARANCE = "bench"
 RANDOMISED_APPEARANCE = "randomised"

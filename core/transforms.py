@@ -8,6 +8,25 @@ from __future__ import annotations
 
 import numpy as np
 
+__all__ = [
+    "R_to_quat_xyzw",
+    "R_to_rpy",
+    "inv_T",
+    "look_at_R",
+    "make_T",
+    "quat_xyzw_to_R",
+    "rot_x",
+    "rot_y",
+    "rot_z",
+    "rotation_angle",
+    "rpy_to_R",
+    "skew",
+    "so3_exp",
+    "so3_log",
+    "wxyz_to_xyzw",
+    "xyzw_to_wxyz",
+]
+
 
 def rot_x(angle_rad: float) -> np.ndarray:
     """(3, 3) rotation about x."""

@@ -2,6 +2,7 @@
 
 Each DH row becomes one joint whose origin is `RotX(alpha) TransX(a) RotZ(theta) TransZ(d)` and
 whose axis is z; the control point is a fixed `tool_tip_link`; the two jaws turn about its x axis.
+The links' shapes (shaft, wrist balls, jaw boxes) come from the tool model, `houston.core.tool`.
 """
 
 from __future__ import annotations
@@ -12,15 +13,17 @@ from pathlib import Path
 
 import numpy as np
 
-from houston.core.dh import LND_JAW, PSM_LND_DH, TOOLTIP_R, DhJoint, JawSpec, JointType
+from houston.core.dh import PSM_LND_DH, TOOLTIP_R, DhJoint, JointType
+from houston.core.tool import LND, ToolSpec
 from houston.core.transforms import R_to_rpy, make_T, rot_x, rot_z
 
 LINK_NAMES: tuple[str, ...] = ("base_link", *tuple(f"{j.name}_link" for j in PSM_LND_DH))
 TOOL_TIP_LINK = "tool_tip_link"
 JAW_JOINTS = ("jaw_1", "jaw_2")
 
-SHAFT_RADIUS_M = 0.0042
-SHAFT_LENGTH_M = 0.30
+# The shaft tube's radius and length (m), as the ray caster's scene reads them.
+SHAFT_RADIUS_M = LND.shaft_diameter_m / 2
+SHAFT_LENGTH_M = LND.shaft_length_m
 
 
 def dh_link_transform(joint: DhJoint, q: float = 0.0) -> np.ndarray:
@@ -63,22 +66,27 @@ def shaft_sign(dh: tuple[DhJoint, ...]) -> float:
     return float(np.sign(rcm_in_roll[2]))
 
 
-def psm_urdf(dh: tuple[DhJoint, ...] = PSM_LND_DH, jaw: JawSpec = LND_JAW, name: str = "psm_lnd") -> str:
-    """URDF text of a PSM with the given DH table and jaws."""
+def psm_urdf(dh: tuple[DhJoint, ...] = PSM_LND_DH, tool: ToolSpec = LND, name: str = "psm_lnd") -> str:
+    """URDF text of a PSM with the given DH table and tool."""
     materials = (
         '<material name="shaft"><color rgba="0.12 0.12 0.13 1"/></material>'
         '<material name="metal"><color rgba="0.72 0.72 0.74 1"/></material>'
     )
     parts = [f'<?xml version="1.0"?>\n<robot name="{name}">', materials]
     sign = shaft_sign(dh)
+    jaw = tool.jaw
     visuals = {
         "outer_roll_link": _geometry(
-            f'<cylinder radius="{SHAFT_RADIUS_M}" length="{SHAFT_LENGTH_M}"/>',
-            make_T(p=np.array([0.0, 0.0, sign * SHAFT_LENGTH_M / 2])),
+            f'<cylinder radius="{tool.shaft_diameter_m / 2}" length="{tool.shaft_length_m}"/>',
+            make_T(p=np.array([0.0, 0.0, sign * tool.shaft_length_m / 2])),
             "shaft",
         ),
-        "outer_wrist_pitch_link": _geometry('<sphere radius="0.0035"/>', np.eye(4), "metal"),
-        "outer_wrist_yaw_link": _geometry('<sphere radius="0.003"/>', np.eye(4), "metal"),
+        "outer_wrist_pitch_link": _geometry(
+            f'<sphere radius="{tool.wrist_pitch_radius_m}"/>', np.eye(4), "metal"
+        ),
+        "outer_wrist_yaw_link": _geometry(
+            f'<sphere radius="{tool.wrist_yaw_radius_m}"/>', np.eye(4), "metal"
+        ),
     }
     for link in LINK_NAMES:
         parts.append(f'<link name="{link}">{_inertial()}{visuals.get(link, "")}</link>')
@@ -99,7 +107,7 @@ def psm_urdf(dh: tuple[DhJoint, ...] = PSM_LND_DH, jaw: JawSpec = LND_JAW, name:
     for jaw_joint in JAW_JOINTS:
         parts.append(
             f'<link name="{jaw_joint}_link">{_inertial(0.001)}'
-            + _geometry(f'<box size="{jaw.width_m} 0.0012 {jaw.length_m}"/>', jaw_box, "metal")
+            + _geometry(f'<box size="{jaw.width_m} {jaw.thickness_m} {jaw.length_m}"/>', jaw_box, "metal")
             + "</link>"
         )
         parts.append(

@@ -6,6 +6,8 @@ import numpy as np
 
 from houston.core.interfaces import CameraInfo, Roi, stereo_baseline_m
 
+__all__ = ["GRIPPER_WINDOW_PX", "stereo_windows"]
+
 # The window (width, height px) around the gripper that perception segments in each image of
 # the pair: the servo loops', the bench's and `houston estimate --gripper`'s.
 GRIPPER_WINDOW_PX = (256, 192)

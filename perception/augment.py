@@ -18,6 +18,20 @@ import numpy as np
 
 from houston.core.errors import ConfigError
 
+__all__ = [
+    "AugmentConfig",
+    "augment",
+    "defocus",
+    "jpeg",
+    "motion_blur",
+    "recolour",
+    "resize_crop",
+    "sensor_noise",
+    "unit_rgb",
+    "vignette",
+    "zoom",
+]
+
 _UINT8_MAX = 255.0
 
 

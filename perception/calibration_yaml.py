@@ -11,6 +11,8 @@ from ruamel.yaml import YAML, YAMLError
 from houston.core.errors import CalibrationError
 from houston.core.interfaces import CameraInfo
 
+__all__ = ["PLUMB_BOB_COEFFICIENTS", "read_camera_info", "write_camera_info"]
+
 
 def _matrix(data: dict, key: str, shape: tuple[int, ...], path: Path) -> np.ndarray:
     try:

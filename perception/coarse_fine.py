@@ -20,6 +20,18 @@ import numpy as np
 from houston.core.errors import ConfigError
 from houston.perception.segnet import SIDE_MULTIPLE, Segmenter
 
+__all__ = [
+    "FULL_FRAME_MIN_PIXELS",
+    "MAX_BOXES",
+    "MAX_FACTOR",
+    "MAX_MARGIN_PX",
+    "Box",
+    "CoarseFineConfig",
+    "CoarseFineSegmenter",
+    "candidate_boxes",
+    "full_frame_segmenter",
+]
+
 MAX_FACTOR = 8
 MAX_MARGIN_PX = 256
 MAX_BOXES = 64

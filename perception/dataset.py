@@ -31,6 +31,17 @@ from houston.core.errors import HoustonError
 from houston.core.interfaces import CameraInfo
 from houston.core.records import JsonlManifest, read_jsonl, write_png
 
+__all__ = [
+    "FOLDERS",
+    "MANIFEST",
+    "DatasetError",
+    "DatasetWriter",
+    "Sample",
+    "load_dataset",
+    "load_sample",
+    "read_manifest",
+]
+
 MANIFEST = "manifest.jsonl"
 FOLDERS = ("left", "right", "left_mask", "right_mask")
 

@@ -15,6 +15,8 @@ from houston.core.interfaces import CameraInfo
 from houston.core.needle_state import NeedleState
 from houston.perception.estimator import EstimatorConfig, state_from_cloud
 
+__all__ = ["DepthBaselineConfig", "backproject", "depth_needle_state"]
+
 
 @dataclass(frozen=True)
 class DepthBaselineConfig:

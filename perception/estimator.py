@@ -14,16 +14,18 @@ from houston.perception.peaks import row_peaks
 from houston.perception.ransac import CircleFit, RansacConfig, fit_circle
 from houston.perception.triangulate import match_rows, triangulate
 
+__all__ = ["EstimatorConfig", "StereoNeedleEstimator", "arc_coverage_rad", "state_from_cloud", "stereo_cloud"]
+
 Segmenter = Callable[[np.ndarray], np.ndarray]  # RGB (H, W, 3) uint8 -> mask (H, W) bool
 
 
 @dataclass(frozen=True)
 class EstimatorConfig:
-    """RANSAC settings, the inlier count below which no needle is reported (the paper's
-    n_thresh = 20), plausible depths (m), and the needle's arc (rad) for the confidence."""
+    """RANSAC settings, plausible depths (m), and the needle's arc (rad) for the confidence. Below
+    `MIN_INLIERS` inliers (the paper's n_thresh = 20, one rule for the estimator and the
+    controller) no needle is reported."""
 
     ransac: RansacConfig = field(default_factory=RansacConfig)
-    min_inliers: int = MIN_INLIERS
     min_depth_m: float = 0.05
     max_depth_m: float = 1.0
     arc_rad: float = 2 * np.pi * 3 / 8
@@ -51,11 +53,11 @@ def state_from_cloud(
             False, f"too few stereo points ({len(cloud)})", points=len(cloud), frame_id=frame_id, cloud=cloud
         )
     fit = fit_circle(cloud, radius_m, cfg.ransac)
-    if fit is None or fit.n_inliers < cfg.min_inliers:
+    if fit is None or fit.n_inliers < MIN_INLIERS:
         n = 0 if fit is None else fit.n_inliers
         return NeedleState(
             False,
-            f"{n} RANSAC inliers, fewer than {cfg.min_inliers}",
+            f"{n} RANSAC inliers, fewer than {MIN_INLIERS}",
             inliers=n,
             points=len(cloud),
             frame_id=frame_id,

@@ -8,6 +8,8 @@ import numpy as np
 
 from houston.core.needle_state import NeedleState
 
+__all__ = ["NeedleErrors", "needle_errors", "summarize"]
+
 
 @dataclass(frozen=True)
 class NeedleErrors:

@@ -37,6 +37,15 @@ from houston.perception.onnx_session import (
 from houston.perception.segnet import INPUT_NAME, OUTPUT_NAME, SEGMENTATION_KIND, SIDE_MULTIPLE
 from houston.perception.segnet_torch import load_segnet
 
+__all__ = [
+    "EXPORT_TOLERANCE",
+    "OPSET",
+    "SEGMENTATION_EXAMPLE_HW",
+    "ExportError",
+    "export_onnx",
+    "export_segmentation",
+]
+
 OPSET = 18
 # Largest |ONNX Runtime - torch| accepted on the example inputs at export.
 EXPORT_TOLERANCE = 1e-4

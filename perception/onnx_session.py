@@ -21,6 +21,33 @@ import onnxruntime as ort
 
 from houston.core.errors import ConfigError
 
+__all__ = [
+    "ALLOW_SPINNING",
+    "ARENA_SAME_AS_REQUESTED",
+    "CHECKPOINT_SUFFIX",
+    "DEFAULT_INTRA_OP_THREADS",
+    "EXPORT_COMMAND",
+    "GRAPH_OPTIMIZATION",
+    "INTER_OP_THREADS",
+    "KIND_KEY",
+    "MANIFEST_SUFFIX",
+    "MAX_THREADS",
+    "ONNX_SUFFIX",
+    "PROVIDERS",
+    "SOURCE_SHA256_KEY",
+    "SPINNING_KEYS",
+    "USE_ENV_ALLOCATORS_KEY",
+    "SessionConfig",
+    "default_threads",
+    "image_batch",
+    "manifest_path",
+    "onnx_path",
+    "open_session",
+    "read_manifest",
+    "set_default_threads",
+    "sha256_file",
+]
+
 ONNX_SUFFIX = ".onnx"
 CHECKPOINT_SUFFIX = ".pt"
 MANIFEST_SUFFIX = ".onnx.json"

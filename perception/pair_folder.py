@@ -28,6 +28,23 @@ from houston.core.errors import HoustonError
 from houston.core.interfaces import CameraInfo
 from houston.perception.calibration_yaml import write_camera_info
 
+__all__ = [
+    "DECIMALS",
+    "GRIPPER_FILE",
+    "LEFT_IMAGE",
+    "LEFT_INFO",
+    "PAIR_FILES",
+    "RIGHT_IMAGE",
+    "RIGHT_INFO",
+    "TRUTH_NOTE",
+    "GripperFile",
+    "NeedleTruth",
+    "is_pair_folder",
+    "pair_folders",
+    "read_gripper_file",
+    "write_pair_folder",
+]
+
 LEFT_IMAGE = "left.png"
 RIGHT_IMAGE = "right.png"
 LEFT_INFO = "left.yaml"

@@ -10,6 +10,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+__all__ = ["distance_transform", "row_peaks"]
+
 
 def distance_transform(mask: np.ndarray) -> np.ndarray:
     """(H, W) float32 distance (px) of each mask pixel to the nearest background pixel."""

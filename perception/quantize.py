@@ -15,6 +15,8 @@ from houston.core.errors import ConfigError
 from houston.perception.onnx_session import image_batch
 from houston.perception.segnet import INPUT_NAME, SIDE_MULTIPLE
 
+__all__ = ["PREPROCESSED_SUFFIX", "quantize_segmentation"]
+
 PREPROCESSED_SUFFIX = ".pre.onnx"
 
 

@@ -14,6 +14,8 @@ import numpy as np
 
 from houston.core.errors import ConfigError
 
+__all__ = ["CircleFit", "RansacConfig", "circle_distances", "fit_circle"]
+
 
 @dataclass(frozen=True)
 class RansacConfig:

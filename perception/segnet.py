@@ -19,6 +19,21 @@ import numpy as np
 
 from houston.perception.onnx_session import image_batch, open_session
 
+__all__ = [
+    "DEFAULT_THRESHOLD",
+    "DEFAULT_WEIGHTS",
+    "INPUT_NAME",
+    "NO_SIM_WEIGHTS",
+    "OUTPUT_NAME",
+    "SEGMENTATION_KIND",
+    "SIDE_MULTIPLE",
+    "Segmenter",
+    "WeightsInfo",
+    "padded_batch",
+    "shipped_segmenter",
+    "shipped_weights",
+]
+
 DEFAULT_WEIGHTS = "segnet.pt"
 NO_SIM_WEIGHTS = "segnet_nosim.pt"
 # The model's `houston_kind`, its input and its output.

@@ -17,6 +17,8 @@ from torch import nn
 
 from houston.core.errors import ConfigError
 
+__all__ = ["SegNet", "is_segmentation_checkpoint", "load_segnet", "read_checkpoint", "to_tensor"]
+
 
 def _block(cin: int, cout: int) -> nn.Sequential:
     return nn.Sequential(

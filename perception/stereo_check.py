@@ -17,6 +17,17 @@ import numpy as np
 
 from houston.core.errors import CalibrationError
 
+__all__ = [
+    "MAX_CORNERS",
+    "MAX_DESCRIPTOR_BITS",
+    "MAX_ROW_SHIFT_PX",
+    "MAX_WRONG_WAY_PX",
+    "MIN_MATCHES",
+    "PairShift",
+    "check_rectified_pair",
+    "pair_shift",
+]
+
 # Fewer matched corners than this and the images are too plain (or too different) to tell.
 MIN_MATCHES = 12
 # The most the scene may sit to the right (px) in the right image, and off the rows (px).

@@ -13,7 +13,7 @@ import json
 import platform
 import subprocess
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -21,50 +21,15 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from houston.core.errors import ConfigError
 from houston.core.segmentation_data import is_bench_appearance
-from houston.perception.augment import AugmentConfig, augment, resize_crop, unit_rgb, zoom
+from houston.perception.augment import augment, resize_crop, unit_rgb, zoom
 from houston.perception.dataset import Sample, load_dataset
 from houston.perception.onnx_export import export_segmentation
 from houston.perception.segnet_torch import SegNet, to_tensor
+from houston.perception.train_config import TrainConfig
 
-MIN_CROP_PX = 32
-MAX_CROP_PX = 512
 # Share of crops taken around needle pixels (the rest anywhere: background, tools, clutter).
 NEEDLE_CROP_FRACTION = 0.8
-
-
-@dataclass(frozen=True)
-class TrainConfig:
-    """Epochs, batch, crop size (px), learning rates, held-out fraction, seed, threads; the
-    camera effects drawn on every crop (`augment`, off with `augment_camera=False`) and the
-    share (0..1) of fine-tuning crops still drawn from the floating set, which keeps what
-    pre-training learnt of other looks."""
-
-    pretrain_epochs: int = 4
-    finetune_epochs: int = 20
-    batch_size: int = 16
-    crop_px: int = 128
-    pretrain_lr: float = 3e-3
-    finetune_lr: float = 1e-3
-    val_fraction: float = 0.1
-    width: int = 8
-    seed: int = 0
-    threads: int = 2
-    no_sim: bool = False
-    finetune_floating_share: float = 0.5
-    augment_camera: bool = True
-    augment: AugmentConfig = field(default_factory=AugmentConfig)
-
-    def __post_init__(self) -> None:
-        if self.pretrain_epochs < 0 or self.finetune_epochs < 0 or self.batch_size < 1:
-            raise ConfigError("train: epochs must be >= 0 and batch_size >= 1")
-        if not 0 < self.val_fraction < 0.5:
-            raise ConfigError("train: val_fraction must be in (0, 0.5)")
-        if self.crop_px % 4 or not MIN_CROP_PX <= self.crop_px <= MAX_CROP_PX:
-            raise ConfigError(f"train: crop_px must be a multiple of 4 within {MIN_CROP_PX}..{MAX_CROP_PX}")
-        if not 0.0 <= self.finetune_floating_share < 1.0:
-            raise ConfigError("train: finetune_floating_share must be within [0, 1)")
 
 
 def _images(samples: list[Sample]) -> tuple[list[np.ndarray], list[np.ndarray]]:

@@ -6,6 +6,8 @@ import numpy as np
 
 from houston.core.interfaces import CameraInfo, stereo_baseline_m
 
+__all__ = ["match_rows", "triangulate"]
+
 
 def match_rows(
     peaks_left: np.ndarray,

@@ -11,6 +11,8 @@ from houston.core.safety import SafeArm, check_joint_command
 from houston.core.transforms import inv_T
 from houston.sim.world import SimWorld
 
+__all__ = ["SimArm", "sim_arm", "sim_arms"]
+
 
 class SimArm:
     """One simulated PSM. Motion happens in simulated time: `wait` advances the world.

@@ -27,6 +27,8 @@ import numpy as np
 
 from houston.core.errors import ConfigError
 
+__all__ = ["CableErrorConfig", "CableErrorModel"]
+
 # Joint-space length scales of the bias field: radians for revolute joints, metres for insertion.
 _JOINT_SCALE = np.array([1.0, 1.0, 0.05, 1.0, 1.0, 1.0])
 

@@ -17,6 +17,8 @@ import numpy as np
 from houston.core.errors import ConfigError
 from houston.core.transforms import make_T, so3_exp
 
+__all__ = ["CameraCalibrationError"]
+
 
 @dataclass(frozen=True)
 class CameraCalibrationError:

@@ -15,6 +15,8 @@ import math
 from houston.core.clock import check_duration
 from houston.sim.world import SimWorld
 
+__all__ = ["SimClock"]
+
 
 class SimClock:
     """The clock of a SimWorld in this process."""

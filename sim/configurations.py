@@ -21,12 +21,24 @@ from houston.core.errors import ConfigError
 from houston.core.transforms import inv_T, make_T, rot_x
 from houston.sim.needle import NeedleSpec
 
+__all__ = [
+    "END_MARGIN_M",
+    "INWARD_ANGLE_RAD",
+    "N_CONFIGURATIONS",
+    "OMEGA_STEP_RAD",
+    "Curve",
+    "Grip",
+    "StartConfiguration",
+    "T_jaw_needle",
+    "grip_angle_rad",
+]
+
 N_CONFIGURATIONS = 28
 OMEGA_STEP_RAD = np.deg2rad(30.0)
 INWARD_ANGLE_RAD = np.deg2rad(30.0)
 END_MARGIN_M = 0.0015
 # Depth (m) along the jaws at which grasps hold the wire: the start configurations and the
-# scripted handover both use it.
+# open-loop handover both use it.
 
 
 class Curve(Enum):

@@ -11,45 +11,24 @@ right. Every sample is drawn from (seed, set, id) alone, so an interrupted run r
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from houston.core.bench import ARM_NAMES
-from houston.core.errors import ConfigError
 from houston.core.interfaces import Roi
 from houston.core.segmentation_data import APPEARANCE_FIELD, BENCH_APPEARANCE, RANDOMISED_APPEARANCE
 from houston.core.transforms import inv_T, look_at_R, make_T, quat_xyzw_to_R
 from houston.core.windows import stereo_windows
+from houston.sim.datagen_config import DatagenConfig
 from houston.sim.needle import NeedleAppearance, NeedleSpec
 from houston.sim.pinhole import CameraModel
 from houston.sim.pybullet_appearance import PybulletAppearance, float3, random_pybullet_appearance
 from houston.sim.world import SimWorld
 
+__all__ = ["KINDS", "NEEDLE_TINT", "SAMPLERS", "DatagenConfig", "floating_sample", "in_gripper_sample"]
+
 KINDS = ("floating", "in_gripper")
 # Steel under coloured light: each channel of a floating needle's grey off by up to this share.
 NEEDLE_TINT = 0.12
-
-
-@dataclass(frozen=True)
-class DatagenConfig:
-    """Sizes of the two sets, the window (px), the seed, and the share (0..1) of in-gripper
-    pairs drawn in a domain-randomised style (`random_pybullet_appearance`) rather than the bench's."""
-
-    floating: int = 2000
-    in_gripper: int = 200
-    window_width: int = 320
-    window_height: int = 240
-    seed: int = 0
-    in_gripper_randomised: float = 0.5
-
-    def __post_init__(self) -> None:
-        if not 0.0 <= self.in_gripper_randomised <= 1.0:
-            raise ConfigError("datagen: in_gripper_randomised must be a share within 0..1")
-        if self.floating < 0 or self.in_gripper < 0:
-            raise ConfigError("datagen: set sizes must be >= 0")
-        if not (32 <= self.window_width <= 1280 and 32 <= self.window_height <= 720):
-            raise ConfigError("datagen: window must be within 32x32 .. 1280x720 px")
 
 
 def _windows(

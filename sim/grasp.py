@@ -14,12 +14,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houston.core.dh import LND_JAW, JawSpec
+from houston.core.tool import LND_JAW, JawSpec
 
 
 @dataclass(frozen=True)
 class GraspRule:
-    """Jaw geometry for the grasp test and the angles (rad) at which grasps form and release."""
+    """Jaw geometry for the grasp test (the tool model's jaws, `houston.core.tool.LND_JAW`: their
+    length and width) and the angles (rad) at which grasps form and release."""
 
     jaw: JawSpec = LND_JAW
     hinge_clearance_m: float = 0.0008

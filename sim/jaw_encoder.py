@@ -11,6 +11,8 @@ import numpy as np
 
 from houston.core.errors import ConfigError
 
+__all__ = ["JawEncoder", "JawEncoderConfig"]
+
 
 @dataclass(frozen=True)
 class JawEncoderConfig:

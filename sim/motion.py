@@ -17,8 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from houston.core.dh import LND_JAW, PSM_LND_DH
+from houston.core.dh import PSM_LND_DH
 from houston.core.errors import ConfigError
+from houston.core.tool import LND_JAW
+
+__all__ = ["DVRK_PSM_TRAJECTORY", "JointMotion", "TrajectoryLimits"]
 
 
 @dataclass(frozen=True)

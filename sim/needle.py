@@ -17,6 +17,8 @@ from houston.core.errors import ConfigError
 if TYPE_CHECKING:
     import trimesh
 
+__all__ = ["DARK_STEEL", "NEEDLES", "STEEL", "NeedleAppearance", "NeedleSpec", "needle_by_id"]
+
 
 @dataclass(frozen=True)
 class NeedleAppearance:

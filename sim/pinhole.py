@@ -14,6 +14,8 @@ from houston.core.bench import CameraConfig
 from houston.core.interfaces import CameraInfo, Roi
 from houston.core.transforms import inv_T, make_T
 
+__all__ = ["CameraModel", "camera_from_config", "stereo_pair_from_config"]
+
 # OpenGL cameras look along -z with y up; ROS optical frames look along +z with y down.
 _T_OPTICAL_GL = np.diag([1.0, -1.0, -1.0, 1.0])
 

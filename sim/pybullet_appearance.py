@@ -10,6 +10,15 @@ import numpy as np
 
 from houston.core.errors import ConfigError
 
+__all__ = [
+    "MAX_TOOL_TINT",
+    "PATTERNS",
+    "PybulletAppearance",
+    "float3",
+    "random_pybullet_appearance",
+    "table_texture",
+]
+
 
 @dataclass(frozen=True)
 class PybulletAppearance:

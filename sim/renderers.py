@@ -21,6 +21,8 @@ from houston.sim.raycast.appearance import BENCH_APPEARANCE
 from houston.sim.raycast.renderer import RaycastRenderer
 from houston.sim.world import RenderResult, SimWorld
 
+__all__ = ["ALL_RENDERERS", "RENDERERS", "PybulletRenderer", "Renderer", "make_renderer", "renderer_names"]
+
 
 class Renderer(Protocol):
     """Draws a world's current state through a camera model (or its window `roi`); `seed` picks

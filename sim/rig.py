@@ -14,6 +14,8 @@ from houston.sim.sim_control import InProcessSimControl
 from houston.sim.stereo_depth import StereoDepthCamera
 from houston.sim.world import SimWorld
 
+__all__ = ["sim_cameras", "sim_rig"]
+
 CameraWrap = Callable[[Mapping[str, Camera]], Mapping[str, Camera]]
 
 

@@ -8,6 +8,8 @@ import numpy as np
 
 from houston.core.rig import GroundTruth, SimControl
 
+__all__ = ["Scorer", "Verdict", "handover_verdict"]
+
 
 @dataclass(frozen=True)
 class Verdict:

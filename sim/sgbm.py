@@ -13,6 +13,8 @@ import numpy as np
 from houston.core.errors import ConfigError
 from houston.core.interfaces import Roi
 
+__all__ = ["StereoDepthConfig", "depth_from_strips", "matching_strip", "sgbm_disparity"]
+
 
 @dataclass(frozen=True)
 class StereoDepthConfig:

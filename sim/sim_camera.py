@@ -7,6 +7,8 @@ import numpy as np
 from houston.core.interfaces import CameraImage, CameraInfo, Roi
 from houston.sim.world import SimWorld
 
+__all__ = ["SimCamera"]
+
 
 class SimCamera:
     """One simulated camera (`stereo_left`, `stereo_right` or `overhead`)."""

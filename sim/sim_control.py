@@ -9,6 +9,8 @@ from __future__ import annotations
 from houston.core.rig import GroundTruth
 from houston.sim.world import SimWorld
 
+__all__ = ["InProcessSimControl"]
+
 
 class InProcessSimControl:
     """SimControl on a SimWorld in this process."""

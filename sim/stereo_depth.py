@@ -8,6 +8,8 @@ from houston.core.interfaces import Camera, CameraInfo, DepthImage, Roi
 from houston.sim.sgbm import StereoDepthConfig, depth_from_strips, matching_strip
 from houston.sim.world import SimWorld
 
+__all__ = ["StereoDepthCamera", "stereo_depth"]
+
 
 def stereo_depth(world: SimWorld, roi: Roi | None = None, cfg: StereoDepthConfig | None = None) -> np.ndarray:
     """Depth (H, W) float32 m of the left stereo camera's window `roi` (whole image if None)."""

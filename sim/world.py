@@ -19,6 +19,16 @@ import numpy as np
 
 from houston.sim.pybullet_silence import c_output_silenced
 
+__all__ = [
+    "NEEDLE_CENTRELINE_POINTS",
+    "NEEDLE_COLLISION_SEGMENTS",
+    "TABLE_THICKNESS_M",
+    "RenderResult",
+    "SceneSnapshot",
+    "SimOptions",
+    "SimWorld",
+]
+
 with c_output_silenced():
     import pybullet
     from pybullet_utils.bullet_client import BulletClient
@@ -27,11 +37,11 @@ import itertools
 import os
 
 from houston.core.bench import ARM_NAMES, BenchConfig, load_bench_config
-from houston.core.dh import LND_JAW
 from houston.core.errors import ConfigError
 from houston.core.interfaces import Roi
 from houston.core.psm import PsmKinematics
 from houston.core.safety import CommandLimits
+from houston.core.tool import LND_JAW
 from houston.core.transforms import R_to_quat_xyzw, inv_T, make_T, quat_xyzw_to_R
 from houston.core.urdf import JAW_JOINTS, psm_urdf_path
 from houston.sim.cable_error import CableErrorConfig, CableErrorModel

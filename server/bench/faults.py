@@ -32,7 +32,6 @@ import tempfile
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -41,25 +40,10 @@ import numpy as np
 from houston.core.bench import load_bench_config
 from houston.core.dh import PSM_LND_DH
 from houston.server.bench.bad_input import bad_input_case
-from houston.server.bench.fault_case import FaultResult
+from houston.server.bench.fault_case import FaultConfig, FaultResult
 
 if TYPE_CHECKING:
     from houston.server.console.driver import ConsoleDriver
-
-
-@dataclass(frozen=True)
-class FaultConfig:
-    """How hard each case pushes: samples per bus key, kills of eval, of collect and of the
-    console's labeller (0: not run), garbage websocket messages, handovers of the soak (0: not
-    run)."""
-
-    fuzz_per_key: int = 1000
-    eval_kills: int = 10
-    collect_kills: int = 20
-    labeller_kills: int = 20
-    flood_messages: int = 1000
-    soak_handovers: int = 200
-    seed: int = 0
 
 
 def _cli(*args: str) -> list[str]:

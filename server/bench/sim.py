@@ -8,7 +8,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 
-from houston.server.datasets.open_loop_handover import scripted_handover
+from houston.server.datasets.open_loop_handover import open_loop_handover
 from houston.sim.arm import sim_arm
 from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
@@ -35,7 +35,7 @@ class SimBenchResult:
             f"physics steps/s (needle held):    {self.physics_steps_per_s_held:10.0f}",
             f"physics steps/s (needle falling): {self.physics_steps_per_s_falling:10.0f}",
             f"reset: {self.reset_ms:.1f} ms",
-            f"scripted handover: {self.handover_sim_s:.2f} simulated s at "
+            f"open-loop handover: {self.handover_sim_s:.2f} simulated s at "
             f"{self.handover_sim_s_per_wall_s:.1f} simulated s per wall s (no rendering)",
         ]
         return out
@@ -64,6 +64,6 @@ def bench_sim(world: SimWorld, repeats: int = 3, steps: int = 2000) -> SimBenchR
     falling = steps / (time.perf_counter() - t0)
     reset_ms = _median_ms(lambda: world.reset(3, seed=1), repeats)
     t0 = time.perf_counter()
-    outcome = scripted_handover(sim_rig(world), 0, seed=2)
+    outcome = open_loop_handover(sim_rig(world), 0, seed=2)
     wall = time.perf_counter() - t0
     return SimBenchResult(render_ms, held, falling, reset_ms, outcome.sim_time_s / wall, outcome.sim_time_s)

@@ -17,13 +17,12 @@ import logging
 import threading
 import time
 from collections import Counter
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import zenoh
 
-from houston.core.errors import ConfigError, HoustonError
+from houston.core.errors import HoustonError
 from houston.core.interfaces import CommandResult, Roi
 from houston.core.safety import JOINT_NAMES
 from houston.server.bus import ros_convert as rc
@@ -51,36 +50,13 @@ from houston.server.bus.keys import (
     image_key,
     info_key,
 )
+from houston.server.bus.node_config import NodeConfig
 from houston.server.bus.render_worker import Done, RenderWorker, StreamDone, StreamJob, WindowDone, WindowJob
 from houston.server.bus.zenoh_session import BusConfig
 from houston.sim.arm import sim_arms
 from houston.sim.world import SimWorld
 
 log = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True)
-class NodeConfig:
-    """Pace and publication rates of the node.
-
-    `realtime_factor`: simulated seconds per wall second (0: paused, only `sim/step` advances
-    time). Rates are in Hz of wall time; full camera images are rendered only while subscribed,
-    at `camera_rate_hz` or as fast as the stream worker manages, whichever is slower.
-    """
-
-    realtime_factor: float = 1.0
-    state_rate_hz: float = 125.0
-    camera_rate_hz: float = 10.0
-    camera_info_rate_hz: float = 1.0
-    max_catch_up_s: float = 0.1
-
-    def __post_init__(self) -> None:
-        if not (np.isfinite(self.realtime_factor) and 0 <= self.realtime_factor <= 100):
-            raise ConfigError(f"node.realtime_factor: must be within 0..100, got {self.realtime_factor}")
-        for name in ("state_rate_hz", "camera_rate_hz", "camera_info_rate_hz", "max_catch_up_s"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise ConfigError(f"node.{name}: must be positive, got {value}")
 
 
 def _reply(query: zenoh.Query, message: Any) -> None:

@@ -1,4 +1,4 @@
-"""A scripted console client: drives a running `houston console` over its websocket as a
+"""The console driver: drives a running `houston console` over its websocket as a
 browser would (press buttons, set inputs, read the status text), without a browser. For tests
 and for scripts that supervise trials headless."""
 

@@ -4,21 +4,24 @@ The console adds each `ToolPart` mesh once and moves it every refresh to the pos
 gives. Every part is rigid and lives in its own frame; the poses are `T_base_part` (4, 4), i.e.
 part coordinates into the PSM base frame, whose origin is the remote centre of motion (RCM).
 The chain of link frames comes from the project's DH table through `dh_link_transform`, the
-same transforms the generated URDF (and so pinocchio's forward kinematics) is built from.
+same transforms the generated URDF (and so pinocchio's forward kinematics) is built from, and
+the shaft, wrist and jaw sizes from the same tool model (`houston.core.tool.LND`), so the
+console draws the tool the simulator renders. The cannula and the clevis are the console's own:
+the URDF has neither.
 
 Part frames (metres, radians):
 - `cannula`: origin at the RCM, z along the shaft pointing out of the patient (away from the
   wrist); the sleeve runs from the RCM outward. It follows outer yaw and pitch, not the roll.
-- `shaft`: origin at the wrist-pitch joint, z along the shaft toward the RCM; the 8 mm tube runs
-  from z = 0 to `SHAFT_LENGTH_M`, which reaches `SHAFT_OUTSIDE_RCM_M` past the RCM at full
-  insertion (further at shallower insertion, as on the rigid instrument). It turns with the roll.
-- `wrist_pitch`: the wrist-pitch link frame; a short cylinder along its z, the pitch axis.
+- `shaft`: origin at the wrist-pitch joint, z along the shaft toward the RCM; the tube of the
+  model's shaft diameter runs from z = 0 to the model's shaft length, toward and past the RCM.
+  It turns with the roll.
+- `wrist_pitch`: the wrist-pitch link frame; the model's ball on the pitch joint, at its origin.
 - `clevis`: the same frame; the link along its x from the pitch axis to the yaw axis.
-- `wrist_yaw`: the wrist-yaw link frame; a short cylinder along its z, the yaw (jaw) axis.
+- `wrist_yaw`: the wrist-yaw link frame; the model's ball on the yaw (jaw) joint, at its origin.
 - `jaw_1`, `jaw_2`: the control-point frame turned about its x axis (the wrist-yaw axis) by
-  +jaw/2 and -jaw/2, as the simulator turns the URDF's jaw joints. z runs along the jaw from the
-  hinge (z = 0) to the tip (z = jaw length); `jaw_1` lies on the -y side of y = 0 and `jaw_2`
-  is its mirror image on the +y side, so closed jaws (jaw = 0) meet on the y = 0 plane.
+  +jaw/2 and -jaw/2, as the simulator turns the URDF's jaw joints. Each is the model's jaw box:
+  z runs along the jaw from the hinge (z = 0) to the tip (z = jaw length), centred on x = 0 and
+  y = 0 as in the URDF, so closed jaws (jaw = 0) coincide, as they do in the simulator's render.
 """
 
 from __future__ import annotations
@@ -31,27 +34,21 @@ from typing import TYPE_CHECKING
 import numpy as np
 import trimesh
 
-from houston.core.dh import LND_JAW, PSM_LND_DH, TOOLTIP_R, DhJoint
+from houston.core.dh import PSM_LND_DH, TOOLTIP_R, DhJoint
+from houston.core.tool import LND, JawSpec
 from houston.core.transforms import make_T, rot_x, rot_y
 from houston.core.urdf import dh_link_transform, shaft_sign
 
 if TYPE_CHECKING:
     from houston.core.psm import PsmKinematics
 
-SHAFT_DIAMETER_M = 0.008
-SHAFT_OUTSIDE_RCM_M = 0.10
+# The console's own parts (m), which the URDF does not have: the cannula sleeve at the RCM and
+# the clevis rod between the two wrist balls.
 CANNULA_RADIUS_M = 0.0055
 CANNULA_LENGTH_M = 0.03
-WRIST_PITCH_RADIUS_M = 0.0025
-WRIST_PITCH_LENGTH_M = 0.008
-WRIST_YAW_RADIUS_M = 0.002
-WRIST_YAW_LENGTH_M = 0.005
 CLEVIS_RADIUS_M = 0.0017
-# Jaw taper: width along x at the tip (m; at the hinge it is LND_JAW.width_m) and each jaw's
-# thickness along y at the hinge and at the tip (m).
-JAW_WIDTH_TIP_M = 0.0014
-JAW_THICKNESS_M = (0.0010, 0.0005)
 SECTIONS = 32  # facets around a cylinder
+BALL_SUBDIVISIONS = 2  # icosphere subdivisions of a wrist ball (320 triangles)
 NEEDLE_SEGMENTS = 96  # facets along a full circle of needle
 NEEDLE_SIDES = 10  # facets around the wire
 
@@ -89,26 +86,16 @@ def _outward(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
     return mesh
 
 
-def _jaw_mesh(length_m: float, width_m: float, side: float) -> trimesh.Trimesh:
-    """A tapered box from the hinge (z = 0) to the tip (z = length_m) on the `side` (+1 or -1)
-    of the y = 0 plane, centred on x = 0; the jaw's own frame, metres."""
-    corners = []
-    for z, half_w, t in (
-        (0.0, width_m / 2, JAW_THICKNESS_M[0]),
-        (length_m, JAW_WIDTH_TIP_M / 2, JAW_THICKNESS_M[1]),
-    ):
-        corners += [(-half_w, 0.0, z), (half_w, 0.0, z), (half_w, side * t, z), (-half_w, side * t, z)]
-    quads = ((0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7))
-    faces = [tri for a, b, c, d in quads for tri in ((a, b, c), (a, c, d))]
-    return _outward(trimesh.Trimesh(vertices=np.array(corners), faces=np.array(faces), process=False))
+def _ball(radius_m: float) -> trimesh.Trimesh:
+    """Closed sphere of radius `radius_m` (m) about the origin."""
+    return _outward(trimesh.creation.icosphere(subdivisions=BALL_SUBDIVISIONS, radius=radius_m))
 
 
-def _shaft_length_m(dh: tuple[DhJoint, ...]) -> float:
-    """Length (m) of the shaft from the wrist-pitch joint to `SHAFT_OUTSIDE_RCM_M` beyond the RCM
-    at the deepest insertion the table allows."""
-    q_deep = np.zeros(len(dh))
-    q_deep[2] = dh[2].upper
-    return float(np.linalg.norm(_link_frames(q_deep, dh)[4][:3, 3])) + SHAFT_OUTSIDE_RCM_M
+def _jaw_mesh(jaw: JawSpec) -> trimesh.Trimesh:
+    """The jaw box from the hinge (z = 0) to the tip (z = jaw length), centred on x = 0 and y = 0;
+    the jaw's own frame, metres."""
+    T = make_T(p=np.array([0.0, 0.0, jaw.length_m / 2]))
+    return _outward(trimesh.creation.box(extents=(jaw.width_m, jaw.thickness_m, jaw.length_m), transform=T))
 
 
 @cache
@@ -117,7 +104,7 @@ def tool_parts() -> tuple[ToolPart, ...]:
 
     Each mesh is closed (watertight, outward normals) and in its part's frame (module docstring);
     a few hundred triangles each."""
-    jaw_1 = _jaw_mesh(LND_JAW.length_m, LND_JAW.width_m, -1.0)
+    jaw_1 = _jaw_mesh(LND.jaw)
     jaw_2 = trimesh.Trimesh(
         vertices=jaw_1.vertices * np.array([1.0, -1.0, 1.0]), faces=jaw_1.faces[:, ::-1], process=False
     )
@@ -125,10 +112,10 @@ def tool_parts() -> tuple[ToolPart, ...]:
     clevis = _cylinder(CLEVIS_RADIUS_M, 0.0, yaw_a, make_T(rot_y(np.pi / 2)))
     meshes = {
         "cannula": _cylinder(CANNULA_RADIUS_M, 0.0, CANNULA_LENGTH_M),
-        "shaft": _cylinder(SHAFT_DIAMETER_M / 2, 0.0, _shaft_length_m(PSM_LND_DH)),
-        "wrist_pitch": _cylinder(WRIST_PITCH_RADIUS_M, -WRIST_PITCH_LENGTH_M / 2, WRIST_PITCH_LENGTH_M / 2),
+        "shaft": _cylinder(LND.shaft_diameter_m / 2, 0.0, LND.shaft_length_m),
+        "wrist_pitch": _ball(LND.wrist_pitch_radius_m),
         "clevis": clevis,
-        "wrist_yaw": _cylinder(WRIST_YAW_RADIUS_M, -WRIST_YAW_LENGTH_M / 2, WRIST_YAW_LENGTH_M / 2),
+        "wrist_yaw": _ball(LND.wrist_yaw_radius_m),
         "jaw_1": jaw_1,
         "jaw_2": _outward(jaw_2),
     }

@@ -23,9 +23,9 @@ from houston.control.demos import COLLECT_MANIFEST, DemoDataset, OffsetConfig, a
 from houston.control.handover import GRASP_ANGLE_RAD
 from houston.control.methods import build_controller
 from houston.core.bench import ARM_NAMES, other_arm
-from houston.core.dh import LND_JAW
 from houston.core.interfaces import Arm
 from houston.core.rig import Rig
+from houston.core.tool import LND_JAW
 from houston.core.transforms import make_T, rot_z
 from houston.server.datasets.open_loop_handover import receiver_grasp_pose
 from houston.sim.rig import sim_rig

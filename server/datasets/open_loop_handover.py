@@ -1,4 +1,4 @@
-"""An open-loop scripted handover: the simulator's calibration check, not the controller.
+"""An open-loop handover: the simulator's calibration check, not the controller.
 
 The receiving arm grasps the needle where the giver's *encoder* pose and the known start
 configuration say it is, with no visual correction, so the giver's cable-driven error adds to
@@ -19,10 +19,10 @@ from houston.control.grasp_geometry import arc_point, top_down_grasp
 from houston.control.handover import GRASP_ANGLE_RAD, HandoverConfig, send_approach
 from houston.control.presentation import PresentationConfig, flat_pose_ik, handover_targets
 from houston.core.bench import ARM_NAMES, BenchConfig, other_arm
-from houston.core.dh import LND_JAW
 from houston.core.errors import ConfigError, HoustonError, IKError
 from houston.core.interfaces import CommandResult
 from houston.core.rig import GroundTruth, Rig, SimControl
+from houston.core.tool import LND_JAW
 from houston.core.transforms import inv_T, make_T
 from houston.sim.configurations import StartConfiguration, T_jaw_needle
 from houston.sim.needle import NeedleSpec, needle_by_id
@@ -30,8 +30,8 @@ from houston.sim.scorer import handover_verdict
 
 
 @dataclass(frozen=True)
-class ScriptedHandoverConfig:
-    """Geometry of the scripted handover (m, rad)."""
+class OpenLoopHandoverConfig:
+    """Geometry of the open-loop handover (m, rad)."""
 
     box_size_m: tuple[float, float, float] = (0.06, 0.06, 0.08)
     receiver_grasp_angle_rad: float = GRASP_ANGLE_RAD
@@ -42,12 +42,12 @@ class ScriptedHandoverConfig:
 
     def __post_init__(self) -> None:
         if self.approach_m <= 0 or self.motion_timeout_s <= 0:
-            raise ValueError("ScriptedHandoverConfig: approach_m and motion_timeout_s must be positive")
+            raise ValueError("OpenLoopHandoverConfig: approach_m and motion_timeout_s must be positive")
 
 
 @dataclass(frozen=True)
 class HandoverOutcome:
-    """What happened in one scripted handover."""
+    """What happened in one open-loop handover."""
 
     config_id: int
     label: str
@@ -80,7 +80,7 @@ def receiver_grasp_pose(
     return top_down_grasp(point, tangent, LND_JAW.grip_depth_m)
 
 
-def present(rig: Rig, giver: str, T_jaw_n: np.ndarray, cfg: ScriptedHandoverConfig) -> None:
+def present(rig: Rig, giver: str, T_jaw_n: np.ndarray, cfg: OpenLoopHandoverConfig) -> None:
     """Move the giver so the kinematically computed needle pose lies flat at the workspace
     centre, trying the needle face up and face down and keeping the smaller rotational error."""
     arm = rig.arms[giver]
@@ -119,24 +119,24 @@ def _check(result: CommandResult, who: str) -> None:
 def services(rig: Rig) -> SimControl:
     """The rig's simulator services; ConfigError on a robot (the script reads ground truth)."""
     if rig.sim is None:
-        raise ConfigError("the scripted handover needs the simulator's ground truth; this rig is a robot")
+        raise ConfigError("the open-loop handover needs the simulator's ground truth; this rig is a robot")
     return rig.sim
 
 
-def scripted_handover(
+def open_loop_handover(
     rig: Rig,
     config_id: int,
     giver_name: str = "PSM1",
     needle_id: int = 1,
     seed: int = 0,
-    cfg: ScriptedHandoverConfig | None = None,
+    cfg: OpenLoopHandoverConfig | None = None,
     on_event: Callable[[float, str], None] | None = None,
 ) -> HandoverOutcome:
     """Reset to a configuration and run one open-loop handover; ground truth decides success.
 
     `on_event(sim_time_s, text)` hears each phase as it starts.
     """
-    cfg = cfg or ScriptedHandoverConfig()
+    cfg = cfg or OpenLoopHandoverConfig()
     sim = services(rig)
     wall = time.perf_counter()
     configuration = StartConfiguration.from_id(config_id)
@@ -203,16 +203,38 @@ def scripted_handover(
     return outcome(verdict.success, verdict.reason)
 
 
-def scripted_grid(
+def open_loop_grid(
     rig: Rig,
     givers: tuple[str, ...] = ARM_NAMES,
     needle_id: int = 1,
     seed: int = 0,
     config_ids: tuple[int, ...] = tuple(range(28)),
 ) -> list[HandoverOutcome]:
-    """Run the scripted handover in every configuration and direction."""
+    """Run the open-loop handover in every configuration and direction."""
     return [
-        scripted_handover(rig, cid, giver, needle_id, seed + 1000 * gi + cid)
+        open_loop_handover(rig, cid, giver, needle_id, seed + 1000 * gi + cid)
         for gi, giver in enumerate(givers)
         for cid in config_ids
     ]
+
+
+def format_grid(outcomes: list[HandoverOutcome]) -> list[str]:
+    """Per-configuration table and overall success rate of a grid run."""
+    givers = sorted({o.giver for o in outcomes})
+    header = f"{'id':>3} {'configuration':24s} " + " ".join(f"{g + '->':>10s}" for g in givers)
+    lines = [header]
+    by_key = {(o.config_id, o.giver): o for o in outcomes}
+    for cid in sorted({o.config_id for o in outcomes}):
+        label = next(o.label for o in outcomes if o.config_id == cid)
+        cells = []
+        for g in givers:
+            o = by_key.get((cid, g))
+            cells.append(f"{'-' if o is None else ('ok' if o.success else 'MISS'):>10s}")
+        lines.append(f"{cid:>3} {label:24s} " + " ".join(cells))
+    n_ok = sum(o.success for o in outcomes)
+    sim_s = sum(o.sim_time_s for o in outcomes)
+    lines.append(
+        f"open-loop success: {n_ok}/{len(outcomes)} = {n_ok / max(len(outcomes), 1):.1%} "
+        f"({sim_s:.0f} simulated s)"
+    )
+    return lines

@@ -14,7 +14,8 @@ import numpy as np
 from tqdm import tqdm
 
 from houston.perception.dataset import DatasetWriter
-from houston.sim.datagen import KINDS, SAMPLERS, DatagenConfig
+from houston.sim.datagen import KINDS, SAMPLERS
+from houston.sim.datagen_config import DatagenConfig
 from houston.sim.world import SimWorld
 
 

@@ -8,11 +8,11 @@ from pathlib import Path
 
 import cv2
 
-from houston.core.dh import LND_JAW
 from houston.core.errors import HoustonError
+from houston.core.tool import LND_JAW
 from houston.core.transforms import inv_T
 from houston.perception.pair_folder import GripperFile, NeedleTruth, write_pair_folder
-from houston.server.datasets.open_loop_handover import ScriptedHandoverConfig
+from houston.server.datasets.open_loop_handover import OpenLoopHandoverConfig
 from houston.server.datasets.open_loop_handover import present as present_needle
 from houston.sim.arm import sim_arm
 from houston.sim.configurations import StartConfiguration, T_jaw_needle
@@ -29,7 +29,7 @@ def _stage(world: SimWorld, config_id: int, giver: str, needle_id: int, present:
     world.reset(config_id, needle_id=needle_id, seed=seed, giver=giver)
     if present:
         T_jaw_n = T_jaw_needle(StartConfiguration.from_id(config_id), world.needle, LND_JAW.grip_depth_m)
-        present_needle(sim_rig(world), giver, T_jaw_n, ScriptedHandoverConfig())
+        present_needle(sim_rig(world), giver, T_jaw_n, OpenLoopHandoverConfig())
 
 
 def render_snapshot(

@@ -23,9 +23,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+import tyro
 from tqdm import tqdm
 
-from houston.control.methods import METHOD_NAMES, METHODS
+from houston.control.methods import METHOD_NAMES, METHODS, MethodName
 from houston.core.errors import ConfigError
 from houston.server.eval.plan import TrialSpec, plan
 from houston.server.recordings.results import RECORDINGS, RUN, ResultStore, read_run_json
@@ -39,16 +40,27 @@ class EvalConfig:
     the paper's counts, `plan.PAPER_SINGLE`), base seed, simulators (worker processes, or Ray
     actors), which trials to record, and the Ray cluster's address (none: a local process pool)."""
 
-    suite: str = "all"
-    methods: tuple[str, ...] = METHOD_NAMES
-    trials: int | None = None
-    seed: int = 0
+    suite: tyro.conf.Suppress[str] = "all"
     workers: int = 2
+    """simulators, >= 1: worker processes here, or Ray actors with --ray"""
+    methods: tuple[MethodName, ...] = METHOD_NAMES
+    """methods to compare, names in the methods registry (multi, unseen: first and houston_verified)"""
+    trials: int | None = None
+    """passes K over the 28 configurations for every method, >= 1 (quick); none: the paper's counts"""
+    seed: int = 0
+    """random seed, an integer >= 0"""
     record: RecordWhat = "failures"
+    """which trials to record (MCAP), failures, all or none"""
     configs: tuple[int, ...] | None = None
+    """configuration ids for single and unseen, each 0..27; none: all 28"""
     ray: str | None = None
+    """Ray cluster for the trials (ray extra): auto, HOST:PORT or ray://HOST:PORT; none: local processes"""
 
     def __post_init__(self) -> None:
+        if self.seed < 0:
+            raise ConfigError(f"--seed must be >= 0, got {self.seed}")
+        if self.trials is not None and self.trials < 1:
+            raise ConfigError(f"--trials must be >= 1, got {self.trials}")
         unknown = [m for m in self.methods if m not in METHODS]
         if unknown:
             choices = ", ".join(METHOD_NAMES)

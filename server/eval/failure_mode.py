@@ -26,6 +26,12 @@ from typing import Literal
 import numpy as np
 
 Mode = Literal["P", "X", "Y"]
+# What each mode means, as the paper's Table II counts them.
+FAILURE_MODES: dict[str, str] = {
+    "P": "presentation: the needle was not presented for a grasp",
+    "X": "grasp positioning: the receiver's jaws missed the wire along x",
+    "Y": "grasp positioning: the receiver's jaws missed the wire along y",
+}
 
 
 @dataclass(frozen=True)

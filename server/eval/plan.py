@@ -1,14 +1,7 @@
 """What `houston eval` runs: the paper's experiments as a list of trial specifications.
 
-By default the paper's protocol (`PAPER_SINGLE`, `PAPER_UNSEEN`, `MULTI_TRIALS`: Section V and
-Tables I-II of the paper), and at least its counts:
-
-- single: per method, K passes over the 28 configurations in the paper's directions
-  (HOUSTON 4 passes both ways = 224 trials, Open Loop and No-Sim-Data 56, Shared (x, y) and
-  Depth-Based 28 left to right);
-- multi: N_max = 50 handovers, 5 trials each in the Towards (id 0) and Away (id 14)
-  configurations, needle visible in the left gripper at the start;
-- unseen: needles 2, 3 and 4, the 28 configurations right to left, HOUSTON.
+By default the paper's protocol (`houston.server.eval.paper`: `PAPER_SINGLE`, `PAPER_UNSEEN`,
+`MULTI_TRIALS`, Section V and Tables I-II of the paper), and at least its counts.
 
 Multi and unseen run the first method given and every verified method given (`Method.verified`:
 `houston_verified` beside the paper's HOUSTON), each its own lines in Tables I and II.
@@ -27,47 +20,20 @@ from dataclasses import asdict, dataclass
 from houston.control.methods import METHODS
 from houston.core.bench import ARM_NAMES
 from houston.core.errors import ConfigError
+from houston.server.eval.paper import (
+    MULTI_CONFIGS,
+    MULTI_N_MAX,
+    MULTI_TRIALS,
+    PAPER_SINGLE,
+    PAPER_UNSEEN,
+    UNSEEN_NEEDLES,
+    Protocol,
+)
 from houston.sim.configurations import N_CONFIGURATIONS
 
 SUITES = ("single", "multi", "unseen")
-MULTI_CONFIGS = {"towards": 0, "away": 14}
-MULTI_TRIALS = 5
-MULTI_N_MAX = 50
-UNSEEN_NEEDLES = (2, 3, 4)
-LEFT_TO_RIGHT, RIGHT_TO_LEFT = (ARM_NAMES[0],), (ARM_NAMES[1],)  # the giver: PSM1 is the left arm
-
-
-@dataclass(frozen=True)
-class Protocol:
-    """How a method was run: passes over the 28 configurations, in each direction named by
-    its giver."""
-
-    passes: int
-    givers: tuple[str, ...] = ARM_NAMES
-
-    @property
-    def trials(self) -> int:
-        return self.passes * len(self.givers) * N_CONFIGURATIONS
-
-
-# The paper's counts (Table I), keyed by method name (`houston.control.methods.METHOD_NAMES`).
-# HOUSTON: 108/112 per direction = 4 passes x 28 both ways. Open Loop 28/56 and No Sim Data
-# 53/56: 56 = 28 configurations x both directions. Shared (x, y) 2/28 and Depth-Based 6/28:
-# one pass of 28; the paper names no direction for them, and only a split of whole passes
-# keeps every configuration tried once, so left to right: "each trial starts with the needle
-# in the left gripper" (Section III, problem statement).
-PAPER_SINGLE: dict[str, Protocol] = {
-    "houston": Protocol(4),
-    "houston_verified": Protocol(4),
-    "open_loop": Protocol(1),
-    "shared_xy": Protocol(1, LEFT_TO_RIGHT),
-    "no_sim_data": Protocol(1),
-    "depth_based": Protocol(1, LEFT_TO_RIGHT),
-}
 # A method the paper did not run: one pass, both directions.
 OTHER_METHOD = Protocol(1)
-# Needles unseen in training (Table I, lower part): 28 each, "Right to Left".
-PAPER_UNSEEN = Protocol(1, RIGHT_TO_LEFT)
 
 
 def protocol(method: str, passes: int | None = None) -> Protocol:

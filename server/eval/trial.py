@@ -18,7 +18,7 @@ from houston.control.grasp_policy import GraspPolicyConfig
 from houston.control.handover import HandoverEvent
 from houston.control.methods import build_controller, method
 from houston.core.bench import other_arm
-from houston.core.dh import LND_JAW
+from houston.core.tool import LND_JAW
 from houston.server.eval.failure_mode import FailureClassification, classify
 from houston.server.recordings.writer import TrialRecorder
 from houston.sim.rig import sim_rig

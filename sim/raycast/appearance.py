@@ -27,6 +27,16 @@ from houston.sim.raycast.shading import (
     shade,
 )
 
+__all__ = [
+    "BENCH_APPEARANCE",
+    "BENCH_GREY",
+    "DRAPE_PALETTE",
+    "RaycastAppearance",
+    "RaycastConfig",
+    "kelvin_rgb",
+    "sample_appearance",
+]
+
 Span = tuple[float, float]
 Count = tuple[int, int]
 

@@ -16,6 +16,17 @@ import numpy as np
 
 from houston.core.errors import ConfigError
 
+__all__ = [
+    "GRID_BOLD_M",
+    "GRID_LINE_M",
+    "GRID_M",
+    "PATTERNS",
+    "TEXEL_M",
+    "DrapeSpec",
+    "DrapeTexture",
+    "drape_texture",
+]
+
 TEXEL_M = 0.0003
 # Cutting-mat grid: thin lines every GRID_M, bold ones every GRID_BOLD_M (m).
 GRID_M = 0.01

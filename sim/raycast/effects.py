@@ -17,6 +17,20 @@ import numpy as np
 
 from houston.core.errors import ConfigError, HoustonError
 
+__all__ = [
+    "DEFOCUS_RADII_PX",
+    "JPEG_BLOCK_PX",
+    "CameraEffects",
+    "Frame",
+    "apply_effects",
+    "defocus",
+    "jpeg",
+    "motion_kernel",
+    "sensor",
+    "tone",
+    "vignette",
+]
+
 RGB = tuple[float, float, float]
 
 # Blur radii (px) of the defocus stack; a pixel's circle of confusion picks between two of them.

@@ -6,6 +6,11 @@ Every ray set shares one origin (a camera or a light): `origin` (3,) and unit di
 surface beyond `t_min` (inf where there is none), `Shape.normal` the outward unit normals (N, 3)
 at surface points (N, 3). Each shape carries a bounding sphere, with which `cast` skips the rays
 that cannot reach it.
+
+The ray caster keeps its own tool and needle shapes on purpose: it is the renderer perception is
+tested on and never trained on, so it shares no geometry code with pybullet's URDF or the
+console's meshes (its scene takes only the kinematics and the shaft's and jaws' main sizes from
+`houston.core`).
 """
 
 from __future__ import annotations
@@ -15,6 +20,24 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 from houston.sim.raycast.hull import hull_planes
+
+__all__ = [
+    "CLUSTER_M",
+    "HIT_TOLERANCE_M",
+    "MAX_STEPS",
+    "NO_HIT",
+    "STEP_FRACTION",
+    "TIP_RADIUS_FRACTION",
+    "ConvexPolyhedron",
+    "Cylinder",
+    "NeedleArc",
+    "Shape",
+    "Sphere",
+    "TableTop",
+    "cast",
+    "cone_mask",
+    "normals_at",
+]
 
 NO_HIT = np.inf
 # Sphere tracing of the needle: a hit is a point within HIT_TOLERANCE_M of the surface; each step

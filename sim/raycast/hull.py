@@ -13,6 +13,8 @@ import numpy as np
 
 from houston.core.errors import ConfigError
 
+__all__ = ["ON_PLANE_REL", "hull_planes"]
+
 # Tolerance relative to the point set's size (its largest distance from the bounding box's
 # centre): a point this close to a plane lies on it, and a triple whose third point is about this
 # close to the line through the other two spans no plane.

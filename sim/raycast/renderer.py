@@ -31,6 +31,15 @@ from houston.sim.raycast.shading import PointLight, SurfacePoints, environment_r
 from houston.sim.raycast.shadows import ShadowMap, ShadowMapSpec
 from houston.sim.world import RenderResult, SimWorld
 
+__all__ = [
+    "DRAPE_LIGHTING_STEP",
+    "MIN_DRAPE_WEIGHT",
+    "PreparedScene",
+    "RaycastRenderer",
+    "RenderQuality",
+    "prepare_scene",
+]
+
 _LOOKS_CACHED = 64
 # The drape's lighting is shaded on every DRAPE_LIGHTING_STEP-th pixel and interpolated (its
 # albedo is sampled at every pixel); a pixel with less than MIN_DRAPE_WEIGHT of drape samples

@@ -15,8 +15,9 @@ from enum import IntEnum
 
 import numpy as np
 
-from houston.core.dh import LND_JAW, PSM_LND_DH, TOOLTIP_R
+from houston.core.dh import PSM_LND_DH, TOOLTIP_R
 from houston.core.errors import ConfigError
+from houston.core.tool import LND_JAW
 from houston.core.transforms import make_T, rot_x, rot_y, rot_z
 from houston.core.urdf import SHAFT_LENGTH_M, SHAFT_RADIUS_M, dh_link_transform, shaft_sign
 from houston.sim.needle import NeedleSpec
@@ -24,6 +25,26 @@ from houston.sim.raycast.drape import DrapeSpec, DrapeTexture, drape_texture
 from houston.sim.raycast.geometry import ConvexPolyhedron, Cylinder, NeedleArc, Shape, Sphere, TableTop
 from houston.sim.raycast.shading import Material
 from houston.sim.world import SimWorld
+
+__all__ = [
+    "CLEVIS_RADIUS_M",
+    "CLUTTER_SHAPES",
+    "JAW_THICKNESS_M",
+    "JAW_WIDTH_TIP_M",
+    "SHAFT_PIECES",
+    "WRIST_PITCH_LENGTH_M",
+    "WRIST_PITCH_RADIUS_M",
+    "WRIST_YAW_LENGTH_M",
+    "WRIST_YAW_RADIUS_M",
+    "ClutterSpec",
+    "Part",
+    "RaycastScene",
+    "ToolMaterials",
+    "build_scene",
+    "needle_shape",
+    "scene_drape",
+    "tool_shapes",
+]
 
 # Wrist of the Large Needle Driver (m): the pitch and yaw pins and the clevis between them.
 WRIST_PITCH_RADIUS_M = 0.0026

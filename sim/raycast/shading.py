@@ -14,6 +14,20 @@ import numpy as np
 
 from houston.core.errors import ConfigError
 
+__all__ = [
+    "DIELECTRIC_F0",
+    "MIN_ROUGHNESS",
+    "EnvLobe",
+    "Environment",
+    "Material",
+    "PointLight",
+    "SurfacePoints",
+    "environment_irradiance",
+    "environment_radiance",
+    "shade",
+    "shade_parts",
+]
+
 DIELECTRIC_F0 = 0.04
 MIN_ROUGHNESS = 0.02
 _EPS = 1e-6

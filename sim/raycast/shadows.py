@@ -18,6 +18,8 @@ import numpy as np
 from houston.sim.raycast.geometry import Shape, cast
 from houston.sim.raycast.shading import PointLight
 
+__all__ = ["BORDER_FADE", "ESM_SHARPNESS_PER_M", "TYPICAL_GAP_M", "ShadowMap", "ShadowMapSpec"]
+
 # Sharpness (1/m) of the exponential test: a receiver 1 cm behind its occluder gets exp(-3).
 ESM_SHARPNESS_PER_M = 300.0
 # Typical gap (m) from an occluder (jaws, needle) to the drape, for the penumbra's width.

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from houston.control.grasp_check import GraspCheckConfig, check_grasp, wire_distance_m
-from houston.core.dh import LND_JAW
 from houston.core.errors import ConfigError
 from houston.core.needle_state import NeedleState
+from houston.core.tool import LND_JAW
 
 RADIUS = 0.012
 # Jaws pointing straight down with their hinge 6 mm above the origin.

@@ -18,8 +18,8 @@ from houston.control.presentation import (
     present_to_camera,
 )
 from houston.core.bench import load_bench_config
-from houston.core.dh import LND_JAW
 from houston.core.psm import PsmKinematics
+from houston.core.tool import LND_JAW
 from houston.sim.arm import SimArm
 from houston.sim.calibration_error import CameraCalibrationError
 from houston.sim.configurations import StartConfiguration, T_jaw_needle

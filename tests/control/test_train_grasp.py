@@ -8,7 +8,8 @@ import torch
 
 from houston.control.demos import DemoDataset
 from houston.control.grasp_net import Ensemble
-from houston.control.train_grasp import FAR_ACCURACY_KEY, GraspTrainConfig, mirror_batch, train_grasp
+from houston.control.grasp_train_config import GraspTrainConfig
+from houston.control.train_grasp import FAR_ACCURACY_KEY, mirror_batch, train_grasp
 from houston.core.errors import ConfigError
 
 

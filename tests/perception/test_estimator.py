@@ -11,7 +11,8 @@ from houston.perception.estimator import (
     stereo_cloud,
 )
 from houston.perception.evaluation import needle_errors
-from houston.sim.datagen import DatagenConfig, in_gripper_sample
+from houston.sim.datagen import in_gripper_sample
+from houston.sim.datagen_config import DatagenConfig
 from houston.sim.world import SimWorld
 
 CFG = DatagenConfig(window_width=256, window_height=192)

@@ -12,7 +12,8 @@ from houston.perception.onnx_export import OPSET, export_segmentation
 from houston.perception.onnx_session import manifest_path, sha256_file
 from houston.perception.segnet import DEFAULT_WEIGHTS, NO_SIM_WEIGHTS, Segmenter, shipped_weights
 from houston.perception.segnet_torch import SegNet, load_segnet, to_tensor
-from houston.sim.datagen import DatagenConfig, in_gripper_sample
+from houston.sim.datagen import in_gripper_sample
+from houston.sim.datagen_config import DatagenConfig
 from houston.sim.world import SimWorld
 
 TOLERANCE = 1e-4

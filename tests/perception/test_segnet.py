@@ -8,7 +8,8 @@ import pytest
 
 from houston.core.errors import ConfigError
 from houston.perception.segnet import NO_SIM_WEIGHTS, Segmenter, WeightsInfo, shipped_weights
-from houston.sim.datagen import DatagenConfig, in_gripper_sample
+from houston.sim.datagen import in_gripper_sample
+from houston.sim.datagen_config import DatagenConfig
 from houston.sim.world import SimWorld
 
 # Prepended to a subprocess's code: a finder that refuses torch, as the base install lacks it.

@@ -8,8 +8,10 @@ import pytest
 
 from houston.core.segmentation_data import is_bench_appearance
 from houston.perception.dataset import load_dataset
-from houston.perception.train_seg import TrainConfig, _batch, train_segmentation
-from houston.server.datasets.segmentation_data import DatagenConfig, generate
+from houston.perception.train_config import TrainConfig
+from houston.perception.train_seg import _batch, train_segmentation
+from houston.server.datasets.segmentation_data import generate
+from houston.sim.datagen_config import DatagenConfig
 
 pytest.importorskip("torch")
 
@@ -45,7 +47,7 @@ def test_a_batch_mixes_the_sets_by_share_and_is_unit_rgb():
 def test_bad_shares_are_refused():
     from houston.core.errors import ConfigError
 
-    with pytest.raises(ConfigError, match="finetune_floating_share"):
+    with pytest.raises(ConfigError, match="--floating-share"):
         TrainConfig(finetune_floating_share=1.0)
 
 

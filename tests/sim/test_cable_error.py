@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from houston.core.bench import load_bench_config
-from houston.core.dh import LND_JAW
 from houston.core.errors import ConfigError
 from houston.core.psm import PsmKinematics
+from houston.core.tool import LND_JAW
 from houston.sim.cable_error import CableErrorConfig, CableErrorModel
 
 Q = np.array([0.55, 0.05, 0.135, 0.3, -0.2, 0.1])

@@ -6,8 +6,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from houston.core.dh import LND_JAW
 from houston.core.errors import ConfigError
+from houston.core.tool import LND_JAW
 from houston.sim.arm import sim_arm
 from houston.sim.cable_error import CableErrorConfig
 from houston.sim.motion import DVRK_PSM_TRAJECTORY, JointMotion, TrajectoryLimits

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from houston.core.dh import LND_JAW
+from houston.core.tool import LND_JAW
 from houston.core.transforms import inv_T, make_T
 from houston.server.datasets.open_loop_handover import receiver_grasp_pose
 from houston.sim.arm import SimArm

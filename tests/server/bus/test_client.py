@@ -13,7 +13,7 @@ from houston.core.rig import Rig
 from houston.core.transforms import make_T
 from houston.server.bus.client import BusCamera, BusConnection, BusSimControl, bus_arm
 from houston.server.bus.zenoh_session import client_bus, open_session
-from houston.server.datasets.open_loop_handover import scripted_handover
+from houston.server.datasets.open_loop_handover import open_loop_handover
 from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
 
@@ -97,8 +97,8 @@ def test_same_handover_in_process_and_over_the_bus(sim_node, client):
     bus_rig = Rig(arms, {}, BENCH, sim=BusSimControl(connection, list(arms.values())))
     local_rig = sim_rig(SimWorld(BENCH))
     for config_id, giver, seed in ((4, "PSM1", 2), (0, "PSM1", 0)):
-        remote = scripted_handover(bus_rig, config_id, giver, seed=seed)
-        local = scripted_handover(local_rig, config_id, giver, seed=seed)
+        remote = open_loop_handover(bus_rig, config_id, giver, seed=seed)
+        local = open_loop_handover(local_rig, config_id, giver, seed=seed)
         assert remote.success == local.success, (remote, local)
         # Encoder noise is drawn per published sample, so the two paths read different noise.
         assert remote.lateral_error_mm == pytest.approx(local.lateral_error_mm, abs=0.3)

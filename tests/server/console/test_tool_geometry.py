@@ -4,15 +4,15 @@ and the needle tube follows the fitted circle."""
 import numpy as np
 import pytest
 
-from houston.core.dh import LND_JAW, PSM_LND_DH
+from houston.core.dh import PSM_LND_DH
 from houston.core.psm import PsmKinematics
+from houston.core.tool import LND, LND_JAW
 from houston.core.transforms import rot_x
 from houston.core.urdf import dh_link_transform
 from houston.server.console.scene import DRAPE_RGB
 from houston.server.console.tool_geometry import (
+    CANNULA_LENGTH_M,
     PART_NAMES,
-    SHAFT_DIAMETER_M,
-    SHAFT_OUTSIDE_RCM_M,
     ToolPart,
     needle_tube,
     part_poses,
@@ -61,12 +61,12 @@ def test_parts_are_closed_modest_and_steel_grey():
     assert abs(colours["jaw_1"] - np.mean(DRAPE_RGB)) > 20  # the jaws stand out on the drape
 
 
-def test_shaft_is_8_mm_and_runs_along_its_z():
+def test_shaft_is_the_simulators_8_4_mm_tube_along_its_z():
     lo, hi = _parts()["shaft"].mesh.bounds
-    assert hi[0] - lo[0] == pytest.approx(SHAFT_DIAMETER_M, abs=1e-5)
-    assert hi[1] - lo[1] == pytest.approx(SHAFT_DIAMETER_M, abs=1e-5)
-    assert SHAFT_DIAMETER_M == pytest.approx(0.008)
-    assert lo[2] == pytest.approx(0.0) and hi[2] > 0.3
+    assert hi[0] - lo[0] == pytest.approx(LND.shaft_diameter_m, abs=1e-5)
+    assert hi[1] - lo[1] == pytest.approx(LND.shaft_diameter_m, abs=1e-5)
+    assert LND.shaft_diameter_m == pytest.approx(0.0084)
+    assert lo[2] == pytest.approx(0.0) and hi[2] == pytest.approx(LND.shaft_length_m)
 
 
 @pytest.mark.parametrize("q", _random_q())
@@ -85,7 +85,7 @@ def test_shaft_axis_passes_through_rcm_and_wrist_pitch(q):
     if q[2] > 0.02:
         assert along > 0
     length = _parts()["shaft"].mesh.bounds[1, 2]
-    assert length - along >= SHAFT_OUTSIDE_RCM_M - 1e-9  # sticks out at least 0.1 m past the RCM
+    assert length - along > CANNULA_LENGTH_M  # runs out through the cannula at any insertion
     # The cannula sits at the RCM, coaxial with the shaft, pointing out of the patient.
     T_c = poses["cannula"]
     np.testing.assert_allclose(T_c[:3, 3], np.zeros(3), atol=1e-12)
@@ -135,11 +135,11 @@ def test_jaws_open_monotonically_and_mirror_each_other(kinematics, q):
     np.testing.assert_allclose(squeezed["jaw_1"], squeezed["jaw_2"], atol=1e-12)
 
 
-def test_closed_jaws_do_not_overlap():
-    parts = _parts()
-    assert parts["jaw_1"].mesh.bounds[1, 1] <= 1e-12 <= parts["jaw_2"].mesh.bounds[0, 1] + 2e-12
-    lo, hi = parts["jaw_1"].mesh.bounds
-    assert hi[0] - lo[0] == pytest.approx(LND_JAW.width_m)
+def test_jaws_are_the_urdfs_boxes_about_the_hinge():
+    for name in ("jaw_1", "jaw_2"):
+        lo, hi = _parts()[name].mesh.bounds
+        np.testing.assert_allclose(hi - lo, [LND_JAW.width_m, LND_JAW.thickness_m, L], atol=1e-12)
+        np.testing.assert_allclose((lo + hi)[:2], 0.0, atol=1e-12)  # centred on the hinge axis
 
 
 def test_poses_are_rigid_and_cover_every_part(kinematics):

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from houston.perception.dataset import load_dataset, read_manifest
-from houston.server.datasets.segmentation_data import DatagenConfig, generate
+from houston.server.datasets.segmentation_data import generate
+from houston.sim.datagen_config import DatagenConfig
 
 SMALL = DatagenConfig(floating=3, in_gripper=2, window_width=160, window_height=120, seed=7)
 

@@ -7,15 +7,8 @@ import pytest
 
 from houston.control.methods import METHOD_NAMES
 from houston.core.errors import ConfigError
-from houston.server.eval.plan import (
-    MULTI_N_MAX,
-    PAPER_SINGLE,
-    PAPER_UNSEEN,
-    TrialSpec,
-    plan,
-    protocol,
-    scene_seed,
-)
+from houston.server.eval.paper import MULTI_N_MAX, PAPER_SINGLE, PAPER_UNSEEN
+from houston.server.eval.plan import TrialSpec, plan, protocol, scene_seed
 
 
 def test_the_paper_protocol_is_the_default():

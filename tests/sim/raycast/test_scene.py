@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from houston.core.dh import LND_JAW
+from houston.core.tool import LND_JAW
 from houston.sim.raycast.drape import DrapeSpec, DrapeTexture
 from houston.sim.raycast.geometry import Cylinder, NeedleArc
 from houston.sim.raycast.scene import (

@@ -7,8 +7,8 @@ import sys
 
 import pytest
 
-from houston.server.cli import format_grid, main
-from houston.server.datasets.open_loop_handover import HandoverOutcome
+from houston.server.cli import main
+from houston.server.datasets.open_loop_handover import HandoverOutcome, format_grid
 
 
 @pytest.mark.slow  # one full HOUSTON trial: about 10 s
@@ -157,7 +157,8 @@ def pair_on_disk(tmp_path_factory):
 
     from houston.core.interfaces import CameraInfo
     from houston.perception.calibration_yaml import write_camera_info
-    from houston.sim.datagen import DatagenConfig, in_gripper_sample
+    from houston.sim.datagen import in_gripper_sample
+    from houston.sim.datagen_config import DatagenConfig
     from houston.sim.world import SimWorld
 
     root = tmp_path_factory.mktemp("pair")

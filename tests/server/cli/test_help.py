@@ -1,14 +1,17 @@
 """`houston ... --help`: real subcommands, each with only its own options, and every option
 with a help line of its own (not tyro's bare `(default: ...)`)."""
 
-import inspect
+import dataclasses
 import re
+import typing
 
 import pytest
+import tyro
 
 from houston.server.cli import COMMANDS, Group, main
 
 BOX_TITLES = ("options", "positional arguments")
+SUPPRESS = typing.get_args(tyro.conf.Suppress[int])[1]  # the marker tyro.conf.Suppress adds
 
 
 def _help(capsys, monkeypatch, *words: str) -> str:
@@ -37,6 +40,24 @@ def _sections(text: str) -> dict[str, list[str]]:
         elif body is not None:
             body.append(line.removeprefix("│").rstrip().removesuffix("│").rstrip())
     return sections
+
+
+def _options(command: type) -> list[str]:
+    """The options a command's dataclass offers: its fields, a nested config's fields in its
+    place, fields marked `tyro.conf.Suppress` left out."""
+    names: list[str] = []
+    hints = typing.get_type_hints(command, include_extras=True)
+    for f in dataclasses.fields(command):
+        hint = hints[f.name]
+        extras = typing.get_args(hint)[1:] if typing.get_origin(hint) is typing.Annotated else ()
+        if any(
+            extra is tyro.conf.Suppress or extra == typing.get_args(tyro.conf.Suppress[int])[1]
+            for extra in extras
+        ):
+            continue
+        inner = typing.get_args(hint)[0] if extras else hint
+        names += _options(inner) if dataclasses.is_dataclass(inner) else [f.name]
+    return names
 
 
 def _entries(text: str) -> dict[str, str]:
@@ -131,7 +152,7 @@ def test_every_option_has_its_own_help(capsys, monkeypatch, words, target):
         for sub in target.commands:
             assert f"• {sub} " in text
         return
-    assert len(entries) == len(inspect.signature(target).parameters), entries
+    assert len(entries) == len(_options(target)), entries
     bare = [spec for spec, help_text in entries.items() if not help_text]
     assert not bare, f"houston {' '.join(words)}: no help for {bare}"
 

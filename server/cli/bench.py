@@ -1,0 +1,195 @@
+"""`houston bench ...`: the benchmarks, each printing its figures against its targets (met or
+missed), and the fault suite."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Annotated
+
+import tyro
+
+from houston.core.errors import HoustonError
+from houston.server.bench.cpu_load import MAX_HOGS
+from houston.server.bench.fault_case import FaultConfig
+from houston.server.cli.options import (
+    BenchFile,
+    CameraScale,
+    Seed,
+    at_least,
+    check_camera_scale,
+    check_endpoint,
+    positive,
+    sim_world,
+)
+from houston.sim.configurations import N_CONFIGURATIONS
+
+__all__ = ["BenchBus", "BenchConsole", "BenchDeadlines", "BenchFaults", "BenchPerception", "BenchSim"]
+
+
+def _check_hogs(hogs: int) -> None:
+    if not 0 <= hogs <= MAX_HOGS:
+        raise HoustonError(f"--hogs must be in 0..{MAX_HOGS}, got {hogs}")
+
+
+@dataclass(frozen=True)
+class BenchSim:
+    """Render, physics, reset and handover speed of the simulator; cameras at their configured
+    resolutions unless `--camera-scale`."""
+
+    repeats: int = 3
+    """timed runs per figure, >= 1"""
+    camera_scale: CameraScale = 1.0
+    bench_file: BenchFile = None
+
+    def __post_init__(self) -> None:
+        at_least("repeats", self.repeats, 1)
+        check_camera_scale(self.camera_scale)
+
+    def run(self) -> None:
+        from houston.server.bench.sim import bench_sim
+
+        world = sim_world(self.bench_file, camera_scale=self.camera_scale)
+        for line in bench_sim(world, repeats=self.repeats).lines(world):
+            print(line)
+
+
+@dataclass(frozen=True)
+class BenchBus:
+    """Camera streams at 30 Hz between two processes over the bus, and CDR encode/decode times."""
+
+    endpoint: str = "tcp/127.0.0.1:7450"
+    """endpoint the two local processes meet on, tcp/HOST:PORT (keep it loopback)"""
+    duration_s: float = 10.0
+    """seconds of streaming, > 0"""
+
+    def __post_init__(self) -> None:
+        check_endpoint("endpoint", self.endpoint)
+        positive("duration-s", self.duration_s)
+
+    def run(self) -> None:
+        from houston.server.bench.bus import bench_bus
+
+        for line in bench_bus(self.endpoint, self.duration_s).lines():
+            print(line)
+
+
+@dataclass(frozen=True)
+class BenchConsole:
+    """Full handovers from the console over the bus, as an operator starts them: wall time, arm
+    state rate and the view's refresh rate, idle and beside CPU-bound processes."""
+
+    configs: tuple[int, ...] = (5, 12, 20)
+    """start configurations to hand over in, ids 0..27 each"""
+    hogs: Annotated[
+        int, tyro.conf.arg(help=f"CPU-bound processes beside the console under load, 0..{MAX_HOGS}")
+    ] = 2
+    browser: bool = True
+    """show the page in Chromium (if Playwright and Chromium are installed), as a lab PC does"""
+
+    def __post_init__(self) -> None:
+        if not self.configs or any(not 0 <= c < N_CONFIGURATIONS for c in self.configs):
+            raise HoustonError(
+                f"--configs must be configuration ids 0..{N_CONFIGURATIONS - 1}, got {self.configs}"
+            )
+        _check_hogs(self.hogs)
+
+    def run(self) -> None:
+        from houston.server.bench.console import bench_console
+
+        for line in bench_console(self.configs, self.hogs, self.browser).lines():
+            print(line)
+
+
+@dataclass(frozen=True)
+class BenchDeadlines:
+    """The wall-clock promises, each against its target, idle and beside CPU-bound processes:
+    the simulator faster than real time, a dead or hung node read DISABLED within the freshness
+    rule, the console stopped by a signal at any moment within its limit."""
+
+    hogs: Annotated[
+        int,
+        tyro.conf.arg(help=f"CPU-bound processes beside the cases under load, 0..{MAX_HOGS} (0: idle only)"),
+    ] = 2
+
+    def __post_init__(self) -> None:
+        _check_hogs(self.hogs)
+
+    def run(self) -> None:
+        from houston.server.bench.deadlines import bench_deadlines
+
+        for line in bench_deadlines(self.hogs).lines():
+            print(line)
+
+
+@dataclass(frozen=True)
+class BenchFaults:
+    """The fault suite: bus fuzz, kill -9 of eval, collect, the console while it labels and the
+    simulator node, websocket abuse, loopback-only listening, bad input to every command, a soak;
+    prints one row per case."""
+
+    faults: Annotated[FaultConfig, tyro.conf.arg(name="")] = field(default_factory=FaultConfig)
+
+    def run(self) -> None:
+        from houston.server.bench.faults import bench_faults, faults_markdown
+
+        results = bench_faults(self.faults)
+        for line in faults_markdown(results):
+            print(line)
+        if not all(r.passed for r in results):
+            raise HoustonError("a fault case did not hold (marked **no** above)")
+
+
+@dataclass(frozen=True)
+class BenchPerception:
+    """The stereo RGB estimator and the depth baseline on fresh renders, side by side per renderer;
+    then the segmentation speed table (backends and variants x window, 1280x720 and 2208x1242
+    pairs x idle and beside a CPU hog) against the speed targets, each met or missed."""
+
+    scenes: int = 40
+    """fresh bench scenes to render, >= 1"""
+    seed: Seed = 0
+    weights: Path | None = None
+    """segmentation weights, .pt (its .onnx beside it) or .onnx; none: shipped, and No-Sim-Data's"""
+    bench_file: BenchFile = None
+    renderer: str = "all"
+    """pybullet (trained on), raycast (ray caster, random appearances), raycast-bench (bench's) or all"""
+    empty_scenes: int = 10
+    """scenes without a needle, for false positives, >= 0"""
+    speed: bool = True
+    """print the segmentation speed table too (--no-speed: leave it out)"""
+    speed_repeats: int = 3
+    """timings per variant, pair and condition in the speed table, 1..1000 (median printed)"""
+
+    def __post_init__(self) -> None:
+        from houston.sim.renderers import renderer_names
+
+        at_least("scenes", self.scenes, 1)
+        at_least("seed", self.seed, 0)
+        at_least("empty-scenes", self.empty_scenes, 0)
+        renderer_names(self.renderer)
+
+    def run(self) -> None:
+        from houston.perception.estimator import StereoNeedleEstimator
+        from houston.perception.segnet import NO_SIM_WEIGHTS, Segmenter, shipped_weights
+        from houston.server.bench.perception import bench_perception
+        from houston.server.bench.segmentation_speed import SpeedConfig, rendered_pairs, run_speed_bench
+        from houston.sim.renderers import renderer_names
+
+        speed_config = SpeedConfig(repeats=self.speed_repeats)
+        world = sim_world(self.bench_file)
+        estimators = {"stereo RGB": StereoNeedleEstimator(Segmenter(self.weights, threads=2))}
+        if self.weights is None:
+            estimators["stereo RGB, No-Sim-Data"] = StereoNeedleEstimator(
+                Segmenter(shipped_weights(NO_SIM_WEIGHTS))
+            )
+        renderers = renderer_names(self.renderer)
+        result = bench_perception(
+            world, estimators, self.scenes, self.seed, renderers=renderers, empty_scenes=self.empty_scenes
+        )
+        for line in result.lines():
+            print(line)
+        if self.speed:
+            pairs = rendered_pairs(world, seed=self.seed)
+            for line in run_speed_bench(*pairs, self.weights, speed_config).lines():
+                print(line)

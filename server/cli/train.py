@@ -1,0 +1,95 @@
+"""Training and export commands (the train extra): `train segmentation`, `train grasp` and
+`export onnx`. Their options are the training configs themselves (`TrainConfig`,
+`GraspTrainConfig`), checked where they are made; torch is imported only once those hold."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Annotated, Literal
+
+import tyro
+
+from houston.control.grasp_train_config import GraspTrainConfig
+from houston.core.errors import HoustonError
+from houston.perception.train_config import TrainConfig
+from houston.server.cli.options import input_folder, output_file, output_folder, training_extra
+
+__all__ = ["Export", "TrainGrasp", "TrainSegmentation"]
+
+
+@dataclass(frozen=True)
+class TrainSegmentation:
+    """Train the segmentation network: pre-train on floating needles, fine-tune on in-gripper
+    ones (with a share of floating ones), camera effects drawn on every crop; OUT is the weights
+    file, written with its manifest (.json) and ONNX export (.onnx)."""
+
+    data: Path
+    """folder made by `houston datagen` (floating/ and in_gripper/)"""
+    out: Path
+    """file path of the weights to write (.pt)"""
+    training: Annotated[TrainConfig, tyro.conf.arg(name="")] = field(default_factory=TrainConfig)
+
+    def __post_init__(self) -> None:
+        training_extra("train segmentation")
+        input_folder("data", self.data)
+        output_file("out", self.out, new_folders=True)
+
+    def run(self) -> None:
+        from houston.perception.train_seg import train_segmentation
+
+        manifest = train_segmentation(self.data, self.out, self.training)
+        print(f"wrote {self.out}: held-out in-gripper IoU {manifest['iou_in_gripper_val']:.3f}")
+
+
+@dataclass(frozen=True)
+class TrainGrasp:
+    """Train the grasp-policy ensembles and the Shared baseline; OUT is the folder for
+    grasp_{arm}_{axis}.pt. `--only` trains some of them, e.g. one arm per process."""
+
+    data: Path
+    """folder of demonstrations (`houston collect` or the console's labels)"""
+    out: Path
+    """folder to write the ensembles into"""
+    training: Annotated[GraspTrainConfig, tyro.conf.arg(name="")] = field(default_factory=GraspTrainConfig)
+
+    def __post_init__(self) -> None:
+        training_extra("train grasp")
+        input_folder("data", self.data)
+        output_folder("out", self.out)
+
+    def run(self) -> None:
+        from houston.control.train_grasp import train_grasp
+
+        for name, m in train_grasp(self.data, self.out, self.training).items():
+            print(f"{name}: {m['train_samples']} demonstrations, held-out accuracy {m['val_accuracy']:.3f}")
+
+
+@dataclass(frozen=True)
+class Export:
+    """Export a checkpoint, segmentation weights or a grasp-policy ensemble, to the ONNX model
+    the runtime runs (`houston export onnx`), with its manifest (.onnx.json) beside it; needs the
+    train extra."""
+
+    model_format: tyro.conf.Positional[Literal["onnx"]]
+    """the format to export to: onnx"""
+    weights: Path
+    """file path of the checkpoint (.pt)"""
+    out: Path | None = None
+    """file path of the ONNX model to write (.onnx); none: beside the checkpoint"""
+
+    def __post_init__(self) -> None:
+        training_extra("export onnx")
+        if not self.weights.is_file():
+            what = "is a folder" if self.weights.exists() else "does not exist"
+            raise HoustonError(f"--weights {self.weights} {what}")
+        if self.out is not None:
+            if self.out.suffix != ".onnx":
+                raise HoustonError(f"--out {self.out} must end in .onnx")
+            output_file("out", self.out)
+
+    def run(self) -> None:
+        from houston.control.grasp_export import export_checkpoint
+
+        path = export_checkpoint(self.weights, self.out)
+        print(f"wrote {path} and {path.with_suffix('.onnx.json').name}")
