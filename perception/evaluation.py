@@ -8,7 +8,20 @@ import numpy as np
 
 from houston.core.needle_state import NeedleState
 
-__all__ = ["NeedleErrors", "needle_errors", "summarize"]
+__all__ = [
+    "CONFIDENCE_THRESHOLDS",
+    "RELIABLE_MM",
+    "NeedleErrors",
+    "ReliabilityRow",
+    "needle_errors",
+    "reliability",
+    "summarize",
+]
+
+# How close (mm) an answer's centre must be to the truth to count as right in the reliability
+# table, and the confidence thresholds the table is read at.
+RELIABLE_MM = 2.0
+CONFIDENCE_THRESHOLDS = (0.0, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8)
 
 
 @dataclass(frozen=True)
@@ -45,3 +58,30 @@ def summarize(errors: list[NeedleErrors], attempts: int, correct_mm: float = 5.0
         out[f"{name}_median"] = float(np.median(values)) if len(values) else float("nan")
         out[f"{name}_p90"] = float(np.percentile(values, 90)) if len(values) else float("nan")
     return out
+
+
+@dataclass(frozen=True)
+class ReliabilityRow:
+    """Of the answers (found states) given confidence >= `threshold`: how many, the share whose
+    centre lies within RELIABLE_MM of the truth (NaN with none), and how many were answers on a
+    scene that holds no needle (false positives)."""
+
+    threshold: float
+    answers: int
+    right_share: float
+    false_positives: int
+
+
+def reliability(
+    answers: list[tuple[float, bool, bool]], thresholds: tuple[float, ...] = CONFIDENCE_THRESHOLDS
+) -> list[ReliabilityRow]:
+    """The reliability table of `answers`, each (confidence, right: centre within RELIABLE_MM,
+    ghost: on a scene without a needle); a ghost is never right."""
+    rows = []
+    for c in thresholds:
+        kept = [(right and not ghost, ghost) for conf, right, ghost in answers if conf >= c]
+        right = sum(r for r, _ in kept)
+        rows.append(
+            ReliabilityRow(c, len(kept), right / len(kept) if kept else float("nan"), sum(g for _, g in kept))
+        )
+    return rows

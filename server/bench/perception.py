@@ -25,7 +25,14 @@ from houston.core.windows import GRIPPER_WINDOW_PX, stereo_windows
 from houston.perception.coarse_fine import full_frame_segmenter
 from houston.perception.depth_baseline import depth_needle_state
 from houston.perception.estimator import StereoNeedleEstimator
-from houston.perception.evaluation import NeedleErrors, needle_errors, summarize
+from houston.perception.evaluation import (
+    RELIABLE_MM,
+    NeedleErrors,
+    ReliabilityRow,
+    needle_errors,
+    reliability,
+    summarize,
+)
 from houston.sim.arm import sim_arm
 from houston.sim.renderers import make_renderer
 from houston.sim.sgbm import StereoDepthConfig, depth_from_strips, matching_strip
@@ -52,6 +59,25 @@ class PerceptionBenchResult:
     edge_on: int
     empty_scenes: int
     window: tuple[int, int]
+    reliability: dict[str, dict[str, list[ReliabilityRow]]] = field(default_factory=dict)
+
+    def reliability_lines(self) -> list[str]:
+        """Per stereo RGB method and renderer, the reliability table: of the answers given
+        confidence >= c, how many, the share within RELIABLE_MM of the truth, the ghosts."""
+        out = [
+            "reliability (answers with confidence >= c: count, share with the centre within"
+            f" {RELIABLE_MM:g} mm, ghosts on the empty scenes):"
+        ]
+        for name, by_renderer in self.reliability.items():
+            for renderer, rows in by_renderer.items():
+                cells = "  ".join(
+                    f">={r.threshold:.1f}: {r.answers} {r.right_share:.0%} {r.false_positives}"
+                    if r.answers
+                    else f">={r.threshold:.1f}: 0"
+                    for r in rows
+                )
+                out.append(f"  {name} / {renderer}: {cells}")
+        return out
 
     def lines(self) -> list[str]:
         """The report table."""
@@ -88,7 +114,7 @@ class PerceptionBenchResult:
             for name, t in self.render_ms.items()
         )
         out.append(f"render time (ms, a new scene's set-up included): {renders}")
-        return out
+        return out + self.reliability_lines()
 
 
 @dataclass
@@ -98,14 +124,19 @@ class _Tally:
     errors: list[NeedleErrors] = field(default_factory=list)
     attempts: int = 0
     false_positives: int = 0
+    answers: list[tuple[float, bool, bool]] = field(default_factory=list)
 
     def add(self, state: NeedleState, scene: str, T_left_needle: np.ndarray, radius_m: float) -> None:
         if scene == "empty":
             self.false_positives += int(state.found)
+            if state.found:
+                self.answers.append((state.confidence, False, True))
         elif scene == "visible":
             self.attempts += 1
             if state.found:
-                self.errors.append(needle_errors(state, T_left_needle, radius_m))
+                errors = needle_errors(state, T_left_needle, radius_m)
+                self.errors.append(errors)
+                self.answers.append((state.confidence, errors.center_mm <= RELIABLE_MM, False))
 
     def summary(self, empty_scenes: int) -> dict[str, float]:
         return summarize(self.errors, self.attempts) | {
@@ -137,7 +168,7 @@ def bench_perception(
     window: tuple[int, int] = GRIPPER_WINDOW_PX,
     progress: bool = True,
     renderers: tuple[str, ...] = ("pybullet",),
-    empty_scenes: int = 10,
+    empty_scenes: int = 30,
 ) -> PerceptionBenchResult:
     """Run the stereo RGB estimators (timing the first) and the depth baseline on `scenes` fresh
     bench scenes and `empty_scenes` without a needle, each drawn by every renderer named (the
@@ -202,4 +233,7 @@ def bench_perception(
     full = {k: statistics.median(t[k] for t in full_timings) for k in full_timings[0] if k != "wall"}
     renders = {r: {"window": statistics.median(render_ms[r]), "full_pair": full_render[r]} for r in drawers}
     summaries = {m: {r: tallies[m][r].summary(empty_scenes) for r in drawers} for m in methods}
-    return PerceptionBenchResult(summaries, median, full, renders, scenes, edge_on, empty_scenes, window)
+    tables = {m: {r: reliability(tallies[m][r].answers) for r in drawers} for m in estimators}
+    return PerceptionBenchResult(
+        summaries, median, full, renders, scenes, edge_on, empty_scenes, window, tables
+    )

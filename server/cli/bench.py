@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import tyro
 
@@ -23,6 +23,9 @@ from houston.server.cli.options import (
     sim_world,
 )
 from houston.sim.configurations import N_CONFIGURATIONS
+
+if TYPE_CHECKING:
+    from houston.server.bench.segmentation_speed import SpeedConfig
 
 __all__ = ["BenchBus", "BenchConsole", "BenchDeadlines", "BenchFaults", "BenchPerception", "BenchSim"]
 
@@ -154,12 +157,14 @@ class BenchPerception:
     bench_file: BenchFile = None
     renderer: str = "all"
     """pybullet (trained on), raycast (ray caster, random appearances), raycast-bench (bench's) or all"""
-    empty_scenes: int = 10
+    empty_scenes: int = 30
     """scenes without a needle, for false positives, >= 0"""
     speed: bool = True
     """print the segmentation speed table too (--no-speed: leave it out)"""
     speed_repeats: int = 3
     """timings per variant, pair and condition in the speed table, 1..1000 (median printed)"""
+    rectification_scenes: int = 100
+    """whole-frame pairs per renderer for the rectification check's counts, >= 0 (0: not run)"""
 
     def __post_init__(self) -> None:
         from houston.sim.renderers import renderer_names
@@ -167,16 +172,24 @@ class BenchPerception:
         at_least("scenes", self.scenes, 1)
         at_least("seed", self.seed, 0)
         at_least("empty-scenes", self.empty_scenes, 0)
+        at_least("rectification-scenes", self.rectification_scenes, 0)
         renderer_names(self.renderer)
+        self.speed_config()
+
+    def speed_config(self) -> SpeedConfig:
+        """The speed table's settings (checked where the options are)."""
+        from houston.server.bench.segmentation_speed import SpeedConfig
+
+        return SpeedConfig(repeats=self.speed_repeats)
 
     def run(self) -> None:
         from houston.perception.estimator import StereoNeedleEstimator
         from houston.perception.segnet import NO_SIM_WEIGHTS, Segmenter, shipped_weights
         from houston.server.bench.perception import bench_perception
-        from houston.server.bench.segmentation_speed import SpeedConfig, rendered_pairs, run_speed_bench
+        from houston.server.bench.segmentation_speed import rendered_pairs, run_speed_bench
         from houston.sim.renderers import renderer_names
 
-        speed_config = SpeedConfig(repeats=self.speed_repeats)
+        speed_config = self.speed_config()
         world = sim_world(self.bench_file)
         estimators = {"stereo RGB": StereoNeedleEstimator(Segmenter(self.weights, threads=2))}
         if self.weights is None:
@@ -189,6 +202,12 @@ class BenchPerception:
         )
         for line in result.lines():
             print(line)
+        if self.rectification_scenes:
+            from houston.server.bench.rectification import bench_rectification, rectification_lines
+
+            counts = bench_rectification(world, renderers, self.rectification_scenes, self.seed)
+            for line in rectification_lines(counts):
+                print(line)
         if self.speed:
             pairs = rendered_pairs(world, seed=self.seed)
             for line in run_speed_bench(*pairs, self.weights, speed_config).lines():

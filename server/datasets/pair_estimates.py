@@ -3,6 +3,7 @@ folders `houston snapshot --stereo` writes, scored against their truth)."""
 
 from __future__ import annotations
 
+import logging
 import statistics
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,6 +30,8 @@ from houston.perception.pair_folder import (
 )
 from houston.perception.segnet import Segmenter
 from houston.perception.stereo_check import check_rectified_pair
+
+log = logging.getLogger(__name__)
 
 # The needle radii `--radius` (or a snapshot's radius_m) may give (m).
 MIN_RADIUS_M = 0.001
@@ -74,7 +77,8 @@ class StereoPair:
 
 def load_pair(left: Path, right: Path, left_info: Path, right_info: Path) -> StereoPair:
     """The pair in the four files; HoustonError (CalibrationError) naming what is wrong: an
-    unreadable file, no baseline, sizes that differ, a swapped or unrectified pair."""
+    unreadable file, no baseline, sizes that differ, a pair surely swapped or unrectified (one
+    the check cannot be sure of is logged as a warning and read)."""
     info_l, info_r = read_camera_info(left_info), read_camera_info(right_info)
     stereo_baseline_m(info_l, info_r)
     rgb_l, rgb_r = _read_rgb(left), _read_rgb(right)
@@ -89,7 +93,9 @@ def load_pair(left: Path, right: Path, left_info: Path, right_info: Path) -> Ste
                 f"{name} image is {rgb.shape[1]}x{rgb.shape[0]} "
                 f"but its calibration says {info.width}x{info.height}"
             )
-    check_rectified_pair(rgb_l, rgb_r, float(info_r.P[0, 2] - info_l.P[0, 2]))
+    shift = check_rectified_pair(rgb_l, rgb_r, float(info_r.P[0, 2] - info_l.P[0, 2]))
+    if shift.warning:
+        log.warning("%s and %s: %s", left, right, shift.warning)
     return StereoPair(rgb_l, rgb_r, info_l, info_r)
 
 

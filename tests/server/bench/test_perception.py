@@ -39,4 +39,7 @@ def test_a_blind_estimator_detects_nothing_and_reports_no_false_positive():
     assert result.scenes == 2 and result.empty_scenes == 1 and 0 <= result.edge_on <= 2
     text = "\n".join(result.lines())
     assert "raycast" in text and "0/1" in text and "render time" in text
+    assert set(result.reliability) == {"blind"}  # the stereo RGB methods, not the depth baseline
+    assert all(row.answers == 0 for rows in result.reliability["blind"].values() for row in rows)
+    assert "blind / raycast: >=0.0: 0" in text
     world.close()

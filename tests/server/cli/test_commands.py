@@ -223,11 +223,12 @@ def test_estimate_bad_input_exits_2(pair_on_disk, tmp_path, capsys):
 @pytest.mark.slow
 def test_bench_perception_prints_the_table(capsys):
     bench = ["bench", "perception", "--scenes", "2", "--empty-scenes", "1", "--renderer", "all", "--no-speed"]
-    assert main(bench) == 0
+    assert main([*bench, "--rectification-scenes", "1"]) == 0
     out = capsys.readouterr().out
     assert "segmentation time per pair" not in out  # tests/server/bench/test_segmentation_speed.py
     for key in ("stereo RGB", "No-Sim-Data", "depth-based", "time per window pair", "time per 1280x720 pair"):
         assert key in out
+    assert "rectification check on whole frames" in out and "target: raycast-bench: rectified pairs" in out
     for renderer in ("pybullet", "raycast", "raycast-bench"):
         assert f" {renderer} " in out
     assert main(["bench", "perception", "--renderer", "blender"]) == 2
