@@ -30,6 +30,15 @@ from houston.core.bench import ARM_NAMES
 from houston.core.errors import ConfigError
 from houston.core.interfaces import Arm, Camera
 
+__all__ = [
+    "GraspPolicyConfig",
+    "LearnedCorrection",
+    "SharedCorrection",
+    "across_wire",
+    "agreed_direction",
+    "decayed_steps",
+]
+
 
 class Policy(Protocol):
     """Each member's vote, (members,) of +1/-1, on the direction along one axis from one crop."""

@@ -12,7 +12,7 @@ import tyro
 from houston.control.crops import AXES
 from houston.core.bench import ARM_NAMES
 from houston.core.errors import ConfigError
-from houston.perception.onnx_session import MAX_THREADS
+from houston.perception.onnx_session import check_threads
 
 __all__ = ["GraspTrainConfig", "ensemble_jobs"]
 
@@ -52,8 +52,7 @@ class GraspTrainConfig:
     def __post_init__(self) -> None:
         if self.seed < 0:
             raise ConfigError(f"--seed must be >= 0, got {self.seed}")
-        if not 1 <= self.threads <= MAX_THREADS:
-            raise ConfigError(f"--threads must be within 1..{MAX_THREADS}, got {self.threads}")
+        check_threads(self.threads)
         if self.epochs < 1:
             raise ConfigError(f"--grasp-epochs must be >= 1, got {self.epochs}")
         if self.members < 1 or self.batch_size < 1:

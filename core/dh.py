@@ -11,6 +11,8 @@ from enum import Enum
 
 import numpy as np
 
+__all__ = ["PSM_LND_DH", "TOOLTIP_R", "TURN", "DhJoint", "JointType"]
+
 
 class JointType(Enum):
     REVOLUTE = "revolute"

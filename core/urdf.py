@@ -17,6 +17,18 @@ from houston.core.dh import PSM_LND_DH, TOOLTIP_R, DhJoint, JointType
 from houston.core.tool import LND, ToolSpec
 from houston.core.transforms import R_to_rpy, make_T, rot_x, rot_z
 
+__all__ = [
+    "JAW_JOINTS",
+    "LINK_NAMES",
+    "SHAFT_LENGTH_M",
+    "SHAFT_RADIUS_M",
+    "TOOL_TIP_LINK",
+    "dh_link_transform",
+    "psm_urdf",
+    "psm_urdf_path",
+    "shaft_sign",
+]
+
 LINK_NAMES: tuple[str, ...] = ("base_link", *tuple(f"{j.name}_link" for j in PSM_LND_DH))
 TOOL_TIP_LINK = "tool_tip_link"
 JAW_JOINTS = ("jaw_1", "jaw_2")

@@ -38,6 +38,7 @@ __all__ = [
     "SPINNING_KEYS",
     "USE_ENV_ALLOCATORS_KEY",
     "SessionConfig",
+    "check_threads",
     "default_threads",
     "image_batch",
     "manifest_path",
@@ -68,6 +69,14 @@ ARENA_SAME_AS_REQUESTED = 1
 USE_ENV_ALLOCATORS_KEY = "session.use_env_allocators"
 _arena_registered = False
 MAX_THREADS = 64
+
+
+def check_threads(threads: int, option: str = "--threads") -> None:
+    """ConfigError naming `option` unless `threads` is a thread count a session or torch takes."""
+    if not 1 <= threads <= MAX_THREADS:
+        raise ConfigError(f"{option} must be within 1..{MAX_THREADS}, got {threads}")
+
+
 KIND_KEY = "houston_kind"
 SOURCE_SHA256_KEY = "houston_source_sha256"
 EXPORT_COMMAND = "houston export onnx --weights"
@@ -82,8 +91,7 @@ class SessionConfig:
     intra_op_threads: int = DEFAULT_INTRA_OP_THREADS
 
     def __post_init__(self) -> None:
-        if not 1 <= self.intra_op_threads <= MAX_THREADS:
-            raise ConfigError(f"threads must be within 1..{MAX_THREADS}, got {self.intra_op_threads}")
+        check_threads(self.intra_op_threads, "threads")
 
 
 _default = SessionConfig()

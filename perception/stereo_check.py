@@ -101,6 +101,12 @@ class PairShift:
     warning: str = ""
 
 
+def _vertex(a: float, b: float, c: float) -> float:
+    """Where the parabola through (-1, a), (0, b), (1, c) peaks (its sub-sample offset)."""
+    den = a - 2 * b + c
+    return 0.0 if den == 0 else 0.5 * (a - c) / den
+
+
 def _refined(
     grey_left: np.ndarray, grey_right: np.ndarray, p_left: np.ndarray, p_right: np.ndarray
 ) -> np.ndarray | None:
@@ -125,13 +131,8 @@ def _refined(
     _, peak, _, (i, j) = cv2.minMaxLoc(score)
     if peak < MIN_CORRELATION or not (0 < i < score.shape[1] - 1 and 0 < j < score.shape[0] - 1):
         return None
-
-    def vertex(a: float, b: float, c: float) -> float:
-        den = a - 2 * b + c
-        return 0.0 if den == 0 else 0.5 * (a - c) / den
-
-    du = vertex(score[j, i - 1], score[j, i], score[j, i + 1])
-    dv = vertex(score[j - 1, i], score[j, i], score[j + 1, i])
+    du = _vertex(score[j, i - 1], score[j, i], score[j, i + 1])
+    dv = _vertex(score[j - 1, i], score[j, i], score[j + 1, i])
     return np.array([xr - s + i + du - xl, yr - s + j + dv - yl])
 
 

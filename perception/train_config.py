@@ -13,7 +13,7 @@ import tyro
 
 from houston.core.errors import ConfigError
 from houston.perception.augment import AugmentConfig
-from houston.perception.onnx_session import MAX_THREADS
+from houston.perception.onnx_session import check_threads
 
 __all__ = ["MAX_CROP_PX", "MIN_CROP_PX", "TrainConfig"]
 
@@ -61,8 +61,7 @@ class TrainConfig:
                 raise ConfigError(f"--{option} must be >= 0, got {value}")
         if self.seed < 0:
             raise ConfigError(f"--seed must be >= 0, got {self.seed}")
-        if not 1 <= self.threads <= MAX_THREADS:
-            raise ConfigError(f"--threads must be within 1..{MAX_THREADS}, got {self.threads}")
+        check_threads(self.threads)
         if not 0.0 <= self.finetune_floating_share < 1.0:
             raise ConfigError(f"--floating-share must be within [0, 1), got {self.finetune_floating_share}")
         if self.crop_px % 4 or not MIN_CROP_PX <= self.crop_px <= MAX_CROP_PX:

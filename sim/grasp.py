@@ -16,6 +16,8 @@ import numpy as np
 
 from houston.core.tool import LND_JAW, JawSpec
 
+__all__ = ["GraspRule", "caught_points", "grasp_offset"]
+
 
 @dataclass(frozen=True)
 class GraspRule:

@@ -13,18 +13,6 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 LAYERS = ("core", "sim", "perception", "control")
 IMPORTERS = (*LAYERS, "server")
-# Files another engineer is rewriting now: not checked as importers until they define `__all__`
-# themselves (as targets, no `__all__` means no check anyway).
-IN_HAND = frozenset(
-    {
-        "core/tool.py",
-        "core/urdf.py",
-        "core/dh.py",
-        "sim/grasp.py",
-        "server/console/tool_geometry.py",
-        "control/grasp_policy.py",
-    }
-)
 
 
 def module_path(module: str) -> Path | None:
@@ -123,8 +111,6 @@ def test_imports_across_folders_use_public_names():
     bad = []
     for path in sorted(p for top in IMPORTERS for p in (ROOT / top).rglob("*.py")):
         rel = path.relative_to(ROOT).as_posix()
-        if rel in IN_HAND and dunder_all(parse(path)) is None:
-            continue
         for line, module, name in foreign_imports(path):
             names = public_names(module)
             if names is None or name in names or module_path(f"{module}.{name}") is not None:

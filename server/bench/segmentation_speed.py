@@ -26,7 +26,7 @@ from houston.core.errors import ConfigError
 from houston.core.transforms import inv_T
 from houston.core.windows import GRIPPER_WINDOW_PX, stereo_windows
 from houston.perception.coarse_fine import CoarseFineConfig, CoarseFineSegmenter
-from houston.perception.onnx_session import CHECKPOINT_SUFFIX, MAX_THREADS, onnx_path
+from houston.perception.onnx_session import CHECKPOINT_SUFFIX, check_threads, onnx_path
 from houston.perception.segnet import DEFAULT_THRESHOLD, Segmenter, padded_batch, shipped_weights
 from houston.server.bench.cpu_load import cpu_hogs
 from houston.sim.arm import sim_arm
@@ -74,8 +74,7 @@ class SpeedConfig:
     def __post_init__(self) -> None:
         if not 1 <= self.repeats <= MAX_REPEATS:
             raise ConfigError(f"speed repeats must be within 1..{MAX_REPEATS}, got {self.repeats}")
-        if not 1 <= self.threads <= MAX_THREADS:
-            raise ConfigError(f"speed threads must be within 1..{MAX_THREADS}, got {self.threads}")
+        check_threads(self.threads, "speed threads")
 
 
 @dataclass(frozen=True)

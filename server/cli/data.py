@@ -12,12 +12,12 @@ import tyro
 
 from houston.core.bench import ARM_NAMES
 from houston.core.errors import HoustonError
+from houston.perception.onnx_session import check_threads
 from houston.server.cli.options import (
     ArmName,
     BenchFile,
     Seed,
     at_least,
-    check_threads,
     output_folder,
     sim_world,
 )

@@ -17,7 +17,6 @@ import tyro
 from houston.control.methods import MethodName
 from houston.core.bench import ARM_NAMES, load_bench_config
 from houston.core.errors import HoustonError
-from houston.perception.onnx_session import MAX_THREADS
 from houston.sim.configurations import N_CONFIGURATIONS, StartConfiguration
 from houston.sim.needle import needle_by_id
 
@@ -32,11 +31,9 @@ __all__ = [
     "NeedleId",
     "Scene",
     "Seed",
-    "Threads",
     "at_least",
     "check_endpoint",
     "check_scene",
-    "check_threads",
     "input_folder",
     "output_file",
     "output_folder",
@@ -55,7 +52,6 @@ Giver = Annotated[ArmName, tyro.conf.arg(help="the arm that presents the needle,
 BenchFile = Annotated[
     Path | None, tyro.conf.arg(help="file path of a bench TOML; none: the shipped core/bench.toml")
 ]
-Threads = Annotated[int, tyro.conf.arg(help=f"CPU threads, 1..{MAX_THREADS}")]
 CameraScale = Annotated[float, tyro.conf.arg(help="factor on every camera's resolution, in (0, 4]")]
 
 _ENDPOINT = re.compile(r"[a-z][a-z0-9-]*/(?P<host>[^/]+):(?P<port>[0-9]{1,5})")
@@ -75,12 +71,6 @@ def positive(option: str, value: float) -> None:
     """HoustonError unless `value` is a finite number > 0."""
     if not (np.isfinite(value) and value > 0):
         raise HoustonError(f"--{option} must be a positive number, got {value}")
-
-
-def check_threads(threads: int) -> None:
-    """HoustonError unless `--threads` is a thread count a session or torch takes."""
-    if not 1 <= threads <= MAX_THREADS:
-        raise HoustonError(f"--threads must be within 1..{MAX_THREADS}, got {threads}")
 
 
 def check_endpoint(option: str, value: str) -> None:

@@ -1,14 +1,8 @@
 """`houston eval`: trials fanned out over worker processes, each with its own simulator;
 results appended durably, one JSON line per finished trial, so a killed run resumes where it
 stopped and no trial is lost or counted twice. With `--ray ADDRESS` the trials run on a Ray
-cluster instead (`ray_trials`), into the same files.
-
-```
-DIR/
-  run.json          the run's base seed; later commands into DIR must use the same
-  results.jsonl     one record per finished trial: its spec, outcome, wall time, recording
-  recordings/       one MCAP file per recorded trial (failures by default)
-```
+cluster instead (`ray_trials`), into the same files (the run directory's layout:
+`houston.server.recordings.results`).
 """
 
 from __future__ import annotations
