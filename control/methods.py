@@ -47,11 +47,13 @@ CorrectionFactory = Callable[[Mapping[str, Camera]], GraspCorrection]
 
 def rgb_observer(rig: Rig, radius_m: float, no_sim: bool = False) -> NeedleObserver:
     """The stereo RGB observer on the rig's pair with the shipped segmentation weights (those
-    trained without the floating set if `no_sim`)."""
+    trained without the floating set if `no_sim`) behind the shipped patch detector."""
+    from houston.perception.coarse_fine import detected_segmenter
     from houston.perception.estimator import StereoNeedleEstimator
     from houston.perception.segnet import DEFAULT_WEIGHTS, NO_SIM_WEIGHTS, shipped_segmenter
 
-    estimator = StereoNeedleEstimator(shipped_segmenter(NO_SIM_WEIGHTS if no_sim else DEFAULT_WEIGHTS))
+    segmenter = shipped_segmenter(NO_SIM_WEIGHTS if no_sim else DEFAULT_WEIGHTS)
+    estimator = StereoNeedleEstimator(detected_segmenter(segmenter))
     return NeedleObserver(rig.cameras["stereo_left"], rig.cameras["stereo_right"], estimator, radius_m)
 
 

@@ -2,11 +2,11 @@
 `factor`, then at full resolution only in boxes around the needle candidates the coarse pass
 found; zero elsewhere.
 
-A 1280x720 pair costs the plain network ~13 GMAC (about 7 k multiply-adds per pixel); the coarse
-pass at factor 2 costs a quarter of that and the boxes around a needle a few percent of the frame.
-Inside a box, at least `margin_px` from its edge, the result is the plain segmenter's: boxes start
-on the network's pooling grid (multiples of `SIDE_MULTIPLE`) and the default margin exceeds the
-network's receptive-field radius (~30 px at full resolution).
+The coarse pass at factor 2 costs a quarter of the full pass and the boxes around a needle a few
+percent of the frame. Inside a box, at least `margin_px` from its edge, the result is the plain
+segmenter's: boxes start on the networks' cell grid (multiples of `SIDE_MULTIPLE`) and the default
+margin reaches the networks' receptive-field radius (the patch network's 63 px at full
+resolution: 15 cells of dilated context and 3 px within its own cell; the U-Net's ~30 px).
 """
 
 from __future__ import annotations
@@ -18,9 +18,10 @@ import cv2
 import numpy as np
 
 from houston.core.errors import ConfigError
-from houston.perception.segnet import SIDE_MULTIPLE, Segmenter
+from houston.perception.segnet import DETECTOR_WEIGHTS, SIDE_MULTIPLE, Segmenter, shipped_segmenter
 
 __all__ = [
+    "DETECTOR_CONFIG",
     "FULL_FRAME_MIN_PIXELS",
     "MAX_BOXES",
     "MAX_FACTOR",
@@ -29,6 +30,7 @@ __all__ = [
     "CoarseFineConfig",
     "CoarseFineSegmenter",
     "candidate_boxes",
+    "detected_segmenter",
     "full_frame_segmenter",
 ]
 
@@ -45,12 +47,14 @@ _CONNECTIVITY = 8
 
 @dataclass(frozen=True)
 class CoarseFineConfig:
-    """`factor` (2..8): the coarse pass's downscaling; `candidate_threshold` (0..1, below the
+    """`factor` (1..8): the coarse pass's downscaling (1: none); `candidate_threshold` (0..1, below the
     segmenter's threshold): coarse probability that makes a pixel a needle candidate;
     `margin_px` (0..256, full-resolution pixels) around the candidates, boxes closer than twice
     that merged; at most `max_boxes` (1..64) boxes, the most probable first, together at most
     `max_area_fraction` (0..1] of the image (the first box is always kept); images of fewer
-    than `min_pixels` (>= 0) pixels are segmented whole at full resolution."""
+    than `min_pixels` (>= 0) pixels are segmented whole at full resolution, or, with
+    `small_factor` (0..8; 0: whole) set, coarse-to-fine at that factor; candidate regions of
+    fewer than `min_candidate_px` (>= 1) full-resolution pixels are speckle and get no box."""
 
     factor: int = 2
     candidate_threshold: float = 0.1
@@ -58,10 +62,16 @@ class CoarseFineConfig:
     max_boxes: int = 8
     max_area_fraction: float = 0.25
     min_pixels: int = FULL_FRAME_MIN_PIXELS
+    min_candidate_px: int = 1
+    small_factor: int = 0
 
     def __post_init__(self) -> None:
-        if not 2 <= self.factor <= MAX_FACTOR:
-            raise ConfigError(f"factor must be within 2..{MAX_FACTOR}, got {self.factor}")
+        if not 0 <= self.small_factor <= MAX_FACTOR:
+            raise ConfigError(f"small_factor must be within 0..{MAX_FACTOR}, got {self.small_factor}")
+        if self.min_candidate_px < 1:
+            raise ConfigError(f"min_candidate_px must be >= 1, got {self.min_candidate_px}")
+        if not 1 <= self.factor <= MAX_FACTOR:
+            raise ConfigError(f"factor must be within 1..{MAX_FACTOR}, got {self.factor}")
         if not 0.0 < self.candidate_threshold < 1.0:
             raise ConfigError(f"candidate_threshold must be within (0, 1), got {self.candidate_threshold}")
         if not 0 <= self.margin_px <= MAX_MARGIN_PX:
@@ -72,6 +82,13 @@ class CoarseFineConfig:
             raise ConfigError(f"max_area_fraction must be within (0, 1], got {self.max_area_fraction}")
         if self.min_pixels < 0:
             raise ConfigError(f"min_pixels must be >= 0, got {self.min_pixels}")
+
+
+DETECTOR_CONFIG = CoarseFineConfig(factor=2, small_factor=1, candidate_threshold=0.3, min_candidate_px=16)
+"""Coarse-to-fine with the patch detector: on full frames at half resolution (its 4 px cells
+then span 8 px of the frame), on windows at full resolution; candidates above 0.3, its speckle
+(regions under 16 pixels of the image) left out. Chosen on houston bench perception: on the ray
+caster's windows it kept the U-Net's detections and cut its centre error's p90 from 47 to 8 mm."""
 
 
 @dataclass(frozen=True)
@@ -140,7 +157,9 @@ def candidate_boxes(coarse: np.ndarray, shape: tuple[int, int], config: CoarseFi
     scores = np.bincount(labels.ravel(), weights=coarse.ravel(), minlength=count)
     boxes = []
     for label in range(1, count):
-        x, y, w, h = (int(v) for v in stats[label, :4])
+        x, y, w, h, area = (int(v) for v in stats[label, :5])
+        if area * scale_y * scale_x < config.min_candidate_px:
+            continue
         box = Box(
             _align_down(max(0, int(np.floor(y * scale_y)) - config.margin_px)),
             _align_up(int(np.ceil((y + h) * scale_y)) + config.margin_px, height),
@@ -162,28 +181,42 @@ def candidate_boxes(coarse: np.ndarray, shape: tuple[int, int], config: CoarseFi
 class CoarseFineSegmenter:
     """Callable RGB (H, W, 3) uint8 -> needle mask (H, W) bool, as `Segmenter`, segmenting at
     full resolution only near the needle candidates of a pass at 1/`factor` resolution; for
-    full camera frames (1280x720 and larger). `segmenter` runs both passes (none: the shipped
-    weights); its threshold makes the mask."""
+    full camera frames (1280x720 and larger). `segmenter` runs the full-resolution pass (none:
+    the shipped weights) and its threshold makes the mask; `detector` the coarse pass (none:
+    `segmenter` too), e.g. the cheap patch network ahead of the U-Net."""
 
-    def __init__(self, segmenter: Segmenter | None = None, config: CoarseFineConfig | None = None) -> None:
+    def __init__(
+        self,
+        segmenter: Segmenter | None = None,
+        config: CoarseFineConfig | None = None,
+        detector: Segmenter | None = None,
+    ) -> None:
         self.segmenter = segmenter or Segmenter()
+        self.detector = detector or self.segmenter
         self.config = config or CoarseFineConfig()
         self.threshold = self.segmenter.threshold
         self.last_boxes: list[list[Box]] = []
 
-    def _downscaled(self, rgb: np.ndarray) -> np.ndarray:
+    @staticmethod
+    def _downscaled(rgb: np.ndarray, factor: int) -> np.ndarray:
+        if factor == 1:
+            return rgb
         h, w = rgb.shape[:2]
-        size = (max(1, round(w / self.config.factor)), max(1, round(h / self.config.factor)))
+        size = (max(1, round(w / factor)), max(1, round(h / factor)))
         return cv2.resize(rgb, size, interpolation=cv2.INTER_AREA)
 
     def probabilities(self, *images: np.ndarray) -> list[np.ndarray]:
         """(H, W) float32 needle probability of each image: the network's at full resolution
-        inside the boxes (`last_boxes`, per image), 0 elsewhere; images below `min_pixels` whole."""
+        inside the boxes (`last_boxes`, per image), 0 elsewhere; images below `min_pixels` whole
+        (or at `small_factor`)."""
         h, w = images[0].shape[:2]
+        factor = self.config.factor
         if h * w < self.config.min_pixels:
-            self.last_boxes = [[Box(0, im.shape[0], 0, im.shape[1])] for im in images]
-            return self.segmenter.probabilities(*images)
-        coarse = self.segmenter.probabilities(*(self._downscaled(im) for im in images))
+            factor = self.config.small_factor
+            if not factor:
+                self.last_boxes = [[Box(0, im.shape[0], 0, im.shape[1])] for im in images]
+                return self.segmenter.probabilities(*images)
+        coarse = self.detector.probabilities(*(self._downscaled(im, factor) for im in images))
         out, self.last_boxes = [], []
         for im, prob in zip(images, coarse, strict=True):
             full = np.zeros(im.shape[:2], np.float32)
@@ -205,7 +238,14 @@ class CoarseFineSegmenter:
         return self.probabilities(rgb)[0] > self.threshold
 
 
+def detected_segmenter(segmenter: Segmenter) -> CoarseFineSegmenter:
+    """`segmenter` behind the shipped patch detector (`DETECTOR_CONFIG`): what the estimator
+    runs, on windows and full frames alike."""
+    return CoarseFineSegmenter(segmenter, DETECTOR_CONFIG, shipped_segmenter(DETECTOR_WEIGHTS))
+
+
 def full_frame_segmenter(segment: Callable[[np.ndarray], np.ndarray]) -> Callable[[np.ndarray], np.ndarray]:
-    """`segment` as full camera frames run it: coarse-to-fine (default settings) around a
-    `Segmenter`, any other segmentation function as it is."""
-    return CoarseFineSegmenter(segment) if isinstance(segment, Segmenter) else segment
+    """`segment` as full camera frames run it: a `Segmenter` behind the shipped detector
+    (`detected_segmenter`); a segmenter already behind one, or any other segmentation function,
+    as it is."""
+    return detected_segmenter(segment) if isinstance(segment, Segmenter) else segment

@@ -8,20 +8,27 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from houston.core.errors import ConfigError
 from houston.core.interfaces import CameraInfo
 from houston.core.needle_state import MIN_INLIERS, NeedleState
+from houston.perception.mask_cleanup import drop_small_components
 from houston.perception.peaks import row_peaks
 from houston.perception.ransac import CircleFit, RansacConfig, fit_circle
 from houston.perception.triangulate import match_rows, triangulate
 
 __all__ = ["EstimatorConfig", "StereoNeedleEstimator", "arc_coverage_rad", "state_from_cloud", "stereo_cloud"]
 
+# Needle regions of fewer pixels are dropped as speckle before the row peaks
+# (`houston.perception.mask_cleanup`); chosen on houston bench perception's empty scenes.
+MIN_COMPONENT_PX = 12
+
 Segmenter = Callable[[np.ndarray], np.ndarray]  # RGB (H, W, 3) uint8 -> mask (H, W) bool
 
 
 @dataclass(frozen=True)
 class EstimatorConfig:
-    """RANSAC settings, plausible depths (m), and the needle's arc (rad) for the confidence. Below
+    """RANSAC settings, plausible depths (m), the needle's arc (rad) for the confidence, and the
+    smallest needle region kept (px, >= 0; smaller ones are speckle). Below
     `MIN_INLIERS` inliers (the paper's n_thresh = 20, one rule for the estimator and the
     controller) no needle is reported."""
 
@@ -29,6 +36,11 @@ class EstimatorConfig:
     min_depth_m: float = 0.05
     max_depth_m: float = 1.0
     arc_rad: float = 2 * np.pi * 3 / 8
+    min_component_px: int = MIN_COMPONENT_PX
+
+    def __post_init__(self) -> None:
+        if self.min_component_px < 0:
+            raise ConfigError(f"estimator: min_component_px must be >= 0, got {self.min_component_px}")
 
 
 def arc_coverage_rad(points: np.ndarray, fit: CircleFit) -> float:
@@ -119,6 +131,8 @@ class StereoNeedleEstimator:
         mask_l, mask_r = (
             pair(left_rgb, right_rgb) if pair else (self.segment(left_rgb), self.segment(right_rgb))
         )
+        mask_l = drop_small_components(mask_l, self.config.min_component_px)
+        mask_r = drop_small_components(mask_r, self.config.min_component_px)
         t1 = t2 = t3 = time.perf_counter()
         if not mask_l.any() or not mask_r.any():
             state = NeedleState(False, "no needle pixels in the segmentation", frame_id=left.frame_id)

@@ -10,6 +10,7 @@ checks the written model on ONNX Runtime against torch on the example inputs.
 from __future__ import annotations
 
 import contextlib
+import copy
 import io
 import json
 import logging
@@ -35,7 +36,7 @@ from houston.perception.onnx_session import (
     sha256_file,
 )
 from houston.perception.segnet import INPUT_NAME, OUTPUT_NAME, SEGMENTATION_KIND, SIDE_MULTIPLE
-from houston.perception.segnet_torch import load_segnet
+from houston.perception.segnet_torch import SegmentationNet, checkpoint_state, load_segnet
 
 __all__ = [
     "EXPORT_TOLERANCE",
@@ -51,6 +52,7 @@ OPSET = 18
 EXPORT_TOLERANCE = 1e-4
 # The example a segmentation network is traced on (px): any multiple of 4 works afterwards.
 SEGMENTATION_EXAMPLE_HW = (192, 256)
+_UINT8_MAX = 255
 _MIN_FLOAT16_ELEMENTS = 1024  # smaller weights stay float32: a cast node costs more than it saves
 
 
@@ -59,14 +61,19 @@ class ExportError(HoustonError):
 
 
 class _Probability(nn.Module):
-    """A segmentation network with its sigmoid: RGB -> needle probability."""
+    """A segmentation network as the runtime runs it: RGB (B, H, W, 3) uint8 -> needle
+    probability (B, 1, H, W). The input's 1/255 is folded into the network's input convolution
+    (a copy; exact, its padding is zeros), so the runtime neither scales nor converts the
+    image in numpy: at 1280x720 that took longer than the patch network itself."""
 
-    def __init__(self, net: nn.Module) -> None:
+    def __init__(self, net: SegmentationNet) -> None:
         super().__init__()
-        self.net = net
+        self.net = copy.deepcopy(net)
+        with torch.no_grad():
+            self.net.input_conv().weight.mul_(1.0 / _UINT8_MAX)
 
     def forward(self, rgb: torch.Tensor) -> torch.Tensor:
-        return torch.sigmoid(self.net(rgb))
+        return torch.sigmoid(self.net(rgb.permute(0, 3, 1, 2).float()))
 
 
 def _shape(value: onnx.ValueInfoProto) -> list[int | str]:
@@ -178,16 +185,18 @@ def export_segmentation(weights: Path, out: Path | None = None) -> Path:
     quarter_h = torch.export.Dim("quarter_height", min=1, max=4096)
     quarter_w = torch.export.Dim("quarter_width", min=1, max=4096)
     h, w = SEGMENTATION_EXAMPLE_HW
-    example = torch.rand(2, 3, h, w, generator=torch.Generator().manual_seed(0))
+    example = torch.randint(
+        0, _UINT8_MAX + 1, (2, h, w, 3), dtype=torch.uint8, generator=torch.Generator().manual_seed(0)
+    )
     export_onnx(
         _Probability(net),
         [example],
         [INPUT_NAME],
         [OUTPUT_NAME],
-        [{0: batch, 2: SIDE_MULTIPLE * quarter_h, 3: SIDE_MULTIPLE * quarter_w}],
+        [{0: batch, 1: SIDE_MULTIPLE * quarter_h, 2: SIDE_MULTIPLE * quarter_w}],
         weights,
         out,
         SEGMENTATION_KIND,
-        {"houston_width": str(net.width)},
+        {"houston_width": str(net.width), "houston_arch": checkpoint_state(net)["arch"]},
     )
     return out

@@ -119,7 +119,7 @@ def _register_shared_arena() -> None:
 
 
 def image_batch(images: list[np.ndarray]) -> np.ndarray:
-    """Same-sized (H, W, 3) uint8 images -> the networks' input (B, 3, H, W) float32 in [0, 1]."""
+    """Same-sized (H, W, 3) uint8 images -> the grasp policies' input (B, 3, H, W) float32 in [0, 1]."""
     return np.ascontiguousarray(np.stack(images).transpose(0, 3, 1, 2), dtype=np.float32) / _UINT8_MAX
 
 

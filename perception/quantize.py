@@ -12,17 +12,11 @@ from pathlib import Path
 import numpy as np
 
 from houston.core.errors import ConfigError
-from houston.perception.onnx_session import image_batch
-from houston.perception.segnet import INPUT_NAME, SIDE_MULTIPLE
+from houston.perception.segnet import INPUT_NAME, padded_batch
 
 __all__ = ["PREPROCESSED_SUFFIX", "quantize_segmentation"]
 
 PREPROCESSED_SUFFIX = ".pre.onnx"
-
-
-def _padded(rgb: np.ndarray) -> np.ndarray:
-    h, w = rgb.shape[:2]
-    return np.pad(rgb, ((0, -h % SIDE_MULTIPLE), (0, -w % SIDE_MULTIPLE), (0, 0)), mode="edge")
 
 
 def quantize_segmentation(model: Path, out: Path, calibration: list[np.ndarray]) -> Path:
@@ -45,7 +39,7 @@ def quantize_segmentation(model: Path, out: Path, calibration: list[np.ndarray])
 
     class _Images(CalibrationDataReader):
         def __init__(self) -> None:
-            self._feeds = iter([{INPUT_NAME: image_batch([_padded(im)])} for im in calibration])
+            self._feeds = iter([{INPUT_NAME: padded_batch([im])} for im in calibration])
 
         def get_next(self) -> dict[str, np.ndarray] | None:
             return next(self._feeds, None)

@@ -2,8 +2,8 @@
 (the torch network, for training and export, is `houston.perception.segnet_torch`).
 
 `Segmenter` loads shipped (or given) weights and turns RGB into a needle mask. The model takes
-RGB (B, 3, H, W) float32 in [0, 1], H and W any multiples of 4 (whole 1280x720 frames and small
-windows alike), and gives the needle probability (B, 1, H, W).
+RGB as the cameras give it, (B, H, W, 3) uint8, H and W any multiples of 4 (whole 1280x720
+frames and small windows alike), and gives the needle probability (B, 1, H, W) float32.
 """
 
 from __future__ import annotations
@@ -17,11 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
-from houston.perception.onnx_session import image_batch, open_session
+from houston.perception.onnx_session import open_session
 
 __all__ = [
     "DEFAULT_THRESHOLD",
     "DEFAULT_WEIGHTS",
+    "DETECTOR_WEIGHTS",
     "INPUT_NAME",
     "NO_SIM_WEIGHTS",
     "OUTPUT_NAME",
@@ -36,11 +37,13 @@ __all__ = [
 
 DEFAULT_WEIGHTS = "segnet.pt"
 NO_SIM_WEIGHTS = "segnet_nosim.pt"
+# The patch network that finds needle candidates on full frames for the coarse-to-fine pass.
+DETECTOR_WEIGHTS = "detector.pt"
 # The model's `houston_kind`, its input and its output.
 SEGMENTATION_KIND = "segmentation"
 INPUT_NAME = "rgb"
 OUTPUT_NAME = "probability"
-# The network halves the resolution twice: each side a multiple of this.
+# The networks work on 4x4 cells (the U-Net halves the resolution twice): each side a multiple of this.
 SIDE_MULTIPLE = 4
 # Needle probability above which a pixel is needle.
 DEFAULT_THRESHOLD = 0.5
@@ -53,11 +56,13 @@ def shipped_weights(name: str = DEFAULT_WEIGHTS) -> Path:
 
 
 def padded_batch(images: Sequence[np.ndarray]) -> np.ndarray:
-    """Same-sized RGB images (H, W, 3) uint8 as the network's input (B, 3, H', W') float32 in
-    [0, 1], each side edge-padded up to a multiple of SIDE_MULTIPLE."""
+    """Same-sized RGB images (H, W, 3) uint8 as the network's input (B, H', W', 3) uint8, each
+    side edge-padded up to a multiple of SIDE_MULTIPLE."""
     h, w = images[0].shape[:2]
     pad = ((0, -h % SIDE_MULTIPLE), (0, -w % SIDE_MULTIPLE), (0, 0))
-    return image_batch([np.pad(im, pad, mode="edge") for im in images])
+    if pad[0][1] or pad[1][1]:
+        return np.stack([np.pad(im, pad, mode="edge") for im in images])
+    return np.stack(images)
 
 
 @dataclass(frozen=True)
@@ -108,6 +113,7 @@ class Segmenter:
 
 @cache
 def shipped_segmenter(name: str = DEFAULT_WEIGHTS) -> Segmenter:
-    """The shipped segmenter `name` (segnet.pt, or NO_SIM_WEIGHTS for the ablation), read from
+    """The shipped segmenter `name` (segnet.pt, NO_SIM_WEIGHTS for the ablation or
+    DETECTOR_WEIGHTS for full frames' candidates), read from
     disk once per process (inference is stateless, so every trial can share it)."""
     return Segmenter(shipped_weights(name))

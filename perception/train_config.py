@@ -7,7 +7,7 @@ this before it imports torch."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Annotated
+from typing import Annotated, Literal
 
 import tyro
 
@@ -24,8 +24,9 @@ MAX_CROP_PX = 512
 @dataclass(frozen=True)
 class TrainConfig:
     """How the segmentation network is trained: epochs of pre-training on floating needles and of
-    fine-tuning on in-gripper ones, batch, crop side (px), learning rates, held-out fraction, net
-    width, seed, threads; the camera effects drawn on every crop (`augment`, off with
+    fine-tuning on in-gripper ones, batch, crop side (px), learning rates, held-out fraction, the
+    network's architecture and width (none: the architecture's own), seed, threads, the share of
+    crops from the empty set; the camera effects drawn on every crop (`augment`, off with
     `augment_camera=False`) and the share (0..1) of fine-tuning crops still drawn from the floating
     set, which keeps what pre-training learnt of other appearances."""
 
@@ -45,11 +46,15 @@ class TrainConfig:
     """CPU threads for torch, 1..64"""
     crop_px: int = 128
     """side of the square training crops in px, a multiple of 4 within 32..512"""
+    arch: Literal["unet", "patch"] = "unet"
+    """the network: unet (the segmenter, 7.1 k multiply-adds a pixel) or patch (the detector, 456)"""
+    empty_share: float = 0.15
+    """share of crops from the empty set (bench scenes, no needle), 0 <= share < 0.5; 0 without that set"""
     batch_size: tyro.conf.Suppress[int] = 16
     pretrain_lr: tyro.conf.Suppress[float] = 3e-3
     finetune_lr: tyro.conf.Suppress[float] = 1e-3
     val_fraction: tyro.conf.Suppress[float] = 0.1
-    width: tyro.conf.Suppress[int] = 8
+    width: tyro.conf.Suppress[int | None] = None
     augment: tyro.conf.Suppress[AugmentConfig] = field(default_factory=AugmentConfig)
 
     def __post_init__(self) -> None:
@@ -68,6 +73,10 @@ class TrainConfig:
             raise ConfigError(
                 f"--crop-px must be a multiple of 4 within {MIN_CROP_PX}..{MAX_CROP_PX}, got {self.crop_px}"
             )
+        if not 0.0 <= self.empty_share < 0.5:
+            raise ConfigError(f"--empty-share must be within [0, 0.5), got {self.empty_share}")
+        if self.width is not None and not 1 <= self.width <= 256:
+            raise ConfigError(f"train: width must be within 1..256, got {self.width}")
         if self.batch_size < 1:
             raise ConfigError(f"train: batch_size must be >= 1, got {self.batch_size}")
         if not 0 < self.val_fraction < 0.5:

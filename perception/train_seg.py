@@ -21,11 +21,17 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from houston.core.segmentation_data import is_bench_appearance
+from houston.core.segmentation_data import EMPTY_SET, FLOATING_SET, IN_GRIPPER_SET, is_bench_appearance
 from houston.perception.augment import augment, resize_crop, unit_rgb, zoom
 from houston.perception.dataset import Sample, load_dataset
 from houston.perception.onnx_export import export_segmentation
-from houston.perception.segnet_torch import SegNet, to_tensor
+from houston.perception.segnet_torch import (
+    DEFAULT_WIDTHS,
+    SegmentationNet,
+    checkpoint_state,
+    make_segnet,
+    to_tensor,
+)
 from houston.perception.train_config import TrainConfig
 
 # Share of crops taken around needle pixels (the rest anywhere: background, tools, clutter).
@@ -93,7 +99,7 @@ def _loss(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     return bce + dice
 
 
-def iou(net: SegNet, samples: list[Sample], threshold: float = 0.5) -> float:
+def iou(net: SegmentationNet, samples: list[Sample], threshold: float = 0.5) -> float:
     """Intersection over union of the needle masks over a set of samples (both images)."""
     net.eval()
     inter = union = 0
@@ -105,6 +111,18 @@ def iou(net: SegNet, samples: list[Sample], threshold: float = 0.5) -> float:
             inter += int((pred & m).sum())
             union += int((pred | m).sum())
     return inter / max(union, 1)
+
+
+def images_with_needle(net: SegmentationNet, samples: list[Sample], threshold: float = 0.5) -> int:
+    """How many images of `samples` (both of each pair) have any pixel above `threshold`: on a
+    set without needles, each is a ghost in the making."""
+    net.eval()
+    found = 0
+    with torch.inference_mode():
+        for rgb in _images(samples)[0]:
+            h, w = rgb.shape[:2]
+            found += bool((torch.sigmoid(net(to_tensor(rgb[: h - h % 4, : w - w % 4]))) > threshold).any())
+    return found
 
 
 def _split(samples: list[Sample], fraction: float, seed: int) -> tuple[list[Sample], list[Sample]]:
@@ -127,16 +145,15 @@ def _run_epochs(net, sets, epochs, steps, lr, cfg, rng, checkpoints: Path, tag: 
             opt.step()
             sched.step()
             bar.set_postfix(loss=f"{loss.item():.3f}")
-        torch.save(
-            {"model": net.state_dict(), "width": cfg.width}, checkpoints / f"{tag}_epoch{epoch + 1:02d}.pt"
-        )
+        torch.save(checkpoint_state(net), checkpoints / f"{tag}_epoch{epoch + 1:02d}.pt")
 
 
 def _command(data: Path, out: Path, cfg: TrainConfig) -> str:
     """The `houston train segmentation` command line that trains with `cfg`."""
     words = [f"houston train segmentation --data {data} --out {out}"]
     words.append(f"--pretrain-epochs {cfg.pretrain_epochs} --finetune-epochs {cfg.finetune_epochs}")
-    words.append(f"--seed {cfg.seed} --threads {cfg.threads} --crop-px {cfg.crop_px}")
+    words.append(f"--seed {cfg.seed} --threads {cfg.threads} --crop-px {cfg.crop_px} --arch {cfg.arch}")
+    words.append(f"--empty-share {cfg.empty_share}")
     if cfg.no_sim:
         words.append("--no-sim")
     else:
@@ -161,13 +178,19 @@ def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool =
     torch.manual_seed(cfg.seed)
     torch.set_num_threads(cfg.threads)
     rng = np.random.default_rng(cfg.seed)
-    in_gripper = load_dataset(Path(data) / "in_gripper")
+    in_gripper = load_dataset(Path(data) / IN_GRIPPER_SET)
     if cfg.no_sim:  # the paper's real images alone: the bench's look, no randomised ones
         in_gripper = [s for s in in_gripper if is_bench_appearance(s.entry)]
     gripper_train, gripper_val = _split(in_gripper, cfg.val_fraction, cfg.seed)
+    empty = load_dataset(Path(data) / EMPTY_SET) if (Path(data) / EMPTY_SET).is_dir() else []
+    if cfg.no_sim:
+        empty = [s for s in empty if is_bench_appearance(s.entry)]
+    empty_train, empty_val = _split(empty, cfg.val_fraction, cfg.seed) if empty else ([], [])
+    e_rgb, e_masks = _images(empty_train)
+    empty_share = cfg.empty_share if empty_train else 0.0
     checkpoints = Path(out).with_suffix("").parent / (Path(out).stem + "_checkpoints")
     checkpoints.mkdir(parents=True, exist_ok=True)
-    net = SegNet(cfg.width)
+    net = make_segnet(cfg.arch, cfg.width or DEFAULT_WIDTHS[cfg.arch])
     g_rgb, g_masks = _images(gripper_train)
     steps_finetune = max(1, len(g_rgb) // cfg.batch_size)
     t0 = time.time()
@@ -175,11 +198,13 @@ def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool =
         "config": asdict(cfg),
         "in_gripper_train": len(gripper_train),
         "in_gripper_val": len(gripper_val),
+        "empty_train": len(empty_train),
+        "empty_val": len(empty_val),
     }
     if cfg.no_sim:
         floating_steps = 0
         if cfg.pretrain_epochs:
-            n_floating = len(load_dataset(Path(data) / "floating"))
+            n_floating = len(load_dataset(Path(data) / FLOATING_SET))
             floating_steps = cfg.pretrain_epochs * max(1, 2 * n_floating // cfg.batch_size)
         epochs = (
             cfg.finetune_epochs + max(1, floating_steps // steps_finetune)
@@ -188,7 +213,7 @@ def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool =
         )
         _run_epochs(
             net,
-            [(g_rgb, g_masks, 1.0)],
+            [(g_rgb, g_masks, 1.0 - empty_share), (e_rgb, e_masks, empty_share)],
             epochs,
             steps_finetune,
             cfg.pretrain_lr,
@@ -201,13 +226,13 @@ def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool =
         manifest["floating_train"] = 0
     else:
         floating_train, floating_val = _split(
-            load_dataset(Path(data) / "floating"), cfg.val_fraction, cfg.seed
+            load_dataset(Path(data) / FLOATING_SET), cfg.val_fraction, cfg.seed
         )
         f_rgb, f_masks = _images(floating_train)
         steps = max(1, len(f_rgb) // cfg.batch_size)
         _run_epochs(
             net,
-            [(f_rgb, f_masks, 1.0)],
+            [(f_rgb, f_masks, 1.0 - empty_share), (e_rgb, e_masks, empty_share)],
             cfg.pretrain_epochs,
             steps,
             cfg.pretrain_lr,
@@ -222,8 +247,9 @@ def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool =
         _run_epochs(
             net,
             [
-                (g_rgb, g_masks, 1.0 - cfg.finetune_floating_share),
-                (f_rgb, f_masks, cfg.finetune_floating_share),
+                (g_rgb, g_masks, (1.0 - empty_share) * (1.0 - cfg.finetune_floating_share)),
+                (f_rgb, f_masks, (1.0 - empty_share) * cfg.finetune_floating_share),
+                (e_rgb, e_masks, empty_share),
             ],
             cfg.finetune_epochs,
             steps_finetune,
@@ -236,6 +262,8 @@ def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool =
         )
         manifest["iou_floating_val"] = round(iou(net, floating_val), 4)
     manifest["iou_in_gripper_val"] = round(iou(net, gripper_val), 4)
+    if empty_val:
+        manifest["empty_val_images_with_needle"] = images_with_needle(net, empty_val)
     manifest.update(
         train_seconds=round(time.time() - t0, 1),
         machine=f"{platform.machine()}, torch {torch.__version__}, {cfg.threads} CPU threads",
@@ -248,7 +276,7 @@ def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool =
         parameters=sum(p.numel() for p in net.parameters()),
     )
     Path(out).parent.mkdir(parents=True, exist_ok=True)
-    torch.save({"model": net.state_dict(), "width": cfg.width}, out)
+    torch.save(checkpoint_state(net), out)
     Path(out).with_suffix(".json").write_text(json.dumps(manifest, indent=2) + "\n")
     export_segmentation(Path(out))
     return manifest

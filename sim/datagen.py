@@ -3,7 +3,9 @@ ground-truth masks.
 
 Two sets, as in the paper: *floating* needles (random radius, wire, appearance and pose, displaced
 stereo camera, random lighting, table texture and distractors) and *in_gripper* needles on the
-actual bench (the paper's hand-labelled real images; here labelled by the renderer). Each
+actual bench (the paper's hand-labelled real images; here labelled by the renderer); and a third,
+*empty*: the same bench scenes with no needle, the window on the jaws, so the network learns
+that jaws, shafts and seams near the gripper are not a needle. Each
 sample is a window of the full-resolution camera around the needle — the wire keeps its real
 width in pixels — with the window's own calibration, so it is a rectified pair in its own
 right. Every sample is drawn from (seed, set, id) alone, so an interrupted run resumes exactly.
@@ -15,7 +17,15 @@ import numpy as np
 
 from houston.core.bench import ARM_NAMES
 from houston.core.interfaces import Roi
-from houston.core.segmentation_data import APPEARANCE_FIELD, BENCH_APPEARANCE, RANDOMISED_APPEARANCE
+from houston.core.segmentation_data import (
+    APPEARANCE_FIELD,
+    BENCH_APPEARANCE,
+    EMPTY_SET,
+    FLOATING_SET,
+    IN_GRIPPER_SET,
+    RANDOMISED_APPEARANCE,
+    SETS,
+)
 from houston.core.transforms import inv_T, look_at_R, make_T, quat_xyzw_to_R
 from houston.core.windows import stereo_windows
 from houston.sim.datagen_config import DatagenConfig
@@ -24,9 +34,20 @@ from houston.sim.pinhole import CameraModel
 from houston.sim.pybullet_appearance import PybulletAppearance, float3, random_pybullet_appearance
 from houston.sim.world import SimWorld
 
-__all__ = ["KINDS", "NEEDLE_TINT", "SAMPLERS", "DatagenConfig", "floating_sample", "in_gripper_sample"]
+__all__ = [
+    "HIDDEN_NEEDLE_POSE",
+    "KINDS",
+    "NEEDLE_TINT",
+    "SAMPLERS",
+    "DatagenConfig",
+    "empty_sample",
+    "floating_sample",
+    "in_gripper_sample",
+]
 
-KINDS = ("floating", "in_gripper")
+KINDS = SETS
+HIDDEN_NEEDLE_POSE = make_T(p=np.array([0.0, 0.0, -1.0]))
+"""T_world_needle of a scene without a needle: 1 m below the table, in no camera's view."""
 # Steel under coloured light: each channel of a floating needle's grey off by up to this share.
 NEEDLE_TINT = 0.12
 
@@ -100,11 +121,12 @@ def floating_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenConfi
     jitter = rng.uniform(-0.25, 0.25, 2) * np.array([cfg.window_width, cfg.window_height])
     rois = _windows(left, right, centroid, cfg, jitter)
     a, b = world.render_model(left, rois[0]), world.render_model(right, rois[1])
-    return a.rgb, b.rgb, a.needle_mask, b.needle_mask, _entry("floating", left, right, rois, world)
+    return a.rgb, b.rgb, a.needle_mask, b.needle_mask, _entry(FLOATING_SET, left, right, rois, world)
 
 
-def in_gripper_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenConfig) -> tuple:
-    """One bench sample: the needle in a gripper at a random start configuration and pose."""
+def _bench_scene(world: SimWorld, rng: np.random.Generator, cfg: DatagenConfig) -> tuple[str, bool]:
+    """The needle in a gripper at a random start configuration and pose, in the bench's look or
+    a randomised one; returns (the holding arm, whether randomised)."""
     giver = ARM_NAMES[int(rng.integers(2))]
     randomised = bool(rng.random() < cfg.in_gripper_randomised)
     light = (
@@ -118,17 +140,46 @@ def in_gripper_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenCon
     )
     home = world.arms[giver].home
     world.teleport_arm(giver, home + rng.uniform(-1, 1, 6) * np.array([0.25, 0.2, 0.015, np.pi, 0.9, 0.9]))
+    return giver, randomised
+
+
+def _bench_sample(
+    world: SimWorld,
+    rng: np.random.Generator,
+    cfg: DatagenConfig,
+    kind: str,
+    giver: str,
+    randomised: bool,
+    focus: np.ndarray,
+) -> tuple:
     left, right = world.cameras["stereo_left"], world.cameras["stereo_right"]
-    tool = world.T_world_tool_true(giver)[:3, 3]
-    focus = 0.5 * (tool + world.needle_points_world().mean(axis=0))
     jitter = rng.uniform(-0.15, 0.15, 2) * np.array([cfg.window_width, cfg.window_height])
     rois = _windows(left, right, focus, cfg, jitter)
     a, b = world.render_model(left, rois[0]), world.render_model(right, rois[1])
-    entry = _entry("in_gripper", left, right, rois, world)
+    entry = _entry(kind, left, right, rois, world)
+    tool = world.T_world_tool_true(giver)[:3, 3]
     entry["gripper_left"] = (inv_T(left.T_world_camera) @ np.append(tool, 1.0))[:3].tolist()
     entry["giver"] = giver
     entry[APPEARANCE_FIELD] = RANDOMISED_APPEARANCE if randomised else BENCH_APPEARANCE
     return a.rgb, b.rgb, a.needle_mask, b.needle_mask, entry
 
 
-SAMPLERS = {"floating": floating_sample, "in_gripper": in_gripper_sample}
+def in_gripper_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenConfig) -> tuple:
+    """One bench sample: the needle in a gripper at a random start configuration and pose."""
+    giver, randomised = _bench_scene(world, rng, cfg)
+    tool = world.T_world_tool_true(giver)[:3, 3]
+    focus = 0.5 * (tool + world.needle_points_world().mean(axis=0))
+    return _bench_sample(world, rng, cfg, IN_GRIPPER_SET, giver, randomised, focus)
+
+
+def empty_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenConfig) -> tuple:
+    """One bench sample without a needle (the negatives the estimator's window meets when a
+    grasp missed or the needle fell): the in-gripper scene, the needle taken out of every
+    camera's view, the window around the jaws; both masks empty."""
+    giver, randomised = _bench_scene(world, rng, cfg)
+    world.place_needle(HIDDEN_NEEDLE_POSE)
+    focus = world.T_world_tool_true(giver)[:3, 3]
+    return _bench_sample(world, rng, cfg, EMPTY_SET, giver, randomised, focus)
+
+
+SAMPLERS = {FLOATING_SET: floating_sample, IN_GRIPPER_SET: in_gripper_sample, EMPTY_SET: empty_sample}

@@ -14,7 +14,7 @@ __all__ = ["DatagenConfig"]
 
 @dataclass(frozen=True)
 class DatagenConfig:
-    """Sizes of the two sets, the window (px), the seed, and the share (0..1) of in-gripper
+    """Sizes of the three sets, the window (px), the seed, and the share (0..1) of in-gripper
     pairs drawn in a domain-randomised appearance (`random_pybullet_appearance`) rather than the
     bench's."""
 
@@ -22,6 +22,8 @@ class DatagenConfig:
     """floating-needle stereo pairs, >= 0"""
     in_gripper: int = 200
     """in-gripper needle stereo pairs, >= 0"""
+    empty: int = 200
+    """bench stereo pairs without a needle (windows on the jaws), >= 0"""
     seed: int = 0
     """random seed, an integer >= 0"""
     in_gripper_randomised: float = 0.5
@@ -33,6 +35,7 @@ class DatagenConfig:
         for option, value in (
             ("floating", self.floating),
             ("in-gripper", self.in_gripper),
+            ("empty", self.empty),
             ("seed", self.seed),
         ):
             if value < 0:

@@ -20,7 +20,7 @@ from tqdm import tqdm
 
 from houston.core.bench import ARM_NAMES
 from houston.core.needle_state import NeedleState
-from houston.core.transforms import inv_T, make_T
+from houston.core.transforms import inv_T
 from houston.core.windows import GRIPPER_WINDOW_PX, stereo_windows
 from houston.perception.coarse_fine import full_frame_segmenter
 from houston.perception.depth_baseline import depth_needle_state
@@ -34,13 +34,12 @@ from houston.perception.evaluation import (
     summarize,
 )
 from houston.sim.arm import sim_arm
+from houston.sim.datagen import HIDDEN_NEEDLE_POSE
 from houston.sim.renderers import make_renderer
 from houston.sim.sgbm import StereoDepthConfig, depth_from_strips, matching_strip
 from houston.sim.world import SimWorld
 
 EDGE_ON_DEG = 15.0  # a needle whose plane is within this of the line of sight is seen edge-on
-# Empty scenes put the needle here: under the table, out of every camera's sight.
-HIDDEN_NEEDLE_POSE = make_T(p=np.array([0.0, 0.0, -1.0]))
 
 
 @dataclass(frozen=True)

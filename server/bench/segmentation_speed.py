@@ -25,9 +25,15 @@ import numpy as np
 from houston.core.errors import ConfigError
 from houston.core.transforms import inv_T
 from houston.core.windows import GRIPPER_WINDOW_PX, stereo_windows
-from houston.perception.coarse_fine import CoarseFineConfig, CoarseFineSegmenter
+from houston.perception.coarse_fine import DETECTOR_CONFIG, CoarseFineConfig, CoarseFineSegmenter
 from houston.perception.onnx_session import CHECKPOINT_SUFFIX, check_threads, onnx_path
-from houston.perception.segnet import DEFAULT_THRESHOLD, Segmenter, padded_batch, shipped_weights
+from houston.perception.segnet import (
+    DEFAULT_THRESHOLD,
+    DETECTOR_WEIGHTS,
+    Segmenter,
+    padded_batch,
+    shipped_weights,
+)
 from houston.server.bench.cpu_load import cpu_hogs
 from houston.sim.arm import sim_arm
 from houston.sim.world import SimWorld
@@ -139,7 +145,11 @@ class SpeedResult:
                 out.append(
                     f"{name if i == 0 else '':{nw}s} {size:{sw}s}"
                     + "".join(f" {by_size[size][c]:>{cw}.1f}" for c in self.conditions)
-                    + f" {self.agreement[name].get(size, float('nan')):>13.3f}"
+                    + (
+                        f" {self.agreement[name][size]:>13.3f}"
+                        if size in self.agreement[name]
+                        else f" {'-':>13s}"
+                    )
                 )
         return out + self.target_lines() + [f"note: {n}" for n in self.notes]
 
@@ -222,14 +232,14 @@ def torch_variant(weights: Path, threads: int) -> PairSegmenter:
     """The torch network of checkpoint `weights` on `threads` threads (ImportError without torch)."""
     import torch
 
-    from houston.perception.segnet_torch import load_segnet
+    from houston.perception.segnet_torch import batch_tensor, load_segnet
 
     net = load_segnet(weights)
 
     def segment(left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         torch.set_num_threads(threads)
         with torch.inference_mode():
-            logits = net(torch.from_numpy(padded_batch((left, right))))
+            logits = net(batch_tensor(padded_batch((left, right))))
         return _masks(torch.sigmoid(logits).numpy(), *left.shape[:2])
 
     return segment
@@ -242,7 +252,7 @@ def openvino_variant(model: Path, threads: int) -> PairSegmenter:
 
     core = ov.Core()
     network = core.read_model(str(model))
-    network.reshape({network.inputs[0].get_any_name(): ov.PartialShape([-1, 3, -1, -1])})
+    network.reshape({network.inputs[0].get_any_name(): ov.PartialShape([-1, -1, -1, 3])})
     compiled = core.compile_model(
         network, "CPU", {"INFERENCE_NUM_THREADS": threads, "PERFORMANCE_HINT": "LATENCY"}
     )
@@ -261,8 +271,9 @@ def speed_variants(
     """The variants timed (the reference first) on segmentation `weights` (.pt beside its
     export; none: the shipped ones) and the notes on those left out: onnxruntime fp32 on one
     thread and on `config.threads`, torch (one thread), onnxruntime int8 (calibrated on
-    `calibration`, written into `work_dir`), OpenVINO fp32, and coarse-to-fine on onnxruntime
-    fp32."""
+    `calibration`, written into `work_dir`), OpenVINO fp32, coarse-to-fine on onnxruntime
+    fp32, the shipped patch detector alone, and the detector ahead of the network in its boxes
+    (on one thread and on `config.threads`)."""
     from houston.perception.quantize import quantize_segmentation
 
     checkpoint = Path(weights) if weights is not None else shipped_weights()
@@ -291,6 +302,11 @@ def speed_variants(
         notes.append(f"OpenVINO row left out: {exc} (pip install openvino)")
     cf = CoarseFineSegmenter(Segmenter(model, threads=n), config.coarse_fine)
     variants[f"coarse-to-fine x{config.coarse_fine.factor} (onnxruntime), {threads}"] = cf.pair
+    detector = Segmenter(shipped_weights(DETECTOR_WEIGHTS), threads=1)
+    variants["patch detector alone (onnxruntime), 1 thread"] = detector.pair
+    for name, count in (("1 thread", 1), (threads, n)):
+        found = CoarseFineSegmenter(Segmenter(model, threads=count), DETECTOR_CONFIG, detector)
+        variants[f"patch detector, the network in its boxes, {name}"] = found.pair
     return variants, tuple(notes)
 
 

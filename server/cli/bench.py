@@ -183,6 +183,7 @@ class BenchPerception:
         return SpeedConfig(repeats=self.speed_repeats)
 
     def run(self) -> None:
+        from houston.perception.coarse_fine import detected_segmenter
         from houston.perception.estimator import StereoNeedleEstimator
         from houston.perception.segnet import NO_SIM_WEIGHTS, Segmenter, shipped_weights
         from houston.server.bench.perception import bench_perception
@@ -191,10 +192,12 @@ class BenchPerception:
 
         speed_config = self.speed_config()
         world = sim_world(self.bench_file)
-        estimators = {"stereo RGB": StereoNeedleEstimator(Segmenter(self.weights, threads=2))}
+        estimators = {
+            "stereo RGB": StereoNeedleEstimator(detected_segmenter(Segmenter(self.weights, threads=2)))
+        }
         if self.weights is None:
             estimators["stereo RGB, No-Sim-Data"] = StereoNeedleEstimator(
-                Segmenter(shipped_weights(NO_SIM_WEIGHTS))
+                detected_segmenter(Segmenter(shipped_weights(NO_SIM_WEIGHTS)))
             )
         renderers = renderer_names(self.renderer)
         result = bench_perception(

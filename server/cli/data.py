@@ -28,10 +28,10 @@ __all__ = ["Collect", "Datagen", "Estimate"]
 
 @dataclass(frozen=True)
 class Datagen:
-    """Render the segmentation data sets (floating and in-gripper needles) into OUT; resumes."""
+    """Render the segmentation data (floating needles, in-gripper ones, empty grippers) into OUT; resumes."""
 
     out: Path
-    """folder to write the two sets into (what is there already is kept)"""
+    """folder to write the three sets into (what is there already is kept)"""
     sets: Annotated[DatagenConfig, tyro.conf.arg(name="")] = field(default_factory=DatagenConfig)
     bench: BenchFile = None
 

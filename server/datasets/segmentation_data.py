@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from houston.core.segmentation_data import EMPTY_SET, FLOATING_SET, IN_GRIPPER_SET
 from houston.perception.dataset import DatasetWriter
 from houston.sim.datagen import KINDS, SAMPLERS
 from houston.sim.datagen_config import DatagenConfig
@@ -22,12 +23,12 @@ from houston.sim.world import SimWorld
 def generate(
     out: Path, cfg: DatagenConfig, world: SimWorld | None = None, progress: bool = True
 ) -> dict[str, int]:
-    """Write (or complete) both sets under out/floating and out/in_gripper; returns set sizes."""
+    """Write (or complete) the sets under out/floating, out/in_gripper and out/empty; returns set sizes."""
     world = world or SimWorld()
     Path(out).mkdir(parents=True, exist_ok=True)
     made_by = {"command": "houston datagen", "config": asdict(cfg)}
     (Path(out) / "datagen.json").write_text(json.dumps(made_by, indent=2) + "\n")
-    counts = {"floating": cfg.floating, "in_gripper": cfg.in_gripper}
+    counts = {FLOATING_SET: cfg.floating, IN_GRIPPER_SET: cfg.in_gripper, EMPTY_SET: cfg.empty}
     sizes = {}
     for k, kind in enumerate(KINDS):
         make, count = SAMPLERS[kind], counts[kind]

@@ -20,8 +20,11 @@ from houston.sim.world import SimWorld
 @pytest.mark.parametrize(
     "field, value",
     [
-        ("factor", 1),
+        ("factor", 0),
         ("factor", 9),
+        ("min_candidate_px", 0),
+        ("small_factor", -1),
+        ("small_factor", 9),
         ("candidate_threshold", 0.0),
         ("candidate_threshold", 1.0),
         ("margin_px", -1),
@@ -52,6 +55,50 @@ def test_boxes_take_the_margin_start_on_the_pooling_grid_and_merge_when_close():
     for box in boxes:
         assert box.y0 % SIDE_MULTIPLE == 0 and box.x0 % SIDE_MULTIPLE == 0
     assert candidate_boxes(coarse, (180, 320), CoarseFineConfig(candidate_threshold=0.95)) == []
+
+
+def test_speckle_gets_no_box_and_a_detector_runs_the_coarse_pass():
+    coarse = np.zeros((90, 160), np.float32)
+    coarse[40, 20:60] = 0.9  # a 40 px arc piece
+    coarse[10, 150] = coarse[70, 100] = 0.9  # single-pixel speckle
+    assert len(candidate_boxes(coarse, (90, 160), CoarseFineConfig(factor=1, margin_px=4))) == 3
+    boxes = candidate_boxes(coarse, (90, 160), CoarseFineConfig(factor=1, margin_px=4, min_candidate_px=4))
+    assert len(boxes) == 1 and boxes[0].x0 <= 20 and boxes[0].x1 >= 60
+
+    class Fake:
+        threshold = 0.5
+
+        def __init__(self, value):
+            self.value, self.shapes = value, []
+
+        def probabilities(self, *images):
+            self.shapes += [im.shape[:2] for im in images]
+            out = []
+            for im in images:
+                p = np.full(im.shape[:2], self.value, np.float32)
+                if self.value < 0.5:  # the detector: a candidate at the centre only
+                    p[:] = 0
+                    p[im.shape[0] // 2, im.shape[1] // 2] = 0.9
+                out.append(p)
+            return out
+
+    fine, detector = Fake(0.8), Fake(0.0)
+    cf = CoarseFineSegmenter(fine, CoarseFineConfig(factor=1, margin_px=8, min_pixels=0), detector)
+    mask = cf(np.zeros((64, 96, 3), np.uint8))
+    assert detector.shapes == [(64, 96)]  # factor 1: the detector sees the image as it is
+    assert fine.shapes == [(20, 20)]  # the box: centre +- 8 px, aligned to the grid
+    assert mask.sum() == 400 and mask[32, 48]
+    # below min_pixels: whole, or at small_factor when one is set
+    fine.shapes, detector.shapes = [], []
+    cfg = CoarseFineConfig(factor=2, margin_px=8, min_pixels=10_000)
+    whole = CoarseFineSegmenter(fine, cfg, detector)
+    assert (
+        whole(np.zeros((64, 96, 3), np.uint8)).all() and fine.shapes == [(64, 96)] and detector.shapes == []
+    )
+    fine.shapes = []
+    small = CoarseFineConfig(factor=2, small_factor=1, margin_px=8, min_pixels=10_000)
+    CoarseFineSegmenter(fine, small, detector)(np.zeros((64, 96, 3), np.uint8))
+    assert detector.shapes == [(64, 96)] and fine.shapes == [(20, 20)]
 
 
 def test_box_count_and_area_are_capped_the_most_probable_kept():

@@ -10,8 +10,21 @@ import torch
 
 from houston.perception.onnx_export import OPSET, export_segmentation
 from houston.perception.onnx_session import manifest_path, sha256_file
-from houston.perception.segnet import DEFAULT_WEIGHTS, NO_SIM_WEIGHTS, Segmenter, shipped_weights
-from houston.perception.segnet_torch import SegNet, load_segnet, to_tensor
+from houston.perception.segnet import (
+    DEFAULT_WEIGHTS,
+    DETECTOR_WEIGHTS,
+    NO_SIM_WEIGHTS,
+    Segmenter,
+    shipped_weights,
+)
+from houston.perception.segnet_torch import (
+    ARCHITECTURES,
+    SegmentationNet,
+    checkpoint_state,
+    load_segnet,
+    make_segnet,
+    to_tensor,
+)
 from houston.sim.datagen import in_gripper_sample
 from houston.sim.datagen_config import DatagenConfig
 from houston.sim.world import SimWorld
@@ -33,13 +46,13 @@ def images():
     return {"window_left": left, "window_right": right, "frame": frame}
 
 
-def _torch_probability(net: SegNet, rgb: np.ndarray) -> np.ndarray:
+def _torch_probability(net: SegmentationNet, rgb: np.ndarray) -> np.ndarray:
     with torch.inference_mode():
         return torch.sigmoid(net(to_tensor(rgb)))[0, 0].numpy()
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", [DEFAULT_WEIGHTS, NO_SIM_WEIGHTS])
+@pytest.mark.parametrize("name", [DEFAULT_WEIGHTS, NO_SIM_WEIGHTS, DETECTOR_WEIGHTS])
 def test_the_shipped_export_is_the_checkpoint_beside_it(name, images):
     pt = shipped_weights(name)
     manifest = json.loads(manifest_path(pt.with_suffix(".onnx")).read_text())
@@ -56,15 +69,16 @@ def test_the_shipped_export_is_the_checkpoint_beside_it(name, images):
 
 
 @pytest.mark.slow
-def test_an_export_keeps_height_width_and_batch_dynamic_and_says_what_it_came_from(tmp_path):
+@pytest.mark.parametrize("arch", sorted(ARCHITECTURES))
+def test_an_export_keeps_height_width_and_batch_dynamic_and_says_what_it_came_from(tmp_path, arch):
     torch.manual_seed(0)
-    net = SegNet(4).eval()
+    net = make_segnet(arch, 4).eval()
     with torch.no_grad():  # batch norm statistics that are not the identity
         for m in net.modules():
             if isinstance(m, torch.nn.BatchNorm2d):
                 m.running_mean.uniform_(-0.2, 0.2)
                 m.running_var.uniform_(0.5, 1.5)
-    torch.save({"model": net.state_dict(), "width": 4}, tmp_path / "w.pt")
+    torch.save(checkpoint_state(net), tmp_path / "w.pt")
     out = export_segmentation(tmp_path / "w.pt")
     assert out == tmp_path / "w.onnx"
     segment = Segmenter(tmp_path / "w.pt")
@@ -81,5 +95,6 @@ def test_an_export_keeps_height_width_and_batch_dynamic_and_says_what_it_came_fr
     assert manifest["opset"] == OPSET >= 17 and manifest["kind"] == "segmentation"
     assert manifest["torch"] == torch.__version__ and manifest["onnx"] == onnx.__version__
     assert list(manifest["inputs"]) == ["rgb"] and list(manifest["outputs"]) == ["probability"]
-    assert [isinstance(d, str) for d in manifest["inputs"]["rgb"]] == [True, False, True, True]
+    assert [isinstance(d, str) for d in manifest["inputs"]["rgb"]] == [True, True, True, False]  # B, H, W, 3
+    assert onnx.load(str(out)).graph.input[0].type.tensor_type.elem_type == onnx.TensorProto.UINT8
     assert onnx.load(str(out)).opset_import[0].version == OPSET

@@ -21,7 +21,7 @@ def data(tmp_path_factory):
     root = tmp_path_factory.mktemp("seg")
     generate(
         root,
-        DatagenConfig(floating=4, in_gripper=8, window_width=160, window_height=128, seed=2),
+        DatagenConfig(floating=4, in_gripper=8, empty=4, window_width=160, window_height=128, seed=2),
         progress=False,
     )
     return root
@@ -49,6 +49,8 @@ def test_bad_shares_are_refused():
 
     with pytest.raises(ConfigError, match="--floating-share"):
         TrainConfig(finetune_floating_share=1.0)
+    with pytest.raises(ConfigError, match="--empty-share"):
+        TrainConfig(empty_share=0.5)
 
 
 @pytest.mark.slow
@@ -58,6 +60,8 @@ def test_training_writes_weights_manifest_and_export_and_no_sim_keeps_the_bench_
     assert (tmp_path / "w.pt").exists() and (tmp_path / "w.onnx").exists()
     assert json.loads((tmp_path / "w.json").read_text())["config"]["augment"]["p_jpeg"] == cfg.augment.p_jpeg
     assert manifest["in_gripper_train"] + manifest["in_gripper_val"] == 8
+    assert manifest["empty_train"] + manifest["empty_val"] == 4 and "empty_val_images_with_needle" in manifest
+    assert "--arch unet" in manifest["command"]
     bench = sum(is_bench_appearance(s.entry) for s in load_dataset(data / "in_gripper"))
     assert 0 < bench < 8, "the fixture's seed gives both looks"
     no_sim = TrainConfig(

@@ -183,7 +183,7 @@ def test_the_cluster_listens_on_loopback_only(cluster):
 
 
 def test_ray_gives_the_local_pools_outcomes_into_the_same_durable_results(cluster, tmp_path):
-    configs = ["--configs", "3", "21"]  # four trials, a failure among them (Open Loop misses in 3)
+    configs = ["--configs", "6", "21"]  # four trials, failures among them (Open Loop misses in 6)
     local = tmp_path / "local"
     run = _eval(cluster, local, *configs, "--workers", "1")
     assert run.wait(RUN_TIMEOUT_S) == 0, run.communicate()
@@ -195,7 +195,7 @@ def test_ray_gives_the_local_pools_outcomes_into_the_same_durable_results(cluste
     lines = (on_ray / RESULTS).read_text().splitlines()
     assert len(lines) == len({json.loads(line)["key"] for line in lines}) == 4
     failures = [r for r in ResultStore(on_ray).records() if not r["success"]]
-    assert failures, "Open Loop misses in configuration 3 from PSM2 at seed 0"
+    assert failures, "Open Loop misses in configuration 6 (both givers) at seed 0"
     for r in failures:  # their recordings come back to the driver
         assert (on_ray / r["recording"]).stat().st_size > 0
     sessions = json.loads((on_ray / "run.json").read_text())["sessions"]
