@@ -99,8 +99,10 @@ class LatencyModel:
 
     The defaults are measured on this machine (2 CPU cores): `houston bench perception` gives,
     per 256×192 window pair, segmentation 21.5 ms, peaks + triangulation 1.3 ms and RANSAC
-    4.0 ms (medians); one vote of a grasp policy's ensemble of five on its crop takes about
-    12 ms on an otherwise idle machine (single votes vary widely with its load). A
+    4.0 ms (medians; issue 27's patch detector brought segmentation to 13-15 ms, and the
+    configured figure stays, so that simulated times compare across runs); one vote of a grasp
+    policy's ensemble of five on its crop takes about 12 ms on an otherwise idle machine
+    (single votes vary widely with its load). A
     configured model is the default because it is deterministic: the same trial takes the
     same simulated time on any machine. `measured=True` uses the wall time each estimate took
     instead (the camera reads inside it left out: rendering is the simulator's cost, not a
