@@ -5,8 +5,9 @@ found; zero elsewhere.
 The coarse pass at factor 2 costs a quarter of the full pass and the boxes around a needle a few
 percent of the frame. Inside a box, at least `margin_px` from its edge, the result is the plain
 segmenter's: boxes start on the networks' cell grid (multiples of `SIDE_MULTIPLE`) and the default
-margin reaches the networks' receptive-field radius (the patch network's 63 px at full
-resolution: 15 cells of dilated context and 3 px within its own cell; the U-Net's ~30 px).
+margin exceeds the full-resolution pass's receptive-field radius (the U-Net's ~30 px). The coarse
+pass may run another network, the cheap patch detector (`DETECTOR_CONFIG`): its map only places
+the boxes.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import cv2
 import numpy as np
 
 from houston.core.errors import ConfigError
+from houston.perception.mask_cleanup import CONNECTIVITY
 from houston.perception.segnet import DETECTOR_WEIGHTS, SIDE_MULTIPLE, Segmenter, shipped_segmenter
 
 __all__ = [
@@ -41,8 +43,6 @@ MAX_BOXES = 64
 # 256x192 windows (49 k pixels) the coarse pass at factor 2 misses the needle in some (mask IoU
 # with the full-resolution pass 0.91 on average over 16 rendered window pairs, down to 0.03).
 FULL_FRAME_MIN_PIXELS = 640 * 360
-# Candidates of the coarse pass are taken apart as 8-connected components.
-_CONNECTIVITY = 8
 
 
 @dataclass(frozen=True)
@@ -153,7 +153,7 @@ def candidate_boxes(coarse: np.ndarray, shape: tuple[int, int], config: CoarseFi
     if not candidates.any():
         return []
     scale_y, scale_x = height / coarse.shape[0], width / coarse.shape[1]
-    count, labels, stats, _ = cv2.connectedComponentsWithStats(candidates, connectivity=_CONNECTIVITY)
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(candidates, connectivity=CONNECTIVITY)
     scores = np.bincount(labels.ravel(), weights=coarse.ravel(), minlength=count)
     boxes = []
     for label in range(1, count):
@@ -180,8 +180,8 @@ def candidate_boxes(coarse: np.ndarray, shape: tuple[int, int], config: CoarseFi
 
 class CoarseFineSegmenter:
     """Callable RGB (H, W, 3) uint8 -> needle mask (H, W) bool, as `Segmenter`, segmenting at
-    full resolution only near the needle candidates of a pass at 1/`factor` resolution; for
-    full camera frames (1280x720 and larger). `segmenter` runs the full-resolution pass (none:
+    full resolution only near the needle candidates of a pass at 1/`factor` resolution (images
+    under `min_pixels`: whole, or at 1/`small_factor`). `segmenter` runs the full-resolution pass (none:
     the shipped weights) and its threshold makes the mask; `detector` the coarse pass (none:
     `segmenter` too), e.g. the cheap patch network ahead of the U-Net."""
 

@@ -15,6 +15,8 @@ from houston.core.errors import ConfigError
 
 __all__ = ["CONNECTIVITY", "drop_small_components"]
 
+# Needle regions (and the coarse pass's candidates, `houston.perception.coarse_fine`) are taken
+# apart as 8-connected components: a 1 px wide diagonal wire stays one region.
 CONNECTIVITY = 8
 
 
@@ -26,7 +28,7 @@ def drop_small_components(mask: np.ndarray, min_pixels: int) -> np.ndarray:
     mask = np.asarray(mask, dtype=bool)
     if min_pixels <= 1 or not mask.any():
         return mask
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=CONNECTIVITY)
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=CONNECTIVITY)
     keep = stats[:, cv2.CC_STAT_AREA] >= min_pixels
     keep[0] = False  # the background
-    return keep[np.asarray(labels, dtype=np.int32)] if n > 1 else mask
+    return keep[np.asarray(labels, dtype=np.int32)]

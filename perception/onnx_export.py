@@ -30,6 +30,7 @@ from houston.core.errors import HoustonError
 from houston.perception.onnx_session import (
     KIND_KEY,
     SOURCE_SHA256_KEY,
+    UINT8_MAX,
     manifest_path,
     onnx_path,
     open_session,
@@ -52,7 +53,6 @@ OPSET = 18
 EXPORT_TOLERANCE = 1e-4
 # The example a segmentation network is traced on (px): any multiple of 4 works afterwards.
 SEGMENTATION_EXAMPLE_HW = (192, 256)
-_UINT8_MAX = 255
 _MIN_FLOAT16_ELEMENTS = 1024  # smaller weights stay float32: a cast node costs more than it saves
 
 
@@ -70,7 +70,7 @@ class _Probability(nn.Module):
         super().__init__()
         self.net = copy.deepcopy(net)
         with torch.no_grad():
-            self.net.input_conv().weight.mul_(1.0 / _UINT8_MAX)
+            self.net.input_conv().weight.mul_(1.0 / UINT8_MAX)
 
     def forward(self, rgb: torch.Tensor) -> torch.Tensor:
         return torch.sigmoid(self.net(rgb.permute(0, 3, 1, 2).float()))
@@ -186,7 +186,7 @@ def export_segmentation(weights: Path, out: Path | None = None) -> Path:
     quarter_w = torch.export.Dim("quarter_width", min=1, max=4096)
     h, w = SEGMENTATION_EXAMPLE_HW
     example = torch.randint(
-        0, _UINT8_MAX + 1, (2, h, w, 3), dtype=torch.uint8, generator=torch.Generator().manual_seed(0)
+        0, UINT8_MAX + 1, (2, h, w, 3), dtype=torch.uint8, generator=torch.Generator().manual_seed(0)
     )
     export_onnx(
         _Probability(net),

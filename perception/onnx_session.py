@@ -36,6 +36,7 @@ __all__ = [
     "PROVIDERS",
     "SOURCE_SHA256_KEY",
     "SPINNING_KEYS",
+    "UINT8_MAX",
     "USE_ENV_ALLOCATORS_KEY",
     "SessionConfig",
     "check_threads",
@@ -81,7 +82,8 @@ KIND_KEY = "houston_kind"
 SOURCE_SHA256_KEY = "houston_source_sha256"
 EXPORT_COMMAND = "houston export onnx --weights"
 _READ_CHUNK_BYTES = 1 << 20
-_UINT8_MAX = np.float32(255.0)
+UINT8_MAX = 255
+"""The brightest value of an 8-bit image channel: the models' inputs are this image over it."""
 
 
 @dataclass(frozen=True)
@@ -120,7 +122,9 @@ def _register_shared_arena() -> None:
 
 def image_batch(images: list[np.ndarray]) -> np.ndarray:
     """Same-sized (H, W, 3) uint8 images -> the grasp policies' input (B, 3, H, W) float32 in [0, 1]."""
-    return np.ascontiguousarray(np.stack(images).transpose(0, 3, 1, 2), dtype=np.float32) / _UINT8_MAX
+    return np.ascontiguousarray(np.stack(images).transpose(0, 3, 1, 2), dtype=np.float32) / np.float32(
+        UINT8_MAX
+    )
 
 
 def onnx_path(weights: Path) -> Path:

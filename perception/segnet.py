@@ -37,7 +37,7 @@ __all__ = [
 
 DEFAULT_WEIGHTS = "segnet.pt"
 NO_SIM_WEIGHTS = "segnet_nosim.pt"
-# The patch network that finds needle candidates on full frames for the coarse-to-fine pass.
+# The patch network that finds where the needle may be, for the coarse-to-fine pass.
 DETECTOR_WEIGHTS = "detector.pt"
 # The model's `houston_kind`, its input and its output.
 SEGMENTATION_KIND = "segmentation"
@@ -114,6 +114,6 @@ class Segmenter:
 @cache
 def shipped_segmenter(name: str = DEFAULT_WEIGHTS) -> Segmenter:
     """The shipped segmenter `name` (segnet.pt, NO_SIM_WEIGHTS for the ablation or
-    DETECTOR_WEIGHTS for full frames' candidates), read from
+    DETECTOR_WEIGHTS for the needle's candidates), read from
     disk once per process (inference is stateless, so every trial can share it)."""
     return Segmenter(shipped_weights(name))

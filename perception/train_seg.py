@@ -25,6 +25,7 @@ from houston.core.segmentation_data import EMPTY_SET, FLOATING_SET, IN_GRIPPER_S
 from houston.perception.augment import augment, resize_crop, unit_rgb, zoom
 from houston.perception.dataset import Sample, load_dataset
 from houston.perception.onnx_export import export_segmentation
+from houston.perception.segnet import SIDE_MULTIPLE
 from houston.perception.segnet_torch import (
     DEFAULT_WIDTHS,
     SegmentationNet,
@@ -99,30 +100,30 @@ def _loss(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     return bce + dice
 
 
-def iou(net: SegmentationNet, samples: list[Sample], threshold: float = 0.5) -> float:
-    """Intersection over union of the needle masks over a set of samples (both images)."""
+def _predictions(net: SegmentationNet, samples: list[Sample], threshold: float):
+    """(predicted mask, true mask) of every image of `samples` (both of each pair), both cut to
+    multiples of SIDE_MULTIPLE."""
     net.eval()
-    inter = union = 0
     with torch.inference_mode():
         for rgb, mask in zip(*_images(samples), strict=True):
             h, w = mask.shape
-            pred = torch.sigmoid(net(to_tensor(rgb[: h - h % 4, : w - w % 4]))[0, 0]).numpy() > threshold
-            m = mask[: h - h % 4, : w - w % 4]
-            inter += int((pred & m).sum())
-            union += int((pred | m).sum())
+            rows, cols = slice(0, h - h % SIDE_MULTIPLE), slice(0, w - w % SIDE_MULTIPLE)
+            yield torch.sigmoid(net(to_tensor(rgb[rows, cols]))[0, 0]).numpy() > threshold, mask[rows, cols]
+
+
+def iou(net: SegmentationNet, samples: list[Sample], threshold: float = 0.5) -> float:
+    """Intersection over union of the needle masks over a set of samples (both images)."""
+    inter = union = 0
+    for pred, mask in _predictions(net, samples, threshold):
+        inter += int((pred & mask).sum())
+        union += int((pred | mask).sum())
     return inter / max(union, 1)
 
 
 def images_with_needle(net: SegmentationNet, samples: list[Sample], threshold: float = 0.5) -> int:
     """How many images of `samples` (both of each pair) have any pixel above `threshold`: on a
     set without needles, each is a ghost in the making."""
-    net.eval()
-    found = 0
-    with torch.inference_mode():
-        for rgb in _images(samples)[0]:
-            h, w = rgb.shape[:2]
-            found += bool((torch.sigmoid(net(to_tensor(rgb[: h - h % 4, : w - w % 4]))) > threshold).any())
-    return found
+    return sum(bool(pred.any()) for pred, _ in _predictions(net, samples, threshold))
 
 
 def _split(samples: list[Sample], fraction: float, seed: int) -> tuple[list[Sample], list[Sample]]:
@@ -178,13 +179,16 @@ def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool =
     torch.manual_seed(cfg.seed)
     torch.set_num_threads(cfg.threads)
     rng = np.random.default_rng(cfg.seed)
-    in_gripper = load_dataset(Path(data) / IN_GRIPPER_SET)
-    if cfg.no_sim:  # the paper's real images alone: the bench's look, no randomised ones
-        in_gripper = [s for s in in_gripper if is_bench_appearance(s.entry)]
+
+    def looks(samples: list[Sample]) -> list[Sample]:
+        if cfg.no_sim:  # the paper's real images alone: the bench's look, no randomised ones
+            return [s for s in samples if is_bench_appearance(s.entry)]
+        return samples
+
+    in_gripper = looks(load_dataset(Path(data) / IN_GRIPPER_SET))
     gripper_train, gripper_val = _split(in_gripper, cfg.val_fraction, cfg.seed)
-    empty = load_dataset(Path(data) / EMPTY_SET) if (Path(data) / EMPTY_SET).is_dir() else []
-    if cfg.no_sim:
-        empty = [s for s in empty if is_bench_appearance(s.entry)]
+    empty_dir = Path(data) / EMPTY_SET  # data folders made before the empty set have none
+    empty = looks(load_dataset(empty_dir)) if empty_dir.is_dir() else []
     empty_train, empty_val = _split(empty, cfg.val_fraction, cfg.seed) if empty else ([], [])
     e_rgb, e_masks = _images(empty_train)
     empty_share = cfg.empty_share if empty_train else 0.0

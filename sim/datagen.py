@@ -24,7 +24,6 @@ from houston.core.segmentation_data import (
     FLOATING_SET,
     IN_GRIPPER_SET,
     RANDOMISED_APPEARANCE,
-    SETS,
 )
 from houston.core.transforms import inv_T, look_at_R, make_T, quat_xyzw_to_R
 from houston.core.windows import stereo_windows
@@ -36,7 +35,6 @@ from houston.sim.world import SimWorld
 
 __all__ = [
     "HIDDEN_NEEDLE_POSE",
-    "KINDS",
     "NEEDLE_TINT",
     "SAMPLERS",
     "DatagenConfig",
@@ -45,7 +43,6 @@ __all__ = [
     "in_gripper_sample",
 ]
 
-KINDS = SETS
 HIDDEN_NEEDLE_POSE = make_T(p=np.array([0.0, 0.0, -1.0]))
 """T_world_needle of a scene without a needle: 1 m below the table, in no camera's view."""
 # Steel under coloured light: each channel of a floating needle's grey off by up to this share.
@@ -124,9 +121,12 @@ def floating_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenConfi
     return a.rgb, b.rgb, a.needle_mask, b.needle_mask, _entry(FLOATING_SET, left, right, rois, world)
 
 
-def _bench_scene(world: SimWorld, rng: np.random.Generator, cfg: DatagenConfig) -> tuple[str, bool]:
+def _bench_scene(
+    world: SimWorld, rng: np.random.Generator, cfg: DatagenConfig
+) -> tuple[str, bool, np.ndarray]:
     """The needle in a gripper at a random start configuration and pose, in the bench's look or
-    a randomised one; returns (the holding arm, whether randomised)."""
+    a randomised one; returns (the holding arm, whether randomised, its tool's true position
+    (3,) in the world, m)."""
     giver = ARM_NAMES[int(rng.integers(2))]
     randomised = bool(rng.random() < cfg.in_gripper_randomised)
     light = (
@@ -140,7 +140,7 @@ def _bench_scene(world: SimWorld, rng: np.random.Generator, cfg: DatagenConfig) 
     )
     home = world.arms[giver].home
     world.teleport_arm(giver, home + rng.uniform(-1, 1, 6) * np.array([0.25, 0.2, 0.015, np.pi, 0.9, 0.9]))
-    return giver, randomised
+    return giver, randomised, world.T_world_tool_true(giver)[:3, 3]
 
 
 def _bench_sample(
@@ -150,6 +150,7 @@ def _bench_sample(
     kind: str,
     giver: str,
     randomised: bool,
+    tool: np.ndarray,
     focus: np.ndarray,
 ) -> tuple:
     left, right = world.cameras["stereo_left"], world.cameras["stereo_right"]
@@ -157,7 +158,6 @@ def _bench_sample(
     rois = _windows(left, right, focus, cfg, jitter)
     a, b = world.render_model(left, rois[0]), world.render_model(right, rois[1])
     entry = _entry(kind, left, right, rois, world)
-    tool = world.T_world_tool_true(giver)[:3, 3]
     entry["gripper_left"] = (inv_T(left.T_world_camera) @ np.append(tool, 1.0))[:3].tolist()
     entry["giver"] = giver
     entry[APPEARANCE_FIELD] = RANDOMISED_APPEARANCE if randomised else BENCH_APPEARANCE
@@ -166,20 +166,18 @@ def _bench_sample(
 
 def in_gripper_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenConfig) -> tuple:
     """One bench sample: the needle in a gripper at a random start configuration and pose."""
-    giver, randomised = _bench_scene(world, rng, cfg)
-    tool = world.T_world_tool_true(giver)[:3, 3]
+    giver, randomised, tool = _bench_scene(world, rng, cfg)
     focus = 0.5 * (tool + world.needle_points_world().mean(axis=0))
-    return _bench_sample(world, rng, cfg, IN_GRIPPER_SET, giver, randomised, focus)
+    return _bench_sample(world, rng, cfg, IN_GRIPPER_SET, giver, randomised, tool, focus)
 
 
 def empty_sample(world: SimWorld, rng: np.random.Generator, cfg: DatagenConfig) -> tuple:
     """One bench sample without a needle (the negatives the estimator's window meets when a
     grasp missed or the needle fell): the in-gripper scene, the needle taken out of every
     camera's view, the window around the jaws; both masks empty."""
-    giver, randomised = _bench_scene(world, rng, cfg)
+    giver, randomised, tool = _bench_scene(world, rng, cfg)
     world.place_needle(HIDDEN_NEEDLE_POSE)
-    focus = world.T_world_tool_true(giver)[:3, 3]
-    return _bench_sample(world, rng, cfg, EMPTY_SET, giver, randomised, focus)
+    return _bench_sample(world, rng, cfg, EMPTY_SET, giver, randomised, tool, tool)
 
 
 SAMPLERS = {FLOATING_SET: floating_sample, IN_GRIPPER_SET: in_gripper_sample, EMPTY_SET: empty_sample}

@@ -122,12 +122,16 @@ class _Tally:
 
     errors: list[NeedleErrors] = field(default_factory=list)
     attempts: int = 0
-    false_positives: int = 0
     answers: list[tuple[float, bool, bool]] = field(default_factory=list)
+    """(confidence, centre within RELIABLE_MM, on an empty scene) of every answer"""
+
+    @property
+    def false_positives(self) -> int:
+        """Answers on scenes without a needle."""
+        return sum(ghost for _, _, ghost in self.answers)
 
     def add(self, state: NeedleState, scene: str, T_left_needle: np.ndarray, radius_m: float) -> None:
         if scene == "empty":
-            self.false_positives += int(state.found)
             if state.found:
                 self.answers.append((state.confidence, False, True))
         elif scene == "visible":

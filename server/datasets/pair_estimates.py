@@ -17,7 +17,7 @@ from houston.core.interfaces import CameraInfo, stereo_baseline_m
 from houston.core.needle_state import NeedleState
 from houston.core.windows import GRIPPER_WINDOW_PX, stereo_windows
 from houston.perception.calibration_yaml import read_camera_info
-from houston.perception.coarse_fine import full_frame_segmenter
+from houston.perception.coarse_fine import detected_segmenter
 from houston.perception.estimator import StereoNeedleEstimator
 from houston.perception.evaluation import NeedleErrors, needle_errors
 from houston.perception.pair_folder import (
@@ -131,9 +131,9 @@ def _estimate(
 
 
 def make_estimator(weights: Path | None = None) -> StereoNeedleEstimator:
-    """The estimator `houston estimate` runs, on segmentation `weights` (None: the shipped ones):
-    coarse-to-fine on full frames, the whole image at full resolution on gripper windows."""
-    return StereoNeedleEstimator(full_frame_segmenter(Segmenter(weights)))
+    """The estimator `houston estimate` runs, on segmentation `weights` (None: the shipped ones)
+    behind the shipped patch detector, on full frames and gripper windows alike."""
+    return StereoNeedleEstimator(detected_segmenter(Segmenter(weights)))
 
 
 def estimate_files(

@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from houston.core.segmentation_data import EMPTY_SET, FLOATING_SET, IN_GRIPPER_SET
+from houston.core.segmentation_data import EMPTY_SET, FLOATING_SET, IN_GRIPPER_SET, SETS
 from houston.perception.dataset import DatasetWriter
-from houston.sim.datagen import KINDS, SAMPLERS
+from houston.sim.datagen import SAMPLERS
 from houston.sim.datagen_config import DatagenConfig
 from houston.sim.world import SimWorld
 
@@ -30,7 +30,7 @@ def generate(
     (Path(out) / "datagen.json").write_text(json.dumps(made_by, indent=2) + "\n")
     counts = {FLOATING_SET: cfg.floating, IN_GRIPPER_SET: cfg.in_gripper, EMPTY_SET: cfg.empty}
     sizes = {}
-    for k, kind in enumerate(KINDS):
+    for k, kind in enumerate(SETS):
         make, count = SAMPLERS[kind], counts[kind]
         writer = DatasetWriter(Path(out) / kind)
         done = writer.done_ids()
