@@ -16,6 +16,7 @@ from typing import Protocol
 
 from houston.core.errors import ConfigError
 from houston.core.interfaces import Roi
+from houston.sim.look import PYBULLET, RAYCAST, RAYCAST_BENCH
 from houston.sim.pinhole import CameraModel
 from houston.sim.raycast.appearance import BENCH_APPEARANCE
 from houston.sim.raycast.renderer import RaycastRenderer
@@ -26,31 +27,42 @@ __all__ = ["ALL_RENDERERS", "RENDERERS", "PybulletRenderer", "Renderer", "make_r
 
 class Renderer(Protocol):
     """Draws a world's current state through a camera model (or its window `roi`); `seed` picks
-    the appearance of a renderer that randomises it."""
+    the appearance of a renderer that randomises it, `frame` (none: the seed's) its sensor noise."""
 
     name: str
 
     def render(
-        self, world: SimWorld, model: CameraModel, roi: Roi | None = None, seed: int = 0
+        self,
+        world: SimWorld,
+        model: CameraModel,
+        roi: Roi | None = None,
+        seed: int = 0,
+        frame: int | None = None,
     ) -> RenderResult: ...
 
 
 class PybulletRenderer:
     """pybullet's TinyRenderer, as `SimWorld.render_model` uses it; `seed` is not used (the appearance
-    is the world's `PybulletAppearance`)."""
+    is the world's `PybulletAppearance`), nor is `frame` (it draws no noise)."""
 
-    name = "pybullet"
+    name = PYBULLET
 
     def render(
-        self, world: SimWorld, model: CameraModel, roi: Roi | None = None, seed: int = 0
+        self,
+        world: SimWorld,
+        model: CameraModel,
+        roi: Roi | None = None,
+        seed: int = 0,
+        frame: int | None = None,
     ) -> RenderResult:
         return world.render_model(model, roi)
 
 
+# Keyed by `houston.sim.look.RENDERER_NAMES`, in its order.
 RENDERERS: dict[str, Callable[[], Renderer]] = {
-    PybulletRenderer.name: PybulletRenderer,
-    RaycastRenderer.name: RaycastRenderer,
-    "raycast-bench": lambda: RaycastRenderer(BENCH_APPEARANCE, name="raycast-bench"),
+    PYBULLET: PybulletRenderer,
+    RAYCAST: RaycastRenderer,
+    RAYCAST_BENCH: lambda: RaycastRenderer(BENCH_APPEARANCE, name=RAYCAST_BENCH),
 }
 
 

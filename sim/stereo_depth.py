@@ -12,12 +12,13 @@ __all__ = ["StereoDepthCamera", "stereo_depth"]
 
 
 def stereo_depth(world: SimWorld, roi: Roi | None = None, cfg: StereoDepthConfig | None = None) -> np.ndarray:
-    """Depth (H, W) float32 m of the left stereo camera's window `roi` (whole image if None)."""
+    """Depth (H, W) float32 m of the left stereo camera's window `roi` (whole image if None), from
+    the pair as the world's look draws it."""
     cfg = cfg or StereoDepthConfig()
     left, right = world.cameras["stereo_left"], world.cameras["stereo_right"]
     roi = roi or left.full_roi
     strip = matching_strip(roi, cfg)
-    rgb_l, rgb_r = world.render_model(left, strip).rgb, world.render_model(right, strip).rgb
+    rgb_l, rgb_r = world.render(left.name, strip).rgb, world.render(right.name, strip).rgb
     return depth_from_strips(rgb_l, rgb_r, roi, strip, left.fx, -right.tx_m, cfg)
 
 

@@ -13,6 +13,7 @@ import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
@@ -49,10 +50,14 @@ from houston.sim.calibration_error import CameraCalibrationError
 from houston.sim.configurations import StartConfiguration, T_jaw_needle
 from houston.sim.grasp import GraspRule, caught_points, grasp_offset
 from houston.sim.jaw_encoder import JawEncoder, JawEncoderConfig
+from houston.sim.look import Look
 from houston.sim.motion import JointMotion, TrajectoryLimits
 from houston.sim.needle import NeedleSpec, needle_by_id
 from houston.sim.pinhole import CameraModel, camera_from_config, stereo_pair_from_config
 from houston.sim.pybullet_appearance import PybulletAppearance, table_texture
+
+if TYPE_CHECKING:
+    from houston.sim.renderers import Renderer
 
 log = logging.getLogger(__name__)
 
@@ -64,7 +69,8 @@ NEEDLE_COLLISION_SEGMENTS = 12
 @dataclass(frozen=True)
 class SimOptions:
     """Simulator settings beyond the bench geometry (`trajectory`: the dVRK's trajectory limits,
-    which every arm and jaw motion follows, `houston.sim.motion`)."""
+    which every arm and jaw motion follows, `houston.sim.motion`; `look`: the renderer, and its
+    appearance's seed, that every camera read is drawn by, `houston.sim.look`)."""
 
     cable: CableErrorConfig = field(default_factory=CableErrorConfig)
     grasp: GraspRule = field(default_factory=GraspRule)
@@ -72,6 +78,7 @@ class SimOptions:
     trajectory: TrajectoryLimits = field(default_factory=TrajectoryLimits)
     camera_calibration: CameraCalibrationError = field(default_factory=CameraCalibrationError)
     jaw_encoder: JawEncoderConfig = field(default_factory=JawEncoderConfig)
+    look: Look = field(default_factory=Look)
 
 
 @dataclass(frozen=True)
@@ -177,6 +184,7 @@ class SimWorld:
         self.configuration: StartConfiguration | None = None
         self.needle_id = 1
         self.seed = 0
+        self._look_renderer: Renderer | None = None
 
     # ------------------------------------------------------------------ scene building
     def _make_table(self) -> int:
@@ -457,8 +465,17 @@ class SimWorld:
             self._sync_needle_body()
 
     def render(self, camera: str, roi: Roi | None = None) -> RenderResult:
-        """Render camera `camera` (or its window `roi`) as it truly is."""
-        return self.render_model(self.cameras[camera], roi)
+        """Render camera `camera` (or its window `roi`) as it truly is, in the options' look."""
+        look = self.options.look
+        if look.is_pybullet:
+            return self.render_model(self.cameras[camera], roi)
+        if self._look_renderer is None:
+            # The registry's renderers draw a SimWorld, so their module imports this one.
+            from houston.sim.renderers import make_renderer
+
+            self._look_renderer = make_renderer(look.renderer)
+        frame = round(self.time_s * 1e3)  # a new sensor noise every millisecond of simulated time
+        return self._look_renderer.render(self, self.cameras[camera], roi, look.seed, frame=frame)
 
     def render_model(self, model: CameraModel, roi: Roi | None = None) -> RenderResult:
         """Render through any camera model (e.g. a displaced camera, for perception data)."""

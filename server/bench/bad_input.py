@@ -237,6 +237,8 @@ BAD_INPUTS: tuple[BadInput, ...] = (
     BadInput(("bench", "console"), OUT_OF_RANGE, "--configs 99", ("--configs", "99"), "--configs"),
     BadInput(("bench", "faults"), OUT_OF_RANGE, "--eval-kills 0", ("--eval-kills", "0"), "--eval-kills"),
     BadInput(("bench", "deadlines"), OUT_OF_RANGE, "--hogs 17", ("--hogs", "17"), "--hogs"),
+    BadInput(("bench", "look"), OUT_OF_RANGE, "--look -1", ("--look", "-1"), "--look"),
+    BadInput(("sim",), UNKNOWN_NAME, "--renderer blender", ("--renderer", "blender"), "--renderer"),
     BadInput(
         ("snapshot",), NO_PERMISSION, "--out (not writable)", ("--out", "{blocked}.png"), "{blocked}.png"
     ),

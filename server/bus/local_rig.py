@@ -18,6 +18,7 @@ from houston.core.errors import BusUnavailable
 from houston.core.rig import Rig
 from houston.server.bus.client import BusCamera, BusConnection, BusDepthCamera, BusSimControl, bus_arm
 from houston.server.bus.zenoh_session import client_bus, open_session
+from houston.sim.look import Look
 
 CAMERAS = ("stereo_left", "stereo_right", "overhead")
 
@@ -30,10 +31,11 @@ def free_local_port() -> int:
 
 
 def start_sim_node(
-    endpoint: str, bench: Path | None = None, realtime_factor: float = 1.0
+    endpoint: str, bench: Path | None = None, realtime_factor: float = 1.0, look: Look | None = None
 ) -> subprocess.Popen:
     """`houston sim --listen ENDPOINT` in a child process, `realtime_factor` simulated seconds per
-    wall second (> 1 only for tests and benches of the plumbing: a robot runs at 1); its stderr
+    wall second (> 1 only for tests and benches of the plumbing: a robot runs at 1), its cameras
+    drawn in `look` (none: pybullet's); its stderr
     goes to an unnamed temporary file (a pipe nobody reads would block the node once full), read
     by `node_error`."""
     cmd = [sys.executable, "-m", "houston.server.cli", "sim", "--listen", endpoint]
@@ -41,6 +43,8 @@ def start_sim_node(
         cmd += ["--bench", str(bench)]
     if realtime_factor != 1.0:
         cmd += ["--realtime-factor", f"{realtime_factor:g}"]
+    if look is not None:
+        cmd += look.argv()
     log = tempfile.TemporaryFile()
     node = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=log)
     node.stderr = log  # a file, where Popen would put a pipe

@@ -30,6 +30,7 @@ from houston.server.cli.bench import (
     BenchConsole,
     BenchDeadlines,
     BenchFaults,
+    BenchLook,
     BenchPerception,
     BenchSim,
 )
@@ -77,7 +78,7 @@ COMMANDS: dict[str, type[Command] | Group] = {
     "drive": Drive,
     "estimate": Estimate,
     "bench": Group(
-        "Print performance figures of the simulator, the bus or perception.",
+        "Print performance figures of the simulator, the bus, perception, the console or a lab look.",
         {
             "sim": BenchSim,
             "bus": BenchBus,
@@ -85,6 +86,7 @@ COMMANDS: dict[str, type[Command] | Group] = {
             "console": BenchConsole,
             "faults": BenchFaults,
             "deadlines": BenchDeadlines,
+            "look": BenchLook,
         },
     ),
     "snapshot": Snapshot,

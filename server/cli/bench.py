@@ -15,6 +15,8 @@ from houston.server.bench.fault_case import FaultConfig
 from houston.server.cli.options import (
     BenchFile,
     CameraScale,
+    LookOption,
+    MethodName,
     Seed,
     at_least,
     check_camera_scale,
@@ -23,11 +25,25 @@ from houston.server.cli.options import (
     sim_world,
 )
 from houston.sim.configurations import N_CONFIGURATIONS
+from houston.sim.look import LAB_A, Look
 
 if TYPE_CHECKING:
     from houston.server.bench.segmentation_speed import SpeedConfig
 
-__all__ = ["BenchBus", "BenchConsole", "BenchDeadlines", "BenchFaults", "BenchPerception", "BenchSim"]
+__all__ = [
+    "BenchBus",
+    "BenchConsole",
+    "BenchDeadlines",
+    "BenchFaults",
+    "BenchLook",
+    "BenchPerception",
+    "BenchSim",
+]
+
+
+def _check_configs(configs: tuple[int, ...]) -> None:
+    if not configs or any(not 0 <= c < N_CONFIGURATIONS for c in configs):
+        raise HoustonError(f"--configs must be configuration ids 0..{N_CONFIGURATIONS - 1}, got {configs}")
 
 
 def _check_hogs(hogs: int) -> None:
@@ -91,10 +107,7 @@ class BenchConsole:
     """show the page in Chromium (if Playwright and Chromium are installed), as a lab PC does"""
 
     def __post_init__(self) -> None:
-        if not self.configs or any(not 0 <= c < N_CONFIGURATIONS for c in self.configs):
-            raise HoustonError(
-                f"--configs must be configuration ids 0..{N_CONFIGURATIONS - 1}, got {self.configs}"
-            )
+        _check_configs(self.configs)
         _check_hogs(self.hogs)
 
     def run(self) -> None:
@@ -102,6 +115,38 @@ class BenchConsole:
 
         for line in bench_console(self.configs, self.hogs, self.browser).lines():
             print(line)
+
+
+@dataclass(frozen=True)
+class BenchLook:
+    """What a single handover costs on a lab bench stand-in against pybullet: the same trials
+    (each configuration, each arm giving) in both looks, wall time per trial, camera reads and
+    the time spent drawing them, idle and beside CPU-bound processes."""
+
+    configs: tuple[int, ...] = (3, 9, 15, 21)
+    """start configurations, ids 0..27 each (two trials each: either arm giving)"""
+    look: LookOption = field(default_factory=lambda: LAB_A)
+    method: MethodName = "houston"
+    """the method of every trial, a name of the methods registry"""
+    seed: Seed = 0
+    hogs: Annotated[
+        int,
+        tyro.conf.arg(help=f"CPU-bound processes beside the trials under load, 0..{MAX_HOGS} (0: idle only)"),
+    ] = 2
+
+    def __post_init__(self) -> None:
+        _check_configs(self.configs)
+        _check_hogs(self.hogs)
+        if self.look.is_pybullet:
+            raise HoustonError(
+                "--renderer: name the look to hold against pybullet (raycast or raycast-bench)"
+            )
+
+    def run(self) -> None:
+        from houston.server.bench.look import bench_look
+
+        for line in bench_look((Look(), self.look), self.configs, self.method, self.seed, self.hogs).lines():
+            print(line, flush=True)
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import tyro
@@ -12,8 +12,16 @@ import tyro
 from houston.core.bench import load_bench_config
 from houston.core.errors import HoustonError
 from houston.server.bus.zenoh_session import DEFAULT_ENDPOINT
-from houston.server.cli.options import BenchFile, MethodName, check_endpoint, output_folder, positive
+from houston.server.cli.options import (
+    BenchFile,
+    LookOption,
+    MethodName,
+    check_endpoint,
+    output_folder,
+    positive,
+)
 from houston.sim.configurations import N_CONFIGURATIONS
+from houston.sim.look import Look
 
 __all__ = ["DRIVE_BUTTONS", "Console", "Drive"]
 
@@ -41,6 +49,8 @@ class Console:
     demos: Path | None = None
     """folder for labelled demonstrations; none: $XDG_DATA_HOME/houston/demos (~/.local/share/...)"""
     bench: BenchFile = None
+    look: LookOption = field(default_factory=Look)
+    """(with the simulator) the renderer and look of its cameras"""
 
     def __post_init__(self) -> None:
         if self.connect:
@@ -61,7 +71,10 @@ class Console:
             output_folder("demos", self.demos)
         endpoint = self.connect or (DEFAULT_ENDPOINT if self.robot else f"tcp/127.0.0.1:{free_local_port()}")
         demos = self.demos or default_demos_dir()
-        run_console(ConsoleLaunch(self.robot, endpoint, self.host, port, self.method, demos, self.bench))
+        launch = ConsoleLaunch(
+            self.robot, endpoint, self.host, port, self.method, demos, self.bench, self.look
+        )
+        run_console(launch)
 
 
 DRIVE_BUTTONS = {

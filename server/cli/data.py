@@ -16,12 +16,14 @@ from houston.perception.onnx_session import check_threads
 from houston.server.cli.options import (
     ArmName,
     BenchFile,
+    LookOption,
     Seed,
     at_least,
     output_folder,
     sim_world,
 )
 from houston.sim.datagen_config import DatagenConfig
+from houston.sim.look import Look
 
 __all__ = ["Collect", "Datagen", "Estimate"]
 
@@ -61,6 +63,7 @@ class Collect:
     """the receiving arms, one or both of PSM1 PSM2"""
     threads: int = 1
     """CPU threads for perception, 1..64 (1 lets collectors run side by side, one per core)"""
+    look: LookOption = field(default_factory=Look)
 
     def __post_init__(self) -> None:
         at_least("demos", self.demos, 1)
@@ -75,7 +78,7 @@ class Collect:
         from houston.server.datasets.demonstrations import collect_demonstrations
 
         set_default_threads(self.threads)
-        world = sim_world(self.bench)
+        world = sim_world(self.bench, look=self.look)
         counts = collect_demonstrations(
             world, self.out, demos_per_arm=self.demos, seed=self.seed, receivers=self.arms
         )

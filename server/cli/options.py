@@ -18,6 +18,7 @@ from houston.control.methods import MethodName
 from houston.core.bench import ARM_NAMES, load_bench_config
 from houston.core.errors import HoustonError
 from houston.sim.configurations import N_CONFIGURATIONS, StartConfiguration
+from houston.sim.look import Look
 from houston.sim.needle import needle_by_id
 
 if TYPE_CHECKING:
@@ -27,6 +28,7 @@ __all__ = [
     "ArmName",
     "BenchFile",
     "ConfigId",
+    "LookOption",
     "MethodName",
     "NeedleId",
     "Scene",
@@ -53,6 +55,8 @@ BenchFile = Annotated[
     Path | None, tyro.conf.arg(help="file path of a bench TOML; none: the shipped core/bench.toml")
 ]
 CameraScale = Annotated[float, tyro.conf.arg(help="factor on every camera's resolution, in (0, 4]")]
+# The renderer and look of the simulator's cameras, as `--renderer R --look SEED`.
+LookOption = Annotated[Look, tyro.conf.arg(name="")]
 
 _ENDPOINT = re.compile(r"[a-z][a-z0-9-]*/(?P<host>[^/]+):(?P<port>[0-9]{1,5})")
 
@@ -148,15 +152,17 @@ def training_extra(command: str) -> None:
         raise HoustonError(f"houston {command} needs {needed} (the train extra): {TRAINING_EXTRA}")
 
 
-def sim_world(bench: Path | None, cable_scale: float = 1.0, camera_scale: float = 1.0) -> SimWorld:
+def sim_world(
+    bench: Path | None, cable_scale: float = 1.0, camera_scale: float = 1.0, look: Look | None = None
+) -> SimWorld:
     """The in-process simulator of bench file `bench` (none: the shipped one), its cable error
-    and camera resolutions scaled."""
+    and camera resolutions scaled, its cameras drawn in `look` (none: pybullet's)."""
     check_cable_scale(cable_scale)
     check_camera_scale(camera_scale)
     from houston.sim.cable_error import CableErrorConfig
     from houston.sim.world import SimOptions, SimWorld
 
-    options = SimOptions(cable=CableErrorConfig().scaled(cable_scale))
+    options = SimOptions(cable=CableErrorConfig().scaled(cable_scale), look=look or Look())
     bench_config = load_bench_config(bench)
     if camera_scale != 1.0:
         bench_config = bench_config.with_camera_scale(camera_scale)

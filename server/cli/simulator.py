@@ -21,6 +21,7 @@ from houston.server.cli.options import (
     BenchFile,
     CameraScale,
     ConfigId,
+    LookOption,
     MethodName,
     NeedleId,
     Scene,
@@ -34,6 +35,7 @@ from houston.server.cli.options import (
     output_folder,
     sim_world,
 )
+from houston.sim.look import Look
 
 __all__ = ["Demo", "Grid", "Handover", "Sim", "Snapshot", "Urdf"]
 
@@ -48,13 +50,15 @@ class Demo:
 
     scene: Annotated[Scene, tyro.conf.arg(name="")] = field(default_factory=Scene)
     bench: BenchFile = None
+    look: LookOption = field(default_factory=Look)
 
     def run(self) -> None:
         from houston.server.eval.live_demo import run_demo
 
         since = time.perf_counter()
         s = self.scene
-        run_demo(sim_world(self.bench), s.config, s.giver, s.needle, s.seed, _say, since)
+        world = sim_world(self.bench, look=self.look)
+        run_demo(world, s.config, s.giver, s.needle, s.seed, _say, since)
 
 
 def _say(line: str) -> None:
@@ -101,6 +105,7 @@ class Handover:
     json: bool = False
     """print the outcome as one JSON object"""
     bench: BenchFile = None
+    look: LookOption = field(default_factory=Look)
 
     def __post_init__(self) -> None:
         at_least("repeat", self.repeat, 1)
@@ -110,7 +115,7 @@ class Handover:
         from houston.server.eval.trial import run_trial
 
         giver = arm_on_side(self.from_)
-        world = sim_world(self.bench)
+        world = sim_world(self.bench, look=self.look)
         outcome = run_trial(world, self.config, giver, self.method, self.needle, self.seed, self.repeat)
         if self.json:
             print(json.dumps(outcome.to_json()))
@@ -143,6 +148,7 @@ class Snapshot:
     """present the needle first; --no-present: the start pose"""
     camera_scale: CameraScale = 1.0
     bench: BenchFile = None
+    look: LookOption = field(default_factory=Look)
 
     def __post_init__(self) -> None:
         if self.stereo and self.camera is not None:
@@ -158,7 +164,7 @@ class Snapshot:
     def run(self) -> None:
         from houston.server.datasets.snapshot import render_snapshot, render_stereo_snapshot
 
-        world = sim_world(self.bench, camera_scale=self.camera_scale)
+        world = sim_world(self.bench, camera_scale=self.camera_scale, look=self.look)
         s = self.scene
         scene = (s.config, s.giver, s.needle, self.present, s.seed)
         if self.stereo:
@@ -181,6 +187,7 @@ class Sim:
     camera_scale: CameraScale = 1.0
     scene: Annotated[Scene, tyro.conf.arg(name="")] = field(default_factory=Scene)
     bench: BenchFile = None
+    look: LookOption = field(default_factory=Look)
 
     def __post_init__(self) -> None:
         for option, endpoint in (("listen", self.listen), *(("connect", c) for c in self.connect)):
@@ -190,7 +197,7 @@ class Sim:
     def run(self) -> None:
         from houston.server.bus.sim_node import serve_forever
 
-        world = sim_world(self.bench, camera_scale=self.camera_scale)
+        world = sim_world(self.bench, camera_scale=self.camera_scale, look=self.look)
         s = self.scene
         world.reset(s.config, needle_id=s.needle, seed=s.seed, giver=s.giver)
         serve_forever(world, node_bus(self.listen, self.connect), self.node)

@@ -13,7 +13,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from houston.core.errors import HoustonError, Interrupted
@@ -25,6 +25,7 @@ from houston.server.bus.local_rig import (
     start_sim_node,
     stop_node,
 )
+from houston.sim.look import Look
 
 
 def serving_port(host: str, port: int) -> int:
@@ -94,6 +95,7 @@ class ConsoleLaunch:
     method: str
     demos: Path
     bench: Path | None
+    look: Look = field(default_factory=Look)
 
 
 def run_console(launch: ConsoleLaunch) -> None:
@@ -112,7 +114,7 @@ def run_console(launch: ConsoleLaunch) -> None:
     with stop_on_signals(lambda: node):
         try:
             if not launch.robot:
-                node = start_sim_node(launch.endpoint, launch.bench)
+                node = start_sim_node(launch.endpoint, launch.bench, look=launch.look)
             where = "the robot" if launch.robot else "the simulator"
             print(f"connecting to {where} on {launch.endpoint} ...", flush=True)
             bus_rig = connect_bus_rig(launch.endpoint, bench, simulator=not launch.robot, node=node)
@@ -126,7 +128,7 @@ def run_console(launch: ConsoleLaunch) -> None:
                     # The arms already read DISABLED (their state stopped); a new node on the same
                     # endpoint brings them back, and the operator resets to carry on.
                     print(f"the simulator node exited ({node_exit(node)}); starting it again", flush=True)
-                    node = start_sim_node(launch.endpoint, launch.bench)
+                    node = start_sim_node(launch.endpoint, launch.bench, look=launch.look)
                     bus_rig.node = node
         finally:
             stop_node(node)

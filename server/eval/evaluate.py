@@ -15,7 +15,7 @@ import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import tyro
 from tqdm import tqdm
@@ -24,6 +24,10 @@ from houston.control.methods import METHOD_NAMES, METHODS, MethodName
 from houston.core.errors import ConfigError
 from houston.server.eval.plan import TrialSpec, plan
 from houston.server.recordings.results import RECORDINGS, RUN, ResultStore, read_run_json
+from houston.sim.look import Look
+
+if TYPE_CHECKING:
+    from houston.sim.world import SimOptions
 
 RecordWhat = Literal["failures", "all", "none"]
 
@@ -49,6 +53,7 @@ class EvalConfig:
     """configuration ids for single and unseen, each 0..27; none: all 28"""
     ray: str | None = None
     """Ray cluster for the trials (ray extra): auto, HOST:PORT or ray://HOST:PORT; none: local processes"""
+    look: Annotated[Look, tyro.conf.arg(name="")] = field(default_factory=Look)
 
     def __post_init__(self) -> None:
         if self.seed < 0:
@@ -72,8 +77,16 @@ class EvalConfig:
 
     def run_identity(self) -> dict[str, Any]:
         """What every command adding to one run directory must share: the base seed (trial keys
-        name the scene, the seed makes it). Other suites, methods and passes may be added."""
-        return {"seed": self.seed}
+        name the scene, the seed makes it) and the look the cameras are drawn in (none:
+        pybullet's, as runs before looks record it). Other suites, methods and passes may be added."""
+        look = None if self.look.is_pybullet else {"renderer": self.look.renderer, "seed": self.look.seed}
+        return {"seed": self.seed, "look": look}
+
+    def sim_options(self) -> SimOptions:
+        """The options every trial's simulator is built with."""
+        from houston.sim.world import SimOptions
+
+        return SimOptions(look=self.look)
 
 
 class RunFile:
@@ -89,7 +102,7 @@ class RunFile:
             if started != identity:
                 raise ConfigError(
                     f"{out} holds a run made with {started}; this command asks for {identity}. "
-                    "Use the same seed or another --out."
+                    "Use the same seed and look, or another --out."
                 )
         else:
             self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -138,7 +151,7 @@ class _Worker:
 _worker: _Worker | None = None
 
 
-def _init_worker(out: str, record: RecordWhat) -> None:
+def _init_worker(out: str, record: RecordWhat, options: SimOptions) -> None:
     global _worker
     import signal
 
@@ -149,7 +162,7 @@ def _init_worker(out: str, record: RecordWhat) -> None:
 
     set_default_threads(1)
     logging.getLogger().setLevel(logging.ERROR)
-    _worker = _Worker(Path(out), record, SimWorld())
+    _worker = _Worker(Path(out), record, SimWorld(options=options))
 
 
 def run_one(spec: TrialSpec, world: Any, out: Path, record: RecordWhat) -> dict[str, Any]:
@@ -181,17 +194,17 @@ def _results(todo: list[TrialSpec], cfg: EvalConfig, out: Path) -> Iterator[dict
     if cfg.ray is not None:
         from houston.server.eval.ray_trials import RayTrials
 
-        return RayTrials(cfg.ray, cfg.workers, run_one, cfg.record, out).results(todo)
+        return RayTrials(cfg.ray, cfg.workers, run_one, cfg.record, out, cfg.sim_options()).results(todo)
     return _local_results(todo, cfg, out)
 
 
 def _local_results(todo: list[TrialSpec], cfg: EvalConfig, out: Path) -> Iterator[dict[str, Any]]:
     if cfg.workers == 1:
-        _init_worker(str(out), cfg.record)
+        _init_worker(str(out), cfg.record, cfg.sim_options())
         yield from map(_run_in_worker, todo)
         return
     context = mp.get_context("spawn")
-    with context.Pool(cfg.workers, _init_worker, (str(out), cfg.record)) as pool:
+    with context.Pool(cfg.workers, _init_worker, (str(out), cfg.record, cfg.sim_options())) as pool:
         yield from pool.imap_unordered(_run_in_worker, todo)
 
 

@@ -50,7 +50,7 @@ class Finished:
 class TrialActor:
     """One simulator on a Ray worker, reused for every trial it is given."""
 
-    def __init__(self, runner: TrialRunner, record: str) -> None:
+    def __init__(self, runner: TrialRunner, record: str, options: Any = None) -> None:
         from houston.perception.onnx_session import set_default_threads
         from houston.sim.world import SimWorld
 
@@ -58,7 +58,7 @@ class TrialActor:
         logging.getLogger().setLevel(logging.ERROR)
         self._runner = runner
         self._record = record
-        self._world = SimWorld()
+        self._world = SimWorld(options=options)
         self._scratch = Path(tempfile.mkdtemp(prefix="houston-ray-"))
 
     def ready(self) -> int:
@@ -116,9 +116,12 @@ def _write_atomically(path: Path, data: bytes) -> None:
 
 class RayTrials:
     """Runs trials on `actors` Ray actors of the cluster at `address`; yields each finished
-    trial's record (its recording written under `out`) in the order they finish."""
+    trial's record (its recording written under `out`) in the order they finish; each actor's
+    simulator is built with `options` (a `SimOptions`; none: the defaults)."""
 
-    def __init__(self, address: str, actors: int, runner: TrialRunner, record: str, out: Path) -> None:
+    def __init__(
+        self, address: str, actors: int, runner: TrialRunner, record: str, out: Path, options: Any = None
+    ) -> None:
         if actors < 1:
             raise ConfigError(f"eval: --workers (Ray actors) must be >= 1, got {actors}")
         self.address = address
@@ -126,6 +129,7 @@ class RayTrials:
         self.runner = runner
         self.record = record
         self.out = Path(out)
+        self.options = options
         self.retried = 0  # trials run again because their actor died
 
     def results(self, todo: list[TrialSpec]) -> Iterator[dict[str, Any]]:
@@ -148,7 +152,7 @@ class RayTrials:
         # In flight: ref -> (actor, the trial it runs or None while the actor is starting).
         pending: dict[Any, tuple[Any, TrialSpec | None]] = {}
         for _ in range(min(self.actors, len(todo))):
-            actor = remote.remote(self.runner, self.record)
+            actor = remote.remote(self.runner, self.record, self.options)
             pending[actor.ready.remote()] = (actor, None)
         try:
             while queue or any(spec is not None for _, spec in pending.values()):

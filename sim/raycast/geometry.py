@@ -28,6 +28,7 @@ __all__ = [
     "NO_HIT",
     "STEP_FRACTION",
     "TIP_RADIUS_FRACTION",
+    "Clusters",
     "ConvexPolyhedron",
     "Cylinder",
     "NeedleArc",
@@ -36,6 +37,7 @@ __all__ = [
     "TableTop",
     "cast",
     "cone_mask",
+    "culling_clusters",
     "normals_at",
 ]
 
@@ -235,6 +237,12 @@ class NeedleArc(Shape):
         self.bound_center = self.T[:3, :3] @ centre + self.T[:3, 3]
         self.bound_radius = float(np.linalg.norm(arc - centre, axis=1).max() + self.wire)
 
+    def centreline(self, count: int) -> np.ndarray:
+        """`count` world points (count, 3) along the wire's centreline, tip to tail."""
+        angles = np.linspace(0.0, self.arc, count)
+        local = np.stack([np.cos(angles), np.sin(angles), np.zeros_like(angles)], 1) * self.radius
+        return local @ self.T[:3, :3].T + self.T[:3, 3]
+
     def nearest_angle(self, local: np.ndarray) -> np.ndarray:
         """Arc angle (N,) (rad) of the centreline point nearest each needle-frame point (N, 3)."""
         a = np.mod(np.arctan2(local[:, 1], local[:, 0]), 2 * np.pi)
@@ -270,6 +278,16 @@ class NeedleArc(Shape):
         root = np.sqrt(disc[live])
         t = np.maximum(-b[live] - root, t_min)
         t_end = -b[live] + root
+        # The wire lies in the slab |z| <= its radius of the needle's plane: march only there.
+        dz, oz = d[live, 2], o[2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            a_, b_ = (-self.wire - oz) / dz, (self.wire - oz) / dz
+        flat = np.abs(dz) < _PARALLEL
+        slab_lo = np.where(flat, np.where(abs(oz) <= self.wire, -np.inf, np.inf), np.minimum(a_, b_))
+        slab_hi = np.where(flat, np.where(abs(oz) <= self.wire, np.inf, -np.inf), np.maximum(a_, b_))
+        t, t_end = np.maximum(t, slab_lo), np.minimum(t_end, slab_hi)
+        crosses = t < t_end
+        live, t, t_end = live[crosses], t[crosses], t_end[crosses]
         for _ in range(MAX_STEPS):
             if not live.size:
                 break
@@ -290,7 +308,11 @@ class NeedleArc(Shape):
         return n @ R.T
 
 
-def _clusters(shapes: tuple[Shape, ...]) -> list[tuple[np.ndarray, float, list[int]]]:
+# Shapes grouped for culling: (centre (3,), radius m, member indices) each.
+Clusters = list[tuple[np.ndarray, float, list[int]]]
+
+
+def culling_clusters(shapes: tuple[Shape, ...]) -> Clusters:
     """Shapes grouped for culling: (centre (3,), radius, member indices); small shapes within
     `CLUSTER_M` of a cluster's first member share its test, large ones are tested alone."""
     groups: list[tuple[np.ndarray, list[int]]] = []
@@ -335,15 +357,20 @@ def _cone_candidates(
 
 
 def cast(
-    shapes: tuple[Shape, ...], origin: np.ndarray, dirs: np.ndarray, t_min: float = 0.0
+    shapes: tuple[Shape, ...],
+    origin: np.ndarray,
+    dirs: np.ndarray,
+    t_min: float = 0.0,
+    clusters: Clusters | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """First hit of each ray (origin (3,), unit directions (N, 3)) among `shapes`: distance (N,)
-    (m, inf where none) and the shape's index (N,) (-1 where none)."""
+    (m, inf where none) and the shape's index (N,) (-1 where none); `clusters`: the shapes'
+    `culling_clusters`, if already made for them."""
     t_best = np.full(len(dirs), NO_HIT)
     index = np.full(len(dirs), -1, dtype=np.int64)
     origin = np.asarray(origin, dtype=float)
     dirs32 = dirs.astype(np.float32)
-    clusters = _clusters(shapes)
+    clusters = culling_clusters(shapes) if clusters is None else clusters
     groups = _cone_candidates([(c, r) for c, r, _ in clusters], origin, dirs32)
     for (_, _, members), group in zip(clusters, groups, strict=True):
         if not group.size:

@@ -148,6 +148,12 @@ class RaycastScene:
     needle_index: int
 
     @property
+    def needle(self) -> NeedleArc | None:
+        """The needle's shape (none without one)."""
+        shape = self.shapes[self.needle_index] if self.needle_index >= 0 else None
+        return shape if isinstance(shape, NeedleArc) else None
+
+    @property
     def table_index(self) -> int:
         """Index of the table top (-1 without one)."""
         return self.parts.index(Part.TABLE) if Part.TABLE in self.parts else -1

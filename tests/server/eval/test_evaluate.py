@@ -164,3 +164,22 @@ def test_ctrl_c_on_eval_is_one_line_and_exit_130(tmp_path):
     assert proc.returncode == 130, err
     lines = [line for line in err.splitlines() if line.strip() and not line.startswith("eval single")]
     assert "Traceback" not in err and "houston: interrupted" in err and len(lines) <= 1, err
+
+
+def test_a_lab_looks_run_takes_no_trials_drawn_in_another_look(tmp_path):
+    from houston.sim.look import LAB_A, LAB_B
+
+    RunFile(tmp_path / "lab", EvalConfig(look=LAB_A))
+    RunFile(tmp_path / "lab", EvalConfig(look=LAB_A))  # the same look resumes
+    for other in (EvalConfig(), EvalConfig(look=LAB_B)):
+        with pytest.raises(ConfigError, match="same seed and look"):
+            RunFile(tmp_path / "lab", other)
+    with pytest.raises(ConfigError, match="same seed and look"):
+        RunFile(tmp_path / "pybullet", EvalConfig())
+        RunFile(tmp_path / "pybullet", EvalConfig(look=LAB_A))
+    assert EvalConfig(look=LAB_A).sim_options().look == LAB_A
+
+
+def test_a_run_from_before_looks_resumes_as_pybullet(tmp_path):
+    (tmp_path / "run.json").write_text(json.dumps({"seed": 0, "sessions": []}))
+    RunFile(tmp_path, EvalConfig())
