@@ -111,6 +111,10 @@ class DatasetWriter:
             record[folder] = f"{folder}/{name}"
         self._manifest.append(record)
 
+    def remove(self, sample_id: int) -> None:
+        """Take sample `sample_id` out of the manifest (atomically; its images stay, unread)."""
+        self._manifest.rewrite([e for e in self._manifest.entries() if int(e.get("id", -1)) != sample_id])
+
 
 def load_sample(root: Path, entry: dict[str, Any]) -> Sample:
     """Read one sample's images."""

@@ -115,6 +115,8 @@ class StereoNeedleEstimator:
         self.segment = segment
         self.config = config or EstimatorConfig()
         self.last_timings_ms: dict[str, float] = {}
+        # The cleaned masks (left, right) of the last estimate: what a labeller is proposed.
+        self.last_masks: tuple[np.ndarray, np.ndarray] | None = None
 
     def estimate(
         self,
@@ -133,6 +135,7 @@ class StereoNeedleEstimator:
         )
         mask_l = drop_small_components(mask_l, self.config.min_component_px)
         mask_r = drop_small_components(mask_r, self.config.min_component_px)
+        self.last_masks = (mask_l, mask_r)
         t1 = t2 = t3 = time.perf_counter()
         if not mask_l.any() or not mask_r.any():
             state = NeedleState(False, "no needle pixels in the segmentation", frame_id=left.frame_id)

@@ -9,7 +9,9 @@ and `right.yaml`; and `gripper.json` (optional):
      "truth": {"note": ..., "center_m": [...], "normal": [...], "tip_m": [...], "radius_m": ...}}
 
 `truth` is the simulator's ground truth of the needle in the left optical frame: it scores an
-estimate and is never an estimator's input. Every key but `gripper_m`, `radius_m` and `truth`
+estimate and is never an estimator's input; so are `truth_left_mask.png` and
+`truth_right_mask.png` beside a simulated pair (the renderer's needle masks, 0 or 255), a
+scripted labeller's eyes. Every key but `gripper_m`, `radius_m` and `truth`
 is for people; each of the three may be absent (`houston estimate --dir` then has no tip hint,
 takes `--radius`, reports no errors).
 """
@@ -36,6 +38,7 @@ __all__ = [
     "PAIR_FILES",
     "RIGHT_IMAGE",
     "RIGHT_INFO",
+    "TRUTH_MASK_FILES",
     "TRUTH_NOTE",
     "GripperFile",
     "NeedleTruth",
@@ -50,6 +53,7 @@ RIGHT_IMAGE = "right.png"
 LEFT_INFO = "left.yaml"
 RIGHT_INFO = "right.yaml"
 GRIPPER_FILE = "gripper.json"
+TRUTH_MASK_FILES = ("truth_left_mask.png", "truth_right_mask.png")  # simulated pairs only
 # The files that make a folder a snapshot (gripper.json is optional).
 PAIR_FILES = (LEFT_IMAGE, RIGHT_IMAGE, LEFT_INFO, RIGHT_INFO)
 TRUTH_NOTE = "ground truth from the simulator, for scoring only (never an estimator's input)"
@@ -176,20 +180,27 @@ def write_pair_folder(
     info_left: CameraInfo,
     info_right: CameraInfo,
     gripper: GripperFile,
+    truth_masks: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[Path, ...]:
     """Write a snapshot into `folder` (made if new): the RGB images (H, W, 3) uint8, their
-    calibrations and gripper.json; the paths written. HoustonError if a file cannot be written."""
+    calibrations, gripper.json and, from a simulator, the true needle masks (H, W) bool; the
+    paths written. HoustonError if a file cannot be written."""
+    written = []
     try:
         folder.mkdir(parents=True, exist_ok=True)
         for name, rgb in ((LEFT_IMAGE, rgb_left), (RIGHT_IMAGE, rgb_right)):
             if not cv2.imwrite(str(folder / name), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)):
                 raise HoustonError(f"cannot write image {folder / name}")
+        for name, mask in zip(TRUTH_MASK_FILES, truth_masks or (), strict=False):
+            if not cv2.imwrite(str(folder / name), mask.astype(np.uint8) * 255):
+                raise HoustonError(f"cannot write image {folder / name}")
+            written.append(folder / name)
         write_camera_info(info_left, folder / LEFT_INFO)
         write_camera_info(info_right, folder / RIGHT_INFO)
         (folder / GRIPPER_FILE).write_text(json.dumps(gripper.to_json(), indent=2) + "\n")
     except OSError as exc:
         raise HoustonError(f"cannot write the snapshot into {folder}: {exc.strerror or exc}") from None
-    return tuple(folder / name for name in (*PAIR_FILES, GRIPPER_FILE))
+    return (*(folder / name for name in (*PAIR_FILES, GRIPPER_FILE)), *written)
 
 
 def is_pair_folder(folder: Path) -> bool:
@@ -197,7 +208,7 @@ def is_pair_folder(folder: Path) -> bool:
     return any((folder / name).exists() for name in PAIR_FILES)
 
 
-def pair_folders(root: Path) -> list[Path]:
+def pair_folders(root: Path, option: str = "dir") -> list[Path]:
     """The snapshots under `root`: `root` itself where it holds one, else its subfolders that
     do, in sorted order; HoustonError where there is none."""
     if not root.is_dir():
@@ -207,9 +218,9 @@ def pair_folders(root: Path) -> list[Path]:
     try:
         folders = sorted(p for p in root.iterdir() if p.is_dir() and is_pair_folder(p))
     except OSError as exc:
-        raise HoustonError(f"--dir {root}: cannot list it ({exc.strerror or exc})") from None
+        raise HoustonError(f"--{option} {root}: cannot list it ({exc.strerror or exc})") from None
     if not folders:
         raise HoustonError(
-            f"--dir {root} holds no stereo snapshot ({', '.join(PAIR_FILES)}), nor do its subfolders"
+            f"--{option} {root} holds no stereo snapshot ({', '.join(PAIR_FILES)}), nor do its subfolders"
         )
     return folders

@@ -4,7 +4,9 @@ Writes a checkpoint after every epoch, then the final weights and a JSON manifes
 saying how they were made (data, epochs, seed, held-out IoU), and their ONNX export for the
 runtime (`houston.perception.onnx_export`). `no_sim=True` is the paper's
 No-Sim-Data ablation: the in-gripper set alone, for as many steps as pre-training plus
-fine-tuning take.
+fine-tuning take (a lab's labels alone, with no floating set beside them: the fine-tuning epochs).
+From a checkpoint (`--from W.pt`) it fine-tunes only, as the paper fine-tuned on its 200
+labelled images of the needle in the gripper.
 """
 
 from __future__ import annotations
@@ -25,11 +27,12 @@ from houston.core.segmentation_data import EMPTY_SET, FLOATING_SET, IN_GRIPPER_S
 from houston.perception.augment import augment, resize_crop, unit_rgb, zoom
 from houston.perception.dataset import Sample, load_dataset
 from houston.perception.onnx_export import export_segmentation
-from houston.perception.segnet import SIDE_MULTIPLE
+from houston.perception.segnet import SIDE_MULTIPLE, WeightsInfo
 from houston.perception.segnet_torch import (
     DEFAULT_WIDTHS,
     SegmentationNet,
     checkpoint_state,
+    load_segnet,
     make_segnet,
     to_tensor,
 )
@@ -149,9 +152,11 @@ def _run_epochs(net, sets, epochs, steps, lr, cfg, rng, checkpoints: Path, tag: 
         torch.save(checkpoint_state(net), checkpoints / f"{tag}_epoch{epoch + 1:02d}.pt")
 
 
-def _command(data: Path, out: Path, cfg: TrainConfig) -> str:
-    """The `houston train segmentation` command line that trains with `cfg`."""
+def _command(data: Path, out: Path, cfg: TrainConfig, start: Path | None = None) -> str:
+    """The `houston train segmentation` command line that trains with `cfg` (from `start`)."""
     words = [f"houston train segmentation --data {data} --out {out}"]
+    if start is not None:
+        words.append(f"--from {start}")
     words.append(f"--pretrain-epochs {cfg.pretrain_epochs} --finetune-epochs {cfg.finetune_epochs}")
     words.append(f"--seed {cfg.seed} --threads {cfg.threads} --crop-px {cfg.crop_px} --arch {cfg.arch}")
     words.append(f"--empty-share {cfg.empty_share}")
@@ -173,9 +178,16 @@ def _git_commit() -> str:
         return "unknown"
 
 
-def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool = True) -> dict:
+def train_segmentation(
+    data: Path, out: Path, cfg: TrainConfig, progress: bool = True, start: Path | None = None
+) -> dict:
     """Train and write `out` (.pt) with its manifest (.json) and its ONNX export (.onnx, with
-    .onnx.json) beside it; returns the manifest."""
+    .onnx.json) beside it; returns the manifest. With `start` (a checkpoint), fine-tune it only:
+    no pre-training, `cfg.finetune_epochs` on the in-gripper set of `data` (a lab's labelled
+    images: `houston label masks`), the floating and empty sets mixed in only where `data` has
+    them; the manifest gives the held-out IoU before and after."""
+    if start is not None:
+        return _fine_tune(data, out, cfg, start, progress)
     torch.manual_seed(cfg.seed)
     torch.set_num_threads(cfg.threads)
     rng = np.random.default_rng(cfg.seed)
@@ -207,7 +219,7 @@ def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool =
     }
     if cfg.no_sim:
         floating_steps = 0
-        if cfg.pretrain_epochs:
+        if cfg.pretrain_epochs and (Path(data) / FLOATING_SET).is_dir():
             n_floating = len(load_dataset(Path(data) / FLOATING_SET))
             floating_steps = cfg.pretrain_epochs * max(1, 2 * n_floating // cfg.batch_size)
         epochs = (
@@ -268,6 +280,74 @@ def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool =
     manifest["iou_in_gripper_val"] = round(iou(net, gripper_val), 4)
     if empty_val:
         manifest["empty_val_images_with_needle"] = images_with_needle(net, empty_val)
+    return _write(net, data, out, cfg, manifest, t0)
+
+
+def _optional_set(data: Path, name: str, cfg: TrainConfig) -> tuple[list[Sample], list[Sample]]:
+    """The (train, held-out) split of set `name` of `data`, empty where the folder is absent."""
+    folder = Path(data) / name
+    return _split(load_dataset(folder), cfg.val_fraction, cfg.seed) if folder.is_dir() else ([], [])
+
+
+def _fine_tune(data: Path, out: Path, cfg: TrainConfig, start: Path, progress: bool) -> dict:
+    torch.manual_seed(cfg.seed)
+    torch.set_num_threads(cfg.threads)
+    rng = np.random.default_rng(cfg.seed)
+    net = load_segnet(start)
+    gripper_train, gripper_val = _split(load_dataset(Path(data) / IN_GRIPPER_SET), cfg.val_fraction, cfg.seed)
+    floating_train, _ = _optional_set(data, FLOATING_SET, cfg)
+    empty_train, empty_val = _optional_set(data, EMPTY_SET, cfg)
+    g_rgb, g_masks = _images(gripper_train)
+    f_rgb, f_masks = _images(floating_train)
+    e_rgb, e_masks = _images(empty_train)
+    empty_share = cfg.empty_share if empty_train else 0.0
+    floating_share = cfg.finetune_floating_share if floating_train else 0.0
+    checkpoints = Path(out).with_suffix("").parent / (Path(out).stem + "_checkpoints")
+    checkpoints.mkdir(parents=True, exist_ok=True)
+    t0 = time.time()
+    manifest: dict = {
+        "config": asdict(cfg),
+        "from": str(start),
+        "from_made_by": WeightsInfo.read(Path(start)).manifest.get("command"),
+        "in_gripper_train": len(gripper_train),
+        "in_gripper_val": len(gripper_val),
+        "floating_train": len(floating_train),
+        "empty_train": len(empty_train),
+        "empty_val": len(empty_val),
+        "iou_in_gripper_val_before": round(iou(net, gripper_val), 4),
+    }
+    _run_epochs(
+        net,
+        [
+            (g_rgb, g_masks, (1.0 - empty_share) * (1.0 - floating_share)),
+            (f_rgb, f_masks, (1.0 - empty_share) * floating_share),
+            (e_rgb, e_masks, empty_share),
+        ],
+        cfg.finetune_epochs,
+        max(1, len(g_rgb) // cfg.batch_size),
+        cfg.finetune_lr,
+        cfg,
+        rng,
+        checkpoints,
+        "finetune",
+        progress,
+    )
+    manifest["iou_in_gripper_val"] = round(iou(net, gripper_val), 4)
+    if empty_val:
+        manifest["empty_val_images_with_needle"] = images_with_needle(net, empty_val)
+    return _write(net, data, out, cfg, manifest, t0, start)
+
+
+def _write(
+    net: SegmentationNet,
+    data: Path,
+    out: Path,
+    cfg: TrainConfig,
+    manifest: dict,
+    t0: float,
+    start: Path | None = None,
+) -> dict:
+    """Write the weights, their manifest (how they were made, completed here) and their export."""
     manifest.update(
         train_seconds=round(time.time() - t0, 1),
         machine=f"{platform.machine()}, torch {torch.__version__}, {cfg.threads} CPU threads",
@@ -276,7 +356,7 @@ def train_segmentation(data: Path, out: Path, cfg: TrainConfig, progress: bool =
         data_made_by=json.loads(made_by.read_text())
         if (made_by := Path(data) / "datagen.json").exists()
         else None,
-        command=_command(data, out, cfg),
+        command=_command(data, out, cfg, start),
         parameters=sum(p.numel() for p in net.parameters()),
     )
     Path(out).parent.mkdir(parents=True, exist_ok=True)

@@ -238,6 +238,14 @@ BAD_INPUTS: tuple[BadInput, ...] = (
     BadInput(("bench", "faults"), OUT_OF_RANGE, "--eval-kills 0", ("--eval-kills", "0"), "--eval-kills"),
     BadInput(("bench", "deadlines"), OUT_OF_RANGE, "--hogs 17", ("--hogs", "17"), "--hogs"),
     BadInput(("bench", "look"), OUT_OF_RANGE, "--look -1", ("--look", "-1"), "--look"),
+    BadInput(
+        ("label", "masks"),
+        MISSING,
+        "--pairs (missing)",
+        ("--pairs", "{missing}", "--out", "{work}/l"),
+        "{missing}",
+    ),
+    BadInput(("label", "status"), MISSING, "--out (missing)", ("--out", "{missing}"), "{missing}"),
     BadInput(("sim",), UNKNOWN_NAME, "--renderer blender", ("--renderer", "blender"), "--renderer"),
     BadInput(
         ("snapshot",), NO_PERMISSION, "--out (not writable)", ("--out", "{blocked}.png"), "{blocked}.png"

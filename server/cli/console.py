@@ -17,6 +17,7 @@ from houston.server.cli.options import (
     LookOption,
     MethodName,
     check_endpoint,
+    input_folder,
     output_folder,
     positive,
 )
@@ -51,12 +52,23 @@ class Console:
     bench: BenchFile = None
     look: LookOption = field(default_factory=Look)
     """(with the simulator) the renderer and look of its cameras"""
+    pairs: Path | None = None
+    """folder of stereo snapshots to label on the Masks tab (with --labels); none: no Masks tab"""
+    labels: Path | None = None
+    """folder the Masks tab's labels go to (`houston label masks --out`), with --pairs"""
 
     def __post_init__(self) -> None:
         if self.connect:
             check_endpoint("connect", self.connect)
         if not 0 <= self.port <= 65535:
             raise HoustonError(f"--port must be in 0..65535 (0: any free port), got {self.port}")
+        if (self.pairs is None) != (self.labels is None):
+            raise HoustonError(
+                "--pairs and --labels go together: the snapshots to label and where the labels go"
+            )
+        if self.pairs is not None and self.labels is not None:
+            input_folder("pairs", self.pairs)
+            output_folder("labels", self.labels)
 
     def run(self) -> None:
         from houston.server.bus.local_rig import free_local_port
@@ -72,7 +84,16 @@ class Console:
         endpoint = self.connect or (DEFAULT_ENDPOINT if self.robot else f"tcp/127.0.0.1:{free_local_port()}")
         demos = self.demos or default_demos_dir()
         launch = ConsoleLaunch(
-            self.robot, endpoint, self.host, port, self.method, demos, self.bench, self.look
+            self.robot,
+            endpoint,
+            self.host,
+            port,
+            self.method,
+            demos,
+            self.bench,
+            self.look,
+            self.pairs,
+            self.labels,
         )
         run_console(launch)
 

@@ -134,8 +134,10 @@ class Handover:
 class Snapshot:
     """Render one camera of the bench to a PNG, after the giver presents the needle; `--stereo`
     writes the rectified stereo pair into the folder OUT instead (left.png, right.png, left.yaml,
-    right.yaml, gripper.json with the gripper's encoder position and the needle's truth), the
-    input of `houston estimate --dir OUT`."""
+    right.yaml, gripper.json with the gripper's encoder position and the needle's truth, and the
+    true needle masks), the input of `houston estimate --dir OUT`; `--stereo --count N` writes N
+    of them into OUT/pair_0000, ... (the arms giving in turn, each configuration in turn, the
+    seed counting up; resumes), the input of `houston label masks --pairs OUT`."""
 
     out: Path
     """file path of the PNG to write; with --stereo: the folder to write the pair into (made if new)"""
@@ -146,11 +148,17 @@ class Snapshot:
     scene: Annotated[Scene, tyro.conf.arg(name="")] = field(default_factory=Scene)
     present: bool = True
     """present the needle first; --no-present: the start pose"""
+    count: int | None = None
+    """with --stereo: how many snapshots to write into OUT/pair_0000, ..., >= 1; none: one, into OUT"""
     camera_scale: CameraScale = 1.0
     bench: BenchFile = None
     look: LookOption = field(default_factory=Look)
 
     def __post_init__(self) -> None:
+        if self.count is not None:
+            if not self.stereo:
+                raise HoustonError("--count takes --stereo: it writes that many stereo snapshots")
+            at_least("count", self.count, 1)
         if self.stereo and self.camera is not None:
             raise HoustonError(
                 "--camera names one camera; --stereo writes both stereo cameras: give one of them"
@@ -162,11 +170,19 @@ class Snapshot:
         check_camera_scale(self.camera_scale)
 
     def run(self) -> None:
-        from houston.server.datasets.snapshot import render_snapshot, render_stereo_snapshot
+        from houston.server.datasets.snapshot import (
+            render_snapshot,
+            render_stereo_snapshot,
+            render_stereo_snapshots,
+        )
 
         world = sim_world(self.bench, camera_scale=self.camera_scale, look=self.look)
         s = self.scene
         scene = (s.config, s.giver, s.needle, self.present, s.seed)
+        if self.count is not None:
+            folders = render_stereo_snapshots(world, self.out, self.count, s.needle, self.present, s.seed)
+            print(f"wrote {len(folders)} stereo snapshots into {self.out}")
+            return
         if self.stereo:
             written = render_stereo_snapshot(world, self.out, *scene)
             print(f"wrote {self.out}: {', '.join(path.name for path in written)}")

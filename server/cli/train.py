@@ -22,24 +22,35 @@ __all__ = ["Export", "TrainGrasp", "TrainSegmentation"]
 class TrainSegmentation:
     """Train the segmentation network: pre-train on floating needles, fine-tune on in-gripper
     ones (with a share of floating ones), camera effects drawn on every crop; OUT is the weights
-    file, written with its manifest (.json) and ONNX export (.onnx)."""
+    file, written with its manifest (.json) and ONNX export (.onnx). `--from W.pt` fine-tunes
+    those weights only (`--finetune-epochs`) on DATA's in-gripper set, e.g. a lab's labelled
+    images (`houston label masks --out DATA`); `--no-sim` on such DATA trains on them alone."""
 
     data: Path
-    """folder made by `houston datagen` (floating/ and in_gripper/)"""
+    """folder made by `houston datagen` (floating/ and in_gripper/) or `houston label masks` (in_gripper/)"""
     out: Path
     """file path of the weights to write (.pt)"""
+    from_: Annotated[Path | None, tyro.conf.arg(name="from")] = None
+    """segmentation weights (.pt) to fine-tune instead of training anew; none: train anew"""
     training: Annotated[TrainConfig, tyro.conf.arg(name="")] = field(default_factory=TrainConfig)
 
     def __post_init__(self) -> None:
         training_extra("train segmentation")
         input_folder("data", self.data)
         output_file("out", self.out, new_folders=True)
+        if self.from_ is not None:
+            if not self.from_.is_file():
+                raise HoustonError(f"--from {self.from_} does not exist")
+            if self.training.no_sim:
+                raise HoustonError("--from fine-tunes weights; --no-sim trains anew on DATA alone: give one")
 
     def run(self) -> None:
         from houston.perception.train_seg import train_segmentation
 
-        manifest = train_segmentation(self.data, self.out, self.training)
-        print(f"wrote {self.out}: held-out in-gripper IoU {manifest['iou_in_gripper_val']:.3f}")
+        manifest = train_segmentation(self.data, self.out, self.training, start=self.from_)
+        before = manifest.get("iou_in_gripper_val_before")
+        was = "" if before is None else f" (before fine-tuning {before:.3f})"
+        print(f"wrote {self.out}: held-out in-gripper IoU {manifest['iou_in_gripper_val']:.3f}{was}")
 
 
 @dataclass(frozen=True)

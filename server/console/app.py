@@ -12,7 +12,8 @@ with one short line on stderr, no traceback (`ws_guard.py`). Brand (title, colou
 Help tab's text and its evaluation report page come from `web_assets/` (see `assets.py`).
 
 This module holds the server, theme, control lock, scene and refresh loop, and composes the
-tabs, one module each: `tab_run.py`, `tab_label.py`, `tab_review.py`, `tab_help.py`; they act
+tabs, one module each: `tab_run.py`, `tab_label.py`, `tab_review.py`, `tab_masks.py` (with
+`--pairs`), `tab_help.py`; they act
 through the `Actions` (`actions.py`) the app gives them.
 """
 
@@ -62,10 +63,13 @@ from houston.server.console.scene import (
 )
 from houston.server.console.tab_help import HelpTab
 from houston.server.console.tab_label import LabelTab
+from houston.server.console.tab_masks import MasksTab
 from houston.server.console.tab_review import ReviewTab
 from houston.server.console.tab_run import RunTab
 from houston.server.console.tool_geometry import needle_tube, part_poses, tool_parts
+from houston.server.console.viser_server import notify, open_server, run_telling
 from houston.server.console.ws_guard import install_ws_guard
+from houston.server.datasets.mask_labels import MaskLabelSession
 from houston.server.recordings.reader import Moment
 from houston.sim.needle import needle_by_id
 
@@ -136,24 +140,14 @@ class ConsoleApp:
         port: int = 8080,
         update_hz: float = 12.0,
         review: ReviewSession | None = None,
+        masks: MaskLabelSession | None = None,
     ):
         self.session = session
+        self.masks = masks
         self.lock = ControlLock()
         self.assets = load_assets()  # web_assets/: brand, logo, help (a bad brand file: ConfigError)
         self.ws_guard = install_ws_guard()  # messages no viser client sends: one line, no traceback
-        self.server = viser.ViserServer(host=host, port=port, label=self.assets.title, verbose=False)
-        if port and self.server.get_port() != port:  # viser moves to the next free port by itself
-            taken = self.server.get_port()
-            self.server.stop()
-            raise HoustonError(f"cannot serve on {host} port {port}: it is taken (viser offered {taken})")
-        self.server.gui.configure_theme(
-            titlebar_content=self.assets.titlebar(),
-            control_width="large",
-            dark_mode=self.assets.dark_mode,
-            show_logo=False,
-            show_share_button=False,
-            brand_color=self.assets.brand_rgb,
-        )
+        self.server = open_server(self.assets, host, port, self.assets.title)
         self.server.request_share_url = self._refuse_share  # type: ignore[method-assign]  # share links stay off
         self.host = host
         self._period_s = 1.0 / update_hz
@@ -304,6 +298,10 @@ class ConsoleApp:
             self.label_tab = LabelTab(gui, self.session, actions)
         with tabs.add_tab("Review"):
             self.review_tab = ReviewTab(gui, review, actions, self._show_moment)
+        self.masks_tab = None
+        if self.masks is not None:
+            with tabs.add_tab("Masks"):
+                self.masks_tab = MasksTab(gui, self.masks, actions)
         with tabs.add_tab("Help"):
             self.help_tab = HelpTab(gui, self.assets.help_md, lambda: self.review.root)
         self.label_tab.bind_hotkeys(gui)
@@ -329,20 +327,13 @@ class ConsoleApp:
         self.control_button.label = control_label(self.lock.holder)
 
     def _tell(self, client_id: int | None, title: str, body: str) -> None:
-        client = self.server.get_clients().get(client_id) if client_id is not None else None
-        if client is not None:
-            client.add_notification(title, body, auto_close_seconds=5.0, color="red")
+        notify(self.server, client_id, title, body)
 
     def _act(self, client_id: int | None, action: Callable[[], object]) -> bool:
         if not self.lock.allows(client_id):
             self._tell(client_id, "Read-only", "take control first")
             return False
-        try:
-            action()
-        except HoustonError as exc:
-            self._tell(client_id, "Not now", str(exc))
-            return False
-        return True
+        return run_telling(action, lambda title, body: self._tell(client_id, title, body))
 
     # ------------------------------------------------------------------ refresh
     def _loop(self) -> None:

@@ -15,6 +15,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from houston.core.errors import HoustonError, Interrupted
 from houston.server.bus.local_rig import (
@@ -26,6 +27,9 @@ from houston.server.bus.local_rig import (
     stop_node,
 )
 from houston.sim.look import Look
+
+if TYPE_CHECKING:
+    from houston.server.datasets.mask_labels import MaskLabelSession
 
 
 def serving_port(host: str, port: int) -> int:
@@ -96,6 +100,18 @@ class ConsoleLaunch:
     demos: Path
     bench: Path | None
     look: Look = field(default_factory=Look)
+    pairs: Path | None = None  # snapshots for the Masks tab, labelled into `labels`
+    labels: Path | None = None
+
+
+def mask_session(launch: ConsoleLaunch) -> MaskLabelSession | None:
+    """The Masks tab's labelling session, where the console was given snapshots to label."""
+    if launch.pairs is None or launch.labels is None:
+        return None
+    from houston.server.datasets.mask_labels import DEFAULT_WIRE_DIAMETER_M, MaskLabelSession
+    from houston.server.datasets.pair_estimates import make_estimator
+
+    return MaskLabelSession(launch.pairs, launch.labels, make_estimator(), DEFAULT_WIRE_DIAMETER_M)
 
 
 def run_console(launch: ConsoleLaunch) -> None:
@@ -119,7 +135,7 @@ def run_console(launch: ConsoleLaunch) -> None:
             print(f"connecting to {where} on {launch.endpoint} ...", flush=True)
             bus_rig = connect_bus_rig(launch.endpoint, bench, simulator=not launch.robot, node=node)
             session = HeadlessConsole(bus_rig.rig, config)
-            app = ConsoleApp(session, launch.host, launch.port)
+            app = ConsoleApp(session, launch.host, launch.port, masks=mask_session(launch))
             print(f"HOUSTON console on {app.url} (Ctrl-C to stop)", flush=True)
             print(f"demonstrations go to {config.demos}", flush=True)
             while True:

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import cv2
 
+from houston.core.bench import ARM_NAMES
 from houston.core.errors import HoustonError
 from houston.core.tool import LND_JAW
 from houston.core.transforms import inv_T
@@ -69,10 +70,33 @@ def render_stereo_snapshot(
     frame the images are rendered in)."""
     _stage(world, config_id, giver, needle_id, present, seed)
     left, right = world.cameras[STEREO_LEFT], world.cameras[STEREO_RIGHT]
-    rgb_left, rgb_right = world.render(STEREO_LEFT).rgb, world.render(STEREO_RIGHT).rgb
+    drawn_left, drawn_right = world.render(STEREO_LEFT), world.render(STEREO_RIGHT)
     T_calibrated_left_world = inv_T(SimCamera(world, STEREO_LEFT).T_world_camera)
     gripper_m = (T_calibrated_left_world @ sim_arm(world, giver).measured_cp())[:3, 3]
     radius_m = world.needle.radius_m
     truth = NeedleTruth.from_pose(inv_T(left.T_world_camera) @ world.T_world_needle(), radius_m)
     gripper = GripperFile(gripper_m, radius_m, giver, left.info.frame_id, truth)
-    return write_pair_folder(out, rgb_left, rgb_right, left.info, right.info, gripper)
+    masks = (drawn_left.needle_mask, drawn_right.needle_mask)
+    return write_pair_folder(out, drawn_left.rgb, drawn_right.rgb, left.info, right.info, gripper, masks)
+
+
+SNAPSHOT_FOLDER = "pair_{:04d}"  # the k-th of `render_stereo_snapshots`
+
+
+def render_stereo_snapshots(
+    world: SimWorld, out: Path, count: int, needle_id: int = 1, present: bool = True, seed: int = 0
+) -> list[Path]:
+    """`count` stereo snapshots into `out`/pair_0000, ... as a lab takes them of its bench: the
+    arms giving in turn, each in the 28 configurations in turn, cable error drawn from `seed` + k;
+    snapshots already there are kept (a killed run resumes). The folders, in order."""
+    from houston.perception.pair_folder import PAIR_FILES
+    from houston.sim.configurations import N_CONFIGURATIONS
+
+    folders = []
+    for k in range(count):
+        folder = Path(out) / SNAPSHOT_FOLDER.format(k)
+        if not all((folder / name).is_file() for name in PAIR_FILES):
+            config, giver = (k // len(ARM_NAMES)) % N_CONFIGURATIONS, ARM_NAMES[k % len(ARM_NAMES)]
+            render_stereo_snapshot(world, folder, config, giver, needle_id, present, seed + k)
+        folders.append(folder)
+    return folders

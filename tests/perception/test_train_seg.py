@@ -70,3 +70,23 @@ def test_training_writes_weights_manifest_and_export_and_no_sim_keeps_the_bench_
     manifest = train_segmentation(data, tmp_path / "n.pt", no_sim, progress=False)
     assert manifest["in_gripper_train"] + manifest["in_gripper_val"] == bench
     assert manifest["floating_train"] == 0
+
+
+def test_fine_tuning_starts_from_the_weights_and_needs_only_labelled_pairs(data, tmp_path):
+    import shutil
+
+    labels = tmp_path / "labels"
+    shutil.copytree(data / "in_gripper", labels / "in_gripper")  # a lab's labels: no other set
+    cfg = TrainConfig(pretrain_epochs=0, finetune_epochs=1, batch_size=4, crop_px=64, threads=1)
+    start = train_segmentation(data, tmp_path / "start.pt", cfg, progress=False)
+    manifest = train_segmentation(
+        labels, tmp_path / "tuned.pt", cfg, progress=False, start=tmp_path / "start.pt"
+    )
+    assert manifest["from"] == str(tmp_path / "start.pt") and "--from" in manifest["command"]
+    assert manifest["iou_in_gripper_val_before"] == start["iou_in_gripper_val"]  # the same held-out pairs
+    assert manifest["floating_train"] == 0 and manifest["empty_train"] == 0
+    assert (tmp_path / "tuned.onnx").exists()
+    alone = TrainConfig(
+        pretrain_epochs=2, finetune_epochs=1, batch_size=4, crop_px=64, threads=1, no_sim=True
+    )
+    assert train_segmentation(labels, tmp_path / "alone.pt", alone, progress=False)["floating_train"] == 0

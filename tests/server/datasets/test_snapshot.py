@@ -83,3 +83,23 @@ def test_estimate_dir_goes_on_past_a_swapped_pair_and_exits_2(snapshot, tmp_path
     assert out[2].startswith("summary: needle found in 1/2 pairs (1 unreadable or refused)")
     err = captured.err.strip().splitlines()
     assert err == ["houston: error: 1 of 2 pairs not estimated: see their lines"]
+
+
+def test_a_series_of_snapshots_alternates_the_giver_writes_truth_masks_and_resumes(tmp_path):
+    import cv2
+
+    from houston.perception.pair_folder import TRUTH_MASK_FILES, read_gripper_file
+    from houston.server.datasets.snapshot import render_stereo_snapshots
+    from houston.sim.world import SimWorld
+
+    world = SimWorld(SimWorld().bench.with_camera_scale(0.25))
+    folders = render_stereo_snapshots(world, tmp_path, 2, seed=5)
+    assert [f.name for f in folders] == ["pair_0000", "pair_0001"]
+    assert [read_gripper_file(f / "gripper.json").arm for f in folders] == ["PSM1", "PSM2"]
+    for name in TRUTH_MASK_FILES:
+        mask = cv2.imread(str(folders[0] / name), cv2.IMREAD_GRAYSCALE)
+        assert mask.shape == (180, 320) and (mask == 255).any()
+    written = (folders[1] / "left.png").stat().st_mtime_ns
+    render_stereo_snapshots(world, tmp_path, 3, seed=5)  # the first two are kept
+    assert (folders[1] / "left.png").stat().st_mtime_ns == written and (tmp_path / "pair_0002").is_dir()
+    world.close()

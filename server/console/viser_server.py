@@ -1,0 +1,49 @@
+"""What every HOUSTON page served by viser shares: the server on the asked-for port (a taken one
+is an error, never another), the brand's theme without a share button, notifications to one
+browser, and running an action for a browser with a failure told to it."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import viser
+
+from houston.core.errors import HoustonError
+from houston.server.console.assets import ConsoleAssets
+
+__all__ = ["notify", "open_server", "run_telling"]
+
+
+def open_server(assets: ConsoleAssets, host: str, port: int, label: str) -> viser.ViserServer:
+    """A viser server on `host`:`port` (0: any free port) in the brand's theme."""
+    server = viser.ViserServer(host=host, port=port, label=label, verbose=False)
+    if port and server.get_port() != port:  # viser moves to the next free port by itself
+        taken = server.get_port()
+        server.stop()
+        raise HoustonError(f"cannot serve on {host} port {port}: it is taken (viser offered {taken})")
+    server.gui.configure_theme(
+        titlebar_content=assets.titlebar(),
+        control_width="large",
+        dark_mode=assets.dark_mode,
+        show_logo=False,
+        show_share_button=False,
+        brand_color=assets.brand_rgb,
+    )
+    return server
+
+
+def notify(server: viser.ViserServer, client_id: int | None, title: str, body: str) -> None:
+    """A red notification to browser `client_id` (none: nobody)."""
+    client = server.get_clients().get(client_id) if client_id is not None else None
+    if client is not None:
+        client.add_notification(title, body, auto_close_seconds=5.0, color="red")
+
+
+def run_telling(action: Callable[[], object], tell: Callable[[str, str], None]) -> bool:
+    """Run `action`; a HoustonError is told ("Not now", its line) instead. Whether it ran through."""
+    try:
+        action()
+    except HoustonError as exc:
+        tell("Not now", str(exc))
+        return False
+    return True
