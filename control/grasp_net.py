@@ -27,8 +27,11 @@ __all__ = [
     "OUTPUT_NAME",
     "VERSION_KEY",
     "Ensemble",
+    "load_policy",
     "load_shipped",
     "majority",
+    "policy_file",
+    "policy_path",
     "shipped_policy",
 ]
 
@@ -102,14 +105,33 @@ class Ensemble:
         return Ensemble(session, kind, path)
 
 
-@cache
 def load_shipped(arm: str, axis: str) -> Ensemble:
     """The shipped ensemble for an arm and axis, read from disk once per process (ensembles
     are stateless at inference, so every trial can share it)."""
-    return Ensemble.load(shipped_policy(arm, axis))
+    return load_policy(None, arm, axis)
+
+
+@cache
+def load_policy(folder: Path | None, arm: str, axis: str) -> Ensemble:
+    """The ensemble for an arm and axis in `folder` (a `houston train grasp --out`; none: the
+    shipped ones), read from disk once per process."""
+    return Ensemble.load(policy_path(folder, arm, axis))
+
+
+def policy_path(folder: Path | None, arm: str, axis: str) -> Path:
+    """Path of the ensemble for an arm (PSM1/PSM2) and axis (x, y, or xy for Shared) in `folder`
+    (none: the shipped control/weights/); its ONNX export is beside it."""
+    if folder is None:
+        return Path(str(resources.files("houston.control").joinpath("weights", policy_file(arm, axis))))
+    return Path(folder) / policy_file(arm, axis)
+
+
+def policy_file(arm: str, axis: str) -> str:
+    """The file name of an arm's and axis's ensemble."""
+    return f"grasp_{arm}_{axis}.pt"
 
 
 def shipped_policy(arm: str, axis: str) -> Path:
     """Path of the shipped ensemble for an arm (PSM1/PSM2) and axis (x, y, or xy for Shared);
     its ONNX export is beside it."""
-    return Path(str(resources.files("houston.control").joinpath("weights", f"grasp_{arm}_{axis}.pt")))
+    return policy_path(None, arm, axis)

@@ -19,13 +19,14 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Protocol
 
 import numpy as np
 
 from houston.control.crops import AXES, CROPS, ego_crop
 from houston.control.demos import axis_vector, translate
-from houston.control.grasp_net import load_shipped
+from houston.control.grasp_net import load_policy
 from houston.core.bench import ARM_NAMES
 from houston.core.errors import ConfigError
 from houston.core.interfaces import Arm, Camera
@@ -156,9 +157,11 @@ class LearnedCorrection:
         self.on_step = on_step
 
     @staticmethod
-    def shipped(cameras: Mapping[str, Camera], config: GraspPolicyConfig | None = None) -> LearnedCorrection:
-        """The shipped ensembles for both arms and axes."""
-        policies = {(arm, axis): load_shipped(arm, axis) for arm in ARM_NAMES for axis in AXES}
+    def shipped(
+        cameras: Mapping[str, Camera], config: GraspPolicyConfig | None = None, folder: Path | None = None
+    ) -> LearnedCorrection:
+        """The ensembles for both arms and axes in `folder` (none: the shipped ones)."""
+        policies = {(arm, axis): load_policy(folder, arm, axis) for arm in ARM_NAMES for axis in AXES}
         return LearnedCorrection(policies, cameras, config)
 
     def _crop(self, receiver: Arm, axis: str) -> np.ndarray:
@@ -202,9 +205,11 @@ class SharedCorrection(LearnedCorrection):
         self.shared = policies
 
     @staticmethod
-    def shipped(cameras: Mapping[str, Camera], config: GraspPolicyConfig | None = None) -> SharedCorrection:
-        """The shipped Shared (x,y) ensembles for both arms."""
-        return SharedCorrection({arm: load_shipped(arm, "xy") for arm in ARM_NAMES}, cameras, config)
+    def shipped(
+        cameras: Mapping[str, Camera], config: GraspPolicyConfig | None = None, folder: Path | None = None
+    ) -> SharedCorrection:
+        """The Shared (x,y) ensembles for both arms in `folder` (none: the shipped ones)."""
+        return SharedCorrection({arm: load_policy(folder, arm, "xy") for arm in ARM_NAMES}, cameras, config)
 
     def correct(self, receiver: Arm) -> None:
         cfg, policy = self.config, self.shared[receiver.name]

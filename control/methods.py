@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Literal
 
 import numpy as np
@@ -36,52 +37,104 @@ from houston.core.errors import ConfigError
 from houston.core.interfaces import Camera
 from houston.core.rig import Rig
 
-__all__ = ["METHODS", "METHOD_NAMES", "Method", "MethodName", "build_controller", "method", "rgb_observer"]
+__all__ = [
+    "METHODS",
+    "METHOD_NAMES",
+    "SHIPPED",
+    "Method",
+    "MethodName",
+    "WeightSet",
+    "build_controller",
+    "method",
+    "rgb_observer",
+]
 
 # The networks' modules import onnxruntime and open their models: they are imported when a
 # method is built, so reading the registry (the CLI's choices) stays fast.
 
-ObserverFactory = Callable[[Rig, float], Observer]
-CorrectionFactory = Callable[[Mapping[str, Camera]], GraspCorrection]
+
+@dataclass(frozen=True)
+class WeightSet:
+    """The weights a method runs where they are not the shipped ones (a lab's, after its own
+    fine-tuning and demonstrations): the segmentation network, the No-Sim-Data one, and the
+    folder of grasp-policy ensembles (`houston train grasp --out`); none: the shipped one."""
+
+    segmentation: Path | None = None
+    """segmentation weights (.pt) of the stereo RGB methods, e.g. a lab's fine-tuned; none: the shipped"""
+    segmentation_no_sim: Path | None = None
+    """segmentation weights (.pt) of No Sim Data, e.g. trained on a lab's labels alone; none: the shipped"""
+    grasp: Path | None = None
+    """folder of grasp-policy ensembles (`houston train grasp --out`), e.g. a lab's; none: the shipped"""
+
+    def __post_init__(self) -> None:
+        for name, path in (
+            ("segmentation", self.segmentation),
+            ("segmentation-no-sim", self.segmentation_no_sim),
+        ):
+            if path is not None and not Path(path).is_file():
+                raise ConfigError(f"--{name} {path} does not exist")
+        if self.grasp is not None and not Path(self.grasp).is_dir():
+            raise ConfigError(f"--grasp {self.grasp} is not a folder of grasp policies")
+
+    def to_json(self) -> dict[str, str | None]:
+        return {k: None if v is None else str(v) for k, v in vars(self).items()}
 
 
-def rgb_observer(rig: Rig, radius_m: float, no_sim: bool = False) -> NeedleObserver:
-    """The stereo RGB observer on the rig's pair with the shipped segmentation weights (those
-    trained without the floating set if `no_sim`) behind the shipped patch detector."""
+SHIPPED = WeightSet()
+
+ObserverFactory = Callable[[Rig, float, WeightSet], Observer]
+CorrectionFactory = Callable[[Mapping[str, Camera], WeightSet], GraspCorrection]
+
+
+def rgb_observer(
+    rig: Rig, radius_m: float, weights: WeightSet = SHIPPED, no_sim: bool = False
+) -> NeedleObserver:
+    """The stereo RGB observer on the rig's pair with the segmentation weights of `weights`
+    (the No-Sim-Data ones if `no_sim`; the shipped ones where it names none) behind the shipped
+    patch detector."""
     from houston.perception.coarse_fine import detected_segmenter
     from houston.perception.estimator import StereoNeedleEstimator
-    from houston.perception.segnet import DEFAULT_WEIGHTS, NO_SIM_WEIGHTS, shipped_segmenter
+    from houston.perception.segnet import DEFAULT_WEIGHTS, NO_SIM_WEIGHTS, segmenter_at, shipped_segmenter
 
-    segmenter = shipped_segmenter(NO_SIM_WEIGHTS if no_sim else DEFAULT_WEIGHTS)
+    chosen = weights.segmentation_no_sim if no_sim else weights.segmentation
+    segmenter = (
+        shipped_segmenter(NO_SIM_WEIGHTS if no_sim else DEFAULT_WEIGHTS)
+        if chosen is None
+        else segmenter_at(Path(chosen))
+    )
     estimator = StereoNeedleEstimator(detected_segmenter(segmenter))
     return NeedleObserver(rig.cameras["stereo_left"], rig.cameras["stereo_right"], estimator, radius_m)
 
 
-def _rgb_no_sim(rig: Rig, radius_m: float) -> Observer:
-    return rgb_observer(rig, radius_m, no_sim=True)
+def _rgb(rig: Rig, radius_m: float, weights: WeightSet) -> Observer:
+    return rgb_observer(rig, radius_m, weights)
 
 
-def _depth(rig: Rig, radius_m: float) -> Observer:
+def _rgb_no_sim(rig: Rig, radius_m: float, weights: WeightSet) -> Observer:
+    return rgb_observer(rig, radius_m, weights, no_sim=True)
+
+
+def _depth(rig: Rig, radius_m: float, weights: WeightSet) -> Observer:
     if rig.depth is None:
         raise ConfigError("method depth_based needs a depth camera; this rig has none")
     left, right = rig.cameras["stereo_left"], rig.cameras["stereo_right"]
     return DepthNeedleObserver(left, right, rig.depth, radius_m)
 
 
-def _open_loop(cameras: Mapping[str, Camera]) -> GraspCorrection:
+def _open_loop(cameras: Mapping[str, Camera], weights: WeightSet) -> GraspCorrection:
     return OpenLoop()
 
 
-def _learned(cameras: Mapping[str, Camera]) -> GraspCorrection:
+def _learned(cameras: Mapping[str, Camera], weights: WeightSet) -> GraspCorrection:
     from houston.control.grasp_policy import LearnedCorrection
 
-    return LearnedCorrection.shipped(cameras)
+    return LearnedCorrection.shipped(cameras, folder=weights.grasp)
 
 
-def _shared(cameras: Mapping[str, Camera]) -> GraspCorrection:
+def _shared(cameras: Mapping[str, Camera], weights: WeightSet) -> GraspCorrection:
     from houston.control.grasp_policy import SharedCorrection
 
-    return SharedCorrection.shipped(cameras)
+    return SharedCorrection.shipped(cameras, folder=weights.grasp)
 
 
 @dataclass(frozen=True)
@@ -104,7 +157,7 @@ METHODS: dict[str, Method] = {
             "houston",
             "HOUSTON",
             "stereo RGB perception, learned pi_x then pi_y",
-            rgb_observer,
+            _rgb,
             _learned,
         ),
         Method(
@@ -112,7 +165,7 @@ METHODS: dict[str, Method] = {
             "HOUSTON verified",
             "HOUSTON, and the grasp verified (jaw angle and perception) before the giver opens:"
             " up to 4 closes, a lost needle acquired again",
-            rgb_observer,
+            _rgb,
             _learned,
             verified=True,
         ),
@@ -120,14 +173,14 @@ METHODS: dict[str, Method] = {
             "open_loop",
             "Open Loop",
             "stereo RGB perception, geometry + IK, no correction",
-            rgb_observer,
+            _rgb,
             _open_loop,
         ),
         Method(
             "shared_xy",
             "Shared (x, y) Grasp Policy",
             "stereo RGB perception, one network for both axes",
-            rgb_observer,
+            _rgb,
             _shared,
         ),
         Method(
@@ -172,22 +225,24 @@ def build_controller(
     wrap_observer: ObserverWrap | None = None,
     correction: GraspCorrection | None = None,
     latency: LatencyModel | None = None,
+    weights: WeightSet = SHIPPED,
 ) -> HandoverController:
     """The handover controller of method `method_name` on the rig's arms and cameras, for a
     needle of radius `radius_m`; `wrap_observer` (a recorder's, a console's tap) sees every
     estimate, the hold check's included; `correction` replaces the method's (experiments; it
     reads the cameras it was built with, so its crops are counted only if those count them).
     With a clock on the rig, every look costs time on it: a frame interval per read and the
-    perception latency of `latency` (default `LatencyModel()`) per estimate and per crop."""
+    perception latency of `latency` (default `LatencyModel()`) per estimate and per crop. The
+    networks are `weights`' (default: the shipped ones)."""
     spec = method(method_name)
     config = config or HandoverConfig()
     if spec.verified and config.verify is None:
         config = replace(config, verify=VerifyConfig())
     looks = None if rig.clock is None else Looks(rig, rig.clock, latency or LatencyModel())
     seen = rig if looks is None else looks.rig
-    observer = spec.observer(seen, radius_m)
+    observer = spec.observer(seen, radius_m, weights)
     hold_observer: Observer = (
-        observer if isinstance(observer, NeedleObserver) else rgb_observer(seen, radius_m)
+        observer if isinstance(observer, NeedleObserver) else rgb_observer(seen, radius_m, weights)
     )
     if looks is not None:
         counted = looks.observer(hold_observer, looks.latency.stereo_rgb_s)
@@ -208,7 +263,7 @@ def build_controller(
         rig.kinematics,
         np.array(rig.bench.world.workspace_center_m),
         rig.cameras["stereo_left"].T_world_camera[:3, 3],
-        correction or spec.correction(rig.cameras if looks is None else looks.correction_cameras),
+        correction or spec.correction(rig.cameras if looks is None else looks.correction_cameras, weights),
         config,
         on_event=on_event,
         hold_observer=hold_observer,

@@ -25,6 +25,7 @@ from tqdm import tqdm
 from houston.control.crops import AXES
 from houston.control.demos import COLLECT_MANIFEST, DemoDataset
 from houston.control.grasp_export import export_ensemble
+from houston.control.grasp_net import policy_path
 from houston.control.grasp_net_torch import NETS, GraspNet, SharedGraspNet, TorchEnsemble
 from houston.control.grasp_train_config import GraspTrainConfig, ensemble_jobs
 from houston.core.errors import ConfigError
@@ -229,8 +230,8 @@ def train_grasp(data: Path, out_dir: Path, cfg: GraspTrainConfig, progress: bool
             + (f" --grasp-epochs {cfg.epochs}" if cfg.epochs != GraspTrainConfig.epochs else ""),
             "machine": f"{platform.machine()}, torch {torch.__version__}, {cfg.threads} CPU threads",
         }
-        ensemble.save(Path(out_dir) / f"grasp_{arm}_{axis}.pt", manifest)
-        export_ensemble(Path(out_dir) / f"grasp_{arm}_{axis}.pt")
+        ensemble.save(policy_path(Path(out_dir), arm, axis), manifest)
+        export_ensemble(policy_path(Path(out_dir), arm, axis))
         manifests[f"{arm}_{axis}"] = manifest
     return manifests
 

@@ -31,6 +31,7 @@ __all__ = [
     "Segmenter",
     "WeightsInfo",
     "padded_batch",
+    "segmenter_at",
     "shipped_segmenter",
     "shipped_weights",
 ]
@@ -111,9 +112,15 @@ class Segmenter:
         return self.probabilities(rgb)[0] > self.threshold
 
 
-@cache
 def shipped_segmenter(name: str = DEFAULT_WEIGHTS) -> Segmenter:
     """The shipped segmenter `name` (segnet.pt, NO_SIM_WEIGHTS for the ablation or
     DETECTOR_WEIGHTS for the needle's candidates), read from
     disk once per process (inference is stateless, so every trial can share it)."""
-    return Segmenter(shipped_weights(name))
+    return segmenter_at(shipped_weights(name))
+
+
+@cache
+def segmenter_at(weights: Path) -> Segmenter:
+    """The segmenter of weights file `weights` (.pt with its export beside it, or .onnx), read
+    from disk once per process."""
+    return Segmenter(weights)

@@ -10,6 +10,7 @@ from typing import Annotated
 
 import tyro
 
+from houston.control.methods import WeightSet
 from houston.core.bench import ARM_NAMES
 from houston.core.errors import HoustonError
 from houston.perception.onnx_session import check_threads
@@ -64,6 +65,7 @@ class Collect:
     threads: int = 1
     """CPU threads for perception, 1..64 (1 lets collectors run side by side, one per core)"""
     look: LookOption = field(default_factory=Look)
+    weights: Annotated[WeightSet, tyro.conf.arg(name="")] = field(default_factory=WeightSet)
 
     def __post_init__(self) -> None:
         at_least("demos", self.demos, 1)
@@ -80,7 +82,12 @@ class Collect:
         set_default_threads(self.threads)
         world = sim_world(self.bench, look=self.look)
         counts = collect_demonstrations(
-            world, self.out, demos_per_arm=self.demos, seed=self.seed, receivers=self.arms
+            world,
+            self.out,
+            demos_per_arm=self.demos,
+            seed=self.seed,
+            receivers=self.arms,
+            weights=self.weights,
         )
         print(
             ", ".join(f"{arm}: {n} labelled crops" for arm, n in sorted(counts.items())) + f" in {self.out}"

@@ -12,6 +12,7 @@ from typing import Annotated, Literal
 
 import tyro
 
+from houston.control.methods import WeightSet
 from houston.core.bench import SIDES, arm_on_side
 from houston.core.errors import HoustonError
 from houston.core.urdf import psm_urdf
@@ -106,6 +107,7 @@ class Handover:
     """print the outcome as one JSON object"""
     bench: BenchFile = None
     look: LookOption = field(default_factory=Look)
+    weights: Annotated[WeightSet, tyro.conf.arg(name="")] = field(default_factory=WeightSet)
 
     def __post_init__(self) -> None:
         at_least("repeat", self.repeat, 1)
@@ -116,7 +118,9 @@ class Handover:
 
         giver = arm_on_side(self.from_)
         world = sim_world(self.bench, look=self.look)
-        outcome = run_trial(world, self.config, giver, self.method, self.needle, self.seed, self.repeat)
+        outcome = run_trial(
+            world, self.config, giver, self.method, self.needle, self.seed, self.repeat, weights=self.weights
+        )
         if self.json:
             print(json.dumps(outcome.to_json()))
             return

@@ -265,6 +265,9 @@ class HeadlessConsole:
                 self._after(
                     result.success, f"handover {k + 1}/{count}: {'done' if result.success else result.reason}"
                 )
+                if result.success and self.controller.stop.requested:
+                    # The stop came between two handovers: none was running to end as stopped.
+                    self._on_event(HandoverEvent("stopped", giver, text=f"after handover {k + 1}/{count}"))
                 if not result.success or self.controller.stop.requested:
                     break
 

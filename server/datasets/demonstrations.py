@@ -21,7 +21,7 @@ from tqdm import tqdm
 
 from houston.control.demos import COLLECT_MANIFEST, DemoDataset, OffsetConfig, auto_offsets
 from houston.control.handover import GRASP_ANGLE_RAD
-from houston.control.methods import build_controller
+from houston.control.methods import SHIPPED, WeightSet, build_controller
 from houston.core.bench import ARM_NAMES, other_arm
 from houston.core.interfaces import Arm
 from houston.core.rig import Rig
@@ -60,10 +60,11 @@ def far_end_frame(world: SimWorld, giver: str) -> np.ndarray:
     return T @ make_T(rot_z(span)) @ make_T(np.diag([1.0, -1.0, -1.0]))
 
 
-def pre_handover(world: SimWorld, rig: Rig, giver_name: str) -> bool:
+def pre_handover(world: SimWorld, rig: Rig, giver_name: str, weights: WeightSet = SHIPPED) -> bool:
     """The controller's own acquisition, presentation and positioning (the Open Loop method's,
-    whose correction is never reached); whether the needle was seen and is still held."""
-    controller = build_controller(rig, "open_loop", world.needle.radius_m)
+    whose correction is never reached; its segmentation `weights`'); whether the needle was seen
+    and is still held."""
+    controller = build_controller(rig, "open_loop", world.needle.radius_m, weights=weights)
     result = controller.prepare(giver_name)
     return result.phase != "acquire" and bool(world.holders)
 
@@ -77,13 +78,16 @@ def collect_demonstrations(
     progress: bool = True,
     offsets: OffsetConfig | None = None,
     receivers: tuple[str, ...] = ARM_NAMES,
+    weights: WeightSet = SHIPPED,
 ) -> dict[str, int]:
-    """Collect auto-offset demonstrations with `receivers` (both arms by default) receiving;
+    """Collect auto-offset demonstrations with `receivers` (both arms by default) receiving, the
+    presentation seeing through `weights`' segmentation (a lab's fine-tuned one on its bench);
     returns samples per arm."""
     dataset = DemoDataset(out)
     made_by = {
         "command": f"houston collect --out {out} --demos {demos_per_arm} --seed {seed}"
         f" --arms {' '.join(receivers)}",
+        "weights": weights.to_json(),
         "grasp_angle_rad": grasp_angle_rad,
         "offsets": asdict(offsets or OffsetConfig()),
     }
@@ -100,7 +104,7 @@ def collect_demonstrations(
             config_id = int(rng.integers(28))
             world.reset(config_id, seed=int(rng.integers(1 << 30)), giver=giver_name)
             receiver = rig.arms[receiver_name]
-            if not pre_handover(world, rig, giver_name):
+            if not pre_handover(world, rig, giver_name, weights):
                 continue
             receiver.jaw_move(LND_JAW.open_rad)
             T_grasp = receiver_grasp_pose(far_end_frame(world, giver_name), world.needle, grasp_angle_rad)

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal
 import tyro
 from tqdm import tqdm
 
-from houston.control.methods import METHOD_NAMES, METHODS, MethodName
+from houston.control.methods import METHOD_NAMES, METHODS, SHIPPED, MethodName, WeightSet
 from houston.core.errors import ConfigError
 from houston.server.eval.plan import TrialSpec, plan
 from houston.server.recordings.results import RECORDINGS, RUN, ResultStore, read_run_json
@@ -54,6 +54,7 @@ class EvalConfig:
     ray: str | None = None
     """Ray cluster for the trials (ray extra): auto, HOST:PORT or ray://HOST:PORT; none: local processes"""
     look: Annotated[Look, tyro.conf.arg(name="")] = field(default_factory=Look)
+    weights: Annotated[WeightSet, tyro.conf.arg(name="")] = field(default_factory=WeightSet)
 
     def __post_init__(self) -> None:
         if self.seed < 0:
@@ -80,7 +81,8 @@ class EvalConfig:
         name the scene, the seed makes it) and the look the cameras are drawn in (none:
         pybullet's, as runs before looks record it). Other suites, methods and passes may be added."""
         look = None if self.look.is_pybullet else {"renderer": self.look.renderer, "seed": self.look.seed}
-        return {"seed": self.seed, "look": look}
+        weights = None if self.weights == SHIPPED else self.weights.to_json()
+        return {"seed": self.seed, "look": look, "weights": weights}
 
     def sim_options(self) -> SimOptions:
         """The options every trial's simulator is built with."""
@@ -146,12 +148,13 @@ class _Worker:
     out: Path
     record: RecordWhat
     world: Any = field(default=None)
+    weights: WeightSet = SHIPPED
 
 
 _worker: _Worker | None = None
 
 
-def _init_worker(out: str, record: RecordWhat, options: SimOptions) -> None:
+def _init_worker(out: str, record: RecordWhat, options: SimOptions, weights: WeightSet) -> None:
     global _worker
     import signal
 
@@ -162,18 +165,29 @@ def _init_worker(out: str, record: RecordWhat, options: SimOptions) -> None:
 
     set_default_threads(1)
     logging.getLogger().setLevel(logging.ERROR)
-    _worker = _Worker(Path(out), record, SimWorld(options=options))
+    _worker = _Worker(Path(out), record, SimWorld(options=options), weights)
 
 
-def run_one(spec: TrialSpec, world: Any, out: Path, record: RecordWhat) -> dict[str, Any]:
-    """Run one trial in `world` and return its result record (writing its recording if due)."""
+def run_one(
+    spec: TrialSpec, world: Any, out: Path, record: RecordWhat, weights: WeightSet | None = None
+) -> dict[str, Any]:
+    """Run one trial in `world` with `weights`' networks (none: the shipped ones) and return its
+    result record (writing its recording if due)."""
     from houston.server.eval.trial import run_trial
     from houston.server.recordings.writer import TrialRecorder
 
     t0 = time.perf_counter()
     recorder = TrialRecorder() if record != "none" else None
     outcome = run_trial(
-        world, spec.config_id, spec.giver, spec.method, spec.needle_id, spec.seed, spec.repeat, recorder
+        world,
+        spec.config_id,
+        spec.giver,
+        spec.method,
+        spec.needle_id,
+        spec.seed,
+        spec.repeat,
+        recorder,
+        weights or SHIPPED,
     )
     result = spec.to_json() | outcome.to_json() | {"wall_s": round(time.perf_counter() - t0, 2)}
     if recorder is not None and (record == "all" or not outcome.success):
@@ -185,7 +199,7 @@ def run_one(spec: TrialSpec, world: Any, out: Path, record: RecordWhat) -> dict[
 
 def _run_in_worker(spec: TrialSpec) -> dict[str, Any]:
     assert _worker is not None
-    return run_one(spec, _worker.world, _worker.out, _worker.record)
+    return run_one(spec, _worker.world, _worker.out, _worker.record, _worker.weights)
 
 
 def _results(todo: list[TrialSpec], cfg: EvalConfig, out: Path) -> Iterator[dict[str, Any]]:
@@ -194,17 +208,19 @@ def _results(todo: list[TrialSpec], cfg: EvalConfig, out: Path) -> Iterator[dict
     if cfg.ray is not None:
         from houston.server.eval.ray_trials import RayTrials
 
-        return RayTrials(cfg.ray, cfg.workers, run_one, cfg.record, out, cfg.sim_options()).results(todo)
+        trials = RayTrials(cfg.ray, cfg.workers, run_one, cfg.record, out, cfg.sim_options(), cfg.weights)
+        return trials.results(todo)
     return _local_results(todo, cfg, out)
 
 
 def _local_results(todo: list[TrialSpec], cfg: EvalConfig, out: Path) -> Iterator[dict[str, Any]]:
     if cfg.workers == 1:
-        _init_worker(str(out), cfg.record, cfg.sim_options())
+        _init_worker(str(out), cfg.record, cfg.sim_options(), cfg.weights)
         yield from map(_run_in_worker, todo)
         return
     context = mp.get_context("spawn")
-    with context.Pool(cfg.workers, _init_worker, (str(out), cfg.record, cfg.sim_options())) as pool:
+    setup = (str(out), cfg.record, cfg.sim_options(), cfg.weights)
+    with context.Pool(cfg.workers, _init_worker, setup) as pool:
         yield from pool.imap_unordered(_run_in_worker, todo)
 
 

@@ -24,8 +24,8 @@ from typing import Any
 from houston.core.errors import ConfigError, HoustonError
 from houston.server.eval.plan import TrialSpec
 
-# Runs one trial: (spec, world, folder for its recording, which trials to record) -> its record.
-TrialRunner = Callable[[TrialSpec, Any, Path, Any], dict[str, Any]]
+# Runs one trial: (spec, world, folder for its recording, which trials to record, weights) -> its record.
+TrialRunner = Callable[[TrialSpec, Any, Path, Any, Any], dict[str, Any]]
 
 ACTOR_CPUS = 1.0  # one simulator and its single-threaded networks per actor
 # Ray retries a cluster address that does not answer for minutes; the driver asks once first.
@@ -50,7 +50,7 @@ class Finished:
 class TrialActor:
     """One simulator on a Ray worker, reused for every trial it is given."""
 
-    def __init__(self, runner: TrialRunner, record: str, options: Any = None) -> None:
+    def __init__(self, runner: TrialRunner, record: str, options: Any = None, weights: Any = None) -> None:
         from houston.perception.onnx_session import set_default_threads
         from houston.sim.world import SimWorld
 
@@ -58,6 +58,7 @@ class TrialActor:
         logging.getLogger().setLevel(logging.ERROR)
         self._runner = runner
         self._record = record
+        self._weights = weights
         self._world = SimWorld(options=options)
         self._scratch = Path(tempfile.mkdtemp(prefix="houston-ray-"))
 
@@ -66,7 +67,7 @@ class TrialActor:
         return os.getpid()
 
     def run(self, spec: TrialSpec) -> Finished:
-        record = self._runner(spec, self._world, self._scratch, self._record)
+        record = self._runner(spec, self._world, self._scratch, self._record, self._weights)
         recording = None
         if RECORDING_FIELD in record:
             path = self._scratch / record[RECORDING_FIELD]
@@ -117,10 +118,18 @@ def _write_atomically(path: Path, data: bytes) -> None:
 class RayTrials:
     """Runs trials on `actors` Ray actors of the cluster at `address`; yields each finished
     trial's record (its recording written under `out`) in the order they finish; each actor's
-    simulator is built with `options` (a `SimOptions`; none: the defaults)."""
+    simulator is built with `options` (a `SimOptions`; none: the defaults) and runs the networks
+    of `weights` (a `WeightSet`; none: the shipped ones)."""
 
     def __init__(
-        self, address: str, actors: int, runner: TrialRunner, record: str, out: Path, options: Any = None
+        self,
+        address: str,
+        actors: int,
+        runner: TrialRunner,
+        record: str,
+        out: Path,
+        options: Any = None,
+        weights: Any = None,
     ) -> None:
         if actors < 1:
             raise ConfigError(f"eval: --workers (Ray actors) must be >= 1, got {actors}")
@@ -130,6 +139,7 @@ class RayTrials:
         self.record = record
         self.out = Path(out)
         self.options = options
+        self.weights = weights
         self.retried = 0  # trials run again because their actor died
 
     def results(self, todo: list[TrialSpec]) -> Iterator[dict[str, Any]]:
@@ -152,7 +162,7 @@ class RayTrials:
         # In flight: ref -> (actor, the trial it runs or None while the actor is starting).
         pending: dict[Any, tuple[Any, TrialSpec | None]] = {}
         for _ in range(min(self.actors, len(todo))):
-            actor = remote.remote(self.runner, self.record, self.options)
+            actor = remote.remote(self.runner, self.record, self.options, self.weights)
             pending[actor.ready.remote()] = (actor, None)
         try:
             while queue or any(spec is not None for _, spec in pending.values()):

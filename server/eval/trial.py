@@ -16,7 +16,7 @@ import numpy as np
 
 from houston.control.grasp_policy import GraspPolicyConfig
 from houston.control.handover import HandoverEvent
-from houston.control.methods import build_controller, method
+from houston.control.methods import SHIPPED, WeightSet, build_controller, method
 from houston.core.bench import other_arm
 from houston.core.tool import LND_JAW
 from houston.server.eval.failure_mode import FailureClassification, classify
@@ -86,8 +86,9 @@ def run_trial(
     seed: int = 0,
     repeat: int = 1,
     recorder: TrialRecorder | None = None,
+    weights: WeightSet = SHIPPED,
 ) -> TrialOutcome:
-    """Reset and run up to `repeat` handovers with a named method."""
+    """Reset and run up to `repeat` handovers with a named method, its networks `weights`'."""
     method(method_name)
     world.reset(config_id, needle_id=needle_id, seed=seed, giver=giver)
     wrap = None if recorder is None else recorder.wrap_cameras
@@ -121,6 +122,7 @@ def run_trial(
         world.needle.radius_m,
         on_event=on_event,
         wrap_observer=None if recorder is None else recorder.wrap_observer,
+        weights=weights,
     )
     if recorder is not None:
         recorder.attach(world, controller.arms)

@@ -208,6 +208,23 @@ def comparison_markdown(
     return [*lines, ""]
 
 
+def bench_line(run: dict[str, Any]) -> str:
+    """What the trials' cameras showed and which networks saw it (the run's look and weights)."""
+    look = run.get("look")
+    drawn = (
+        "pybullet's renderer (the look perception was trained on)"
+        if look is None
+        else f"the lab bench stand-in: the ray caster's look {look['seed']} ({look['renderer']})"
+    )
+    weights = run.get("weights")
+    named = (
+        "the shipped weights"
+        if not weights
+        else ", ".join(f"{k} {v}" for k, v in weights.items() if v is not None) + " (the rest shipped)"
+    )
+    return f"Cameras drawn by {drawn}; networks: {named}."
+
+
 def footer(records: list[dict[str, Any]], run: dict[str, Any]) -> str:
     """The line on time: wall time, trials per minute and simulated s per wall s per worker."""
     sessions = run.get("sessions", [])

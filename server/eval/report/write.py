@@ -15,6 +15,7 @@ from houston.server.eval.report.faithfulness import faithfulness
 from houston.server.eval.report.figures import save_figures
 from houston.server.eval.report.hold_check import hold_check_agreement, hold_check_markdown
 from houston.server.eval.report.markdown import (
+    bench_line,
     comparison_markdown,
     footer,
     table_one_markdown,
@@ -55,6 +56,8 @@ def write_report(
         "# HOUSTON evaluation in simulation",
         "",
         f"Produced by `{command}` ({len(records)} trials).",
+        "",
+        bench_line(run),
         "",
         "## Table I: single handovers",
         "",

@@ -183,3 +183,18 @@ def test_a_lab_looks_run_takes_no_trials_drawn_in_another_look(tmp_path):
 def test_a_run_from_before_looks_resumes_as_pybullet(tmp_path):
     (tmp_path / "run.json").write_text(json.dumps({"seed": 0, "sessions": []}))
     RunFile(tmp_path, EvalConfig())
+
+
+def test_a_run_with_a_labs_weights_says_so_and_takes_no_trials_with_others(tmp_path):
+    from houston.control.methods import WeightSet
+    from houston.perception.segnet import NO_SIM_WEIGHTS, shipped_weights
+    from houston.server.eval.report.markdown import bench_line
+    from houston.sim.look import LAB_A
+
+    labs = EvalConfig(look=LAB_A, weights=WeightSet(segmentation=shipped_weights(NO_SIM_WEIGHTS)))
+    RunFile(tmp_path, labs)
+    with pytest.raises(ConfigError, match="same seed and look"):
+        RunFile(tmp_path, EvalConfig(look=LAB_A))
+    line = bench_line(labs.run_identity())
+    assert "look 11" in line and NO_SIM_WEIGHTS in line
+    assert "shipped weights" in bench_line(EvalConfig().run_identity()) and "pybullet" in bench_line({})
