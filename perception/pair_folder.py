@@ -38,11 +38,13 @@ __all__ = [
     "PAIR_FILES",
     "RIGHT_IMAGE",
     "RIGHT_INFO",
+    "SNAPSHOT_FOLDER",
     "TRUTH_MASK_FILES",
     "TRUTH_NOTE",
     "GripperFile",
     "NeedleTruth",
     "is_pair_folder",
+    "next_snapshot_folder",
     "pair_folders",
     "read_gripper_file",
     "write_pair_folder",
@@ -201,6 +203,17 @@ def write_pair_folder(
     except OSError as exc:
         raise HoustonError(f"cannot write the snapshot into {folder}: {exc.strerror or exc}") from None
     return (*(folder / name for name in (*PAIR_FILES, GRIPPER_FILE)), *written)
+
+
+SNAPSHOT_FOLDER = "pair_{:04d}"  # the k-th snapshot of a series in one folder
+
+
+def next_snapshot_folder(root: Path) -> Path:
+    """The first `SNAPSHOT_FOLDER` under `root` that holds no snapshot yet."""
+    k = 0
+    while is_pair_folder(Path(root) / SNAPSHOT_FOLDER.format(k)):
+        k += 1
+    return Path(root) / SNAPSHOT_FOLDER.format(k)
 
 
 def is_pair_folder(folder: Path) -> bool:

@@ -301,7 +301,10 @@ class ConsoleApp:
         self.masks_tab = None
         if self.masks is not None:
             with tabs.add_tab("Masks"):
-                self.masks_tab = MasksTab(gui, self.masks, actions)
+                masks = self.masks
+                self.masks_tab = MasksTab(
+                    gui, masks, actions, lambda then: self.session.snapshot(masks.pairs_root, then)
+                )
         with tabs.add_tab("Help"):
             self.help_tab = HelpTab(gui, self.assets.help_md, lambda: self.review.root)
         self.label_tab.bind_hotkeys(gui)

@@ -23,6 +23,8 @@ from houston.core.errors import ConfigError
 from houston.core.interfaces import Camera, CameraImage
 from houston.core.needle_state import NeedleState
 from houston.core.rig import Rig
+from houston.core.transforms import inv_T
+from houston.perception.pair_folder import GripperFile, next_snapshot_folder, write_pair_folder
 from houston.server.console.worker import ControlWorker
 from houston.server.data_dir import default_demos_dir
 from houston.server.stats import clopper_pearson
@@ -297,6 +299,25 @@ class HeadlessConsole:
                     )
 
         self._submit("grid", job)
+
+    def snapshot(self, root: Path, on_saved: Callable[[Path], None] | None = None) -> None:
+        """Save the stereo pair as the cameras see it now into the next free `root`/pair_NNNN
+        (the folder `houston label masks` and the Masks tab read), with the holding arm's encoder
+        position in the left optical frame and the needle's radius; then `on_saved(folder)`."""
+
+        def job() -> None:
+            left, right = self.cameras["stereo_left"], self.cameras["stereo_right"]
+            image_l, image_r = left.read(), right.read()
+            holder = self.status().giver
+            T_left_tool = inv_T(left.T_world_camera) @ self.controller.arms[holder].measured_cp()
+            gripper = GripperFile(T_left_tool[:3, 3], self._radius_m, holder, left.info.frame_id)
+            folder = next_snapshot_folder(root)
+            write_pair_folder(folder, image_l.rgb, image_r.rgb, left.info, right.info, gripper)
+            self._update(message=f"snapshot: {folder.name} in {root}")
+            if on_saved is not None:
+                on_saved(folder)
+
+        self._submit("snapshot", job)
 
     def stop(self) -> None:
         """Halt motion at once (always allowed, from any thread)."""

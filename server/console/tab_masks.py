@@ -46,9 +46,20 @@ def _blank() -> np.ndarray:
 class MasksTab:
     """The Masks tab's controls and images, bound to one labelling session."""
 
-    def __init__(self, gui: viser.GuiApi, session: MaskLabelSession, actions: Actions) -> None:
+    def __init__(
+        self,
+        gui: viser.GuiApi,
+        session: MaskLabelSession,
+        actions: Actions,
+        snapshot: Callable[[Callable[[object], None]], None] | None = None,
+    ) -> None:
+        """`snapshot(then)`, where the page is the console's: save the cameras' pair among the
+        snapshots, then call `then` (the tab lists them again)."""
         self.session, self.actions = session, actions
         self.status_md = gui.add_markdown("")
+        if snapshot is not None:
+            take = gui.add_button("Snapshot the stereo pair")
+            take.on_click(actions.on(lambda: snapshot(self._saved)))
         self.images = {name: gui.add_image(_blank(), label=f"{name} window") for name in IMAGES}
         decide = gui.add_button_group("Decide", ("Accept", "Reject", "Undo"))
         decide.on_click(self._on_decide)
@@ -78,6 +89,10 @@ class MasksTab:
             choice
         ]
         self.actions.act(event.client_id, lambda: self._then_show(action))
+
+    def _saved(self, _folder: object) -> None:
+        self.session.rescan()
+        self.show()
 
     def _on_move(self, event: viser.GuiEvent) -> None:
         self.actions.act(event.client_id, lambda: self._move(self.move_buttons.value))

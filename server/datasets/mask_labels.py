@@ -207,6 +207,13 @@ class MaskLabelSession:
         where = "every pair labelled" if self.done else f"pair {self.name(self.folders[self.index])}"
         return f"{accepted} accepted, {rejected} rejected of {total}; {where}"
 
+    def rescan(self) -> None:
+        """List the snapshots again (one was added) and, with every earlier one decided, open the
+        first new one."""
+        self.folders = pair_folders(self.pairs_root, "pairs")
+        if self.done:
+            self.open_next()
+
     def open_next(self) -> None:
         """Open the first pair not decided yet (none: every pair is)."""
         decided = {d["pair"] for d in self.store.decisions()}

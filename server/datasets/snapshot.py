@@ -12,7 +12,7 @@ from houston.core.bench import ARM_NAMES
 from houston.core.errors import HoustonError
 from houston.core.tool import LND_JAW
 from houston.core.transforms import inv_T
-from houston.perception.pair_folder import GripperFile, NeedleTruth, write_pair_folder
+from houston.perception.pair_folder import SNAPSHOT_FOLDER, GripperFile, NeedleTruth, write_pair_folder
 from houston.server.datasets.open_loop_handover import OpenLoopHandoverConfig
 from houston.server.datasets.open_loop_handover import present as present_needle
 from houston.sim.arm import sim_arm
@@ -78,9 +78,6 @@ def render_stereo_snapshot(
     gripper = GripperFile(gripper_m, radius_m, giver, left.info.frame_id, truth)
     masks = (drawn_left.needle_mask, drawn_right.needle_mask)
     return write_pair_folder(out, drawn_left.rgb, drawn_right.rgb, left.info, right.info, gripper, masks)
-
-
-SNAPSHOT_FOLDER = "pair_{:04d}"  # the k-th of `render_stereo_snapshots`
 
 
 def render_stereo_snapshots(

@@ -55,3 +55,18 @@ def test_the_windows_are_shown_enlarged_with_the_mask_over_them(app):
     assert shown.shape == (rgb.shape[0] * SHOWN_SCALE, rgb.shape[1] * SHOWN_SCALE, 3)
     v, u = np.argwhere(mask)[0]
     assert tuple(shown[v * SHOWN_SCALE, u * SHOWN_SCALE]) == (255, 40, 40)
+
+
+def test_a_snapshot_from_the_console_joins_the_pairs_to_label(app):
+    driver = ConsoleDriver(app.url)
+    try:
+        driver.wait_for_text("of 2")
+        driver.click("Take control")
+        driver.wait_for_text("control: browser")
+        driver.click("Snapshot the stereo pair")
+        driver.wait_for_text("of 3", timeout_s=60)
+    finally:
+        driver.close()
+    folder = app.masks.folders[-1]
+    assert folder.name == "pair_0002" and (folder / "gripper.json").is_file()
+    assert "truth" not in (folder / "gripper.json").read_text()  # a camera's pair: no ground truth
