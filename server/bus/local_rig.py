@@ -131,9 +131,10 @@ def connect_bus_rig(
     return BusRig(rig, cameras, depth, connection, node)
 
 
-def local_sim_rig(bench: BenchConfig, realtime_factor: float = 1.0) -> BusRig:
+def local_sim_rig(bench: BenchConfig, realtime_factor: float = 1.0, look: Look | None = None) -> BusRig:
     """A simulator node started on a free loopback port and the bus rig connected to it, as
-    `houston console` runs them (for benches and tests; `realtime_factor` as `start_sim_node`)."""
+    `houston console` runs them (for benches and tests; `realtime_factor` and `look` as
+    `start_sim_node`)."""
     endpoint = f"tcp/127.0.0.1:{free_local_port()}"
-    node = start_sim_node(endpoint, realtime_factor=realtime_factor)
+    node = start_sim_node(endpoint, realtime_factor=realtime_factor, look=look)
     return connect_bus_rig(endpoint, bench, simulator=True, node=node)

@@ -37,10 +37,13 @@ from houston.sim.raycast.still_layer import STILL_PARTS, StillLayer, id_edges, s
 from houston.sim.world import RenderResult, SimWorld
 
 __all__ = [
+    "NEEDLE_BAND_MARGIN_PX",
+    "NEEDLE_BAND_POINTS",
     "PreparedScene",
     "RaycastRenderer",
     "RenderQuality",
     "StillWork",
+    "needle_band",
     "prepare_scene",
 ]
 

@@ -99,3 +99,30 @@ def test_a_render_request_names_a_window_inside_the_image():
     for u0, v0, w, h in ((90, 0, 20, 10), (0, 0, 0, 10), (0, 79, 10, 2)):
         with pytest.raises(HoustonError, match="outside"):
             render_roi(Request(camera="overhead", u0=u0, v0=v0, width=w, height=h), 100, 80)
+
+
+def test_a_worker_draws_its_worlds_look():
+    """A lab look travels to the worker with the options: its window is the world's own."""
+    from houston.sim.look import LAB_A
+    from houston.sim.world import SimOptions
+
+    lab = SimWorld(SimWorld().bench.with_camera_scale(0.25), SimOptions(look=LAB_A))
+    lab.reset(7, seed=3)
+    got: list = []
+    arrived = threading.Event()
+
+    def on_done(done) -> None:
+        got.append(done)
+        arrived.set()
+
+    roi = Roi(100, 60, 48, 32)
+    worker = RenderWorker(lab.bench, lab.options, on_done, "lab")
+    try:
+        assert worker.wait_ready(60)
+        worker.submit(WindowJob(1, lab.snapshot(), "stereo_left", roi))
+        assert arrived.wait(60)
+    finally:
+        worker.close()
+    rgb = rc.rgb_from_image(decode(got[0].payload, IMAGE))
+    np.testing.assert_array_equal(rgb, lab.render("stereo_left", roi).rgb)
+    lab.close()
