@@ -15,7 +15,6 @@ truth masks beside a snapshot (never the proposal's input).
 
 from __future__ import annotations
 
-import logging
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -28,6 +27,7 @@ from houston.core.interfaces import CameraInfo
 from houston.core.records import JsonlManifest
 from houston.core.segmentation_data import APPEARANCE_FIELD, BENCH_APPEARANCE, IN_GRIPPER_SET
 from houston.perception.arc_label import IMAGES, ArcLabel, Stroke, label_masks, mask_iou
+from houston.perception.calibration_yaml import read_camera_info
 from houston.perception.dataset import DatasetWriter
 from houston.perception.estimator import StereoNeedleEstimator
 from houston.perception.pair_folder import (
@@ -42,8 +42,6 @@ from houston.perception.pair_folder import (
 )
 from houston.server.datasets.pair_estimates import StereoPair, gripper_window, load_pair
 from houston.sim.needle import needle_by_id
-
-log = logging.getLogger(__name__)
 
 __all__ = [
     "ACCEPTED",
@@ -366,8 +364,6 @@ class MaskLabelSession:
 
     @staticmethod
     def _full_infos(folder: Path) -> tuple[CameraInfo, CameraInfo]:
-        from houston.perception.calibration_yaml import read_camera_info
-
         return read_camera_info(folder / LEFT_INFO), read_camera_info(folder / RIGHT_INFO)
 
 
