@@ -202,24 +202,34 @@ def test_ray_gives_the_local_pools_outcomes_into_the_same_durable_results(cluste
     assert sessions[-1]["engine"] == f"ray {cluster.address}"
 
 
+# Tries of the kill: a trial seen running on the doomed node may still end before the kill lands
+# (a trial takes about a second), and then nothing is in flight to run again.
+KILL_TRIES = 3
+
+
 def test_a_worker_node_killed_mid_run_loses_no_trial(cluster, tmp_path):
-    doomed = cluster.add_node(1)  # head, the fixture's node and this one: one actor each
-    out = tmp_path / "run"
-    configs = ["--configs", "0", "1", "2"]  # six trials: the new node's actor gets one however late it starts
-    run = _eval(cluster, out, *configs, "--workers", "3", "--ray", cluster.address)
-    deadline = time.monotonic() + RUN_TIMEOUT_S
-    while not cluster.running_a_trial(doomed) and run.poll() is None:
-        assert time.monotonic() < deadline, "the new node's actor never ran a trial"
-        time.sleep(0.1)
-    assert run.poll() is None, run.communicate()
-    cluster.kill_node(doomed)
-    _, err = run.communicate(timeout=RUN_TIMEOUT_S)
-    assert run.returncode == 0, err
-    assert "Traceback" not in err
-    assert "running it again" in err, "a trial was in flight on the killed node"
-    lines = (out / RESULTS).read_text().splitlines()
-    keys = [json.loads(line)["key"] for line in lines]
-    assert len(keys) == len(set(keys)) == 6
+    retried = False
+    for attempt in range(KILL_TRIES):
+        doomed = cluster.add_node(1)  # head, the fixture's node and this one: one actor each
+        out = tmp_path / f"run{attempt}"
+        configs = ["--configs", "0", "1", "2"]  # six trials: the new node's actor gets one, however late
+        run = _eval(cluster, out, *configs, "--workers", "3", "--ray", cluster.address)
+        deadline = time.monotonic() + RUN_TIMEOUT_S
+        while not cluster.running_a_trial(doomed) and run.poll() is None:
+            assert time.monotonic() < deadline, "the new node's actor never ran a trial"
+            time.sleep(0.1)
+        assert run.poll() is None, run.communicate()
+        cluster.kill_node(doomed)
+        _, err = run.communicate(timeout=RUN_TIMEOUT_S)
+        assert run.returncode == 0, err
+        assert "Traceback" not in err
+        lines = (out / RESULTS).read_text().splitlines()
+        keys = [json.loads(line)["key"] for line in lines]
+        assert len(keys) == len(set(keys)) == 6  # none lost, none counted twice, whatever the kill caught
+        if "running it again" in err:
+            retried = True
+            break
+    assert retried, f"in {KILL_TRIES} kills no trial was in flight on the killed node to run again"
 
 
 def test_no_cluster_is_one_line_and_exit_2(tmp_path):
