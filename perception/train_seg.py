@@ -262,11 +262,9 @@ def train_segmentation(
         manifest["iou_floating_val_after_pretrain"] = round(iou(net, floating_val), 4)
         _run_epochs(
             net,
-            [
-                (g_rgb, g_masks, (1.0 - empty_share) * (1.0 - cfg.finetune_floating_share)),
-                (f_rgb, f_masks, (1.0 - empty_share) * cfg.finetune_floating_share),
-                (e_rgb, e_masks, empty_share),
-            ],
+            _finetune_sets(
+                (g_rgb, g_masks), (f_rgb, f_masks), (e_rgb, e_masks), empty_share, cfg.finetune_floating_share
+            ),
             cfg.finetune_epochs,
             steps_finetune,
             cfg.finetune_lr,
@@ -281,6 +279,21 @@ def train_segmentation(
     if empty_val:
         manifest["empty_val_images_with_needle"] = images_with_needle(net, empty_val)
     return _write(net, data, out, cfg, manifest, t0)
+
+
+Images = tuple[list[np.ndarray], list[np.ndarray]]
+
+
+def _finetune_sets(
+    gripper: Images, floating: Images, empty: Images, empty_share: float, floating_share: float
+) -> list[tuple[list[np.ndarray], list[np.ndarray], float]]:
+    """The fine-tuning mix: (rgb, masks, share) of the in-gripper, floating and empty sets."""
+    rest = 1.0 - empty_share
+    return [
+        (*gripper, rest * (1.0 - floating_share)),
+        (*floating, rest * floating_share),
+        (*empty, empty_share),
+    ]
 
 
 def _optional_set(data: Path, name: str, cfg: TrainConfig) -> tuple[list[Sample], list[Sample]]:
@@ -318,11 +331,7 @@ def _fine_tune(data: Path, out: Path, cfg: TrainConfig, start: Path, progress: b
     }
     _run_epochs(
         net,
-        [
-            (g_rgb, g_masks, (1.0 - empty_share) * (1.0 - floating_share)),
-            (f_rgb, f_masks, (1.0 - empty_share) * floating_share),
-            (e_rgb, e_masks, empty_share),
-        ],
+        _finetune_sets((g_rgb, g_masks), (f_rgb, f_masks), (e_rgb, e_masks), empty_share, floating_share),
         cfg.finetune_epochs,
         max(1, len(g_rgb) // cfg.batch_size),
         cfg.finetune_lr,

@@ -17,7 +17,15 @@ from houston.core.errors import ConfigError
 if TYPE_CHECKING:
     import trimesh
 
-__all__ = ["DARK_STEEL", "NEEDLES", "STEEL", "NeedleAppearance", "NeedleSpec", "needle_by_id"]
+__all__ = [
+    "DARK_STEEL",
+    "NEEDLES",
+    "STEEL",
+    "TRAINING_NEEDLE",
+    "NeedleAppearance",
+    "NeedleSpec",
+    "needle_by_id",
+]
 
 
 @dataclass(frozen=True)
@@ -104,6 +112,9 @@ NEEDLES: dict[int, NeedleSpec] = {
     3: NeedleSpec(radius_m=0.0125, appearance=DARK_STEEL),
     4: NeedleSpec(radius_m=0.0075),
 }
+
+
+TRAINING_NEEDLE = NEEDLES[1]  # the needle the networks were trained on, and a lab labels by default
 
 
 def needle_by_id(needle_id: int) -> NeedleSpec:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from houston.core.errors import HoustonError
 from houston.server.cli.options import input_folder, output_folder
-from houston.server.datasets.mask_labels import DEFAULT_WIRE_DIAMETER_M
+from houston.sim.needle import TRAINING_NEEDLE
 
 __all__ = ["LabelMasks", "LabelStatus"]
 
@@ -37,7 +37,7 @@ class LabelMasks:
     """TCP port to serve on, 0..65535 (0: any free port, printed); a taken port is an error"""
     radius_m: float | None = None
     """the needle's radius, m in 0.001..0.05; none: each snapshot's gripper.json radius_m"""
-    wire_diameter_m: float = DEFAULT_WIRE_DIAMETER_M
+    wire_diameter_m: float = TRAINING_NEEDLE.wire_diameter_m
     """the needle wire's diameter, m in 0.0001..0.002 (the width its arc is drawn at)"""
 
     def __post_init__(self) -> None:

@@ -41,7 +41,7 @@ from houston.perception.pair_folder import (
     read_gripper_file,
 )
 from houston.server.datasets.pair_estimates import StereoPair, gripper_window, load_pair
-from houston.sim.needle import needle_by_id
+from houston.sim.needle import TRAINING_NEEDLE
 
 __all__ = [
     "ACCEPTED",
@@ -58,7 +58,7 @@ __all__ = [
 
 JOURNAL = "labels.jsonl"
 # The catalogue's training needle's wire: what a lab labels unless it says otherwise.
-DEFAULT_WIRE_DIAMETER_M = needle_by_id(1).wire_diameter_m
+DEFAULT_WIRE_DIAMETER_M = TRAINING_NEEDLE.wire_diameter_m
 ACCEPTED, REJECTED = "accepted", "rejected"
 
 
@@ -403,7 +403,7 @@ class ScriptedOperator:
         truth = read_gripper_file(folder / GRIPPER_FILE).truth if (folder / GRIPPER_FILE).exists() else None
         if truth is None:
             return
-        arc_rad = needle_by_id(1).arc_rad
+        arc_rad = TRAINING_NEEDLE.arc_rad
         target = ArcLabel.from_pose(truth.T_left_needle(), truth.radius_m, arc_rad, session.wire_diameter_m)
         arc = session.draft.arc if session.draft is not None else None
         if arc is None:

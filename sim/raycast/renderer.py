@@ -152,7 +152,7 @@ class PreparedScene:
         self, appearance: RaycastAppearance, model: CameraModel, supersampling: int, seed: int
     ) -> StillLayer:
         """The still layer through `model` (made on first use, then kept with the look's work)."""
-        key = (_camera_key(model), supersampling, seed)
+        key = _camera_key(model)  # the look's still work is already one seed's and one quality's
         if key not in self.still.layers:
             self.still.layers[key] = StillLayer(
                 self.scene,
