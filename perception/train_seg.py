@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import json
 import platform
-import subprocess
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -23,6 +22,7 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
+from houston.core.provenance import source_commit
 from houston.core.segmentation_data import EMPTY_SET, FLOATING_SET, IN_GRIPPER_SET, is_bench_appearance
 from houston.perception.augment import augment, resize_crop, unit_rgb, zoom
 from houston.perception.dataset import Sample, load_dataset
@@ -167,15 +167,6 @@ def _command(data: Path, out: Path, cfg: TrainConfig, start: Path | None = None)
     if not cfg.augment_camera:
         words.append("--no-augment")
     return " ".join(words)
-
-
-def _git_commit() -> str:
-    try:
-        return subprocess.run(
-            ["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True
-        ).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 def train_segmentation(
@@ -360,7 +351,7 @@ def _write(
     manifest.update(
         train_seconds=round(time.time() - t0, 1),
         machine=f"{platform.machine()}, torch {torch.__version__}, {cfg.threads} CPU threads",
-        git_commit=_git_commit(),
+        git_commit=source_commit(),
         data=str(data),
         data_made_by=json.loads(made_by.read_text())
         if (made_by := Path(data) / "datagen.json").exists()

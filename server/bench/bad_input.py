@@ -246,6 +246,14 @@ BAD_INPUTS: tuple[BadInput, ...] = (
         "{missing}",
     ),
     BadInput(("label", "status"), MISSING, "--out (missing)", ("--out", "{missing}"), "{missing}"),
+    BadInput(("lab",), OUT_OF_RANGE, "--curve 300", ("--data", "{work}/lab", "--curve", "300"), "--curve"),
+    BadInput(
+        ("lab",),
+        MISSING,
+        "--beside (missing)",
+        ("--data", "{work}/lab", "--beside", "{missing}"),
+        "{missing}",
+    ),
     BadInput(("sim",), UNKNOWN_NAME, "--renderer blender", ("--renderer", "blender"), "--renderer"),
     BadInput(
         ("snapshot",), NO_PERMISSION, "--out (not writable)", ("--out", "{blocked}.png"), "{blocked}.png"

@@ -37,6 +37,7 @@ from houston.server.cli.bench import (
 from houston.server.cli.console import Console, Drive
 from houston.server.cli.data import Collect, Datagen, Estimate
 from houston.server.cli.evaluate import Eval
+from houston.server.cli.lab import Lab
 from houston.server.cli.label import LabelMasks, LabelStatus
 from houston.server.cli.options import MethodName
 from houston.server.cli.robot import Keys, Robot
@@ -78,6 +79,7 @@ COMMANDS: dict[str, type[Command] | Group] = {
     "eval": Eval,
     "drive": Drive,
     "estimate": Estimate,
+    "lab": Lab,
     "label": Group(
         "Label a lab's own images: the needle's masks on stereo snapshots.",
         {"masks": LabelMasks, "status": LabelStatus},
