@@ -21,6 +21,7 @@ from typing import Any
 
 from houston.core.bench import BenchConfig
 from houston.core.interfaces import Roi
+from houston.core.threads import one_blas_thread
 from houston.server.bus import ros_convert as rc
 from houston.server.bus.cdr import encode
 from houston.server.bus.keys import STEREO_DEPTH, image_key
@@ -100,6 +101,7 @@ def worker_main(fd: int) -> None:
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the node stops its workers itself
+    one_blas_thread()
     conn = Connection(fd)
     bench, options = conn.recv()
     world = SimWorld(bench, options)

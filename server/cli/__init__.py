@@ -25,6 +25,7 @@ if os.path.basename(sys.argv[0]) == "houston":
 import tyro
 
 from houston.core.errors import HoustonError, Interrupted
+from houston.core.threads import one_blas_thread
 from houston.server.cli.bench import (
     BenchBus,
     BenchConsole,
@@ -197,6 +198,7 @@ def main(argv: list[str] | None = None) -> int:
     or SIGTERM (one line)."""
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     signal.signal(signal.SIGINT, signal.default_int_handler)
+    one_blas_thread()
     code = 0
     try:
         _parse(argv).run()

@@ -160,10 +160,12 @@ def _init_worker(out: str, record: RecordWhat, options: SimOptions, weights: Wei
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's: one line, not one traceback each
 
+    from houston.core.threads import one_blas_thread
     from houston.perception.onnx_session import set_default_threads
     from houston.sim.world import SimWorld
 
     set_default_threads(1)
+    one_blas_thread()
     logging.getLogger().setLevel(logging.ERROR)
     _worker = _Worker(Path(out), record, SimWorld(options=options), weights)
 

@@ -51,10 +51,12 @@ class TrialActor:
     """One simulator on a Ray worker, reused for every trial it is given."""
 
     def __init__(self, runner: TrialRunner, record: str, options: Any = None, weights: Any = None) -> None:
+        from houston.core.threads import one_blas_thread
         from houston.perception.onnx_session import set_default_threads
         from houston.sim.world import SimWorld
 
         set_default_threads(1)
+        one_blas_thread()
         logging.getLogger().setLevel(logging.ERROR)
         self._runner = runner
         self._record = record
