@@ -43,6 +43,8 @@ FEW_LABELS, FEW_LABELS_POINTS = 50, 3.0
 WORKFLOW_MIN_TARGET = 120.0
 OPERATOR_MIN_TARGET = 30.0
 _RUN_FILES = ("report.md", "results.json", "run.json")
+# The zero-shot line (HOUSTON, the shipped weights) among a lab's Table I rows.
+ZERO_SHOT, ZERO_SHOT_LABEL = "houston_zero_shot", "HOUSTON zero-shot (shipped weights)"
 
 
 def _line(summary: Any, key: list[Any]) -> dict[str, Any]:
@@ -160,6 +162,14 @@ def _rate(line: dict[str, Any] | None) -> float | None:
     return None if line is None else line["successes"] / line["total"]
 
 
+def _rows(summary: dict[str, Any]) -> list[dict[str, Any]]:
+    """A lab's Table I rows over both directions, the zero-shot line first (keyed `ZERO_SHOT`);
+    per direction they are in the run's own report."""
+    zero = summary.get("zero_shot")
+    rows = [zero | {"key": [ZERO_SHOT, None, 1]}] if zero else []
+    return rows + [line for line in summary["table"] if line["key"][1] is None]
+
+
 def _cell(line: dict[str, Any] | None, ci: bool = True) -> str:
     if line is None:
         return "-"
@@ -270,8 +280,13 @@ def lab_markdown(
     text += [
         "",
         f"The machine's part (snapshots to grasp policies, steps side by side counted once): "
-        f"{summary['workflow_min']:.0f} min; the label curve's fine-tunes {summary['curve_min']:.0f} min "
-        f"(beside it at times); the evaluations {summary['evaluation_min']:.0f} min. "
+        f"{summary['workflow_min']:.0f} min; "
+        + (
+            f"the label curve's fine-tunes {summary['curve_min']:.0f} min (beside it at times); "
+            if summary["curve"]
+            else ""
+        )
+        + f"the evaluations {summary['evaluation_min']:.0f} min. "
         f"Labels: {summary['labels'] and _tally_line(summary['labels'])}. Held-out in-gripper IoU on the "
         f"lab's own images: {_num(summary['iou_before'])} before fine-tuning, {_num(summary['iou'])} after; "
         f"No-Sim-Data {_num(summary['iou_no_sim'])}. Grasp policies' held-out accuracy: {grasp or '-'}.",
@@ -279,21 +294,13 @@ def lab_markdown(
         f"## Table I on {name}",
         "",
     ]
-    others = [(beside["name"], beside["table"])] if beside else []
+    others = [(beside["name"], _rows(beside))] if beside else []
     header = f"| line | {name}: successes (%, 95% CI) | P/X/Y |"
     header += "".join(f" {other} |" for other, _ in others) + (" pybullet |" if pybullet else "") + " paper |"
     text += [header, "|---" * (header.count("|") - 1) + "|"]
-    rows = [summary["zero_shot"] | {"key": ["houston_zero_shot", None, 1]}] if summary["zero_shot"] else []
-    for line in [*rows, *summary["table"]]:
-        key = line["key"]
-        if key[1] is not None:
-            continue  # per direction: in the run's own report
-        method = key[0]
-        label = (
-            "HOUSTON zero-shot (shipped weights)"
-            if method == "houston_zero_shot"
-            else METHOD_LABELS.get(method, method)
-        )
+    for line in _rows(summary):
+        method = line["key"][0]
+        label = ZERO_SHOT_LABEL if method == ZERO_SHOT else METHOD_LABELS.get(method, method)
         cells = [f"| {label} | {_cell(line)} | {_pxy(line)} |"]
         cells += [f" {_cell(_both_ways(table, method))} |" for _, table in others]
         if pybullet:
