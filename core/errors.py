@@ -31,7 +31,8 @@ class CommandRejected(HoustonError):
 
 
 class CalibrationError(HoustonError):
-    """A camera calibration cannot be used (no baseline, mismatched focal lengths, ...)."""
+    """A camera calibration cannot be used (no baseline, mismatched focal lengths, ...), or an
+    arm-to-camera registration cannot be made or trusted (too few poses, residuals too large)."""
 
 
 class IKError(HoustonError):
