@@ -38,6 +38,7 @@ import itertools
 import os
 
 from houston.core.bench import ARM_NAMES, BenchConfig, load_bench_config
+from houston.core.calibration_target import CharucoTarget
 from houston.core.errors import ConfigError
 from houston.core.interfaces import Roi
 from houston.core.psm import PsmKinematics
@@ -46,6 +47,7 @@ from houston.core.tool import LND_JAW
 from houston.core.transforms import R_to_quat_xyzw, inv_T, make_T, quat_xyzw_to_R
 from houston.core.urdf import JAW_JOINTS, psm_urdf_path
 from houston.sim.cable_error import CableErrorConfig, CableErrorModel
+from houston.sim.calib_plate import plate_mesh
 from houston.sim.calibration_error import CameraCalibrationError
 from houston.sim.configurations import StartConfiguration, T_jaw_needle
 from houston.sim.grasp import GraspRule, caught_points, grasp_offset
@@ -181,6 +183,7 @@ class SimWorld:
         self._centreline = self.needle.centreline(NEEDLE_CENTRELINE_POINTS)
         self._distractors: list[int] = []
         self.holders: dict[str, np.ndarray] = {}
+        self.plate: tuple[str, np.ndarray, int] | None = None  # (arm, T_tool_target, body) held
         self.configuration: StartConfiguration | None = None
         self.needle_id = 1
         self.seed = 0
@@ -374,6 +377,38 @@ class SimWorld:
         )
         self.p.resetBaseVelocity(self._needle_uid, [0, 0, 0], [0, 0, 0])
 
+    def hold_plate(self, arm_name: str, target: CharucoTarget, T_tool_target: np.ndarray) -> None:
+        """Put the calibration plate of `target` into the jaws of `arm_name`, the target frame
+        at `T_tool_target` (4, 4) in its control frame (truly: the jaws' true pose); drawn by
+        pybullet only, touching nothing. Any plate held before is taken away."""
+        self.release_plate()
+        obj, png = plate_mesh(target)
+        visual = self.p.createVisualShape(pybullet.GEOM_MESH, fileName=str(obj), rgbaColor=[1, 1, 1, 1])
+        uid = self.p.createMultiBody(0, -1, visual, [0, 0, 0.5])
+        self.p.changeVisualShape(uid, -1, textureUniqueId=self.p.loadTexture(str(png)))
+        self.plate = (arm_name, np.asarray(T_tool_target, float).copy(), uid)
+        self._sync_plate()
+
+    def release_plate(self) -> None:
+        """Take the calibration plate away (nothing if none is held)."""
+        if self.plate is not None:
+            self.p.removeBody(self.plate[2])
+            self.plate = None
+
+    def T_world_plate(self) -> np.ndarray:
+        """Where the held plate's target frame truly is (4, 4), ground truth; ConfigError if none."""
+        if self.plate is None:
+            raise ConfigError("no calibration plate is held")
+        arm_name, T_tool_target, _ = self.plate
+        return self.T_world_tool_true(arm_name) @ T_tool_target
+
+    def _sync_plate(self) -> None:
+        if self.plate is not None:
+            T = self.T_world_plate()
+            self.p.resetBasePositionAndOrientation(
+                self.plate[2], T[:3, 3].tolist(), R_to_quat_xyzw(T[:3, :3]).tolist()
+            )
+
     # ------------------------------------------------------------------ time
     def step(self, n: int = 1) -> None:
         """Advance simulated time by n physics steps."""
@@ -463,12 +498,17 @@ class SimWorld:
                 self.p.resetJointState(arm.uid, arm.joint_index[jaw], sign * half)
         if self.holders:
             self._sync_needle_body()
+        self._sync_plate()
 
     def render(self, camera: str, roi: Roi | None = None) -> RenderResult:
         """Render camera `camera` (or its window `roi`) as it truly is, in the options' look."""
         look = self.options.look
         if look.is_pybullet:
             return self.render_model(self.cameras[camera], roi)
+        if self.plate is not None:
+            raise ConfigError(
+                f"the calibration plate is drawn by pybullet only, not by --renderer {look.renderer}"
+            )
         if self._look_renderer is None:
             # The registry's renderers draw a SimWorld, so their module imports this one.
             from houston.sim.renderers import make_renderer

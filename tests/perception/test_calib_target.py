@@ -6,10 +6,11 @@ import cv2
 import numpy as np
 import pytest
 
+from houston.core.calibration_target import CharucoTarget
 from houston.core.errors import ConfigError
 from houston.core.interfaces import CameraInfo
 from houston.core.transforms import make_T, rot_x, rot_y
-from houston.perception.calib_target import CharucoTarget
+from houston.perception.calib_target import detect_target, stereo_target_points
 
 FX, W, H, BASELINE = 700.0, 640, 480, 0.063
 
@@ -39,7 +40,7 @@ def test_the_pair_finds_the_corners_where_the_plate_is(tilt_deg):
     T_left_target = make_T(rot_x(np.radians(tilt_deg)) @ rot_y(np.radians(10)), np.array([0.02, 0.0, 0.22]))
     T_right_left = make_T(p=np.array([-BASELINE, 0.0, 0.0]))
     left, right = _view(target, T_left_target), _view(target, T_right_left @ T_left_target)
-    seen = target.stereo_points(left, right, _info(False), _info(True))
+    seen = stereo_target_points(target, left, right, _info(False), _info(True))
     assert len(seen.corner_ids) >= 10
     truth = target.corners_target_m[seen.corner_ids] @ T_left_target[:3, :3].T + T_left_target[:3, 3]
     error_mm = 1e3 * np.linalg.norm(seen.points - truth, axis=1)
@@ -51,7 +52,7 @@ def test_the_pair_finds_the_corners_where_the_plate_is(tilt_deg):
 def test_a_plate_turned_away_shows_no_corners():
     target = CharucoTarget()
     T = make_T(rot_x(np.radians(95)), np.array([0.0, 0.0, 0.22]))  # seen edge-on from behind
-    view = target.detect(_view(target, T))
+    view = detect_target(target, _view(target, T))
     assert view.corner_ids.size == 0 and view.points.shape == (0, 2)
 
 
@@ -80,7 +81,7 @@ def test_a_registration_from_the_pairs_recovers_the_arm_in_the_camera():
         T_camera_target = make_T(tilt, np.array([*rng.uniform(-0.02, 0.04, 2), rng.uniform(0.18, 0.26)]))
         T_base_tool = inv_T(T_camera_base) @ T_camera_target @ inv_T(T_tool_target)
         left, right = _view(target, T_camera_target), _view(target, T_right_left @ T_camera_target)
-        seen = target.stereo_points(left, right, _info(False), _info(True))
+        seen = stereo_target_points(target, left, right, _info(False), _info(True))
         poses.append(PoseObservation(T_base_tool, seen.corner_ids, seen.points))
     guess = make_T(so3_exp(np.radians(3.0) * np.array([0.6, 0.6, -0.52])), np.array([3e-3, -3e-3, 2.9e-3]))
     held = make_T(rot_x(np.radians(5.0)), np.array([0.003, 0.0, -0.002]))  # the plate as gripped, roughly

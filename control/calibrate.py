@@ -1,0 +1,177 @@
+"""The arm-to-camera registration: the arm carries the calibration plate in its jaws to poses
+spread over the workspace and the wrist's range, the stereo pair finds the plate's corners at
+each, and the hand-eye fit (`perception.hand_eye`) gives the arm's base in the camera.
+
+Poses are planned in the arm's base frame from the bench file in use (where it says the camera
+is, to turn the plate's face toward it), each within the joint limits; the other arm stays where
+it is. Only the encoders' forward kinematics and the camera's own frame enter the fit, so a bench
+file several millimetres and degrees off still plans poses the camera sees.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from houston.core.calibration_target import CharucoTarget
+from houston.core.errors import ConfigError, IKError
+from houston.core.psm import PsmKinematics
+from houston.core.rig import Rig
+from houston.core.transforms import inv_T, make_T, so3_exp
+from houston.perception.calib_target import stereo_target_points
+from houston.perception.hand_eye import HandEyeFit, PoseObservation, fit_hand_eye
+
+__all__ = ["CalibrationConfig", "CalibrationRun", "calibrate_arm", "plan_calibration_poses"]
+
+STEREO = ("stereo_left", "stereo_right")
+# Draws of a plate pose per pose wanted before the plan gives up (most draws IK reaches).
+_DRAWS_PER_POSE = 20
+
+
+@dataclass(frozen=True)
+class CalibrationConfig:
+    """How the registration visits the workspace: poses, the plate's tilt from facing the
+    camera and its turn in its own plane, the half-size of the cube of plate positions, the
+    joint-limit margin, the pause before each look, the corners a pose must show, the seed."""
+
+    poses: int = 15
+    """poses to visit, >= 6"""
+    tilt_deg: float = 25.0
+    """largest tilt of the plate away from facing the camera, deg in 0..40"""
+    turn_deg: float = 30.0
+    """largest turn of the plate in its own plane, deg in 0..90"""
+    spread_m: float = 0.035
+    """half-size of the cube the plate's centre is drawn in, around the workspace centre, m in 0.005..0.08"""
+    limit_margin_rad: float = 0.05
+    """margin kept from every joint limit, rad (m for insertion) in 0..0.3"""
+    settle_s: float = 0.2
+    """simulated or real seconds to wait at each pose before the cameras look, 0..5"""
+    min_corners: int = 6
+    """corners the pair must both see at a pose for it to count, 3..100"""
+    seed: int = 0
+    """random seed of the poses, an integer >= 0"""
+
+    def __post_init__(self) -> None:
+        checks = (
+            ("poses", self.poses >= 6),
+            ("tilt-deg", 0 <= self.tilt_deg <= 40),
+            ("turn-deg", 0 <= self.turn_deg <= 90),
+            ("spread-m", 0.005 <= self.spread_m <= 0.08),
+            ("limit-margin-rad", 0 <= self.limit_margin_rad <= 0.3),
+            ("settle-s", 0 <= self.settle_s <= 5),
+            ("min-corners", 3 <= self.min_corners <= 100),
+            ("seed", self.seed >= 0),
+        )
+        for name, ok in checks:
+            if not ok:
+                raise ConfigError(f"--{name} is out of range (see `houston calibrate --help`)")
+
+
+@dataclass(frozen=True)
+class CalibrationRun:
+    """What a registration saw and fitted: the poses visited (joints (6,) each), what each
+    showed (None: too few corners), and the fit."""
+
+    joints: tuple[np.ndarray, ...]
+    observations: tuple[PoseObservation | None, ...]
+    fit: HandEyeFit
+
+
+def plan_calibration_poses(
+    cfg: CalibrationConfig,
+    kinematics: PsmKinematics,
+    target: CharucoTarget,
+    T_camera_base: np.ndarray,
+    T_tool_target: np.ndarray,
+    centre_base_m: np.ndarray,
+    q_seed: np.ndarray,
+) -> list[np.ndarray]:
+    """`cfg.poses` joint vectors (6,) within the limits (less the margin) that put the centre of
+    `target`'s board in the cube around `centre_base_m` (3,) (base frame), its face toward the camera at
+    `T_camera_base` (tilted and turned at random within the config's bounds); ConfigError if the
+    arm reaches too few."""
+    rng = np.random.default_rng(cfg.seed)
+    camera_base = inv_T(T_camera_base)[:3, 3]
+    middle = np.array([*target.size_m, 0.0]) / 2  # the board's centre in the target frame
+    found: list[np.ndarray] = []
+    for _ in range(cfg.poses * _DRAWS_PER_POSE):
+        if len(found) == cfg.poses:
+            break
+        centre = centre_base_m + rng.uniform(-cfg.spread_m, cfg.spread_m, 3)
+        away = centre - camera_base
+        z = away / np.linalg.norm(away)  # the target's z: its printed face looks back at the camera
+        x = np.cross(z, [0.0, 0.0, 1.0])  # so the board's y (the jaws' direction) points down, as they do
+        x /= np.linalg.norm(x)
+        facing = np.column_stack([x, np.cross(z, x), z])
+        tilt = so3_exp(np.radians(cfg.tilt_deg) * _in_disc(rng))
+        turn = so3_exp(np.array([0.0, 0.0, np.radians(rng.uniform(-cfg.turn_deg, cfg.turn_deg))]))
+        R = facing @ tilt @ turn
+        T_base_target = make_T(R, centre - R @ middle)
+        try:
+            q = kinematics.inverse(T_base_target @ inv_T(T_tool_target), q_seed)
+        except IKError:
+            continue
+        if kinematics.within_limits(q, cfg.limit_margin_rad):
+            found.append(q)
+    if len(found) < cfg.poses:
+        raise ConfigError(
+            f"calibrate: the arm reaches {len(found)} of {cfg.poses} plate poses; "
+            "lower --tilt-deg or --spread-m, or --poses"
+        )
+    return found
+
+
+def _in_disc(rng: np.random.Generator) -> np.ndarray:
+    """A rotation vector (3,) about an axis in the x-y plane, of size up to 1."""
+    angle, size = rng.uniform(0, 2 * np.pi), np.sqrt(rng.uniform())
+    return np.array([np.cos(angle) * size, np.sin(angle) * size, 0.0])
+
+
+def observe_plate(rig: Rig, arm_name: str, target: CharucoTarget, min_corners: int) -> PoseObservation | None:
+    """The arm's tool in its base from the encoders and the plate's corners the stereo pair
+    sees now, triangulated in the left camera's frame; None if fewer than `min_corners`."""
+    left, right = (rig.cameras[name] for name in STEREO)
+    seen = stereo_target_points(target, left.read().rgb, right.read().rgb, left.info, right.info)
+    if len(seen.corner_ids) < min_corners:
+        return None
+    T_base_tool = rig.kinematics.forward(rig.arms[arm_name].measured_jp())
+    return PoseObservation(T_base_tool, seen.corner_ids, seen.points)
+
+
+def calibrate_arm(
+    rig: Rig,
+    arm_name: str,
+    target: CharucoTarget,
+    T_camera_base_guess: np.ndarray,
+    T_tool_target_guess: np.ndarray,
+    centre_base_m: np.ndarray,
+    cfg: CalibrationConfig,
+    progress: Callable[[int, int], None] | None = None,
+) -> CalibrationRun:
+    """Visit the planned poses with arm `arm_name` (holding the plate), look at each, and fit;
+    `progress(done, total)` after each pose. CalibrationError from the fit if too few poses
+    show the plate."""
+    arm = rig.arms[arm_name]
+    plan = plan_calibration_poses(
+        cfg,
+        rig.kinematics,
+        target,
+        T_camera_base_guess,
+        T_tool_target_guess,
+        centre_base_m,
+        arm.measured_jp(),
+    )
+    seen: list[PoseObservation | None] = []
+    for k, q in enumerate(plan):
+        arm.move_jp(q)
+        arm.wait()
+        if rig.clock is not None and cfg.settle_s:
+            rig.clock.elapse(cfg.settle_s)
+        seen.append(observe_plate(rig, arm_name, target, cfg.min_corners))
+        if progress is not None:
+            progress(k + 1, len(plan))
+    usable = [o for o in seen if o is not None]
+    fit = fit_hand_eye(usable, target.corners_target_m, T_camera_base_guess, T_tool_target_guess)
+    return CalibrationRun(tuple(plan), tuple(seen), fit)
