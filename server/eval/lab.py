@@ -21,7 +21,7 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -46,6 +46,7 @@ __all__ = [
 ]
 
 JOURNAL = "lab.json"
+Say = Callable[[str], None]  # where the workflow's progress lines go
 LOGS = "logs"
 # Table I's lines on a lab bench, HOUSTON first (the label curve and the targets read its line).
 LAB_METHODS: tuple[MethodName, ...] = (
@@ -373,7 +374,7 @@ def _stop(procs: Sequence[subprocess.Popen[bytes]]) -> None:
 
 
 def _run_stage(
-    steps: Sequence[Step], data: Path, journal: LabJournal, program: Sequence[str], say: Any
+    steps: Sequence[Step], data: Path, journal: LabJournal, program: Sequence[str], say: Say
 ) -> None:
     """Start the stage's steps side by side and journal each as it ends; a step that failed is
     named with its last error line once its siblings are done; an interrupt stops them all."""
@@ -417,7 +418,7 @@ def run_lab(
     cfg: LabConfig,
     data: Path,
     program: Sequence[str] = (sys.executable, "-m", "houston.server.cli"),
-    say: Any = print,
+    say: Say = print,
 ) -> LabJournal:
     """Run the workflow of `cfg` in the data folder `data` (made if new), each stage's steps
     not yet done side by side; `program` is the `houston` command line. The journal after it."""
