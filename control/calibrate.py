@@ -23,7 +23,14 @@ from houston.core.transforms import inv_T, make_T, so3_exp
 from houston.perception.calib_target import stereo_target_points
 from houston.perception.hand_eye import HandEyeFit, PoseObservation, fit_hand_eye
 
-__all__ = ["CalibrationConfig", "CalibrationRun", "calibrate_arm", "plan_calibration_poses"]
+__all__ = [
+    "CalibrationConfig",
+    "CalibrationRun",
+    "bench_bases_from_fits",
+    "calibrate_arm",
+    "observe_plate",
+    "plan_calibration_poses",
+]
 
 STEREO = ("stereo_left", "stereo_right")
 # Draws of a plate pose per pose wanted before the plan gives up (most draws IK reaches).
@@ -175,3 +182,10 @@ def calibrate_arm(
     usable = [o for o in seen if o is not None]
     fit = fit_hand_eye(usable, target.corners_target_m, T_camera_base_guess, T_tool_target_guess)
     return CalibrationRun(tuple(plan), tuple(seen), fit)
+
+
+def bench_bases_from_fits(T_world_camera: np.ndarray, fits: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """New arm bases (T_world_base, 4 x 4 each) from fitted bases in a camera (`fits`: arm ->
+    T_camera_base), the camera kept where the bench file in use puts it (`T_world_camera`): the
+    world frame is the bench file's, the arms move to where the camera saw them."""
+    return {arm: T_world_camera @ T for arm, T in fits.items()}

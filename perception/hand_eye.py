@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from houston.core.errors import CalibrationError
-from houston.core.transforms import inv_T, make_T, so3_exp
+from houston.core.transforms import inv_T, make_T, rotation_angle, so3_exp
 
 __all__ = [
     "HandEyeFit",
@@ -30,7 +30,6 @@ __all__ = [
     "base_in_camera",
     "fit_hand_eye",
     "kabsch",
-    "rotation_angle_rad",
 ]
 
 # Levenberg-Marquardt: iterations, the finite-difference step (m and rad) and the stop (the
@@ -70,11 +69,6 @@ class HandEyeFit:
     def rms_m(self) -> float:
         """RMS corner residual over the kept poses, m."""
         return float(np.sqrt(np.mean(self.pose_rms_m[list(self.kept)] ** 2)))
-
-
-def rotation_angle_rad(R: np.ndarray) -> float:
-    """The angle of rotation matrix `R` (3, 3), rad in [0, pi]."""
-    return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
 
 
 def kabsch(source: np.ndarray, target: np.ndarray) -> np.ndarray:
@@ -145,7 +139,7 @@ def _pose_residuals(
         predicted = c @ T[:3, :3].T + T[:3, 3]
         rms.append(np.sqrt(np.mean(np.sum((predicted - pose.points_camera_m) ** 2, axis=1))))
         seen = kabsch(c, pose.points_camera_m)
-        angle.append(rotation_angle_rad(seen[:3, :3].T @ T[:3, :3]))
+        angle.append(rotation_angle(seen[:3, :3], T[:3, :3]))
     return np.array(rms), np.array(angle)
 
 

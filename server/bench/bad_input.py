@@ -246,6 +246,20 @@ BAD_INPUTS: tuple[BadInput, ...] = (
         "{missing}",
     ),
     BadInput(("label", "status"), MISSING, "--out (missing)", ("--out", "{missing}"), "{missing}"),
+    BadInput(
+        ("calibrate",),
+        OUT_OF_RANGE,
+        "--max-rms-mm 0",
+        ("--out", "{work}/bench.toml", "--max-rms-mm", "0"),
+        "--max-rms-mm",
+    ),
+    BadInput(
+        ("calibrate",),
+        MISSING,
+        "--bench (missing)",
+        ("--out", "{work}/b.toml", "--bench", "{missing}"),
+        "{missing}",
+    ),
     BadInput(("lab",), OUT_OF_RANGE, "--curve 300", ("--data", "{work}/lab", "--curve", "300"), "--curve"),
     BadInput(
         ("lab",),

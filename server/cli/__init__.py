@@ -35,6 +35,7 @@ from houston.server.cli.bench import (
     BenchPerception,
     BenchSim,
 )
+from houston.server.cli.calibrate import Calibrate
 from houston.server.cli.console import Console, Drive
 from houston.server.cli.data import Collect, Datagen, Estimate
 from houston.server.cli.evaluate import Eval
@@ -97,6 +98,7 @@ COMMANDS: dict[str, type[Command] | Group] = {
             "look": BenchLook,
         },
     ),
+    "calibrate": Calibrate,
     "snapshot": Snapshot,
     "urdf": Urdf,
 }

@@ -9,8 +9,7 @@ import pytest
 from houston.control.calibrate import CalibrationConfig, calibrate_arm, plan_calibration_poses
 from houston.core.calibration_target import CharucoTarget
 from houston.core.errors import ConfigError
-from houston.core.transforms import inv_T, make_T, so3_exp
-from houston.perception.hand_eye import rotation_angle_rad
+from houston.core.transforms import inv_T, make_T, rotation_angle, so3_exp
 from houston.sim.cable_error import CableErrorConfig
 from houston.sim.calib_plate import nominal_T_tool_target
 from houston.sim.rig import sim_rig
@@ -65,7 +64,7 @@ def test_the_registration_recovers_the_base_in_the_camera():
     assert done[-1] == (8, 8) and all(o is not None for o in run.observations)
     error = inv_T(true_Z) @ run.fit.T_camera_base
     assert 1e3 * np.linalg.norm(error[:3, 3]) < 1.0
-    assert np.degrees(rotation_angle_rad(error[:3, :3])) < 0.2
+    assert np.degrees(rotation_angle(np.eye(3), error[:3, :3])) < 0.2
     # The bench file's own stereo pose is off by the simulator's camera calibration error; the fit is closer.
     bench_error = inv_T(true_Z) @ bench_Z
     assert np.linalg.norm(error[:3, 3]) < np.linalg.norm(bench_error[:3, 3])

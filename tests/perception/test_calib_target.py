@@ -9,7 +9,7 @@ import pytest
 from houston.core.calibration_target import CharucoTarget
 from houston.core.errors import ConfigError
 from houston.core.interfaces import CameraInfo
-from houston.core.transforms import make_T, rot_x, rot_y
+from houston.core.transforms import make_T, rot_x, rot_y, rotation_angle
 from houston.perception.calib_target import detect_target, stereo_target_points
 
 FX, W, H, BASELINE = 700.0, 640, 480, 0.063
@@ -68,7 +68,7 @@ def test_a_registration_from_the_pairs_recovers_the_arm_in_the_camera():
     5 mm and 3 deg off (the plate's grip 3.6 mm and 5 deg off): the base comes out within a
     millimetre and a fifth of a degree (encoders exact here: the cable error is issue 29's)."""
     from houston.core.transforms import inv_T, so3_exp
-    from houston.perception.hand_eye import PoseObservation, fit_hand_eye, rotation_angle_rad
+    from houston.perception.hand_eye import PoseObservation, fit_hand_eye
 
     target = CharucoTarget()
     rng = np.random.default_rng(4)
@@ -88,4 +88,4 @@ def test_a_registration_from_the_pairs_recovers_the_arm_in_the_camera():
     fit = fit_hand_eye(poses, target.corners_target_m, guess @ T_camera_base, T_tool_target @ held)
     error = inv_T(T_camera_base) @ fit.T_camera_base
     assert 1e3 * np.linalg.norm(error[:3, 3]) < 1.0
-    assert np.degrees(rotation_angle_rad(error[:3, :3])) < 0.2
+    assert np.degrees(rotation_angle(np.eye(3), error[:3, :3])) < 0.2

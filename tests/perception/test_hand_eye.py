@@ -5,12 +5,11 @@ import numpy as np
 import pytest
 
 from houston.core.errors import CalibrationError
-from houston.core.transforms import inv_T, make_T, rot_x, rot_z, so3_exp
+from houston.core.transforms import inv_T, make_T, rot_x, rot_z, rotation_angle, so3_exp
 from houston.perception.hand_eye import (
     PoseObservation,
     fit_hand_eye,
     kabsch,
-    rotation_angle_rad,
 )
 
 # A 4 x 3 grid of corners 6 mm apart on the target's plane.
@@ -42,7 +41,7 @@ def _poses(n: int, rng: np.random.Generator, tool_noise_m: float = 0.0, eye_nois
 
 def _errors(T: np.ndarray, truth: np.ndarray) -> tuple[float, float]:
     d = inv_T(truth) @ T
-    return float(np.linalg.norm(d[:3, 3])), float(np.degrees(rotation_angle_rad(d[:3, :3])))
+    return float(np.linalg.norm(d[:3, 3])), float(np.degrees(rotation_angle(np.eye(3), d[:3, :3])))
 
 
 def _guess(T: np.ndarray, mm: float, deg: float) -> np.ndarray:

@@ -1,0 +1,77 @@
+"""`houston calibrate`: where the arms are in the stereo camera's eyes, measured with the
+calibration plate in their jaws, and the bench file that says so (simulator for now)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Annotated, Literal
+
+import tyro
+
+from houston.control.calibrate import CalibrationConfig
+from houston.core.bench import ARM_NAMES
+from houston.core.errors import CalibrationError, HoustonError
+from houston.server.cli.options import BenchFile, check_cable_scale, output_file
+
+__all__ = ["Calibrate"]
+
+
+@dataclass(frozen=True)
+class Calibrate:
+    """Register arms to the stereo camera on the simulator: each arm in turn takes the ChArUco
+    plate in its jaws to `--poses` poses planned from the bench file in use (`--bench`), the pair
+    triangulates its corners, and the hand-eye fit gives the arm's base in the camera. Prints the
+    residuals per pose and in total (mm, deg), the change against the bench file and (simulator)
+    the error against the truth; writes OUT, the bench file with the arms' bases moved (the rest
+    carried over), and with `--dvrk-json` the same transforms as the dVRK's `base_frame` blocks."""
+
+    out: Path
+    """file path of the new bench TOML to write"""
+    arm: Literal["PSM1", "PSM2", "both"] = "both"
+    """the arm to register: PSM1, PSM2 or both"""
+    camera: Literal["stereo"] = "stereo"
+    """the camera to register the arms to: stereo (the overhead camera is not done yet)"""
+    bench: BenchFile = None
+    sim_bench: Path | None = None
+    """file path of the bench TOML the simulator truly is (its arms and cameras); none: the shipped one"""
+    cable_scale: float = 1.0
+    """factor on the simulated cable-driven error, >= 0 (0: none)"""
+    max_rms_mm: float = 8.0
+    """largest RMS corner residual a registration may keep, mm in 0.1..50"""
+    dvrk_json: Path | None = None
+    """file path of a JSON with each arm's dVRK `base_frame` block; none: not written"""
+    plan: Annotated[CalibrationConfig, tyro.conf.arg(name="")] = field(default_factory=CalibrationConfig)
+
+    def __post_init__(self) -> None:
+        check_cable_scale(self.cable_scale)
+        if not 0.1 <= self.max_rms_mm <= 50:
+            raise HoustonError(f"--max-rms-mm must be within 0.1..50, got {self.max_rms_mm}")
+        output_file("out", self.out)
+        if self.dvrk_json is not None:
+            output_file("dvrk-json", self.dvrk_json)
+        for option, path in (("bench", self.bench), ("sim-bench", self.sim_bench)):
+            if path is not None and not path.is_file():
+                raise HoustonError(f"--{option} {path} does not exist")
+
+    def run(self) -> None:
+        from houston.server.datasets.registration import register_in_simulator
+
+        arms = ARM_NAMES if self.arm == "both" else (self.arm,)
+        result = register_in_simulator(arms, self.bench, self.sim_bench, self.cable_scale, self.plan, print)
+        for line in result.lines():
+            print(line)
+        worst = max(result.rms_mm.values())
+        if worst > self.max_rms_mm:
+            raise CalibrationError(
+                f"RMS corner residual {worst:.2f} mm is above --max-rms-mm {self.max_rms_mm:g}; "
+                f"{self.out} not written"
+            )
+        tmp = self.out.with_name(self.out.name + ".tmp")
+        tmp.write_text(result.bench_text)
+        tmp.replace(self.out)
+        print(f"wrote {self.out}")
+        if self.dvrk_json is not None:
+            self.dvrk_json.write_text(json.dumps(result.dvrk_blocks, indent=2) + "\n")
+            print(f"wrote {self.dvrk_json}")

@@ -1,0 +1,70 @@
+"""The registration on the simulator from a bench file 5 mm and 3 deg wrong in the arm's base
+and the stereo camera's pose (the short version: one arm, 8 poses, cable error off): the arm's
+base in the camera within a millimetre and a fifth of a degree of the truth, the new bench file
+saying so, and `houston calibrate` refusing a fit above its residual bound without writing."""
+
+from importlib import resources
+
+import numpy as np
+
+from houston.control.calibrate import CalibrationConfig
+from houston.core.bench import load_bench_config
+from houston.core.bench_poses import with_poses
+from houston.core.transforms import inv_T, make_T, rotation_angle, so3_exp
+from houston.server.cli import main
+from houston.server.datasets.registration import register_in_simulator
+
+SHIPPED = resources.files("houston.core").joinpath("bench.toml").read_text()
+
+
+def _wrong(T: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """T moved 5 mm and turned 3 deg (about `axis`)."""
+    unit = axis / np.linalg.norm(axis)
+    return make_T(so3_exp(np.radians(3.0) * unit), 0.005 * unit) @ T
+
+
+def test_a_wrong_bench_file_is_mended(tmp_path):
+    shipped = load_bench_config()
+    wrong = tmp_path / "wrong.toml"
+    wrong.write_text(
+        with_poses(
+            SHIPPED,
+            {"PSM1": _wrong(shipped.arm("PSM1").T_world_base, np.array([1.0, -2.0, 0.5]))},
+            {"stereo": _wrong(shipped.stereo.T_world_camera, np.array([-0.5, 1.0, 2.0]))},
+        )
+    )
+    result = register_in_simulator(("PSM1",), wrong, None, 0.0, CalibrationConfig(poses=8))
+    d = inv_T(result.truth["PSM1"]) @ result.after["PSM1"]
+    assert 1e3 * np.linalg.norm(d[:3, 3]) < 1.0
+    assert np.degrees(rotation_angle(np.eye(3), d[:3, :3])) < 0.2
+    before = inv_T(result.truth["PSM1"]) @ result.before["PSM1"]
+    assert 1e3 * np.linalg.norm(before[:3, 3]) > 5.0  # it was wrong to begin with
+    mended = tmp_path / "mended.toml"
+    mended.write_text(result.bench_text)
+    new, old = load_bench_config(mended), load_bench_config(wrong)
+    seen = inv_T(new.stereo.T_world_camera) @ new.arm("PSM1").T_world_base
+    np.testing.assert_allclose(seen, result.after["PSM1"], atol=1e-7)
+    assert new.arm("PSM2") == old.arm("PSM2") and new.stereo == old.stereo  # only PSM1's base moved
+    assert any("against the simulator's truth" in line for line in result.lines())
+
+
+def test_a_fit_above_the_bound_is_refused_and_nothing_written(tmp_path, capsys):
+    out = tmp_path / "bench.toml"
+    code = main(
+        [
+            "calibrate",
+            "--out",
+            str(out),
+            "--arm",
+            "PSM2",
+            "--poses",
+            "6",
+            "--cable-scale",
+            "0",
+            "--max-rms-mm",
+            "0.1",
+        ]
+    )
+    err = capsys.readouterr().err
+    assert code == 2 and not out.exists()
+    assert "above --max-rms-mm 0.1" in err and "Traceback" not in err
