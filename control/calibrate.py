@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -20,12 +21,14 @@ from houston.core.errors import ConfigError, IKError
 from houston.core.psm import PsmKinematics
 from houston.core.rig import Rig
 from houston.core.transforms import inv_T, make_T, so3_exp
-from houston.perception.calib_target import stereo_target_points
+from houston.perception.calib_target import detect_target, stereo_target_points
 from houston.perception.hand_eye import HandEyeFit, PoseObservation, fit_hand_eye
 
 __all__ = [
+    "CAMERA_NAMES",
     "CalibrationConfig",
     "CalibrationRun",
+    "CameraName",
     "bench_bases_from_fits",
     "calibrate_arm",
     "observe_plate",
@@ -33,6 +36,9 @@ __all__ = [
 ]
 
 STEREO = ("stereo_left", "stereo_right")
+# The cameras an arm is registered to: the stereo pair (by its left camera) or the overhead one.
+CameraName = Literal["stereo", "overhead"]
+CAMERA_NAMES: tuple[CameraName, ...] = ("stereo", "overhead")
 # Draws of a plate pose per pose wanted before the plan gives up (most draws IK reaches).
 _DRAWS_PER_POSE = 20
 
@@ -136,15 +142,24 @@ def _in_disc(rng: np.random.Generator) -> np.ndarray:
     return np.array([np.cos(angle) * size, np.sin(angle) * size, 0.0])
 
 
-def observe_plate(rig: Rig, arm_name: str, target: CharucoTarget, min_corners: int) -> PoseObservation | None:
-    """The arm's tool in its base from the encoders and the plate's corners the stereo pair
-    sees now, triangulated in the left camera's frame; None if fewer than `min_corners`."""
-    left, right = (rig.cameras[name] for name in STEREO)
-    seen = stereo_target_points(target, left.read().rgb, right.read().rgb, left.info, right.info)
+def observe_plate(
+    rig: Rig, arm_name: str, target: CharucoTarget, min_corners: int, camera: CameraName = "stereo"
+) -> PoseObservation | None:
+    """The arm's tool in its base from the encoders and the plate's corners the camera sees
+    now: the stereo pair's triangulated in the left camera's frame, the overhead camera's as
+    pixels; None if fewer than `min_corners`."""
+    if camera == "stereo":
+        left, right = (rig.cameras[name] for name in STEREO)
+        seen = stereo_target_points(target, left.read().rgb, right.read().rgb, left.info, right.info)
+    else:
+        one = rig.cameras[camera]
+        seen = detect_target(target, one.read().rgb)
     if len(seen.corner_ids) < min_corners:
         return None
     T_base_tool = rig.kinematics.forward(rig.arms[arm_name].measured_jp())
-    return PoseObservation(T_base_tool, seen.corner_ids, seen.points)
+    if camera == "stereo":
+        return PoseObservation(T_base_tool, seen.corner_ids, seen.points)
+    return PoseObservation(T_base_tool, seen.corner_ids, pixels=seen.points, camera=rig.cameras[camera].info)
 
 
 def calibrate_arm(
@@ -156,10 +171,11 @@ def calibrate_arm(
     centre_base_m: np.ndarray,
     cfg: CalibrationConfig,
     progress: Callable[[int, int], None] | None = None,
+    camera: CameraName = "stereo",
 ) -> CalibrationRun:
-    """Visit the planned poses with arm `arm_name` (holding the plate), look at each, and fit;
-    `progress(done, total)` after each pose. CalibrationError from the fit if too few poses
-    show the plate."""
+    """Visit the planned poses with arm `arm_name` (holding the plate), look at each with
+    `camera` (stereo: the pair, or overhead), and fit; `progress(done, total)` after each pose.
+    CalibrationError from the fit if too few poses show the plate."""
     arm = rig.arms[arm_name]
     plan = plan_calibration_poses(
         cfg,
@@ -176,7 +192,7 @@ def calibrate_arm(
         arm.wait()
         if rig.clock is not None and cfg.settle_s:
             rig.clock.elapse(cfg.settle_s)
-        seen.append(observe_plate(rig, arm_name, target, cfg.min_corners))
+        seen.append(observe_plate(rig, arm_name, target, cfg.min_corners, camera))
         if progress is not None:
             progress(k + 1, len(plan))
     usable = [o for o in seen if o is not None]

@@ -19,9 +19,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from houston.core.errors import CalibrationError
+from houston.core.interfaces import CameraInfo
 from houston.core.transforms import inv_T, make_T, rotation_angle, so3_exp
 
 __all__ = [
@@ -45,11 +47,41 @@ OUTLIER_FLOOR_M = 0.0005
 @dataclass(frozen=True)
 class PoseObservation:
     """One pose: the arm's tool in its base (4, 4) from the encoders, the target's corner ids
-    seen (M,), and where the camera saw them (M, 3), m in its optical frame."""
+    seen (M,), and where the camera saw them: a stereo pair's triangulated points (M, 3), m in
+    its optical frame, or one camera's pixels (M, 2) with its calibration."""
 
     T_base_tool: np.ndarray
     corner_ids: np.ndarray
-    points_camera_m: np.ndarray
+    points_camera_m: np.ndarray | None = None
+    pixels: np.ndarray | None = None
+    camera: CameraInfo | None = None
+
+    def __post_init__(self) -> None:
+        if (self.points_camera_m is None) == (self.pixels is None) or (self.pixels is None) != (
+            self.camera is None
+        ):
+            raise ValueError("a pose observation holds either points, or pixels and their camera")
+
+    def errors_m(self, T_camera_target: np.ndarray, corners_target_m: np.ndarray) -> np.ndarray:
+        """Where the fit puts the seen corners against where the camera saw them (M, 3) (a
+        camera's pixels: their offset at the corner's depth, in its image plane), m."""
+        c = corners_target_m[self.corner_ids]
+        predicted = c @ T_camera_target[:3, :3].T + T_camera_target[:3, 3]
+        if self.points_camera_m is not None:
+            return predicted - self.points_camera_m
+        assert self.pixels is not None and self.camera is not None
+        metres_per_px = predicted[:, 2] / self.camera.P[0, 0]
+        offset = (self.camera.project(predicted) - self.pixels) * metres_per_px[:, None]
+        return np.column_stack([offset, np.zeros(len(offset))])
+
+    def seen_rotation(self, corners_target_m: np.ndarray) -> np.ndarray:
+        """The target's orientation (3, 3) in the camera as these corners alone show it."""
+        c = corners_target_m[self.corner_ids]
+        if self.points_camera_m is not None:
+            return kabsch(c, self.points_camera_m)[:3, :3]
+        assert self.pixels is not None and self.camera is not None
+        ok, rvec, _ = cv2.solvePnP(c, self.pixels, self.camera.P[:3, :3], None, flags=cv2.SOLVEPNP_IPPE)
+        return so3_exp(rvec.ravel()) if ok else np.full((3, 3), np.nan)
 
 
 @dataclass(frozen=True)
@@ -97,9 +129,7 @@ def _residuals(
     Z, X = _perturbed(Z0, params[:6]), _perturbed(X0, params[6:])
     out = []
     for pose in poses:
-        T = Z @ pose.T_base_tool @ X
-        c = corners[pose.corner_ids]
-        out.append((c @ T[:3, :3].T + T[:3, 3] - pose.points_camera_m).ravel())
+        out.append(pose.errors_m(Z @ pose.T_base_tool @ X, corners).ravel())
     return np.concatenate(out)
 
 
@@ -135,11 +165,8 @@ def _pose_residuals(
     rms, angle = [], []
     for pose in poses:
         T = Z @ pose.T_base_tool @ X
-        c = corners[pose.corner_ids]
-        predicted = c @ T[:3, :3].T + T[:3, 3]
-        rms.append(np.sqrt(np.mean(np.sum((predicted - pose.points_camera_m) ** 2, axis=1))))
-        seen = kabsch(c, pose.points_camera_m)
-        angle.append(rotation_angle(seen[:3, :3], T[:3, :3]))
+        rms.append(np.sqrt(np.mean(np.sum(pose.errors_m(T, corners) ** 2, axis=1))))
+        angle.append(rotation_angle(pose.seen_rotation(corners), T[:3, :3]))
     return np.array(rms), np.array(angle)
 
 

@@ -10,7 +10,7 @@ from typing import Annotated, Literal
 
 import tyro
 
-from houston.control.calibrate import CalibrationConfig
+from houston.control.calibrate import CAMERA_NAMES, CalibrationConfig
 from houston.core.bench import ARM_NAMES
 from houston.core.errors import CalibrationError, HoustonError
 from houston.server.cli.options import BenchFile, check_cable_scale, output_file
@@ -20,19 +20,21 @@ __all__ = ["Calibrate"]
 
 @dataclass(frozen=True)
 class Calibrate:
-    """Register arms to the stereo camera on the simulator: each arm in turn takes the ChArUco
-    plate in its jaws to `--poses` poses planned from the bench file in use (`--bench`), the pair
-    triangulates its corners, and the hand-eye fit gives the arm's base in the camera. Prints the
-    residuals per pose and in total (mm, deg), the change against the bench file and (simulator)
-    the error against the truth; writes OUT, the bench file with the arms' bases moved (the rest
-    carried over), and with `--dvrk-json` the same transforms as the dVRK's `base_frame` blocks."""
+    """Register arms to the stereo camera (or the overhead one, or both) on the simulator: each
+    arm in turn takes the ChArUco plate in its jaws to `--poses` poses planned from the bench
+    file in use (`--bench`), the camera finds its corners (the pair triangulates them), and the
+    hand-eye fit gives the arm's base in the camera. Prints the residuals per pose and in total
+    (mm, deg), the change against the bench file and (simulator) the error against the truth;
+    writes OUT, the bench file with the arms' bases moved where the pair saw them and the
+    overhead camera where it saw the arms (the rest carried over), and with `--dvrk-json` the
+    same transforms as the dVRK's `base_frame` blocks."""
 
     out: Path
     """file path of the new bench TOML to write"""
     arm: Literal["PSM1", "PSM2", "both"] = "both"
     """the arm to register: PSM1, PSM2 or both"""
-    camera: Literal["stereo"] = "stereo"
-    """the camera to register the arms to: stereo (the overhead camera is not done yet)"""
+    camera: Literal["stereo", "overhead", "all"] = "stereo"
+    """the camera to register the arms to: stereo (the pair), overhead, or all"""
     bench: BenchFile = None
     sim_bench: Path | None = None
     """file path of the bench TOML the simulator truly is (its arms and cameras); none: the shipped one"""
@@ -59,7 +61,10 @@ class Calibrate:
         from houston.server.datasets.registration import register_in_simulator
 
         arms = ARM_NAMES if self.arm == "both" else (self.arm,)
-        result = register_in_simulator(arms, self.bench, self.sim_bench, self.cable_scale, self.plan, print)
+        cameras = CAMERA_NAMES if self.camera == "all" else (self.camera,)
+        result = register_in_simulator(
+            arms, self.bench, self.sim_bench, self.cable_scale, self.plan, print, cameras
+        )
         for line in result.lines():
             print(line)
         worst = max(result.rms_mm.values())

@@ -13,7 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from houston.control.calibrate import CalibrationConfig, CalibrationRun, bench_bases_from_fits, calibrate_arm
+from houston.control.calibrate import (
+    CalibrationConfig,
+    CalibrationRun,
+    CameraName,
+    bench_bases_from_fits,
+    calibrate_arm,
+)
 from houston.core.bench import DEFAULT_BENCH_FILE, load_bench_config
 from houston.core.bench_poses import dvrk_base_frame, with_poses
 from houston.core.calibration_target import CharucoTarget
@@ -26,7 +32,8 @@ from houston.sim.world import SimOptions, SimWorld
 
 __all__ = ["Registration", "register_in_simulator"]
 
-CAMERA = "stereo_left"  # the stereo pair's pose is its left camera's
+# The simulator's camera whose pose a registered camera's is (the stereo pair's: its left one's).
+SIM_CAMERA = {"stereo": "stereo_left", "overhead": "overhead"}
 # Where the needle is put while the arms calibrate: a table corner, out of the plate's way.
 _NEEDLE_AWAY_M = np.array([0.2, 0.2, 0.002])
 
@@ -39,8 +46,9 @@ def _off(T_a: np.ndarray, T_b: np.ndarray) -> tuple[float, float]:
 
 @dataclass(frozen=True)
 class Registration:
-    """Per arm: the run, its base in the camera before (the bench file) and after, and (the
-    simulator) the truth; the new bench file's text and the dVRK blocks."""
+    """Per camera and arm (keys `CAMERA/ARM`): the run, the arm's base in the camera before (the
+    bench file) and after, and (the simulator) the truth; the new bench file's text and the dVRK
+    blocks."""
 
     runs: dict[str, CalibrationRun]
     before: dict[str, np.ndarray]
@@ -51,36 +59,44 @@ class Registration:
 
     @property
     def rms_mm(self) -> dict[str, float]:
-        return {arm: 1e3 * run.fit.rms_m for arm, run in self.runs.items()}
+        return {key: 1e3 * run.fit.rms_m for key, run in self.runs.items()}
 
     def lines(self) -> list[str]:
         out = []
-        for arm, run in self.runs.items():
+        for key, run in self.runs.items():
             fit = run.fit
             k = 0
             for i, seen in enumerate(run.observations):
                 if seen is None:
-                    out.append(f"{arm} pose {i + 1}: the plate not seen (fewer corners than --min-corners)")
+                    out.append(f"{key} pose {i + 1}: the plate not seen (fewer corners than --min-corners)")
                     continue
                 kept = "" if k in fit.kept else "  (dropped: an outlier)"
                 out.append(
-                    f"{arm} pose {i + 1}: {len(seen.corner_ids)} corners, residual "
+                    f"{key} pose {i + 1}: {len(seen.corner_ids)} corners, residual "
                     f"{1e3 * fit.pose_rms_m[k]:.2f} mm, {np.degrees(fit.pose_rotation_rad[k]):.2f} deg{kept}"
                 )
                 k += 1
-            mm, deg = _off(self.before[arm], self.after[arm])
+            mm, deg = _off(self.before[key], self.after[key])
             out.append(
-                f"{arm}: {len(fit.kept)} poses kept, RMS corner residual {1e3 * fit.rms_m:.2f} mm; "
+                f"{key}: {len(fit.kept)} poses kept, RMS corner residual {1e3 * fit.rms_m:.2f} mm; "
                 f"the base moved {mm:.2f} mm, {deg:.3f} deg from the bench file's"
             )
-            if arm in self.truth:
-                mm, deg = _off(self.truth[arm], self.after[arm])
-                was_mm, was_deg = _off(self.truth[arm], self.before[arm])
+            if key in self.truth:
+                mm, deg = _off(self.truth[key], self.after[key])
+                was_mm, was_deg = _off(self.truth[key], self.before[key])
                 out.append(
-                    f"{arm}: against the simulator's truth {mm:.2f} mm, {deg:.3f} deg "
+                    f"{key}: against the simulator's truth {mm:.2f} mm, {deg:.3f} deg "
                     f"(the bench file: {was_mm:.2f} mm, {was_deg:.3f} deg)"
                 )
         return out
+
+
+def _mean_pose(poses: Sequence[np.ndarray]) -> np.ndarray:
+    """The mean of nearby poses (4, 4) each: positions averaged, rotations averaged and brought
+    back onto SO(3)."""
+    U, _, Vt = np.linalg.svd(np.mean([T[:3, :3] for T in poses], axis=0))
+    R = U @ np.diag([1.0, 1.0, np.linalg.det(U @ Vt)]) @ Vt
+    return make_T(R, np.mean([T[:3, 3] for T in poses], axis=0))
 
 
 def register_in_simulator(
@@ -90,10 +106,12 @@ def register_in_simulator(
     cable_scale: float,
     cfg: CalibrationConfig,
     say: Callable[[str], None] = lambda _: None,
+    cameras: Sequence[CameraName] = ("stereo",),
 ) -> Registration:
-    """Register `arms` to the stereo camera in a simulator of `sim_bench` (none: the shipped
-    bench) with the cable error scaled by `cable_scale`, planning from the bench file `bench`
-    (none: the shipped one), whose text the new bench file carries over."""
+    """Register `arms` to `cameras` (stereo, overhead) in a simulator of `sim_bench` (none: the
+    shipped bench) with the cable error scaled by `cable_scale`, planning from the bench file
+    `bench` (none: the shipped one), whose text the new bench file carries over: the arms'
+    bases moved where the stereo pair saw them, the overhead camera where it saw the arms."""
     in_use = load_bench_config(bench)
     text = (
         resources.files("houston.core").joinpath(DEFAULT_BENCH_FILE).read_text()
@@ -107,30 +125,39 @@ def register_in_simulator(
     rig = sim_rig(world)
     target = CharucoTarget()
     X = nominal_T_tool_target(target)
-    T_world_camera = in_use.stereo.T_world_camera
+    file_poses = {"stereo": in_use.stereo.T_world_camera, "overhead": in_use.overhead.T_world_camera}
     runs, before, after, truth = {}, {}, {}, {}
-    for arm in arms:
-        if arm not in world.arms:
-            raise ConfigError(f"calibrate: unknown arm {arm!r}")
-        world.hold_plate(arm, target, X)
-        guess = inv_T(T_world_camera) @ in_use.arm(arm).T_world_base
-        centre = (inv_T(in_use.arm(arm).T_world_base) @ np.r_[in_use.world.workspace_center_m, 1.0])[:3]
-        runs[arm] = calibrate_arm(
-            rig, arm, target, guess, X, centre, cfg, lambda k, n, a=arm: say(f"{a}: pose {k} of {n}")
-        )
-        before[arm], after[arm] = guess, runs[arm].fit.T_camera_base
-        truth[arm] = inv_T(world.cameras[CAMERA].T_world_camera) @ world.arms[arm].T_world_base
-        arm_q = rig.arms[arm]
-        arm_q.move_jp(world.arms[arm].home)
-        arm_q.wait()
-        world.release_plate()
+    for camera in cameras:
+        for arm in arms:
+            if arm not in world.arms:
+                raise ConfigError(f"calibrate: unknown arm {arm!r}")
+            key = f"{camera}/{arm}"
+            world.hold_plate(arm, target, X)
+            guess = inv_T(file_poses[camera]) @ in_use.arm(arm).T_world_base
+            centre = (inv_T(in_use.arm(arm).T_world_base) @ np.r_[in_use.world.workspace_center_m, 1.0])[:3]
+
+            def progress(k: int, n: int, key: str = key) -> None:
+                say(f"{key}: pose {k} of {n}")
+
+            runs[key] = calibrate_arm(rig, arm, target, guess, X, centre, cfg, progress, camera)
+            before[key], after[key] = guess, runs[key].fit.T_camera_base
+            seen_by = world.cameras[SIM_CAMERA[camera]].T_world_camera
+            truth[key] = inv_T(seen_by) @ world.arms[arm].T_world_base
+            rig.arms[arm].move_jp(world.arms[arm].home)
+            rig.arms[arm].wait()
+            world.release_plate()
     world.close()
-    bases = bench_bases_from_fits(T_world_camera, after)
+    bases = {arm: in_use.arm(arm).T_world_base for arm in arms}
+    if "stereo" in cameras:
+        bases = bench_bases_from_fits(file_poses["stereo"], {a: after[f"stereo/{a}"] for a in arms})
+    moved = {}
+    if "overhead" in cameras:
+        moved["overhead"] = _mean_pose([bases[a] @ inv_T(after[f"overhead/{a}"]) for a in arms])
     return Registration(
         runs,
         before,
         after,
         truth,
-        with_poses(text, bases, {}),
-        {arm: dvrk_base_frame(T) for arm, T in after.items()},
+        with_poses(text, bases if "stereo" in cameras else {}, moved),
+        {key: dvrk_base_frame(T) for key, T in after.items()},
     )

@@ -34,16 +34,16 @@ def test_a_wrong_bench_file_is_mended(tmp_path):
         )
     )
     result = register_in_simulator(("PSM1",), wrong, None, 0.0, CalibrationConfig(poses=8))
-    d = inv_T(result.truth["PSM1"]) @ result.after["PSM1"]
+    d = inv_T(result.truth["stereo/PSM1"]) @ result.after["stereo/PSM1"]
     assert 1e3 * np.linalg.norm(d[:3, 3]) < 1.0
     assert np.degrees(rotation_angle(np.eye(3), d[:3, :3])) < 0.2
-    before = inv_T(result.truth["PSM1"]) @ result.before["PSM1"]
+    before = inv_T(result.truth["stereo/PSM1"]) @ result.before["stereo/PSM1"]
     assert 1e3 * np.linalg.norm(before[:3, 3]) > 5.0  # it was wrong to begin with
     mended = tmp_path / "mended.toml"
     mended.write_text(result.bench_text)
     new, old = load_bench_config(mended), load_bench_config(wrong)
     seen = inv_T(new.stereo.T_world_camera) @ new.arm("PSM1").T_world_base
-    np.testing.assert_allclose(seen, result.after["PSM1"], atol=1e-7)
+    np.testing.assert_allclose(seen, result.after["stereo/PSM1"], atol=1e-7)
     assert new.arm("PSM2") == old.arm("PSM2") and new.stereo == old.stereo  # only PSM1's base moved
     assert any("against the simulator's truth" in line for line in result.lines())
 
@@ -68,3 +68,18 @@ def test_a_fit_above_the_bound_is_refused_and_nothing_written(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and not out.exists()
     assert "above --max-rms-mm 0.1" in err and "Traceback" not in err
+
+
+def test_the_overhead_camera_is_registered_from_its_pixels(tmp_path):
+    result = register_in_simulator(
+        ("PSM2",), None, None, 0.0, CalibrationConfig(poses=8), cameras=("overhead",)
+    )
+    d = inv_T(result.truth["overhead/PSM2"]) @ result.after["overhead/PSM2"]
+    assert 1e3 * np.linalg.norm(d[:3, 3]) < 1.0
+    assert np.degrees(rotation_angle(np.eye(3), d[:3, :3])) < 0.2
+    written = tmp_path / "bench.toml"
+    written.write_text(result.bench_text)
+    new, old = load_bench_config(written), load_bench_config()
+    assert new.arms == old.arms and new.stereo == old.stereo  # only the overhead camera moved
+    seen = inv_T(new.overhead.T_world_camera) @ new.arm("PSM2").T_world_base
+    np.testing.assert_allclose(seen, result.after["overhead/PSM2"], atol=1e-7)
