@@ -15,7 +15,8 @@ __all__ = ["SimArm", "sim_arm", "sim_arms"]
 
 
 class SimArm:
-    """One simulated PSM. Motion happens in simulated time: `wait` advances the world.
+    """One simulated PSM. Motion happens in simulated time: `wait` advances the world. Its base
+    is where the bench file the controller is given says (`SimOptions.believed_bench`).
 
     It executes what it is given; wrap it in `SafeArm` (`sim_arms` does) for the command checks.
     Like the dVRK's own controller, it refuses a Cartesian goal its inverse kinematics cannot
@@ -31,7 +32,7 @@ class SimArm:
 
     @property
     def T_world_base(self) -> np.ndarray:
-        return self._state.T_world_base.copy()
+        return self._state.T_world_base_believed.copy()
 
     def operating_state(self) -> OperatingState:
         return OperatingState.ENABLED
@@ -47,11 +48,11 @@ class SimArm:
         return self._state.motion.goal.copy()
 
     def measured_cp(self) -> np.ndarray:
-        return self._state.T_world_base @ self.world.kinematics.forward(self.measured_jp())
+        return self._state.T_world_base_believed @ self.world.kinematics.forward(self.measured_jp())
 
     def setpoint_cp(self) -> np.ndarray:
         """Kinematic pose of the current joint setpoint, T_world_tool (4, 4)."""
-        return self._state.T_world_base @ self.world.kinematics.forward(self.setpoint_jp())
+        return self._state.T_world_base_believed @ self.world.kinematics.forward(self.setpoint_jp())
 
     def jaw_measured(self) -> float:
         """The jaw angle as its encoder reports it (rad; `houston.sim.jaw_encoder`)."""
@@ -65,7 +66,7 @@ class SimArm:
     def _cartesian(self, T_world_tool: np.ndarray, servo: bool) -> CommandResult:
         try:
             T = np.asarray(T_world_tool, dtype=float)
-            q = self.world.kinematics.inverse(inv_T(self._state.T_world_base) @ T, self.goal_jp())
+            q = self.world.kinematics.inverse(inv_T(self._state.T_world_base_believed) @ T, self.goal_jp())
             q_ok = check_joint_command(q, self.setpoint_jp(), self.world.options.limits, servo=servo)
         except IKError as exc:
             return CommandResult(False, f"pose unreachable: {exc}")
@@ -108,7 +109,7 @@ class SimArm:
 
 def sim_arm(world: SimWorld, name: str) -> SafeArm:
     """One of the world's arms behind the safety layer (the world's limits and workspace)."""
-    return SafeArm.on_bench(SimArm(world, name), world.bench, world.kinematics, world.options.limits)
+    return SafeArm.on_bench(SimArm(world, name), world.believed_bench, world.kinematics, world.options.limits)
 
 
 def sim_arms(world: SimWorld) -> dict[str, SafeArm]:

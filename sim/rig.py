@@ -34,7 +34,7 @@ def sim_rig(world: SimWorld, wrap_cameras: CameraWrap | None = None) -> Rig:
     return Rig(
         sim_arms(world),
         cameras,
-        world.bench,
+        world.believed_bench,
         world.kinematics,
         depth,
         InProcessSimControl(world),

@@ -81,6 +81,9 @@ class SimOptions:
     camera_calibration: CameraCalibrationError = field(default_factory=CameraCalibrationError)
     jaw_encoder: JawEncoderConfig = field(default_factory=JawEncoderConfig)
     look: Look = field(default_factory=Look)
+    believed_bench: BenchConfig | None = None
+    """the bench file the controller is given (its arms' bases, its cameras' poses), where it
+    differs from the simulator's own (a bench not calibrated, or calibrated); none: the same"""
 
 
 @dataclass(frozen=True)
@@ -112,7 +115,8 @@ class _ArmState:
 
     def __init__(self, index: int, mount_T: np.ndarray, home: np.ndarray, uid: int, world: SimWorld) -> None:
         self.index = index
-        self.T_world_base = mount_T
+        self.T_world_base = mount_T  # where the arm truly is
+        self.T_world_base_believed = mount_T  # where the controller is told it is
         self.home = home
         self.uid = uid
         traj = world.options.trajectory
@@ -152,6 +156,7 @@ class SimWorld:
         self._texture_cache: dict[int | None, int] = {}
         self._tool_tint = PybulletAppearance().tool_tint  # the URDF's own colours
         urdf = str(psm_urdf_path())
+        self.believed_bench = self.options.believed_bench or self.bench
         self.arms: dict[str, _ArmState] = {}
         for i, name in enumerate(ARM_NAMES):
             mount = self.bench.arm(name)
@@ -162,10 +167,16 @@ class SimWorld:
             for link in range(-1, self.p.getNumJoints(uid)):
                 self.p.setCollisionFilterGroupMask(uid, link, 0, 0)
             self.arms[name] = _ArmState(i, T, np.array(mount.home_jp), uid, self)
+            self.arms[name].T_world_base_believed = self.believed_bench.arm(name).T_world_base
         left, right = stereo_pair_from_config(self.bench.stereo)
         overhead = camera_from_config(self.bench.overhead)
-        calibrated = (left, right, overhead)
-        self.calibrated_T_world_camera = {c.name: c.T_world_camera.copy() for c in calibrated}
+        # What the controller is told: the believed bench file's poses (the simulator's own when
+        # it is given none).
+        told = (
+            *stereo_pair_from_config(self.believed_bench.stereo),
+            camera_from_config(self.believed_bench.overhead),
+        )
+        self.calibrated_T_world_camera = {c.name: c.T_world_camera.copy() for c in told}
         # Rendering happens where the cameras really are: the calibrated pose moved by the
         # calibration error, one rigid offset per rig (the stereo pair moves as one).
         E_stereo = self.options.camera_calibration.T_calibrated_true(0)

@@ -55,8 +55,12 @@ class EvalConfig:
     """Ray cluster for the trials (ray extra): auto, HOST:PORT or ray://HOST:PORT; none: local processes"""
     look: Annotated[Look, tyro.conf.arg(name="")] = field(default_factory=Look)
     weights: Annotated[WeightSet, tyro.conf.arg(name="")] = field(default_factory=WeightSet)
+    bench: Path | None = None
+    """bench TOML the controller is given, the simulator staying the shipped one; none: the shipped"""
 
     def __post_init__(self) -> None:
+        if self.bench is not None and not Path(self.bench).is_file():
+            raise ConfigError(f"--bench {self.bench} does not exist")
         if self.seed < 0:
             raise ConfigError(f"--seed must be >= 0, got {self.seed}")
         if self.trials is not None and self.trials < 1:
@@ -79,16 +83,20 @@ class EvalConfig:
     def run_identity(self) -> dict[str, Any]:
         """What every command adding to one run directory must share: the base seed (trial keys
         name the scene, the seed makes it) and the look the cameras are drawn in (none:
-        pybullet's, as runs before looks record it). Other suites, methods and passes may be added."""
+        pybullet's, as runs before looks record it), the weights and the bench file the controller is
+        told. Other suites, methods and passes may be added."""
         look = None if self.look.is_pybullet else {"renderer": self.look.renderer, "seed": self.look.seed}
         weights = None if self.weights == SHIPPED else self.weights.to_json()
-        return {"seed": self.seed, "look": look, "weights": weights}
+        bench = None if self.bench is None else str(self.bench)  # runs before --bench record none
+        return {"seed": self.seed, "look": look, "weights": weights, "bench": bench}
 
     def sim_options(self) -> SimOptions:
         """The options every trial's simulator is built with."""
+        from houston.core.bench import load_bench_config
         from houston.sim.world import SimOptions
 
-        return SimOptions(look=self.look)
+        believed = None if self.bench is None else load_bench_config(self.bench)
+        return SimOptions(look=self.look, believed_bench=believed)
 
 
 class RunFile:

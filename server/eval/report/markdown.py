@@ -209,7 +209,8 @@ def comparison_markdown(
 
 
 def bench_line(run: dict[str, Any]) -> str:
-    """What the trials' cameras showed and which networks saw it (the run's look and weights)."""
+    """What the trials' cameras showed, which networks saw it and which bench file the controller
+    was told (the run's look, weights and bench)."""
     look = run.get("look")
     drawn = (
         "pybullet's renderer (the look perception was trained on)"
@@ -222,7 +223,8 @@ def bench_line(run: dict[str, Any]) -> str:
         if not weights
         else ", ".join(f"{k} {v}" for k, v in weights.items() if v is not None) + " (the rest shipped)"
     )
-    return f"Cameras drawn by {drawn}; networks: {named}."
+    told = f"; the controller told the bench file {run['bench']}" if run.get("bench") else ""
+    return f"Cameras drawn by {drawn}; networks: {named}{told}."
 
 
 def footer(records: list[dict[str, Any]], run: dict[str, Any]) -> str:
