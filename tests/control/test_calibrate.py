@@ -47,6 +47,7 @@ def test_the_plan_stays_within_the_limits_and_turns_the_plate_to_the_camera():
         assert facing_deg <= cfg.tilt_deg + 0.5  # the printed face (-z) toward the camera
 
 
+@pytest.mark.slow
 def test_the_registration_recovers_the_base_in_the_camera():
     world, target, X, true_Z, bench_Z, centre = _setup(0.0)
     rig = sim_rig(world)
@@ -70,6 +71,7 @@ def test_the_registration_recovers_the_base_in_the_camera():
     assert np.linalg.norm(error[:3, 3]) < np.linalg.norm(bench_error[:3, 3])
 
 
+@pytest.mark.slow
 def test_poses_the_arm_cannot_reach_are_refused():
     world, target, X, _, bench_Z, centre = _setup(0.0)
     far = centre + np.array([0.0, 0.0, 0.5])  # half a metre above the table: out of reach

@@ -6,6 +6,7 @@ saying so, and `houston calibrate` refusing a fit above its residual bound witho
 from importlib import resources
 
 import numpy as np
+import pytest
 
 from houston.control.calibrate import CalibrationConfig
 from houston.core.bench import load_bench_config
@@ -15,6 +16,7 @@ from houston.server.cli import main
 from houston.server.datasets.registration import register_in_simulator
 
 SHIPPED = resources.files("houston.core").joinpath("bench.toml").read_text()
+pytestmark = pytest.mark.slow  # each registers an arm in the simulator: 5-12 s
 
 
 def _wrong(T: np.ndarray, axis: np.ndarray) -> np.ndarray:

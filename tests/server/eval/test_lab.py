@@ -133,6 +133,7 @@ def _calls(data: Path) -> list[str]:
     return path.read_text().splitlines() if path.exists() else []
 
 
+@pytest.mark.slow
 def test_the_workflow_runs_every_step_once_and_a_second_run_runs_nothing(tmp_path):
     data, said = tmp_path / "lab", []
     journal = run_lab(QUICK, data, _program(tmp_path), said.append)
@@ -151,6 +152,7 @@ def test_the_workflow_runs_every_step_once_and_a_second_run_runs_nothing(tmp_pat
     assert any("done (journalled" in line for line in said) and any("there)" in line for line in said)
 
 
+@pytest.mark.slow
 def test_a_failed_step_says_which_and_the_next_run_goes_on_from_it(tmp_path, monkeypatch):
     data = tmp_path / "lab"
     monkeypatch.setenv("FAIL", "collect --out")
@@ -248,6 +250,7 @@ def test_the_report_holds_the_lab_to_its_targets(tmp_path):
     assert "| with 50 labels HOUSTON within 3 points of its 200-label figure |" in text
 
 
+@pytest.mark.slow
 def test_the_report_is_written_from_a_journal_alone(tmp_path):
     data, out = tmp_path / "lab", tmp_path / "out"
     journal = run_lab(QUICK, data, _program(tmp_path), lambda _: None)
