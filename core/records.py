@@ -17,13 +17,26 @@ import numpy as np
 
 from houston.core.errors import HoustonError
 
-__all__ = ["JsonlManifest", "RecordError", "read_jsonl", "write_png"]
+__all__ = ["JsonlManifest", "RecordError", "read_jsonl", "write_atomically", "write_png"]
 
 log = logging.getLogger(__name__)
 
 
 class RecordError(HoustonError):
     """A record store on disk cannot be read or written."""
+
+
+def write_atomically(path: Path, data: bytes | str) -> None:
+    """Write a file whole or not at all: a temporary file of this process beside it, then a
+    rename (a reader, or another process writing the same file, never sees it half written)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")
+    if isinstance(data, str):
+        tmp.write_text(data)
+    else:
+        tmp.write_bytes(data)
+    os.replace(tmp, path)
 
 
 def write_png(path: Path, image: np.ndarray) -> None:

@@ -42,6 +42,8 @@ STEP = 1e-6
 CONVERGED = 1e-10
 OUTLIER_FACTOR = 3.0
 OUTLIER_FLOOR_M = 0.0005
+# Corners a pose must show to pin the target's pose down (three, not on a line).
+MIN_CORNERS = 3
 
 
 @dataclass(frozen=True)
@@ -95,7 +97,11 @@ class HandEyeFit:
     pose_rms_m: np.ndarray
     pose_rotation_rad: np.ndarray
     kept: tuple[int, ...]
-    dropped: tuple[int, ...]
+
+    @property
+    def dropped(self) -> tuple[int, ...]:
+        """The poses not kept: too few corners seen, or outliers."""
+        return tuple(i for i in range(len(self.pose_rms_m)) if i not in self.kept)
 
     @property
     def rms_m(self) -> float:
@@ -177,11 +183,11 @@ def fit_hand_eye(
     T_tool_target_guess: np.ndarray,
     min_poses: int = 6,
 ) -> HandEyeFit:
-    """Fit `T_camera_base` and `T_tool_target` to the poses (each with >= 3 corners seen) from
+    """Fit `T_camera_base` and `T_tool_target` to the poses (each with >= MIN_CORNERS corners) from
     the guesses; poses whose residual stands out (`OUTLIER_FACTOR` times the median and above
     `OUTLIER_FLOOR_M`) are dropped once and the fit made again on the rest. CalibrationError
     when fewer than `min_poses` poses are left."""
-    usable = [i for i, p in enumerate(poses) if len(p.corner_ids) >= 3]
+    usable = [i for i, p in enumerate(poses) if len(p.corner_ids) >= MIN_CORNERS]
     if len(usable) < min_poses:
         raise CalibrationError(
             f"{len(usable)} poses with the target seen ({len(poses)} visited); at least {min_poses} needed"
@@ -199,17 +205,16 @@ def fit_hand_eye(
     if len(kept) < len(usable):
         Z, X = _solve(Z, X, [poses[i] for i in kept], corners)
     all_rms, all_angle = _pose_residuals_or_nan(Z, X, poses, corners)
-    dropped = tuple(i for i in range(len(poses)) if i not in kept)
-    return HandEyeFit(Z, X, all_rms, all_angle, tuple(kept), dropped)
+    return HandEyeFit(Z, X, all_rms, all_angle, tuple(kept))
 
 
 def _pose_residuals_or_nan(
     Z: np.ndarray, X: np.ndarray, poses: Sequence[PoseObservation], corners: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """`_pose_residuals`, NaN for the poses with fewer than 3 corners seen."""
+    """`_pose_residuals`, NaN for the poses with fewer than `MIN_CORNERS` corners seen."""
     rms = np.full(len(poses), np.nan)
     angle = np.full(len(poses), np.nan)
-    seen = [i for i, p in enumerate(poses) if len(p.corner_ids) >= 3]
+    seen = [i for i, p in enumerate(poses) if len(p.corner_ids) >= MIN_CORNERS]
     r, a = _pose_residuals(Z, X, [poses[i] for i in seen], corners)
     rms[seen], angle[seen] = r, a
     return rms, angle

@@ -8,14 +8,13 @@ camera), centred on the jaw axis (x) and reaching from just past the jaws' tips 
 from __future__ import annotations
 
 import hashlib
-import os
 import tempfile
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from houston.core.calibration_target import CharucoTarget
+from houston.core.records import write_atomically, write_png
 from houston.core.transforms import make_T
 
 __all__ = ["PLATE_MARGIN_M", "nominal_T_tool_target", "plate_mesh"]
@@ -53,9 +52,6 @@ def plate_mesh(target: CharucoTarget, px_per_square: int = 64) -> tuple[Path, Pa
     uv = [(0.0, 1.0), (1.0, 1.0), (1.0, 0.0), (0.0, 0.0)]  # OBJ texture v runs up the picture
     lines = [f"v {x:.7f} {y:.7f} 0.0" for x, y, _ in xy] + [f"vt {u} {v}" for u, v in uv] + ["vn 0 0 -1"]
     lines += ["f 1/1/1 3/3/1 2/2/1", "f 1/1/1 4/4/1 3/3/1"]
-    tmp = f".{os.getpid()}.tmp"
-    cv2.imwrite(str(png) + tmp + ".png", picture)
-    os.replace(str(png) + tmp + ".png", png)
-    Path(str(obj) + tmp).write_text("\n".join(lines) + "\n")
-    os.replace(str(obj) + tmp, obj)
+    write_png(png, picture)
+    write_atomically(obj, "\n".join(lines) + "\n")
     return obj, png

@@ -13,6 +13,7 @@ import tyro
 from houston.control.calibrate import CAMERA_NAMES, CalibrationConfig
 from houston.core.bench import ARM_NAMES
 from houston.core.errors import CalibrationError, HoustonError
+from houston.core.records import write_atomically
 from houston.server.cli.options import BenchFile, check_cable_scale, output_file
 
 __all__ = ["Calibrate"]
@@ -73,10 +74,8 @@ class Calibrate:
                 f"RMS corner residual {worst:.2f} mm is above --max-rms-mm {self.max_rms_mm:g}; "
                 f"{self.out} not written"
             )
-        tmp = self.out.with_name(self.out.name + ".tmp")
-        tmp.write_text(result.bench_text)
-        tmp.replace(self.out)
+        write_atomically(self.out, result.bench_text)
         print(f"wrote {self.out}")
         if self.dvrk_json is not None:
-            self.dvrk_json.write_text(json.dumps(result.dvrk_blocks, indent=2) + "\n")
+            write_atomically(self.dvrk_json, json.dumps(result.dvrk_blocks, indent=2) + "\n")
             print(f"wrote {self.dvrk_json}")

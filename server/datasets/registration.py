@@ -25,6 +25,7 @@ from houston.core.bench_poses import dvrk_base_frame, with_poses
 from houston.core.calibration_target import CharucoTarget
 from houston.core.errors import ConfigError
 from houston.core.transforms import inv_T, make_T, rotation_angle
+from houston.perception.hand_eye import base_in_camera
 from houston.sim.cable_error import CableErrorConfig
 from houston.sim.calib_plate import nominal_T_tool_target
 from houston.sim.rig import sim_rig
@@ -133,7 +134,7 @@ def register_in_simulator(
                 raise ConfigError(f"calibrate: unknown arm {arm!r}")
             key = f"{camera}/{arm}"
             world.hold_plate(arm, target, X)
-            guess = inv_T(file_poses[camera]) @ in_use.arm(arm).T_world_base
+            guess = base_in_camera(file_poses[camera], in_use.arm(arm).T_world_base)
             centre = (inv_T(in_use.arm(arm).T_world_base) @ np.r_[in_use.world.workspace_center_m, 1.0])[:3]
 
             def progress(k: int, n: int, key: str = key) -> None:
@@ -142,7 +143,7 @@ def register_in_simulator(
             runs[key] = calibrate_arm(rig, arm, target, guess, X, centre, cfg, progress, camera)
             before[key], after[key] = guess, runs[key].fit.T_camera_base
             seen_by = world.cameras[SIM_CAMERA[camera]].T_world_camera
-            truth[key] = inv_T(seen_by) @ world.arms[arm].T_world_base
+            truth[key] = base_in_camera(seen_by, world.arms[arm].T_world_base)
             rig.arms[arm].move_jp(world.arms[arm].home)
             rig.arms[arm].wait()
             world.release_plate()

@@ -31,6 +31,7 @@ from houston.control.methods import MethodName
 from houston.core.bench import ARM_NAMES
 from houston.core.errors import ConfigError, HoustonError, Interrupted
 from houston.core.provenance import source_commit
+from houston.core.records import write_atomically
 from houston.perception.segnet import DEFAULT_WEIGHTS, shipped_weights
 from houston.sim.look import LAB_A
 
@@ -343,20 +344,13 @@ class LabJournal:
         session = {"command": step.command, "started": started, "ended": ended, "said": said}
         session |= {"outcome": outcome, "commit": source_commit(short=True)}
         self.steps.setdefault(step.name, []).append(session)
-        tmp = self.path.with_suffix(".json.tmp")
-        tmp.write_text(json.dumps(self.doc, indent=1))
-        os.replace(tmp, self.path)
+        write_atomically(self.path, json.dumps(self.doc, indent=1))
 
 
-def _closing_lines(path: Path, keep: int = 4) -> list[str]:
-    """The last `keep` non-empty lines a step printed on stdout (its results)."""
+def _last_lines(path: Path, keep: int) -> list[str]:
+    """The last `keep` non-empty lines of a step's log (stdout: its results; stderr: its error)."""
     lines = [line.strip() for line in path.read_text(errors="replace").splitlines() if line.strip()]
     return lines[-keep:]
-
-
-def _last_error(path: Path) -> str:
-    lines = [line.strip() for line in path.read_text(errors="replace").splitlines() if line.strip()]
-    return lines[-1] if lines else "(nothing on stderr)"
 
 
 def _stop(procs: Sequence[subprocess.Popen[bytes]]) -> None:
@@ -397,11 +391,11 @@ def _run_stage(
                 del running[name]
                 minutes = (time.time() - started) / 60
                 if proc.returncode == 0:
-                    said = _closing_lines(logs / f"{name}.out")
+                    said = _last_lines(logs / f"{name}.out", 4)
                     journal.record(step, started, time.time(), said)
                     say(f"lab: {name} done in {minutes:.1f} min: {' / '.join(said[-2:])}")
                 else:
-                    error = _last_error(logs / f"{name}.err")
+                    error = (_last_lines(logs / f"{name}.err", 1) or ["(nothing on stderr)"])[0]
                     journal.record(step, started, time.time(), [error], outcome=f"exit {proc.returncode}")
                     failed.append(f"{name} (exit {proc.returncode}: {error})")
             time.sleep(_POLL_S)

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from houston.core.errors import ConfigError, HoustonError
+from houston.core.records import write_atomically
 from houston.server.eval.plan import TrialSpec
 
 # Runs one trial: (spec, world, folder for its recording, which trials to record, weights) -> its record.
@@ -110,13 +111,6 @@ def connect(address: str) -> Any:
     return ray
 
 
-def _write_atomically(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.partial")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
-
-
 class RayTrials:
     """Runs trials on `actors` Ray actors of the cluster at `address`; yields each finished
     trial's record (its recording written under `out`) in the order they finish; each actor's
@@ -196,5 +190,5 @@ class RayTrials:
     def _finish(self, finished: Finished) -> dict[str, Any]:
         record = finished.record
         if finished.recording is not None:
-            _write_atomically(self.out / record[RECORDING_FIELD], finished.recording)
+            write_atomically(self.out / record[RECORDING_FIELD], finished.recording)
         return record

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +29,7 @@ from houston.server.eval.lab import (
 from houston.server.eval.paper import PAPER_TABLE_ONE
 from houston.server.eval.report.aggregate import METHOD_LABELS, table_one_lines
 from houston.server.recordings.results import RESULTS, ResultStore
-from houston.server.stats import summarize_single
+from houston.server.stats import SuccessSummary, summarize_single
 
 __all__ = ["LAB_REPORT", "OPERATOR_S_PER_ACTION", "lab_summary", "write_lab_report"]
 
@@ -47,16 +48,9 @@ _RUN_FILES = ("report.md", "results.json", "run.json")
 ZERO_SHOT, ZERO_SHOT_LABEL = "houston_zero_shot", "HOUSTON zero-shot (shipped weights)"
 
 
-def _line(summary: Any, key: list[Any]) -> dict[str, Any]:
-    return {
-        "key": key,
-        "label": summary.label,
-        "successes": summary.successes,
-        "total": summary.total,
-        "low": summary.low,
-        "high": summary.high,
-        "failures": dict(summary.failures),
-    }
+def _line(summary: SuccessSummary, key: list[Any]) -> dict[str, Any]:
+    """A Table I line as results.json writes its own (`houston.server.eval.report.write`)."""
+    return asdict(summary) | {"key": key}
 
 
 def _records(data: Path, run: str) -> list[dict[str, Any]]:
