@@ -10,19 +10,21 @@ file several millimetres and degrees off still plans poses the camera sees.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
-from houston.core.calibration_target import CharucoTarget
-from houston.core.errors import ConfigError, IKError
+from houston.core.bench import BenchConfig
+from houston.core.calibration_target import CharucoTarget, nominal_T_tool_target
+from houston.core.errors import CalibrationError, ConfigError, IKError, Stopped
 from houston.core.psm import PsmKinematics
 from houston.core.rig import Rig
 from houston.core.transforms import inv_T, make_T, so3_exp
 from houston.perception.calib_target import detect_target, stereo_target_points
-from houston.perception.hand_eye import HandEyeFit, PoseObservation, fit_hand_eye
+from houston.perception.hand_eye import MIN_POSES, HandEyeFit, PoseObservation, base_in_camera, fit_hand_eye
 
 __all__ = [
     "CAMERA_NAMES",
@@ -33,6 +35,7 @@ __all__ = [
     "calibrate_arm",
     "observe_plate",
     "plan_calibration_poses",
+    "register_arms",
 ]
 
 STEREO = ("stereo_left", "stereo_right")
@@ -172,10 +175,12 @@ def calibrate_arm(
     cfg: CalibrationConfig,
     progress: Callable[[int, int], None] | None = None,
     camera: CameraName = "stereo",
+    stop: Callable[[], bool] = lambda: False,
 ) -> CalibrationRun:
     """Visit the planned poses with arm `arm_name` (holding the plate), look at each with
     `camera` (stereo: the pair, or overhead), and fit; `progress(done, total)` after each pose.
-    CalibrationError from the fit if too few poses show the plate."""
+    Stopped when `stop()` says so before a pose (the arm holds where it is); CalibrationError if
+    too few poses show the plate."""
     arm = rig.arms[arm_name]
     plan = plan_calibration_poses(
         cfg,
@@ -188,14 +193,24 @@ def calibrate_arm(
     )
     seen: list[PoseObservation | None] = []
     for k, q in enumerate(plan):
+        if stop():
+            raise Stopped(f"calibrate: stopped after {k} of {len(plan)} poses")
         arm.move_jp(q)
         arm.wait()
-        if rig.clock is not None and cfg.settle_s:
+        if rig.clock is not None:
             rig.clock.elapse(cfg.settle_s)
+        else:
+            time.sleep(cfg.settle_s)  # a robot or a node in real time: the arm settles by itself
         seen.append(observe_plate(rig, arm_name, target, cfg.min_corners, camera))
         if progress is not None:
             progress(k + 1, len(plan))
     usable = [o for o in seen if o is not None]
+    if len(usable) < MIN_POSES:
+        raise CalibrationError(
+            f"{camera}/{arm_name}: the plate seen (>= {cfg.min_corners} corners) at {len(usable)} of "
+            f"{len(plan)} poses; at least {MIN_POSES} needed (a plate of larger squares, "
+            "--square-m, or a smaller --tilt-deg)"
+        )
     fit = fit_hand_eye(usable, target.corners_target_m, T_camera_base_guess, T_tool_target_guess)
     return CalibrationRun(tuple(plan), tuple(seen), fit)
 
@@ -205,3 +220,44 @@ def bench_bases_from_fits(T_world_camera: np.ndarray, fits: dict[str, np.ndarray
     T_camera_base), the camera kept where the bench file in use puts it (`T_world_camera`): the
     world frame is the bench file's, the arms move to where the camera saw them."""
     return {arm: T_world_camera @ T for arm, T in fits.items()}
+
+
+def register_arms(
+    rig: Rig,
+    arms: Sequence[str],
+    cameras: Sequence[CameraName],
+    bench: BenchConfig,
+    target: CharucoTarget,
+    cfg: CalibrationConfig,
+    say: Callable[[str], None] = lambda _: None,
+    stop: Callable[[], bool] = lambda: False,
+) -> dict[str, tuple[np.ndarray, CalibrationRun]]:
+    """Register each arm to each camera in turn (keys `CAMERA/ARM`): the arm's base in the
+    camera as `bench` says it (4, 4) and the run. On a simulator the rig's services put the plate
+    in the arm's jaws and take it away after; on a robot it is in the jaws already (one arm). Each
+    arm goes back home after its poses; `say` hears the progress."""
+    camera_poses = {"stereo": bench.stereo.T_world_camera, "overhead": bench.overhead.T_world_camera}
+    X = nominal_T_tool_target(target)
+    out: dict[str, tuple[np.ndarray, CalibrationRun]] = {}
+    for camera in cameras:
+        for name in arms:
+            if name not in rig.arms:
+                raise ConfigError(f"calibrate: unknown arm {name!r}")
+            key = f"{camera}/{name}"
+            if rig.sim is not None:
+                rig.sim.hold_plate(name, target)
+            guess = base_in_camera(camera_poses[camera], bench.arm(name).T_world_base)
+            centre = (inv_T(bench.arm(name).T_world_base) @ np.r_[bench.world.workspace_center_m, 1.0])[:3]
+
+            def progress(k: int, n: int, key: str = key) -> None:
+                say(f"{key}: pose {k} of {n}")
+
+            try:
+                run = calibrate_arm(rig, name, target, guess, X, centre, cfg, progress, camera, stop)
+                rig.arms[name].move_jp(np.asarray(bench.arm(name).home_jp, float))
+                rig.arms[name].wait()
+            finally:
+                if rig.sim is not None:
+                    rig.sim.release_plate()
+            out[key] = (guess, run)
+    return out

@@ -1,7 +1,8 @@
 """The rig: what a controller is given to work with — two arms, the cameras (and a depth camera
 where there is one), the bench they stand on, the clock its looks are counted on — and, on a
 simulator only, its services (reset, ground truth) behind one interface, for the scorer, the
-runner and demonstration generation. The controller never reads the services."""
+runner, demonstration generation and the registration's plate. The controller never reads the
+services."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from houston.core.bench import BenchConfig
+from houston.core.calibration_target import CharucoTarget
 from houston.core.clock import Clock
 from houston.core.interfaces import Arm, Camera, DepthCamera
 from houston.core.psm import PsmKinematics
@@ -45,6 +47,15 @@ class SimControl(Protocol):
 
     def settle(self, duration_s: float) -> None:
         """Let `duration_s` of simulated time pass with no new commands."""
+        ...
+
+    def hold_plate(self, arm: str, target: CharucoTarget) -> None:
+        """Put the calibration plate printed with `target` into `arm`'s jaws (its nominal grip),
+        as a person clamps it on a robot; any plate held before is taken away."""
+        ...
+
+    def release_plate(self) -> None:
+        """Take the calibration plate away (nothing if none is held)."""
         ...
 
 

@@ -27,6 +27,7 @@ from houston.core.interfaces import CameraInfo
 from houston.core.transforms import inv_T, make_T, rotation_angle, so3_exp
 
 __all__ = [
+    "MIN_POSES",
     "HandEyeFit",
     "PoseObservation",
     "base_in_camera",
@@ -44,6 +45,8 @@ OUTLIER_FACTOR = 3.0
 OUTLIER_FLOOR_M = 0.0005
 # Corners a pose must show to pin the target's pose down (three, not on a line).
 MIN_CORNERS = 3
+# Poses a fit needs at least: 6 unknowns each for the base and the grip.
+MIN_POSES = 6
 
 
 @dataclass(frozen=True)
@@ -181,7 +184,7 @@ def fit_hand_eye(
     corners_target_m: np.ndarray,
     T_camera_base_guess: np.ndarray,
     T_tool_target_guess: np.ndarray,
-    min_poses: int = 6,
+    min_poses: int = MIN_POSES,
 ) -> HandEyeFit:
     """Fit `T_camera_base` and `T_tool_target` to the poses (each with >= MIN_CORNERS corners) from
     the guesses; poses whose residual stands out (`OUTLIER_FACTOR` times the median and above

@@ -1,35 +1,46 @@
 """The calibration plate in the simulator: the target's picture on a thin plate that an arm holds
-in its jaws (`SimWorld.hold_plate`), drawn by pybullet; it moves with the jaws, touches nothing.
-
-Its nominal grip (`NOMINAL_T_TOOL_TARGET`): the plate's face across the jaws' closing direction
-(the control frame's y), its printed face toward +y (at the bench's home pose, toward the stereo
-camera), centred on the jaw axis (x) and reaching from just past the jaws' tips along z."""
+in its jaws (`SimWorld.hold_plate`), drawn by both renderers; it moves with the jaws, touches
+nothing. Its nominal grip is `core.calibration_target.nominal_T_tool_target`."""
 
 from __future__ import annotations
 
 import hashlib
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from houston.core.calibration_target import CharucoTarget
+from houston.core.calibration_target import PLATE_MARGIN_M, CharucoTarget
 from houston.core.records import write_atomically, write_png
-from houston.core.transforms import make_T
 
-__all__ = ["PLATE_MARGIN_M", "nominal_T_tool_target", "plate_mesh"]
-
-# White border around the printed board (m) and how far past the jaws' tips the board starts.
-PLATE_MARGIN_M = 0.003
-PAST_TIPS_M = 0.004
-# Target axes in the control frame: x_t = x (the jaw axis), y_t = z (along the jaws), z_t = -y.
-_R_TOOL_TARGET = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+__all__ = ["HeldPlate", "plate_mesh"]
 
 
-def nominal_T_tool_target(target: CharucoTarget, thickness_m: float = 0.001) -> np.ndarray:
-    """The target frame in the control frame (4, 4) as the plate is meant to be gripped."""
-    width_m, _ = target.size_m
-    return make_T(_R_TOOL_TARGET, np.array([-width_m / 2, thickness_m / 2, PAST_TIPS_M + PLATE_MARGIN_M]))
+@dataclass(frozen=True)
+class HeldPlate:
+    """The plate an arm holds: the arm, the target printed on it, and the target frame in the
+    arm's control frame (4, 4), truly (the jaws' true pose). Small and picklable: it travels in
+    a scene snapshot to render workers."""
+
+    arm: str
+    target: CharucoTarget
+    T_tool_target: np.ndarray
+
+    def same(self, other: HeldPlate | None) -> bool:
+        """Whether `other` is this plate in the same grip."""
+        return (
+            other is not None
+            and (other.arm, other.target) == (self.arm, self.target)
+            and np.array_equal(other.T_tool_target, self.T_tool_target)
+        )
+
+    def outline_target_m(self) -> tuple[np.ndarray, np.ndarray]:
+        """The plate's printed face in the target frame: its low and high (x, y) corners (2,) each
+        (m), margin included; the plate reaches `PLATE_THICKNESS_M` behind it along +z."""
+        width_m, height_m = self.target.size_m
+        low = np.full(2, -PLATE_MARGIN_M)
+        return low, np.array([width_m, height_m]) + PLATE_MARGIN_M
 
 
 def plate_mesh(target: CharucoTarget, px_per_square: int = 64) -> tuple[Path, Path]:

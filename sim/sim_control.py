@@ -1,4 +1,5 @@
-"""Simulator-only services — reset, ground truth, time — in process (`houston.core.rig.SimControl`).
+"""Simulator-only services — reset, ground truth, time, the calibration plate — in process
+(`houston.core.rig.SimControl`).
 
 The scorer, the trial runner and demonstration generation use these; the controller never
 does. Implemented in process (`InProcessSimControl`) and over the bus (`BusSimControl`).
@@ -6,6 +7,7 @@ does. Implemented in process (`InProcessSimControl`) and over the bus (`BusSimCo
 
 from __future__ import annotations
 
+from houston.core.calibration_target import CharucoTarget, nominal_T_tool_target
 from houston.core.rig import GroundTruth
 from houston.sim.world import SimWorld
 
@@ -35,3 +37,9 @@ class InProcessSimControl:
 
     def settle(self, duration_s: float) -> None:
         self.world.run_until(lambda: False, duration_s)
+
+    def hold_plate(self, arm: str, target: CharucoTarget) -> None:
+        self.world.hold_plate(arm, target, nominal_T_tool_target(target))
+
+    def release_plate(self) -> None:
+        self.world.release_plate()

@@ -47,7 +47,7 @@ from houston.core.tool import LND_JAW
 from houston.core.transforms import R_to_quat_xyzw, inv_T, make_T, quat_xyzw_to_R
 from houston.core.urdf import JAW_JOINTS, psm_urdf_path
 from houston.sim.cable_error import CableErrorConfig, CableErrorModel
-from houston.sim.calib_plate import plate_mesh
+from houston.sim.calib_plate import HeldPlate, plate_mesh
 from houston.sim.calibration_error import CameraCalibrationError
 from houston.sim.configurations import StartConfiguration, T_jaw_needle
 from houston.sim.grasp import GraspRule, caught_points, grasp_offset
@@ -89,8 +89,9 @@ class SimOptions:
 @dataclass(frozen=True)
 class SceneSnapshot:
     """What a render shows, at simulated time `time_s` (s): the needle (id) and scene style, each
-    arm's true joints (6,) (rad, m) and jaw angle (rad), and the true needle pose (4, 4). Small and
-    picklable: a render worker in another process draws the same scene from it."""
+    arm's true joints (6,) (rad, m) and jaw angle (rad), the true needle pose (4, 4), and the
+    calibration plate held (none: no plate). Small and picklable: a render worker in another
+    process draws the same scene from it."""
 
     time_s: float
     needle_id: int
@@ -98,6 +99,7 @@ class SceneSnapshot:
     q_true: dict[str, np.ndarray]
     jaw_rad: dict[str, float]
     T_world_needle: np.ndarray
+    plate: HeldPlate | None = None
 
 
 @dataclass(frozen=True)
@@ -194,7 +196,8 @@ class SimWorld:
         self._centreline = self.needle.centreline(NEEDLE_CENTRELINE_POINTS)
         self._distractors: list[int] = []
         self.holders: dict[str, np.ndarray] = {}
-        self.plate: tuple[str, np.ndarray, int] | None = None  # (arm, T_tool_target, body) held
+        self.plate: HeldPlate | None = None  # the calibration plate held, if any
+        self._plate_uid = -1  # its pybullet body
         self.configuration: StartConfiguration | None = None
         self.needle_id = 1
         self.seed = 0
@@ -391,33 +394,34 @@ class SimWorld:
     def hold_plate(self, arm_name: str, target: CharucoTarget, T_tool_target: np.ndarray) -> None:
         """Put the calibration plate of `target` into the jaws of `arm_name`, the target frame
         at `T_tool_target` (4, 4) in its control frame (truly: the jaws' true pose); drawn by
-        pybullet only, touching nothing. Any plate held before is taken away."""
+        both renderers, touching nothing. Any plate held before is taken away."""
+        if arm_name not in self.arms:
+            raise ConfigError(f"hold_plate: unknown arm {arm_name!r}")
         self.release_plate()
         obj, png = plate_mesh(target)
         visual = self.p.createVisualShape(pybullet.GEOM_MESH, fileName=str(obj), rgbaColor=[1, 1, 1, 1])
-        uid = self.p.createMultiBody(0, -1, visual, [0, 0, 0.5])
-        self.p.changeVisualShape(uid, -1, textureUniqueId=self.p.loadTexture(str(png)))
-        self.plate = (arm_name, np.asarray(T_tool_target, float).copy(), uid)
+        self._plate_uid = self.p.createMultiBody(0, -1, visual, [0, 0, 0.5])
+        self.p.changeVisualShape(self._plate_uid, -1, textureUniqueId=self.p.loadTexture(str(png)))
+        self.plate = HeldPlate(arm_name, target, np.asarray(T_tool_target, float).copy())
         self._sync_plate()
 
     def release_plate(self) -> None:
         """Take the calibration plate away (nothing if none is held)."""
         if self.plate is not None:
-            self.p.removeBody(self.plate[2])
-            self.plate = None
+            self.p.removeBody(self._plate_uid)
+            self.plate, self._plate_uid = None, -1
 
     def T_world_plate(self) -> np.ndarray:
         """Where the held plate's target frame truly is (4, 4), ground truth; ConfigError if none."""
         if self.plate is None:
             raise ConfigError("no calibration plate is held")
-        arm_name, T_tool_target, _ = self.plate
-        return self.T_world_tool_true(arm_name) @ T_tool_target
+        return self.T_world_tool_true(self.plate.arm) @ self.plate.T_tool_target
 
     def _sync_plate(self) -> None:
         if self.plate is not None:
             T = self.T_world_plate()
             self.p.resetBasePositionAndOrientation(
-                self.plate[2], T[:3, 3].tolist(), R_to_quat_xyzw(T[:3, :3]).tolist()
+                self._plate_uid, T[:3, 3].tolist(), R_to_quat_xyzw(T[:3, :3]).tolist()
             )
 
     # ------------------------------------------------------------------ time
@@ -485,6 +489,7 @@ class SimWorld:
             {name: arm.q_true.copy() for name, arm in self.arms.items()},
             {name: float(arm.jaw.q[0]) for name, arm in self.arms.items()},
             self.T_world_needle(),
+            self.plate,
         )
 
     def show(self, snapshot: SceneSnapshot) -> None:
@@ -498,6 +503,10 @@ class SimWorld:
             arm.q_true = np.asarray(snapshot.q_true[name], dtype=float).copy()
             arm.jaw.reset(np.array([snapshot.jaw_rad[name]]))
         self.place_needle(snapshot.T_world_needle)
+        if snapshot.plate is None:
+            self.release_plate()
+        elif not snapshot.plate.same(self.plate):
+            self.hold_plate(snapshot.plate.arm, snapshot.plate.target, snapshot.plate.T_tool_target)
         self.time_s = snapshot.time_s
 
     def _sync_bodies(self) -> None:
@@ -516,10 +525,6 @@ class SimWorld:
         look = self.options.look
         if look.is_pybullet:
             return self.render_model(self.cameras[camera], roi)
-        if self.plate is not None:
-            raise ConfigError(
-                f"the calibration plate is drawn by pybullet only, not by --renderer {look.renderer}"
-            )
         if self._look_renderer is None:
             # The registry's renderers draw a SimWorld, so their module imports this one.
             from houston.sim.renderers import make_renderer

@@ -260,6 +260,20 @@ BAD_INPUTS: tuple[BadInput, ...] = (
         ("--out", "{work}/b.toml", "--bench", "{missing}"),
         "{missing}",
     ),
+    BadInput(
+        ("calibrate",),
+        OUT_OF_RANGE,
+        "--square-m 0.5",
+        ("--out", "{work}/b.toml", "--square-m", "0.5"),
+        "square",
+    ),
+    BadInput(
+        ("calibrate",),
+        UNKNOWN_OPTION,
+        "--robot without --connect",
+        ("--out", "{work}/b.toml", "--robot"),
+        "--robot",
+    ),
     BadInput(("lab",), OUT_OF_RANGE, "--curve 300", ("--data", "{work}/lab", "--curve", "300"), "--curve"),
     BadInput(
         ("lab",),

@@ -18,6 +18,7 @@ import numpy as np
 import zenoh
 
 from houston.core.bench import BenchConfig
+from houston.core.calibration_target import CharucoTarget
 from houston.core.errors import BusUnavailable, ConfigError, HoustonError
 from houston.core.interfaces import CameraImage, CameraInfo, CommandResult, DepthImage, OperatingState, Roi
 from houston.core.psm import PsmKinematics
@@ -553,6 +554,25 @@ class BusSimControl:
         if not reply.ok:
             raise HoustonError(reply.reason)
         return float(reply.sim_time_s)
+
+    def hold_plate(self, arm: str, target: CharucoTarget) -> None:
+        self._plate(arm, target)
+
+    def release_plate(self) -> None:
+        self._plate("", CharucoTarget())
+
+    def _plate(self, arm: str, target: CharucoTarget) -> None:
+        request = msg_class("houston_msgs/msg/SimPlate")(
+            arm=arm,
+            squares_x=target.squares_x,
+            squares_y=target.squares_y,
+            square_m=target.square_m,
+            marker_m=target.marker_m,
+            dictionary=target.dictionary,
+        )
+        reply = self._conn.query("sim/plate", request, "houston_msgs/msg/SimReply", self._timeout_s)
+        if not reply.ok:
+            raise ConfigError(reply.reason)
 
     def ground_truth(self) -> GroundTruth:
         msg = self._conn.query("sim/ground_truth", None, "houston_msgs/msg/SimGroundTruth", self._timeout_s)

@@ -153,6 +153,14 @@ SIM_KEYS: tuple[BusKey, ...] = (
     ),
     SIM_RENDER,
     BusKey(
+        "sim/plate",
+        "houston_msgs/msg/SimPlate",
+        Direction.SIM_SERVICE,
+        None,
+        "calibration plate in or out of the jaws",
+        "houston_msgs/msg/SimReply",
+    ),
+    BusKey(
         "sim/ground_truth", "", Direction.SIM_SERVICE, None, "scorer only", "houston_msgs/msg/SimGroundTruth"
     ),
     BusKey(

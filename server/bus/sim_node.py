@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import zenoh
 
+from houston.core.calibration_target import CharucoTarget, nominal_T_tool_target
 from houston.core.errors import HoustonError
 from houston.core.interfaces import CommandResult, Roi
 from houston.core.safety import JOINT_NAMES
@@ -211,6 +212,23 @@ class SimNode:
                     raise HoustonError(f"step duration must be within 0..60 s, got {duration}")
                 self.world.run_until(lambda: False, duration)
                 self._reanchor()
+                _reply(query, self._sim_reply(True))
+            except HoustonError as exc:
+                _reply(query, self._sim_reply(False, str(exc)))
+        elif name == "sim/plate":
+            try:
+                req = decode(payload, "houston_msgs/msg/SimPlate")
+                if not req.arm:
+                    self.world.release_plate()
+                else:
+                    target = CharucoTarget(
+                        int(req.squares_x),
+                        int(req.squares_y),
+                        float(req.square_m),
+                        float(req.marker_m),
+                        req.dictionary,
+                    )
+                    self.world.hold_plate(req.arm, target, nominal_T_tool_target(target))
                 _reply(query, self._sim_reply(True))
             except HoustonError as exc:
                 _reply(query, self._sim_reply(False, str(exc)))

@@ -1,20 +1,26 @@
 """`houston calibrate`: where the arms are in the stereo camera's eyes, measured with the
-calibration plate in their jaws, and the bench file that says so (simulator for now)."""
+calibration plate in their jaws, and the bench file that says so: on the in-process simulator, a
+simulator node or a robot over the bus."""
 
 from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import TYPE_CHECKING, Annotated, Literal
 
 import tyro
 
-from houston.control.calibrate import CAMERA_NAMES, CalibrationConfig
-from houston.core.bench import ARM_NAMES
+from houston.control.calibrate import CAMERA_NAMES, CalibrationConfig, CameraName
+from houston.core.bench import ARM_NAMES, load_bench_config
+from houston.core.calibration_target import CharucoTarget
 from houston.core.errors import CalibrationError, HoustonError
 from houston.core.records import write_atomically
-from houston.server.cli.options import BenchFile, check_cable_scale, output_file
+from houston.server.cli.options import BenchFile, LookOption, check_cable_scale, check_endpoint, output_file
+from houston.sim.look import Look
+
+if TYPE_CHECKING:
+    from houston.server.datasets.registration import Registration
 
 __all__ = ["Calibrate"]
 
@@ -43,9 +49,15 @@ class Calibrate:
     """factor on the simulated cable-driven error, >= 0 (0: none)"""
     max_rms_mm: float = 8.0
     """largest RMS corner residual a registration may keep, mm in 0.1..50"""
+    look: LookOption = field(default_factory=Look)
+    connect: str | None = None
+    """endpoint of a simulator node or a robot's bridge, tcp/HOST:PORT; none: the in-process simulator"""
+    robot: bool = False
+    """--connect is a robot: no simulator services, the plate is in --arm's jaws already (one arm)"""
     dvrk_json: Path | None = None
     """file path of a JSON with each arm's dVRK `base_frame` block; none: not written"""
     plan: Annotated[CalibrationConfig, tyro.conf.arg(name="")] = field(default_factory=CalibrationConfig)
+    target: Annotated[CharucoTarget, tyro.conf.arg(name="")] = field(default_factory=CharucoTarget)
 
     def __post_init__(self) -> None:
         check_cable_scale(self.cable_scale)
@@ -54,18 +66,18 @@ class Calibrate:
         output_file("out", self.out)
         if self.dvrk_json is not None:
             output_file("dvrk-json", self.dvrk_json)
+        if self.connect is not None:
+            check_endpoint("connect", self.connect)
+        if self.robot and (self.connect is None or self.arm == "both"):
+            raise HoustonError("--robot needs --connect and one --arm (the arm holding the plate)")
         for option, path in (("bench", self.bench), ("sim-bench", self.sim_bench)):
             if path is not None and not path.is_file():
                 raise HoustonError(f"--{option} {path} does not exist")
 
     def run(self) -> None:
-        from houston.server.datasets.registration import register_in_simulator
-
         arms = ARM_NAMES if self.arm == "both" else (self.arm,)
         cameras = CAMERA_NAMES if self.camera == "all" else (self.camera,)
-        result = register_in_simulator(
-            arms, self.bench, self.sim_bench, self.cable_scale, self.plan, print, cameras
-        )
+        result = self._register(arms, cameras)
         for line in result.lines():
             print(line)
         worst = max(result.rms_mm.values())
@@ -79,3 +91,32 @@ class Calibrate:
         if self.dvrk_json is not None:
             write_atomically(self.dvrk_json, json.dumps(result.dvrk_blocks, indent=2) + "\n")
             print(f"wrote {self.dvrk_json}")
+
+    def _register(self, arms: tuple[str, ...], cameras: tuple[CameraName, ...]) -> Registration:
+        from houston.control.calibrate import register_arms
+        from houston.server.bus.local_rig import connect_bus_rig
+        from houston.server.datasets.registration import bench_text, register_in_simulator, registration_of
+
+        if self.connect is None:
+            return register_in_simulator(
+                arms,
+                self.bench,
+                self.sim_bench,
+                self.cable_scale,
+                self.plan,
+                print,
+                cameras,
+                self.look,
+                self.target,
+            )
+        bench = load_bench_config(self.bench)
+        print(
+            f"connecting to {'the robot' if self.robot else 'the simulator'} on {self.connect} ...",
+            flush=True,
+        )
+        bus_rig = connect_bus_rig(self.connect, bench, simulator=not self.robot)
+        try:
+            runs = register_arms(bus_rig.rig, arms, cameras, bench, self.target, self.plan, print)
+        finally:
+            bus_rig.close(timeout_s=1.0)
+        return registration_of(runs, bench, bench_text(self.bench))

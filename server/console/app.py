@@ -382,7 +382,8 @@ class ConsoleApp:
         if target is not None:
             self.target.wxyz, self.target.position = viser_pose(target)
             self.target.visible = True
-        self.run_tab.show_progress(session.status().tally, list(session.seen.servo))
+        status = session.status()
+        self.run_tab.show_progress(status.tally, list(session.seen.servo), status.calibration)
         self._status_text()
 
     def _show_needle(self, state: NeedleState, radius: float, needle_id: int) -> None:

@@ -13,20 +13,24 @@ from pathlib import Path
 
 import numpy as np
 
+from houston.control.calibrate import CAMERA_NAMES, CalibrationConfig, CameraName, register_arms
 from houston.control.crops import AXES, CROPS, crop_roi, jaw_point
 from houston.control.demos import DemoDataset, OperatorLabeller
 from houston.control.handover import PHASES, HandoverConfig, HandoverController, HandoverEvent
 from houston.control.methods import build_controller, method
 from houston.control.needle_observer import Observer
 from houston.control.read_listeners import ListenedCamera, ListenedObserver
-from houston.core.errors import ConfigError
+from houston.core.calibration_target import CharucoTarget
+from houston.core.errors import ConfigError, Stopped
 from houston.core.interfaces import Camera, CameraImage
 from houston.core.needle_state import NeedleState
+from houston.core.records import write_atomically
 from houston.core.rig import Rig
 from houston.core.transforms import inv_T
 from houston.perception.pair_folder import GripperFile, next_snapshot_folder, write_pair_folder
 from houston.server.console.worker import ControlWorker
-from houston.server.data_dir import default_demos_dir
+from houston.server.data_dir import default_demos_dir, user_data_dir
+from houston.server.datasets.registration import bench_text, registration_of
 from houston.server.stats import clopper_pearson
 from houston.sim.configurations import N_CONFIGURATIONS
 from houston.sim.needle import needle_by_id
@@ -39,12 +43,15 @@ SERVO_HISTORY = 500
 class ConsoleConfig:
     """The method first in use (a name of `houston.control.methods.METHODS`), where labelled
     demonstrations go (default: the per-user data folder, `houston.server.data_dir`), the arrow
-    step (m), N_max."""
+    step (m), N_max, the bench file in use (none: the shipped one; a registration carries its
+    text over) and where a registration's bench file goes."""
 
     method: str = "houston"
     demos: Path = field(default_factory=default_demos_dir)
     label_step_m: float = 0.001
     n_max: int = 50
+    bench: Path | None = None
+    registered_bench: Path = field(default_factory=lambda: user_data_dir() / "bench_registered.toml")
 
     def __post_init__(self) -> None:
         method(self.method)
@@ -70,6 +77,17 @@ class ConsoleStatus:
     last_failure: str = ""
     message: str = ""
     tally: Tally | None = None
+    calibration: CalibrationProgress | None = None
+
+
+@dataclass(frozen=True)
+class CalibrationProgress:
+    """A registration's progress (poses done of planned, over every arm and camera) and, once
+    done, what it printed (residuals per pose and in total, the change against the bench file)."""
+
+    planned: int
+    done: int = 0
+    lines: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -318,6 +336,48 @@ class HeadlessConsole:
                 on_saved(folder)
 
         self._submit("snapshot", job)
+
+    def calibrate(self, arm: str, camera: CameraName = "stereo", poses: int = 15) -> None:
+        """Register `arm` (or both) to `camera` with the plate in its jaws (the simulator puts it
+        there), `poses` poses each; the bench file with the arms where the camera saw them goes to
+        `config.registered_bench`. Stop halts it like any motion."""
+        arms = tuple(self.rig.arms) if arm == "both" else (arm,)
+        if any(name not in self.rig.arms for name in arms) or camera not in CAMERA_NAMES:
+            raise ConfigError(f"calibrate: arm PSM1, PSM2 or both and camera {' or '.join(CAMERA_NAMES)}")
+        plan = CalibrationConfig(poses=poses)
+        if self.rig.sim is None and len(arms) > 1:
+            raise ConfigError("calibrate: on a robot one arm at a time, the plate in its jaws")
+
+        def job() -> None:
+            progress = CalibrationProgress(len(arms) * plan.poses)
+            self._update(calibration=progress)
+
+            def say(line: str) -> None:
+                nonlocal progress
+                progress = replace(progress, done=progress.done + 1)
+                self._update(calibration=progress, message=f"calibrate: {line}")
+
+            rig = replace(self.rig, arms=self.controller.arms)  # motions that honour Stop
+            stop = self.controller.stop
+            try:
+                runs = register_arms(
+                    rig, arms, (camera,), self.rig.bench, CharucoTarget(), plan, say, lambda: stop.requested
+                )
+            except Stopped as exc:
+                self._update(message=f"calibrate stopped ({exc}); nothing written")
+                return
+            result = registration_of(runs, self.rig.bench, bench_text(self.config.bench))
+            out = self.config.registered_bench
+            out.parent.mkdir(parents=True, exist_ok=True)
+            write_atomically(out, result.bench_text)
+            lines = (
+                *result.lines(),
+                f"wrote {out}: every command takes it with --bench (the console too, restarted); "
+                "Reset before the next handover",
+            )
+            self._update(calibration=replace(progress, lines=lines), message=f"calibrate: wrote {out}")
+
+        self._submit("calibrate", job)
 
     def stop(self) -> None:
         """Halt motion at once (always allowed, from any thread)."""

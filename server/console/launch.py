@@ -122,7 +122,7 @@ def run_console(launch: ConsoleLaunch) -> None:
     from houston.server.console.headless import ConsoleConfig, HeadlessConsole
 
     bench = load_bench_config(launch.bench)
-    config = ConsoleConfig(launch.method, launch.demos)
+    config = ConsoleConfig(launch.method, launch.demos, bench=launch.bench)
     node: subprocess.Popen | None = None
     bus_rig: BusRig | None = None
     session: HeadlessConsole | None = None

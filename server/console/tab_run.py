@@ -1,5 +1,6 @@
 """The console's Run tab: the episode (configuration, needle, seed, giver), the method picker,
-the phase and handover buttons, and the images the controller last saw."""
+the phase and handover buttons, the registration (Calibrate), and the images the controller last
+saw."""
 
 from __future__ import annotations
 
@@ -9,13 +10,19 @@ import numpy as np
 import viser
 from viser import uplot
 
+from houston.control.calibrate import CAMERA_NAMES
 from houston.control.methods import METHOD_NAMES, METHODS
 from houston.server.console.actions import Actions
-from houston.server.console.headless import HeadlessConsole, ServoSample, Tally
+from houston.server.console.headless import CalibrationProgress, HeadlessConsole, ServoSample, Tally
 from houston.server.console.scene import waiting_panel
 
 ACTIONS = {"Acquire": "acquire", "Present": "present", "Position": "position", "Grasp": "grasp"}
 METHOD_HINT = "; ".join(f"{m.name}: {m.description}" for m in METHODS.values())
+CALIBRATE_HINT = (
+    "Register the arm to the camera: the arm carries the ChArUco plate in its jaws (the simulator "
+    "puts it there; on a robot clamp it first) to the poses, the camera finds its corners, and the "
+    "bench file with the arm where the camera saw it is written. Stop halts it."
+)
 
 
 def tally_markdown(tally: Tally | None) -> str:
@@ -31,6 +38,13 @@ def tally_markdown(tally: Tally | None) -> str:
         f"**{tally.successes}/{tally.done}** succeeded ({tally.done} of {tally.planned} done): "
         f"{100 * rate:.1f}% (95% CI {100 * lo:.1f}–{100 * hi:.1f}%)\n\n{marks}"
     )
+
+
+def calibration_markdown(progress: CalibrationProgress) -> str:
+    """A registration's progress, then (once done) its residuals and the bench file written."""
+    if not progress.lines:
+        return f"{progress.done} of {progress.planned} poses"
+    return "\n\n".join(f"`{line}`" if ": pose " in line else line for line in progress.lines)
 
 
 class RunTab:
@@ -73,6 +87,21 @@ class RunTab:
         self.action_buttons += [full, many, grid]
         self.progress = gui.add_progress_bar(0.0, visible=False)
         self.tally_md = gui.add_markdown("")
+        with gui.add_folder("Calibrate", expand_by_default=False):
+            self.calibrate_arm = gui.add_dropdown("Arm", ("PSM1", "PSM2", "both"), initial_value="PSM1")
+            self.calibrate_camera = gui.add_dropdown("Camera", CAMERA_NAMES, initial_value="stereo")
+            self.calibrate_poses = gui.add_number("Poses", 15, min=6, max=60, step=1)
+            calibrate = gui.add_button("Calibrate", hint=CALIBRATE_HINT)
+            calibrate.on_click(
+                on(
+                    lambda: session.calibrate(
+                        self.calibrate_arm.value, self.calibrate_camera.value, int(self.calibrate_poses.value)
+                    )
+                )
+            )
+            self.action_buttons.append(calibrate)
+            self.calibration_progress = gui.add_progress_bar(0.0, visible=False)
+            self.calibration_md = gui.add_markdown("")
         self.servo_plot = gui.add_uplot(
             (np.zeros(1), np.zeros(1), np.zeros(1)),
             (
@@ -95,8 +124,15 @@ class RunTab:
         }
         self._shown_servo = -1
 
-    def show_progress(self, tally: Tally | None, servo: list[ServoSample]) -> None:
-        """The Run N / Run grid progress and tally, and the servo plot (called by the view)."""
+    def show_progress(
+        self, tally: Tally | None, servo: list[ServoSample], calibration: CalibrationProgress | None = None
+    ) -> None:
+        """The Run N / Run grid progress and tally, the servo plot and a registration's progress
+        and residuals (called by the view)."""
+        self.calibration_progress.visible = calibration is not None
+        if calibration is not None:
+            self.calibration_progress.value = 100.0 * calibration.done / calibration.planned  # type: ignore[misc]  # viser defines value's setter apart
+            self.calibration_md.content = calibration_markdown(calibration)
         self.progress.visible = tally is not None
         if tally is not None:
             self.progress.value = 100.0 * tally.done / tally.planned  # type: ignore[misc]  # viser defines value's setter apart

@@ -18,20 +18,19 @@ from houston.control.calibrate import (
     CalibrationRun,
     CameraName,
     bench_bases_from_fits,
-    calibrate_arm,
+    register_arms,
 )
-from houston.core.bench import DEFAULT_BENCH_FILE, load_bench_config
+from houston.core.bench import DEFAULT_BENCH_FILE, BenchConfig, load_bench_config
 from houston.core.bench_poses import dvrk_base_frame, with_poses
 from houston.core.calibration_target import CharucoTarget
-from houston.core.errors import ConfigError
 from houston.core.transforms import inv_T, make_T, rotation_angle
 from houston.perception.hand_eye import base_in_camera
 from houston.sim.cable_error import CableErrorConfig
-from houston.sim.calib_plate import nominal_T_tool_target
+from houston.sim.look import Look
 from houston.sim.rig import sim_rig
 from houston.sim.world import SimOptions, SimWorld
 
-__all__ = ["Registration", "register_in_simulator"]
+__all__ = ["Registration", "bench_text", "register_in_simulator", "registration_of"]
 
 # The simulator's camera whose pose a registered camera's is (the stereo pair's: its left one's).
 SIM_CAMERA = {"stereo": "stereo_left", "overhead": "overhead"}
@@ -100,6 +99,45 @@ def _mean_pose(poses: Sequence[np.ndarray]) -> np.ndarray:
     return make_T(R, np.mean([T[:3, 3] for T in poses], axis=0))
 
 
+def registration_of(
+    runs: dict[str, tuple[np.ndarray, CalibrationRun]],
+    bench: BenchConfig,
+    text: str,
+    truth: dict[str, np.ndarray] | None = None,
+) -> Registration:
+    """The registration that runs (`control.calibrate.register_arms`) give, with the new bench
+    file: `text` (the bench file `bench` in use) with the arms' bases moved where the stereo pair
+    saw them (the pair kept where the file puts it) and the overhead camera where it saw the
+    arms; `truth` (the simulator's, keys as `runs`) for the error lines."""
+    before = {key: guess for key, (guess, _) in runs.items()}
+    after = {key: run.fit.T_camera_base for key, (_, run) in runs.items()}
+    arms = sorted({key.split("/")[1] for key in runs})
+    stereo_arms = [a for a in arms if f"stereo/{a}" in runs]
+    bases = {a: bench.arm(a).T_world_base for a in arms}
+    bases |= bench_bases_from_fits(
+        bench.stereo.T_world_camera, {a: after[f"stereo/{a}"] for a in stereo_arms}
+    )
+    moved = {}
+    overhead_arms = [a for a in arms if f"overhead/{a}" in runs]
+    if overhead_arms:
+        moved["overhead"] = _mean_pose([bases[a] @ inv_T(after[f"overhead/{a}"]) for a in overhead_arms])
+    return Registration(
+        {key: run for key, (_, run) in runs.items()},
+        before,
+        after,
+        truth or {},
+        with_poses(text, {a: bases[a] for a in stereo_arms}, moved),
+        {key: dvrk_base_frame(T) for key, T in after.items()},
+    )
+
+
+def bench_text(bench: Path | None) -> str:
+    """The text of bench file `bench` (none: the shipped one)."""
+    if bench is None:
+        return resources.files("houston.core").joinpath(DEFAULT_BENCH_FILE).read_text()
+    return Path(bench).read_text()
+
+
 def register_in_simulator(
     arms: Sequence[str],
     bench: Path | None,
@@ -108,57 +146,28 @@ def register_in_simulator(
     cfg: CalibrationConfig,
     say: Callable[[str], None] = lambda _: None,
     cameras: Sequence[CameraName] = ("stereo",),
+    look: Look | None = None,
+    target: CharucoTarget | None = None,
 ) -> Registration:
     """Register `arms` to `cameras` (stereo, overhead) in a simulator of `sim_bench` (none: the
-    shipped bench) with the cable error scaled by `cable_scale`, planning from the bench file
-    `bench` (none: the shipped one), whose text the new bench file carries over: the arms'
-    bases moved where the stereo pair saw them, the overhead camera where it saw the arms."""
+    shipped bench) with the cable error scaled by `cable_scale`, its cameras drawn in `look`
+    (none: pybullet's), the arms holding `target` (none: the shipped plate), planning from the
+    bench file `bench` (none: the shipped one), whose text the new bench file carries over."""
     in_use = load_bench_config(bench)
-    text = (
-        resources.files("houston.core").joinpath(DEFAULT_BENCH_FILE).read_text()
-        if bench is None
-        else Path(bench).read_text()
-    )
-    world = SimWorld(load_bench_config(sim_bench), SimOptions(cable=CableErrorConfig().scaled(cable_scale)))
-    world.reset(0)
-    world.holders.clear()
-    world.place_needle(make_T(p=_NEEDLE_AWAY_M))
-    rig = sim_rig(world)
-    target = CharucoTarget()
-    X = nominal_T_tool_target(target)
-    file_poses = {"stereo": in_use.stereo.T_world_camera, "overhead": in_use.overhead.T_world_camera}
-    runs, before, after, truth = {}, {}, {}, {}
-    for camera in cameras:
-        for arm in arms:
-            if arm not in world.arms:
-                raise ConfigError(f"calibrate: unknown arm {arm!r}")
-            key = f"{camera}/{arm}"
-            world.hold_plate(arm, target, X)
-            guess = base_in_camera(file_poses[camera], in_use.arm(arm).T_world_base)
-            centre = (inv_T(in_use.arm(arm).T_world_base) @ np.r_[in_use.world.workspace_center_m, 1.0])[:3]
-
-            def progress(k: int, n: int, key: str = key) -> None:
-                say(f"{key}: pose {k} of {n}")
-
-            runs[key] = calibrate_arm(rig, arm, target, guess, X, centre, cfg, progress, camera)
-            before[key], after[key] = guess, runs[key].fit.T_camera_base
-            seen_by = world.cameras[SIM_CAMERA[camera]].T_world_camera
-            truth[key] = base_in_camera(seen_by, world.arms[arm].T_world_base)
-            rig.arms[arm].move_jp(world.arms[arm].home)
-            rig.arms[arm].wait()
-            world.release_plate()
-    world.close()
-    bases = {arm: in_use.arm(arm).T_world_base for arm in arms}
-    if "stereo" in cameras:
-        bases = bench_bases_from_fits(file_poses["stereo"], {a: after[f"stereo/{a}"] for a in arms})
-    moved = {}
-    if "overhead" in cameras:
-        moved["overhead"] = _mean_pose([bases[a] @ inv_T(after[f"overhead/{a}"]) for a in arms])
-    return Registration(
-        runs,
-        before,
-        after,
-        truth,
-        with_poses(text, bases if "stereo" in cameras else {}, moved),
-        {key: dvrk_base_frame(T) for key, T in after.items()},
-    )
+    options = SimOptions(cable=CableErrorConfig().scaled(cable_scale), look=look or Look())
+    world = SimWorld(load_bench_config(sim_bench), options)
+    try:
+        world.reset(0)
+        world.holders.clear()
+        world.place_needle(make_T(p=_NEEDLE_AWAY_M))
+        runs = register_arms(sim_rig(world), arms, cameras, in_use, target or CharucoTarget(), cfg, say)
+        truth = {
+            key: base_in_camera(
+                world.cameras[SIM_CAMERA[key.split("/")[0]]].T_world_camera,
+                world.arms[key.split("/")[1]].T_world_base,
+            )
+            for key in runs
+        }
+    finally:
+        world.close()
+    return registration_of(runs, in_use, bench_text(bench), truth)

@@ -33,7 +33,8 @@ def surface_points(
     index: np.ndarray,
 ) -> SurfacePoints:
     """Shading inputs at the hits (every `index` >= 0) of rays from `origin` along `dirs` (N, 3),
-    `t` (N,) (m) along them; the drape's texture colours and folds the table."""
+    `t` (N,) (m) along them; the drape's texture colours and folds the table, the plate's
+    picture colours the plate."""
     points = origin + t[:, None] * dirs
     normals = normals_at(scene.shapes, index, points).astype(np.float32)
     rgb, metallic, roughness, f0 = (a[index] for a in materials)
@@ -41,6 +42,10 @@ def surface_points(
     if table.any():
         rgb[table] = scene.drape.albedo_at(points[table, :2])
         normals[table] = scene.drape.normal_at(points[table, :2])
+    if scene.plate is not None:
+        on_plate = index == scene.plate_index
+        if on_plate.any():
+            rgb[on_plate] = scene.plate.albedo_at(points[on_plate])
     to_eye = (-dirs).astype(np.float32)
     normals[np.einsum("ij,ij->i", normals, to_eye) < 0] *= -1
     return SurfacePoints(points.astype(np.float32), normals, to_eye, rgb, metallic, roughness, f0)

@@ -208,11 +208,13 @@ def prepare_scene(
 
 
 def _state_key(world: SimWorld, seed: int) -> tuple:
-    """What a render of `world` depends on: the seed, every arm's true joints and jaw, the needle."""
+    """What a render of `world` depends on: the seed, every arm's true joints and jaw, the needle,
+    the plate held."""
     arms = tuple(
         (a.q_true.tobytes(), float(a.jaw.q[0]), a.T_world_base.tobytes()) for a in world.arms.values()
     )
-    return (seed, arms, world.T_world_needle().tobytes(), world.needle, world.bench.world.table_size_m)
+    plate = world.plate and (world.plate.arm, world.plate.target, world.plate.T_tool_target.tobytes())
+    return (seed, arms, world.T_world_needle().tobytes(), world.needle, world.bench.world.table_size_m, plate)
 
 
 class RaycastRenderer:

@@ -23,6 +23,7 @@ from houston.core.urdf import SHAFT_LENGTH_M, SHAFT_RADIUS_M, dh_link_transform,
 from houston.sim.needle import NeedleSpec
 from houston.sim.raycast.drape import DrapeSpec, DrapeTexture, drape_texture
 from houston.sim.raycast.geometry import ConvexPolyhedron, Cylinder, NeedleArc, Shape, Sphere, TableTop
+from houston.sim.raycast.plate import PLATE_MATERIAL, PlateTexture, plate_shape
 from houston.sim.raycast.shading import Material
 from houston.sim.world import SimWorld
 
@@ -68,6 +69,7 @@ class Part(IntEnum):
     WRIST = 3
     SHAFT = 4
     CLUTTER = 5
+    PLATE = 6
 
 
 @dataclass(frozen=True)
@@ -139,13 +141,14 @@ class ToolMaterials:
 @dataclass(frozen=True)
 class RaycastScene:
     """Shapes with their parts and materials; the drape's texture; the index of the needle's shape
-    (-1 without one)."""
+    (-1 without one); the calibration plate's faces where one is held (its shape's part PLATE)."""
 
     shapes: tuple[Shape, ...]
     parts: tuple[Part, ...]
     materials: tuple[Material, ...]
     drape: DrapeTexture
     needle_index: int
+    plate: PlateTexture | None = None
 
     @property
     def needle(self) -> NeedleArc | None:
@@ -157,6 +160,11 @@ class RaycastScene:
     def table_index(self) -> int:
         """Index of the table top (-1 without one)."""
         return self.parts.index(Part.TABLE) if Part.TABLE in self.parts else -1
+
+    @property
+    def plate_index(self) -> int:
+        """Index of the calibration plate (-1 without one)."""
+        return self.parts.index(Part.PLATE) if Part.PLATE in self.parts else -1
 
 
 def _jaw_points(side: float) -> np.ndarray:
@@ -219,8 +227,8 @@ def build_scene(
     drape_roughness: float,
     clutter: tuple[ClutterSpec, ...],
 ) -> RaycastScene:
-    """The shapes of `world` as it truly is now (true joints, jaw angles and needle pose); the
-    table's material takes its colour from the drape texture."""
+    """The shapes of `world` as it truly is now (true joints, jaw angles, needle pose and the
+    calibration plate held); the table's material takes its colour from the drape texture."""
     half_x, half_y = (s / 2 for s in world.bench.world.table_size_m)
     shapes: list[Shape] = [TableTop(half_x, half_y)]
     parts, materials = [Part.TABLE], [Material((0.5, 0.5, 0.5), 0.0, drape_roughness)]
@@ -234,10 +242,17 @@ def build_scene(
         shapes.append(CLUTTER_SHAPES[item.kind](item))
         parts.append(Part.CLUTTER)
         materials.append(item.material)
+    plate = None
+    if world.plate is not None:
+        T_world_target = world.T_world_plate()
+        plate = PlateTexture(world.plate, T_world_target)
+        shapes.append(plate_shape(world.plate, T_world_target))
+        parts.append(Part.PLATE)
+        materials.append(PLATE_MATERIAL)
     shapes.append(needle_shape(world.needle, world.T_world_needle(), needle_taper_m))
     parts.append(Part.NEEDLE)
     materials.append(needle_material)
-    return RaycastScene(tuple(shapes), tuple(parts), tuple(materials), drape, len(shapes) - 1)
+    return RaycastScene(tuple(shapes), tuple(parts), tuple(materials), drape, len(shapes) - 1, plate)
 
 
 def scene_drape(world: SimWorld, spec: DrapeSpec) -> DrapeTexture:

@@ -7,11 +7,10 @@ import numpy as np
 import pytest
 
 from houston.control.calibrate import CalibrationConfig, calibrate_arm, plan_calibration_poses
-from houston.core.calibration_target import CharucoTarget
+from houston.core.calibration_target import CharucoTarget, nominal_T_tool_target
 from houston.core.errors import ConfigError
 from houston.core.transforms import inv_T, make_T, rotation_angle, so3_exp
 from houston.sim.cable_error import CableErrorConfig
-from houston.sim.calib_plate import nominal_T_tool_target
 from houston.sim.rig import sim_rig
 from houston.sim.world import SimOptions, SimWorld
 

@@ -161,3 +161,59 @@ def test_robot_check_reports_both_arms(bus):
     )
     assert result.returncode == 0, result.stderr
     assert "PSM1: ENABLED" in result.stdout and "PSM2: ENABLED" in result.stdout
+
+
+def test_the_plate_service_puts_the_plate_in_the_jaws_and_takes_it_away(bus):
+    from houston.core.calibration_target import CharucoTarget
+    from houston.server.bus.client import BusCamera
+
+    _, connection, arms = bus
+    sim = BusSimControl(connection, list(arms.values()))
+    camera = BusCamera(connection, "stereo_left", BENCH, rendered=True)
+    try:
+        before = camera.read().rgb.astype(int)
+        sim.hold_plate("PSM1", CharucoTarget())
+        held = camera.read().rgb.astype(int)  # drawn by the render workers
+        sim.release_plate()
+        after = camera.read().rgb.astype(int)
+        assert (np.abs(held - before).max(axis=2) > 40).sum() > 20
+        assert (np.abs(after - before).max(axis=2) > 40).sum() < 5
+        with pytest.raises(ConfigError, match="unknown arm"):
+            sim.hold_plate("ECM", CharucoTarget())
+    finally:
+        camera.close()
+
+
+@pytest.mark.slow
+def test_calibrate_over_the_bus_registers_an_arm(sim_node, tmp_path):
+    from houston.core.transforms import inv_T
+
+    node = sim_node("--realtime-factor", "4")
+    out = tmp_path / "registered.toml"
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "houston.server.cli",
+            "calibrate",
+            "--out",
+            str(out),
+            "--arm",
+            "PSM2",
+            "--poses",
+            "8",
+            "--connect",
+            node.endpoint,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "stereo/PSM2: 8 poses kept" in done.stdout or "stereo/PSM2: 7 poses kept" in done.stdout
+    registered = load_bench_config(out)
+    seen = inv_T(registered.stereo.T_world_camera) @ registered.arm("PSM2").T_world_base
+    shipped = inv_T(BENCH.stereo.T_world_camera) @ BENCH.arm("PSM2").T_world_base
+    # The node's cable error leaves the base some mm off (docs/calibration.md), never centimetres.
+    assert np.linalg.norm(seen[:3, 3] - shipped[:3, 3]) < 0.02
+    assert registered.arm("PSM1") == BENCH.arm("PSM1")

@@ -152,3 +152,62 @@ def test_control_button_says_who_holds_control():
 
     assert control_label(None) == TAKE_CONTROL
     assert control_label(3) == "Release control (browser 3 holds it)"
+
+
+@pytest.fixture(scope="module")
+def exact_world():
+    from houston.sim.cable_error import CableErrorConfig
+    from houston.sim.world import SimOptions
+
+    w = SimWorld(options=SimOptions(cable=CableErrorConfig().scaled(0.0)))
+    yield w
+    w.close()
+
+
+@pytest.fixture
+def calibrating(exact_world, tmp_path):
+    """A console on the exact world, reset, whose registration goes to tmp_path/registered.toml."""
+    out = tmp_path / "registered.toml"
+    session = HeadlessConsole(
+        sim_rig(exact_world), ConsoleConfig(demos=tmp_path / "demos", registered_bench=out)
+    )
+    session.reset(0)
+    _idle(session)
+    yield session, out
+    session.close()
+
+
+@pytest.mark.slow
+def test_calibrate_registers_an_arm_and_writes_the_bench_file(calibrating, exact_world):
+    from houston.core.bench import load_bench_config
+    from houston.core.transforms import inv_T
+
+    session, out = calibrating
+    session.calibrate("PSM1", "stereo", poses=6)
+    _idle(session)
+    progress = session.status().calibration
+    assert progress is not None and progress.done == progress.planned == 6
+    assert any("RMS corner residual" in line for line in progress.lines), session.status().message
+    assert exact_world.plate is None  # taken away after
+    registered = load_bench_config(out)
+    # The pair stays where the bench file puts it; the arm moves where the pair saw it.
+    seen = inv_T(registered.stereo.T_world_camera) @ registered.arm("PSM1").T_world_base
+    truth = inv_T(exact_world.cameras["stereo_left"].T_world_camera) @ exact_world.arms["PSM1"].T_world_base
+    assert np.linalg.norm(seen[:3, 3] - truth[:3, 3]) < 1e-3
+
+
+def test_stop_halts_a_calibration_and_writes_nothing(calibrating, exact_world):
+    session, out = calibrating
+    session.calibrate("PSM1", "stereo", poses=6)
+    deadline = time.monotonic() + 60
+    while (session.status().calibration is None or session.status().calibration.done < 1) and (
+        time.monotonic() < deadline
+    ):
+        time.sleep(0.01)
+    session.stop()
+    _idle(session)
+    assert "stopped" in session.status().message and not out.exists()
+    assert session.status().calibration.done < 6
+    assert exact_world.plate is None
+    with pytest.raises(ConfigError, match="calibrate"):
+        session.calibrate("ECM")
