@@ -14,7 +14,7 @@ from typing import Any
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
-from houston.core.errors import HoustonError
+from houston.core.errors import HoustonError, Interrupted
 
 
 class BusDecodeError(HoustonError):
@@ -56,5 +56,7 @@ def decode(payload: bytes | memoryview, typename: str) -> Any:
         raise BusDecodeError(f"{typename}: payload has no CDR encapsulation header")
     try:
         return typestore().deserialize_cdr(data, typename)
+    except Interrupted:
+        raise  # Ctrl-C or SIGTERM arrived while decoding: an interrupt, not a bad message
     except Exception as exc:  # rosbags raises assorted errors on truncated or garbled data
         raise BusDecodeError(f"{typename}: malformed payload ({type(exc).__name__}: {exc})") from None

@@ -139,3 +139,17 @@ def test_wrong_message_type_is_a_decode_error():
     joint = encode(rc.joint_state_msg(("a",), np.array([1.0]), 0.0))
     with pytest.raises(BusDecodeError):
         decode(joint, "geometry_msgs/msg/PoseStamped")
+
+
+def test_an_interrupt_while_decoding_stays_an_interrupt(monkeypatch):
+    from houston.core.errors import Interrupted
+    from houston.server.bus import cdr
+
+    payload = cdr.encode(msg_class("houston_msgs/msg/SimStep")(duration_s=1.0))
+
+    def interrupted(*_):
+        raise Interrupted("stopped by SIGINT")
+
+    monkeypatch.setattr(cdr.typestore(), "deserialize_cdr", interrupted)
+    with pytest.raises(Interrupted):
+        cdr.decode(payload, "houston_msgs/msg/SimStep")
