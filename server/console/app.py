@@ -177,10 +177,16 @@ class ConsoleApp:
     def _build_scene(self) -> None:
         scene, rig = self.server.scene, self.session.rig
         scene.set_up_direction("+z")
+        # Lab PCs draw WebGL in software: the environment map and shadow maps took Chromium from
+        # 19 to 5 frames a second here, and a click then waited for the frames (docs: issue 30).
+        scene.configure_environment_map(None)
+        scene.configure_default_lights(True, cast_shadow=False)
         world = rig.bench.world
         lo, hi = np.array(world.workspace_min_m), np.array(world.workspace_max_m)
         view = self.server.initial_camera
-        view.position, view.look_at, view.up = initial_view(rig.bench.stereo.T_world_camera, (lo + hi) / 2)
+        view.position, view.look_at, view.up = initial_view(
+            rig.bench.stereo.T_world_camera, np.array(world.workspace_center_m)
+        )
         view.near = 0.005
         sx, sy = world.table_size_m
         scene.add_box(
@@ -219,6 +225,7 @@ class ConsoleApp:
                 thickness_units="screen",
                 wxyz=wxyz,
                 position=pos,
+                visible=False,
             )
         self.target = scene.add_frame("/target", axes_length=0.01, axes_radius=0.0005, visible=False)
         self.cloud = scene.add_point_cloud(
@@ -284,6 +291,10 @@ class ConsoleApp:
         stop_key.on_trigger(lambda e: self.session.stop())
         with gui.add_folder("View", expand_by_default=False):
             self.follow = gui.add_checkbox("Follow the needle", False, hint="keep the fitted needle centred")
+            self.show_frustums = gui.add_checkbox(
+                "Show the cameras", False, hint="the cameras' frustums, where the bench file puts them"
+            )
+            self.show_frustums.on_update(lambda _: self._show_frustums(self.show_frustums.value))
             self.show_truth = gui.add_checkbox(
                 "Show the true needle",
                 False,
@@ -309,6 +320,10 @@ class ConsoleApp:
             self.help_tab = HelpTab(gui, self.assets.help_md, lambda: self.review.root)
         self.label_tab.bind_hotkeys(gui)
         self.action_buttons = self.run_tab.action_buttons + self.label_tab.action_buttons  # off while busy
+
+    def _show_frustums(self, visible: bool) -> None:
+        for frustum in self.frustums.values():
+            frustum.visible = visible
 
     @property
     def review(self) -> ReviewSession:

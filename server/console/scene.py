@@ -73,8 +73,10 @@ TRUE_NEEDLE_RGB = (220, 60, 60)
 # Camera panels show every window at this size (width, height px), letterboxed on grey.
 PANEL_SIZE = (384, 288)
 PANEL_FILL = (96, 96, 100)
-# The initial view sits this far (m) behind the stereo camera, along its line of sight.
-VIEW_BACKOFF_M = 0.12
+# The initial view looks at the workspace centre from the stereo camera's side, this far (m) from
+# it: under viser's 75 deg field of view the presented needle's arc is some 100 px across in a
+# 1400 x 900 page (74-75 px from 0.13-0.16 m), and both arms' jaws show left of the GUI panel.
+SUPERVISE_DISTANCE_M = 0.10
 
 
 Vec3 = tuple[float, float, float]
@@ -85,12 +87,12 @@ def _vec3(v: np.ndarray) -> Vec3:
 
 
 def initial_view(T_world_camera: np.ndarray, look_at: np.ndarray) -> tuple[Vec3, Vec3, Vec3]:
-    """(position, look_at, up) of a view from the stereo camera's side: behind the camera on the
-    line from `look_at` (3,) through it, z up (world, m)."""
+    """(position, look_at, up) of a view from the stereo camera's side: on the line from
+    `look_at` (3,) through the camera, `SUPERVISE_DISTANCE_M` from `look_at`, z up (world, m)."""
     camera = np.asarray(T_world_camera[:3, 3], float)
     target = np.asarray(look_at, float)
     away = camera - target
-    position = camera + VIEW_BACKOFF_M * away / np.linalg.norm(away)
+    position = target + SUPERVISE_DISTANCE_M * away / np.linalg.norm(away)
     return _vec3(position), _vec3(target), (0.0, 0.0, 1.0)
 
 

@@ -1,7 +1,8 @@
 """The console in a real browser (Debian's Chromium through Playwright), as an operator uses it:
-the page loads, a person takes control, runs a full handover over the bus and sees it, then
-labels an arrow. One browser for all of it: Chromium drawing the view in software takes most of
-a core while it shows the page."""
+the page loads, a person takes control, acquires and presents the needle and sees it large
+enough in the default view, runs a full handover over the bus and sees it, then labels an
+arrow. One browser for all of it: Chromium drawing the view in software takes most of a core
+while it shows the page."""
 
 import numpy as np
 import pytest
@@ -19,10 +20,26 @@ pytestmark = [
 ]
 
 
-def _needle_pixels(image_bgr: np.ndarray) -> int:
-    """Pixels of the fitted needle's gold tube (FITTED_NEEDLE_RGB under the view's shading)."""
+def _gold(image_bgr: np.ndarray) -> np.ndarray:
+    """Where the fitted needle's gold tube shows (FITTED_NEEDLE_RGB under the view's shading)."""
     b, g, r = (image_bgr[..., i].astype(int) for i in range(3))
-    return int(np.sum((r > 120) & (r - b > 80) & (g > 0.45 * r) & (g < 0.95 * r)))
+    return (r > 120) & (r - b > 80) & (g > 0.45 * r) & (g < 0.95 * r)
+
+
+def _needle_pixels(image_bgr: np.ndarray) -> int:
+    """Pixels of the fitted needle's gold tube."""
+    return int(np.sum(_gold(image_bgr)))
+
+
+def _needle_extent_px(image_bgr: np.ndarray) -> int:
+    """The fitted needle's size on screen: the larger side of its gold pixels' box (px)."""
+    rows, cols = np.nonzero(_gold(image_bgr))
+    return 0 if len(rows) == 0 else int(max(np.ptp(rows), np.ptp(cols))) + 1
+
+
+# The supervising view's size, and how large the needle must show in it (issue 30).
+VIEWPORT = {"width": 1400, "height": 900}
+NEEDLE_MIN_PX = 80
 
 
 # Simulated seconds per wall second of the test's node: the arms' motions at the dVRK's
@@ -45,18 +62,27 @@ def test_a_full_handover_over_the_bus_then_a_label_from_the_browser(tmp_path):
     app = ConsoleApp(session, port=free_port())
     try:
         with sync_playwright() as p:
-            browser, page = open_console_page(p, app.url)
+            browser, page = open_console_page(p, app.url, VIEWPORT)
             page.get_by_role("button", name="Take control").click()
             wait_for_visible(page.get_by_role("button", name="Release control (browser"), 10_000)
             for close in page.locator(".mantine-Notification-closeButton").all():
                 close.click()  # software WebGL's warning, orange
             panel_x = int(page.get_by_role("button", name="Stop").bounding_box()["x"]) - 20
             before = cv2.imdecode(np.frombuffer(page.screenshot(), np.uint8), cv2.IMREAD_COLOR)
-            page.get_by_text("View", exact=True).first.click()
-            page.get_by_text("Follow the needle").click()
             page.get_by_label("Configuration", exact=True).fill("5")
             page.get_by_role("button", name="Reset").click()
             wait_for_visible(page.get_by_text("reset to configuration 5"), 60_000)
+            page.get_by_role("button", name="Acquire").click()
+            wait_for_visible(page.get_by_text("acquire: done"), 120_000)
+            page.get_by_role("button", name="Present").click()  # face on to the stereo camera
+            wait_for_visible(page.get_by_text("present: done"), 120_000)
+            page.wait_for_timeout(1000)  # the last view update
+            presented = cv2.imdecode(
+                np.frombuffer(page.screenshot(path=str(tmp_path / "presented.png")), np.uint8),
+                cv2.IMREAD_COLOR,
+            )
+            page.get_by_text("View", exact=True).first.click()
+            page.get_by_text("Follow the needle").click()
             page.get_by_role("button", name="Full handover").click()
             wait_for_visible(page.get_by_text("handover 1/1:"), 180_000)
             page.wait_for_timeout(1000)  # the last view update
@@ -71,7 +97,7 @@ def test_a_full_handover_over_the_bus_then_a_label_from_the_browser(tmp_path):
         entry = session.dataset.entries()[-1]
         assert (entry["axis"], entry["arm"]) == ("x", receiver), entry
         label_page = cv2.imdecode(np.frombuffer(label_shot, np.uint8), cv2.IMREAD_COLOR)
-        assert label_page.shape[:2] == (800, 1280) and label_page.std() > 10  # not a blank page
+        assert label_page.shape[:2] == (900, 1400) and label_page.std() > 10  # not a blank page
         # The outcome is the handover's verdict, and it is the truth: done exactly when the
         # receiver holds the needle alone (the scorer's view; HOUSTON misses about one in ten).
         holders = bus_rig.rig.sim.ground_truth().holders
@@ -81,6 +107,9 @@ def test_a_full_handover_over_the_bus_then_a_label_from_the_browser(tmp_path):
         view_before, view_after = before[:, :panel_x], after[:, :panel_x]  # the 3D view, not the panel
         assert _needle_pixels(view_before) < 20, _needle_pixels(view_before)  # no needle fitted yet
         assert _needle_pixels(view_after) > 50, _needle_pixels(view_after)
+        # In the default view (before Follow), the needle is large enough to supervise.
+        extent = _needle_extent_px(presented[:, :panel_x])
+        assert extent >= NEEDLE_MIN_PX, extent
     finally:
         session.close()
         app.close()

@@ -65,16 +65,22 @@ def test_panels_keep_a_windows_aspect_on_grey_and_are_never_black():
     assert waiting.shape == out.shape and waiting.mean() > 60
 
 
-def test_the_initial_view_is_behind_the_stereo_camera_and_follow_keeps_the_needle_centred():
+def test_the_initial_view_is_on_the_stereo_cameras_side_and_follow_keeps_the_needle_centred():
     from houston.core.bench import load_bench_config
-    from houston.server.console.scene import FOLLOW_DISTANCE_M, follow_view, initial_view
+    from houston.server.console.scene import (
+        FOLLOW_DISTANCE_M,
+        SUPERVISE_DISTANCE_M,
+        follow_view,
+        initial_view,
+    )
 
     T = load_bench_config().stereo.T_world_camera
     target = np.array([0.0, 0.0, 0.05])
     position, look_at, up = initial_view(T, target)
     p = np.array(position)
     to_camera, to_view = T[:3, 3] - target, p - target
-    assert np.linalg.norm(to_view) > np.linalg.norm(to_camera)
+    assert np.linalg.norm(to_view) == pytest.approx(SUPERVISE_DISTANCE_M)
+    assert to_camera @ to_view > 0  # the camera's side
     assert np.allclose(np.cross(to_camera, to_view), 0, atol=1e-9) and up == (0.0, 0.0, 1.0)
     needle = np.array([0.01, -0.02, 0.06])
     new_position, new_look_at = follow_view(p, np.array(look_at), needle)
