@@ -70,11 +70,12 @@ def train_member(
     seed: int,
     axes: tuple[str, ...],
     held_out: tuple[list[torch.Tensor], np.ndarray] | None = None,
+    on_epoch: Callable[[], None] = lambda: None,
 ) -> tuple[GraspNet | SharedGraspNet, list[dict[str, float]]]:
     """One network of `kind` on a bootstrap sample: inputs are (N, 3, H, W) uint8 per crop,
     labels (N, outputs) of +1/-1, `axes` the axis of each crop; with its learning curve, one entry
     per epoch: the mean training loss and, given `held_out` (inputs, labels), this network's
-    accuracy on them."""
+    accuracy on them. `on_epoch()` after each epoch (it may raise to stop the training)."""
     rng = np.random.default_rng(seed)
     torch.manual_seed(seed)
     net = NETS[kind](cfg.width, *((x.shape[2], x.shape[3]) for x in inputs))
@@ -103,6 +104,7 @@ def train_member(
         if held_out is not None and len(held_out[1]):
             point["val_accuracy"] = round(_member_accuracy(net.eval(), *held_out), 4)
         curve.append(point)
+        on_epoch()
     return net.eval(), curve
 
 
@@ -147,6 +149,7 @@ def _fit(
     salt: int,
     axes: tuple[str, ...],
     offsets_mm: np.ndarray,
+    on_epoch: Callable[[], None] = lambda: None,
 ) -> tuple[TorchEnsemble, dict[str, Any]]:
     train, held = np.nonzero(~val)[0], np.nonzero(val)[0]
     inputs = [_uint8_tensor([samples[i][c] for i in train]) for c in range(len(samples[0]))]
@@ -163,6 +166,7 @@ def _fit(
             cfg.seed * 100 + salt * 10 + m,
             axes,
             (held_inputs, labels[held]),
+            on_epoch,
         )
         for m in range(cfg.members)
     ]
@@ -185,9 +189,17 @@ def _rounded(value: float) -> float | None:
     return None if not np.isfinite(value) else round(value, 4)
 
 
-def train_grasp(data: Path, out_dir: Path, cfg: GraspTrainConfig, progress: bool = True) -> dict[str, dict]:
+def train_grasp(
+    data: Path,
+    out_dir: Path,
+    cfg: GraspTrainConfig,
+    progress: bool = True,
+    on_epoch: Callable[[int, int], None] | None = None,
+) -> dict[str, dict]:
     """Train and write out_dir/grasp_{arm}_{x,y}.pt (and grasp_{arm}_xy.pt for Shared), each with
-    a .json manifest and its ONNX export (.onnx, with .onnx.json), for both arms."""
+    a .json manifest and its ONNX export (.onnx, with .onnx.json), for both arms (`cfg.only`:
+    those). `on_epoch(done, total)` after each member's epoch, over every ensemble trained (it may
+    raise, `Stopped` say, to end the training: what was written stays)."""
     torch.set_num_threads(cfg.threads)
     dataset = DemoDataset(data)
     jobs = ensemble_jobs(cfg.shared)
@@ -200,6 +212,14 @@ def train_grasp(data: Path, out_dir: Path, cfg: GraspTrainConfig, progress: bool
     }
     manifests: dict[str, dict] = {}
     todo = [(j, job) for j, job in enumerate(jobs) if not cfg.only or f"{job[0]}_{job[1]}" in cfg.only]
+    total, done = len(todo) * cfg.members * cfg.epochs, 0
+
+    def tick() -> None:
+        nonlocal done
+        done += 1
+        if on_epoch is not None:
+            on_epoch(done, total)
+
     for j, (arm, axis) in tqdm(todo, desc="train grasp", disable=not progress, unit="ensemble"):
         entries, samples, labels, offsets_mm = loaders[axis](arm)
         if len(samples) < 10:
@@ -215,6 +235,7 @@ def train_grasp(data: Path, out_dir: Path, cfg: GraspTrainConfig, progress: bool
             j,
             AXES if axis == "xy" else (axis,),
             offsets_mm,
+            tick,
         )
         manifest = {
             "arm": arm,

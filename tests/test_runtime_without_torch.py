@@ -26,7 +26,9 @@ TRAINING = frozenset(
 )
 # The command line imports training modules inside the commands that check for the extra first;
 # the speed bench imports torch inside its torch row, left out with a note without it.
-LAZY_TRAINING_IMPORTERS = frozenset({"houston.server.cli.train", "houston.server.bench.segmentation_speed"})
+LAZY_TRAINING_IMPORTERS = frozenset(
+    {"houston.server.cli.train", "houston.server.bench.segmentation_speed", "houston.server.console.teaching"}
+)
 LAYERS = ("core", "sim", "perception", "control", "server")
 
 

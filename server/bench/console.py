@@ -287,9 +287,12 @@ def _one(
     timeline.phase("start", start)
     session.handover()
     ended: list[float] = []
-    waiter = threading.Thread(
-        target=lambda: session.worker.wait_idle(600) and ended.append(time.monotonic()), daemon=True
-    )
+
+    def wait_for_the_end() -> None:
+        if session.worker.wait_idle(600):
+            ended.append(time.monotonic())
+
+    waiter = threading.Thread(target=wait_for_the_end, daemon=True)
     waiter.start()
     clicks: list[float] = []
     while waiter.is_alive() and page is not None:

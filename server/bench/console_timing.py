@@ -123,11 +123,11 @@ def onnx_timed(timeline: Timeline) -> Iterator[None]:
     def timed_run(session: Any, *args: Any, **kwargs: Any) -> Any:
         return timeline.timed(ONNX, lambda: run(session, *args, **kwargs))
 
-    onnxruntime.InferenceSession.run = timed_run  # type: ignore[method-assign]  # a bench's tap, undone below
+    onnxruntime.InferenceSession.run = timed_run  # a bench's tap, undone below
     try:
         yield
     finally:
-        onnxruntime.InferenceSession.run = run  # type: ignore[method-assign]
+        onnxruntime.InferenceSession.run = run
 
 
 @dataclass(frozen=True)

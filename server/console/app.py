@@ -56,6 +56,7 @@ from houston.server.console.scene import (
     cloud_colors,
     follow_view,
     initial_view,
+    label_crop,
     needle_pose,
     normal_segment,
     panel_image,
@@ -469,6 +470,7 @@ class ConsoleApp:
         label_md = self.label_tab.label_md
         label_md.content = "labels: " + ", ".join(f"{a} {x}: {n}" for (a, x), n in sorted(counts.items()))
         label_md.content += f"\n\nreceiver: {session.receiver} (arrow keys or the buttons)"
+        self.label_tab.show_training(status.training, status.grasp_weights)
 
     def _images(self, state: NeedleState | None, radius: float) -> None:
         seen = self.session.seen.images
@@ -483,7 +485,10 @@ class ConsoleApp:
             handle.image = panel_image(self._draw_crop(shown, name, image.roi))
             for axis, crop_handle in self.label_tab.crop_images.items():
                 if (image.roi.width, image.roi.height) == (CROPS[axis].width, CROPS[axis].height):
-                    crop_handle.image = image.rgb
+                    receiver = self.session.rig.arms[self.session.receiver]
+                    crop_handle.image = label_crop(
+                        image.rgb, image.roi, camera.info, camera.T_world_camera, receiver.measured_cp()
+                    )
 
     def _draw_crop(self, rgb: np.ndarray, camera_name: str, window: Roi) -> np.ndarray:
         """Outline, on a camera window, the grasp-policy crop of the receiver that uses it."""

@@ -16,8 +16,9 @@ import numpy as np
 from houston.control.calibrate import CAMERA_NAMES, CalibrationConfig, CameraName, register_arms
 from houston.control.crops import AXES, CROPS, crop_roi, jaw_point
 from houston.control.demos import DemoDataset, OperatorLabeller
+from houston.control.grasp_train_config import GraspTrainConfig
 from houston.control.handover import PHASES, HandoverConfig, HandoverController, HandoverEvent
-from houston.control.methods import build_controller, method
+from houston.control.methods import SHIPPED, WeightSet, build_controller, method
 from houston.control.needle_observer import Observer
 from houston.control.read_listeners import ListenedCamera, ListenedObserver
 from houston.core.calibration_target import CharucoTarget
@@ -28,6 +29,7 @@ from houston.core.records import write_atomically
 from houston.core.rig import Rig
 from houston.core.transforms import inv_T
 from houston.perception.pair_folder import GripperFile, next_snapshot_folder, write_pair_folder
+from houston.server.console.teaching import TrainedPolicies, TrainingProgress, train_receiver
 from houston.server.console.worker import ControlWorker
 from houston.server.data_dir import default_demos_dir, user_data_dir
 from houston.server.datasets.registration import bench_text, registration_of
@@ -44,7 +46,8 @@ class ConsoleConfig:
     """The method first in use (a name of `houston.control.methods.METHODS`), where labelled
     demonstrations go (default: the per-user data folder, `houston.server.data_dir`), the arrow
     step (m), N_max, the bench file in use (none: the shipped one; a registration carries its
-    text over) and where a registration's bench file goes."""
+    text over), where a registration's bench file goes, the weights first in use, where Train
+    puts new grasp policies (a folder NNNN each) and how it trains them."""
 
     method: str = "houston"
     demos: Path = field(default_factory=default_demos_dir)
@@ -52,6 +55,9 @@ class ConsoleConfig:
     n_max: int = 50
     bench: Path | None = None
     registered_bench: Path = field(default_factory=lambda: user_data_dir() / "bench_registered.toml")
+    weights: WeightSet = SHIPPED
+    trained_grasp: Path = field(default_factory=lambda: user_data_dir() / "grasp")
+    training: GraspTrainConfig = field(default_factory=GraspTrainConfig)
 
     def __post_init__(self) -> None:
         method(self.method)
@@ -78,6 +84,8 @@ class ConsoleStatus:
     message: str = ""
     tally: Tally | None = None
     calibration: CalibrationProgress | None = None
+    training: TrainingProgress | None = None
+    grasp_weights: str = "shipped"
 
 
 @dataclass(frozen=True)
@@ -162,6 +170,9 @@ class HeadlessConsole:
         self.dataset = DemoDataset(self.config.demos)
         self._counts: dict[tuple[str, str], int] | None = None
         self._radius_m = needle_by_id(1).radius_m
+        self.weights = self.config.weights
+        self._previous_weights: list[WeightSet] = []  # what Use these weights replaced, newest last
+        self._trained: TrainedPolicies | None = None
         self.controller = self._make_controller()
 
     # ------------------------------------------------------------------ state
@@ -204,6 +215,7 @@ class HeadlessConsole:
             config=HandoverConfig(n_max=self.config.n_max),
             on_event=self._on_event,
             wrap_observer=self._tap,
+            weights=self.weights,
         )
 
     def set_method(self, name: str) -> None:
@@ -378,6 +390,66 @@ class HeadlessConsole:
             self._update(calibration=replace(progress, lines=lines), message=f"calibrate: wrote {out}")
 
         self._submit("calibrate", job)
+
+    # ------------------------------------------------------------------ teaching
+    def train(self, epochs: int | None = None) -> None:
+        """Train the receiver's pi_x and pi_y from the demonstrations so far (`epochs` per member;
+        none: the config's) into a new folder of grasp policies; Stop ends it, nothing changes."""
+        arm = self.receiver
+        cfg = self.config.training if epochs is None else replace(self.config.training, epochs=epochs)
+
+        def job() -> None:
+            progress = TrainingProgress(arm, len(AXES) * cfg.members * cfg.epochs)
+            self._update(training=progress)
+            stop = self.controller.stop
+
+            def tick(done: int, total: int) -> None:
+                self._update(training=replace(progress, done=done, total=total))
+                stop.check()
+
+            try:
+                trained = train_receiver(
+                    self.config.demos, self.config.trained_grasp, self.weights.grasp, arm, cfg, tick
+                )
+            except Stopped:
+                self._update(message="training stopped; the grasp policies in use are unchanged")
+                return
+            self._trained = trained
+            done = replace(progress, done=progress.total, result=trained)
+            self._update(
+                training=done, message=f"trained {arm}'s grasp policies: Use these weights to try them"
+            )
+
+        self._submit("train", job)
+
+    def use_weights(self) -> None:
+        """Put the last trained grasp policies to work (between handovers); the ones in use are
+        kept for Restore."""
+        trained = self._trained
+        if trained is None:
+            raise ConfigError("use weights: nothing trained yet (Train first)")
+
+        def job() -> None:
+            self._previous_weights.append(self.weights)
+            self._switch(replace(self.weights, grasp=trained.folder))
+
+        self._submit("use weights", job)
+
+    def restore_weights(self) -> None:
+        """Go back to the grasp policies that the last Use these weights replaced."""
+        if not self._previous_weights:
+            raise ConfigError("restore: no earlier grasp policies to go back to")
+
+        def job() -> None:
+            self._switch(self._previous_weights.pop())
+
+        self._submit("restore weights", job)
+
+    def _switch(self, weights: WeightSet) -> None:
+        self.weights = weights
+        self.controller = self._make_controller()
+        name = "shipped" if weights.grasp is None else str(weights.grasp)
+        self._update(grasp_weights=name, message=f"grasp policies in use: {name}")
 
     def stop(self) -> None:
         """Halt motion at once (always allowed, from any thread)."""

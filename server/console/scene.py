@@ -8,8 +8,10 @@ import cv2
 import numpy as np
 
 from houston.control.needle_observer import needle_frame
+from houston.core.interfaces import CameraInfo, Roi
 from houston.core.needle_state import NeedleState
-from houston.core.transforms import R_to_quat_xyzw, xyzw_to_wxyz
+from houston.core.tool import LND_JAW
+from houston.core.transforms import R_to_quat_xyzw, inv_T, xyzw_to_wxyz
 
 INLIER_RGB = np.array([40, 200, 80], np.uint8)
 OUTLIER_RGB = np.array([230, 60, 50], np.uint8)
@@ -135,3 +137,32 @@ def follow_view(
     direction = away / norm if norm > 1e-9 else np.array([0.0, -1.0, 1.0]) / np.sqrt(2)
     center = np.asarray(needle_center, float)
     return center + FOLLOW_DISTANCE_M * direction, center
+
+
+# Label crops are shown this many times their size, pixel for pixel, with the jaws' axis drawn
+# this long (m) each side of the jaws' middle.
+CROP_ZOOM = 3
+JAW_AXIS_HALF_M = 0.004
+JAW_AXIS_RGB = (250, 160, 30)
+
+
+def label_crop(
+    rgb: np.ndarray, roi: Roi, info: CameraInfo, T_world_camera: np.ndarray, T_world_tool: np.ndarray
+) -> np.ndarray:
+    """A grasp-policy crop (H, W, 3) as the Label tab shows it: `CROP_ZOOM` times larger by
+    nearest neighbour (each camera pixel a block), the jaws' axis (the tool's x through the middle
+    of its jaws, `T_world_tool` the encoders' tool pose) drawn over it with a dot at the middle."""
+    out = cv2.resize(
+        np.ascontiguousarray(rgb), None, fx=CROP_ZOOM, fy=CROP_ZOOM, interpolation=cv2.INTER_NEAREST
+    )
+    middle = LND_JAW.grip_point(T_world_tool)
+    ends = middle + np.outer([-JAW_AXIS_HALF_M, 0.0, JAW_AXIS_HALF_M], T_world_tool[:3, 0])
+    p = (inv_T(T_world_camera) @ np.column_stack([ends, np.ones(3)]).T)[:3]
+    if np.any(p[2] <= 0):
+        return out
+    uv = info.window(roi).project(p.T)
+    # Pixel centres: camera pixel (u, v) covers zoomed pixels CROP_ZOOM * u .. CROP_ZOOM * u + 2.
+    px = np.round((uv + 0.5) * CROP_ZOOM - 0.5).astype(np.int32)
+    cv2.line(out, tuple(px[0]), tuple(px[2]), JAW_AXIS_RGB, 1, cv2.LINE_AA)
+    cv2.circle(out, tuple(px[1]), CROP_ZOOM + 1, JAW_AXIS_RGB, 1, cv2.LINE_AA)
+    return out

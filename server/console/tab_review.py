@@ -6,12 +6,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-import numpy as np
 import viser
 
 from houston.core.errors import HoustonError
 from houston.server.console.actions import Actions
 from houston.server.console.review import ReviewSession
+from houston.server.console.scene import waiting_panel
 from houston.server.recordings.reader import Moment
 
 
@@ -45,7 +45,7 @@ class ReviewTab:
         play.on_click(lambda e: self._toggle_play())
         self.review_md = gui.add_markdown("no trial loaded")
         self.review_images = {
-            name: gui.add_image(np.zeros((20, 20, 3), np.uint8), label=f"review {name}")
+            name: gui.add_image(waiting_panel(f"{name}: no trial loaded"), label=f"review {name}")
             for name in ("stereo_left", "overhead")
         }
         live = gui.add_button("Back to live")

@@ -37,6 +37,14 @@ def _needle_extent_px(image_bgr: np.ndarray) -> int:
     return 0 if len(rows) == 0 else int(max(np.ptp(rows), np.ptp(cols))) + 1
 
 
+def _page_with_control(playwright, url: str):
+    """(browser, page): the console at the supervising size, control taken."""
+    browser, page = open_console_page(playwright, url, VIEWPORT)
+    page.get_by_role("button", name="Take control").click()
+    wait_for_visible(page.get_by_role("button", name="Release control (browser"), 10_000)
+    return browser, page
+
+
 # The supervising view's size, and how large the needle must show in it (issue 30).
 VIEWPORT = {"width": 1400, "height": 900}
 NEEDLE_MIN_PX = 80
@@ -62,9 +70,7 @@ def test_a_full_handover_over_the_bus_then_a_label_from_the_browser(tmp_path):
     app = ConsoleApp(session, port=free_port())
     try:
         with sync_playwright() as p:
-            browser, page = open_console_page(p, app.url, VIEWPORT)
-            page.get_by_role("button", name="Take control").click()
-            wait_for_visible(page.get_by_role("button", name="Release control (browser"), 10_000)
+            browser, page = _page_with_control(p, app.url)
             for close in page.locator(".mantine-Notification-closeButton").all():
                 close.click()  # software WebGL's warning, orange
             panel_x = int(page.get_by_role("button", name="Stop").bounding_box()["x"]) - 20
@@ -114,3 +120,41 @@ def test_a_full_handover_over_the_bus_then_a_label_from_the_browser(tmp_path):
         session.close()
         app.close()
         bus_rig.close()
+
+
+def test_train_then_use_these_weights_from_the_browser(tmp_path, tiny_demos):
+    """The teaching loop as a student closes it: Train on the Label tab (a tiny dataset), the new
+    policies' held-out accuracy beside the ones in use, then Use these weights."""
+    from playwright.sync_api import sync_playwright
+
+    from houston.control.grasp_train_config import GraspTrainConfig
+    from houston.sim.rig import sim_rig
+    from houston.sim.world import SimWorld
+
+    world = SimWorld()
+    config = ConsoleConfig(
+        demos=tiny_demos("PSM2"),
+        trained_grasp=tmp_path / "grasp",
+        training=GraspTrainConfig(members=2, threads=1),
+    )
+    session = HeadlessConsole(sim_rig(world), config)
+    app = ConsoleApp(session, port=free_port())
+    try:
+        with sync_playwright() as p:
+            browser, page = _page_with_control(p, app.url)
+            page.get_by_role("tab", name="Label").click()
+            page.get_by_label("Epochs", exact=True).fill("1")
+            page.get_by_role("button", name="Train").click()
+            wait_for_visible(page.get_by_text("pi_y: held-out accuracy"), 120_000)
+            shown = page.get_by_text("pi_x: held-out accuracy").inner_text()
+            page.get_by_role("button", name="Use these weights").click()
+            folder = tmp_path / "grasp" / "0000"
+            wait_for_visible(page.get_by_text(f"grasp policies in use: {folder}"), 60_000)
+            browser.close()
+        assert "(in use: " in shown, shown
+        assert session.weights.grasp == folder
+        assert (folder / "grasp_PSM2_x.onnx").is_file() and (folder / "grasp_PSM1_y.pt").is_file()
+    finally:
+        session.close()
+        app.close()
+        world.close()

@@ -211,3 +211,38 @@ def test_stop_halts_a_calibration_and_writes_nothing(calibrating, exact_world):
     assert exact_world.plate is None
     with pytest.raises(ConfigError, match="calibrate"):
         session.calibrate("ECM")
+
+
+@pytest.mark.slow
+def test_train_then_use_these_weights_then_restore(world, tmp_path, tiny_demos):
+    from houston.control.grasp_train_config import GraspTrainConfig
+
+    config = ConsoleConfig(
+        demos=tiny_demos("PSM2"),
+        trained_grasp=tmp_path / "grasp",
+        training=GraspTrainConfig(members=2, epochs=1, threads=1),
+    )
+    session = HeadlessConsole(sim_rig(world), config)
+    try:
+        with pytest.raises(ConfigError, match="Train first"):
+            session.use_weights()
+        with pytest.raises(ConfigError, match="no earlier"):
+            session.restore_weights()
+        session.reset(0, giver="PSM1")  # PSM2 receives: its policies are trained
+        _idle(session)
+        session.train()
+        _idle(session)
+        progress = session.status().training
+        assert progress is not None and progress.result is not None, session.status().message
+        folder = progress.result.folder
+        assert progress.done == progress.total and session.weights.grasp is None  # not in use yet
+        before = session.controller
+        session.use_weights()
+        _idle(session)
+        assert session.weights.grasp == folder and session.status().grasp_weights == str(folder)
+        assert session.controller is not before  # the handover controller rebuilt on the new policies
+        session.restore_weights()
+        _idle(session)
+        assert session.weights.grasp is None and session.status().grasp_weights == "shipped"
+    finally:
+        session.close()
