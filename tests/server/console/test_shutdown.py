@@ -26,3 +26,50 @@ def test_a_signal_at_any_moment_stops_the_console_and_its_node(tmp_path, moment,
     if proc.returncode == 130:
         assert "Traceback" not in rest and "houston: interrupted" in rest, rest
     assert sorted(p.name for p in tmp_path.iterdir()) in (["data"], []), "nothing in the folder it ran from"
+
+
+# Runs of the random-moment test: the console (startup, connecting, serving) and headless
+# handovers (`houston grid`: 56 of them, some 0.8 s each: perception, motion, the scorer), each
+# signalled once within these seconds of its start.
+RANDOM_RUNS = 8
+RANDOM_WITHIN_S = {"console": 6.0, "grid": 8.0}
+
+
+@pytest.mark.parametrize("run", range(RANDOM_RUNS))
+def test_a_signal_at_a_random_moment_is_an_interrupt(tmp_path, run):
+    """Whatever the process was doing when the signal came, it ends as an interrupt: one line,
+    status 130 (or the signal's own status before Python's handlers exist), no traceback, never a
+    bad message or a failed step."""
+    import os
+    import random
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    rng = random.Random(run)
+    command = ("console", "grid")[run % 2]
+    sig = (signal.SIGINT, signal.SIGTERM)[(run // 2) % 2]
+    if command == "console":
+        proc = start_console(tmp_path)
+    else:
+        env = dict(os.environ, XDG_DATA_HOME=str(tmp_path / "data"))
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "houston.server.cli", "grid"],
+            cwd=tmp_path,
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            start_new_session=True,
+        )
+    time.sleep(rng.uniform(0.0, RANDOM_WITHIN_S[command]))
+    if proc.poll() is not None:
+        pytest.skip(f"{command} ended before the signal (status {proc.returncode})")
+    took, left = stop(proc, sig, group=bool(run % 3 == 0))
+    rest = proc.stdout.read()
+    assert not left, f"still running after {took:.2f} s: {left}"
+    assert proc.returncode in (130, -sig), (proc.returncode, rest)
+    if proc.returncode == 130:
+        assert "Traceback" not in rest and "malformed" not in rest, rest
+        assert rest.count("houston: interrupted") == 1 and "houston: error" not in rest, rest
