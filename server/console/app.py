@@ -475,14 +475,14 @@ class ConsoleApp:
     def _images(self, state: NeedleState | None, radius: float) -> None:
         seen = self.session.seen.images
         ring = circle_points(state, radius) if state is not None else np.zeros((0, 3))
-        for name, handle in self.run_tab.camera_images.items():
+        for name in self.run_tab.camera_panels:
             image = seen.get(name)
             if image is None or self._shown_images.get(name) == id(image):
                 continue
             self._shown_images[name] = id(image)
             camera = self.session.cameras[name]
             shown = draw_circle(image.rgb, ring, camera.info, camera.T_world_camera, image.roi)
-            handle.image = panel_image(self._draw_crop(shown, name, image.roi))
+            self.run_tab.show_camera(name, panel_image(self._draw_crop(shown, name, image.roi)))
             for axis, crop_handle in self.label_tab.crop_images.items():
                 if (image.roi.width, image.roi.height) == (CROPS[axis].width, CROPS[axis].height):
                     receiver = self.session.rig.arms[self.session.receiver]

@@ -75,6 +75,8 @@ TRUE_NEEDLE_RGB = (220, 60, 60)
 # Camera panels show every window at this size (width, height px), letterboxed on grey.
 PANEL_SIZE = (384, 288)
 PANEL_FILL = (96, 96, 100)
+# The Run tab shows the cameras' panels in one row, this far apart (px).
+PANEL_GAP_PX = 8
 # The initial view looks at the workspace centre from the stereo camera's side, this far (m) from
 # it: under viser's 75 deg field of view the presented needle's arc is some 100 px across in a
 # 1400 x 900 page (74-75 px from 0.13-0.16 m), and both arms' jaws show left of the GUI panel.
@@ -112,6 +114,16 @@ def panel_image(rgb: np.ndarray, size: tuple[int, int] = PANEL_SIZE) -> np.ndarr
     u0, v0 = (width - new_w) // 2, (height - new_h) // 2
     out[v0 : v0 + new_h, u0 : u0 + new_w] = scaled
     return out
+
+
+def side_by_side(panels: list[np.ndarray]) -> np.ndarray:
+    """Panels of one height (H, W_i, 3) in a row, a strip of the panel fill between them."""
+    gap = np.empty((panels[0].shape[0], PANEL_GAP_PX, 3), np.uint8)
+    gap[:] = PANEL_FILL
+    row = [panels[0]]
+    for panel in panels[1:]:
+        row += [gap, panel]
+    return np.concatenate(row, axis=1)
 
 
 def waiting_panel(text: str, size: tuple[int, int] = PANEL_SIZE) -> np.ndarray:

@@ -14,8 +14,10 @@ from houston.control.calibrate import CAMERA_NAMES
 from houston.control.methods import METHOD_NAMES, METHODS
 from houston.server.console.actions import Actions
 from houston.server.console.headless import CalibrationProgress, HeadlessConsole, ServoSample, Tally
-from houston.server.console.scene import waiting_panel
+from houston.server.console.scene import side_by_side, waiting_panel
 
+# The cameras the Run tab shows, by name, with their labels.
+CAMERA_PANELS = {"stereo_left": "stereo left", "overhead": "overhead"}
 ACTIONS = {"Acquire": "acquire", "Present": "present", "Position": "position", "Grasp": "grasp"}
 METHOD_HINT = "; ".join(f"{m.name}: {m.description}" for m in METHODS.values())
 CALIBRATE_HINT = (
@@ -53,6 +55,14 @@ class RunTab:
     def __init__(self, gui: viser.GuiApi, session: HeadlessConsole, actions: Actions) -> None:
         self.session, self.actions = session, actions
         on = actions.on
+        # The cameras' last windows (the circle and crops drawn), side by side at the top of the
+        # tab, so a supervisor sees them without scrolling.
+        self.camera_panels = {
+            name: waiting_panel(f"{label}: no image read yet") for name, label in CAMERA_PANELS.items()
+        }
+        self.cameras_image = gui.add_image(
+            side_by_side(list(self.camera_panels.values())), label=" | ".join(CAMERA_PANELS.values())
+        )
         self.config_id = gui.add_number("Configuration", 0, min=0, max=27, step=1)
         self.needle_id = gui.add_dropdown("Needle", ("1", "2", "3", "4"), initial_value="1")
         self.seed = gui.add_number("Seed", 0, min=0, step=1)
@@ -118,11 +128,12 @@ class RunTab:
             axes=(uplot.Axis(), uplot.Axis(scale="size"), uplot.Axis(scale="inliers", side=1)),
             aspect=2.0,
         )
-        self.camera_images = {  # camera name -> its last window, with the circle and crops drawn
-            name: gui.add_image(waiting_panel(f"{label}: no image read yet"), label=label)
-            for name, label in (("stereo_left", "stereo left"), ("overhead", "overhead"))
-        }
         self._shown_servo = -1
+
+    def show_camera(self, name: str, panel: np.ndarray) -> None:
+        """Camera `name`'s new panel (`PANEL_SIZE`), shown beside the other's."""
+        self.camera_panels[name] = panel
+        self.cameras_image.image = side_by_side(list(self.camera_panels.values()))
 
     def show_progress(
         self, tally: Tally | None, servo: list[ServoSample], calibration: CalibrationProgress | None = None

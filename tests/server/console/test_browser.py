@@ -48,6 +48,8 @@ def _page_with_control(playwright, url: str):
 # The supervising view's size, and how large the needle must show in it (issue 30).
 VIEWPORT = {"width": 1400, "height": 900}
 NEEDLE_MIN_PX = 80
+# The cameras' row at the top of the Run tab is about this tall in the panel (px).
+CAMERAS_PANEL_PX = 160
 
 
 # Simulated seconds per wall second of the test's node: the arms' motions at the dVRK's
@@ -74,6 +76,8 @@ def test_a_full_handover_over_the_bus_then_a_label_from_the_browser(tmp_path):
             for close in page.locator(".mantine-Notification-closeButton").all():
                 close.click()  # software WebGL's warning, orange
             panel_x = int(page.get_by_role("button", name="Stop").bounding_box()["x"]) - 20
+            cameras = page.get_by_text("stereo left | overhead").bounding_box()
+            assert cameras["y"] + CAMERAS_PANEL_PX <= VIEWPORT["height"], cameras  # no scrolling to see them
             before = cv2.imdecode(np.frombuffer(page.screenshot(), np.uint8), cv2.IMREAD_COLOR)
             page.get_by_label("Configuration", exact=True).fill("5")
             page.get_by_role("button", name="Reset").click()
