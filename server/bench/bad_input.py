@@ -184,6 +184,9 @@ BAD_INPUTS: tuple[BadInput, ...] = (
     ),
     BadInput(("eval",), NO_PERMISSION, "--out (not writable)", ("single", "--out", "{blocked}"), "{blocked}"),
     BadInput(
+        ("eval",), MISSING, "why of a folder with no trials", ("why", "--out", "{work}"), "no finished trials"
+    ),
+    BadInput(
         ("eval",),
         DAMAGED_RUN,
         "single into a damaged run",

@@ -17,7 +17,7 @@ from houston.server.eval.plan import SUITES
 __all__ = ["Eval"]
 
 # The choices as a type, from the plan's suites: theirs, all of them, or only the report.
-SuiteName = Literal[(*SUITES, "all", "report")]  # type: ignore[valid-type]
+SuiteName = Literal[(*SUITES, "all", "report", "why")]  # type: ignore[valid-type]
 
 
 @dataclass(frozen=True)
@@ -28,11 +28,14 @@ class Eval:
     Depth-Based 28, unseen needles 28 each, multi 5 + 5); multi and unseen run the first method
     (HOUSTON by default) and HOUSTON verified when it is among the methods.
     `houston eval report --out DIR --compare DIR2` runs nothing and rewrites DIR's report with a
-    second run (another seed) beside it. `--ray auto` (or a lab cluster's HOST:PORT) runs the
+    second run (another seed) beside it; `houston eval why --out DIR` runs nothing and prints,
+    for every failed trial, its chain of evidence and its cause, then the causes per direction.
+    `--ray auto` (or a lab cluster's HOST:PORT) runs the
     trials on a Ray cluster into the same OUT, one simulator per actor."""
 
     suite: tyro.conf.Positional[SuiteName]
-    """which experiments, single, multi, unseen or all; report: run nothing, write the report"""
+    """which experiments, single, multi, unseen or all; report: run nothing, write the report; why: run
+    nothing, print why each failed trial failed and the causes per direction"""
     out: Path
     """folder of the trials and the report (run again to resume)"""
     plan: Annotated[EvalConfig, tyro.conf.arg(name="")] = field(default_factory=EvalConfig)
@@ -48,6 +51,15 @@ class Eval:
         from houston.server.eval.report import load_run, write_report
         from houston.server.recordings.results import RUN, ResultStore, read_run_json
 
+        if self.suite == "why":
+            from houston.server.eval.report.why import results_trials, why_lines
+
+            finished = ResultStore(self.out).records() or results_trials(self.out)
+            if not finished:
+                raise HoustonError(f"eval why: {self.out} holds no finished trials")
+            for line in why_lines(finished):
+                print(line)
+            return
         if self.compare is not None:
             load_run(self.compare)  # refuse a folder that holds no run before running anything
         if self.suite == "report":

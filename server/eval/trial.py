@@ -15,11 +15,12 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from houston.control.grasp_policy import GraspPolicyConfig
-from houston.control.handover import HandoverEvent
+from houston.control.handover import HandoverEvent, HandoverResult
 from houston.control.methods import SHIPPED, WeightSet, build_controller, method
 from houston.core.bench import other_arm
 from houston.core.tool import LND_JAW
-from houston.server.eval.failure_mode import FailureClassification, classify
+from houston.server.eval.failure_cause import PolicyStep, TrialEvidence, cause_of
+from houston.server.eval.failure_mode import FailureClassification, classify, correction_needed_xy_m
 from houston.server.recordings.writer import TrialRecorder
 from houston.sim.rig import sim_rig
 from houston.sim.scorer import Scorer
@@ -31,7 +32,9 @@ class TrialOutcome:
     """A trial as the scorer sees it. `correction_x_mm` / `correction_y_mm`: the correction
     still needed (world x, y; across the wire) when the receiver last closed, None if it did not
     close in the last handover tried; `planned_miss_mm`: how far (per axis, horizontally) the
-    true wire was from that handover's planned grasp point, None if no grasp was planned."""
+    true wire was from that handover's planned grasp point, None if no grasp was planned; for a
+    failed trial, the evidence of its failed handover (`failure_cause.TrialEvidence.to_json`)
+    and the cause it points to."""
 
     config_id: int
     giver: str
@@ -47,6 +50,8 @@ class TrialOutcome:
     correction_x_mm: float | None = None
     correction_y_mm: float | None = None
     planned_miss_mm: float | None = None
+    evidence: dict | None = None
+    cause: str | None = None
 
     def to_json(self) -> dict:
         return {k: v for k, v in asdict(self).items() if k != "events"}
@@ -66,6 +71,32 @@ class _GraspTruth:
     lost_at_plan: bool = False
     jaws_world: np.ndarray | None = None
     wire_world: np.ndarray | None = None
+    needed_at_approach: tuple[float, float] | None = None
+    arm_error: tuple[float, float, float] | None = None
+    steps: list[PolicyStep] = field(default_factory=list)
+    checks: list[str] = field(default_factory=list)
+
+    def needed_now(self, world: SimWorld, arm: str) -> tuple[float, float]:
+        """The correction the receiver's true jaws need now (world x, y, m)."""
+        needed = correction_needed_xy_m(jaw_point_true(world, arm), world.needle_points_world())
+        return float(needed[0]), float(needed[1])
+
+    def evidence(
+        self, result: HandoverResult, classified: FailureClassification, max_correction_m: float
+    ) -> TrialEvidence:
+        return TrialEvidence(
+            result.phase,
+            result.reason,
+            self.planned_world is not None,
+            self.lost_at_plan,
+            classified.planned_miss_m,
+            self.needed_at_approach,
+            classified.correction_needed_xy_m,
+            tuple(self.steps),
+            tuple(self.checks),
+            max_correction_m,
+            self.arm_error,
+        )
 
     def classify(self, world: SimWorld, max_correction_m: float) -> FailureClassification:
         lost = self.lost_at_plan if self.planned_world is not None else not world.holders
@@ -110,6 +141,16 @@ def run_trial(
             truth.planned_world = np.asarray(e.p_world_grasp, float)
             truth.lost_at_plan = truth.giver not in world.holders
             truth.wire_world = world.needle_points_world()
+        if e.phase in ("correct", "close") and truth.needed_at_approach is None:
+            truth.needed_at_approach = truth.needed_now(world, e.arm)  # before any policy step
+            believed = LND_JAW.grip_point(rig.arms[e.arm].measured_cp())
+            ex, ey, ez = (float(v) for v in jaw_point_true(world, e.arm) - believed)
+            truth.arm_error = (ex, ey, ez)
+        if e.phase == "correct":
+            needed = truth.needed_now(world, e.arm)[0 if e.text == "x" else 1]
+            truth.steps.append(PolicyStep(e.text, float(e.update_size), needed))
+        if e.phase == "verify":
+            truth.checks.append(e.text)
         if e.phase == "close":
             truth.jaws_world = jaw_point_true(world, e.arm)
             truth.wire_world = world.needle_points_world()
@@ -127,6 +168,7 @@ def run_trial(
     if recorder is not None:
         recorder.attach(world, controller.arms)
     done, current, mode, phase, perceived = 0, giver, None, None, True
+    evidence: TrialEvidence | None = None
     for _ in range(repeat):
         truth = _GraspTruth(current)
         receiver = other_arm(current)
@@ -134,7 +176,9 @@ def run_trial(
         truly = scorer.verdict(receiver).success
         if not truly:
             phase = result.phase
-            mode = truth.classify(world, max_correction_m).mode
+            classified = truth.classify(world, max_correction_m)
+            mode = classified.mode
+            evidence = truth.evidence(result, classified, max_correction_m)
             perceived = result.success
             break
         done += 1
@@ -159,4 +203,6 @@ def run_trial(
         _mm(needed[0]),
         _mm(needed[1]),
         _mm(last.planned_miss_m),
+        None if evidence is None else evidence.to_json(),
+        None if evidence is None else cause_of(evidence),
     )

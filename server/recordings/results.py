@@ -21,6 +21,9 @@ from houston.core.records import JsonlManifest
 
 RESULTS = "results.jsonl"
 RUN = "run.json"
+# The report's machine-readable half (`houston eval` writes it beside report.md): the tables and
+# every trial's record.
+REPORT_RESULTS = "results.json"
 # What every trial's record carries (the report reads these of each); a results line without
 # them is damaged: reported and skipped.
 RECORD_FIELDS = (

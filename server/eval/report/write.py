@@ -22,6 +22,8 @@ from houston.server.eval.report.markdown import (
     table_two_markdown,
 )
 from houston.server.eval.report.targets import targets, targets_markdown
+from houston.server.eval.report.why import why_lines
+from houston.server.recordings.results import REPORT_RESULTS
 
 
 def load_run(directory: Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
@@ -79,6 +81,15 @@ def write_report(
     text += ["## Targets", "", *targets_markdown(targets(records, run)), ""]
     text += ["## Simulator faithfulness", "", checked, ""]
     text += ["## Hold check", "", hold_check_markdown(hold_check), ""]
+    text += [
+        "## Why the failed trials failed",
+        "",
+        "The scorer's chain of evidence for each failed trial gives its cause (`houston eval why --out DIR`"
+        " prints every trial's chain; the causes in `houston.server.eval.failure_cause`):",
+        "",
+        *why_lines(records, verbose=False),
+        "",
+    ]
     if other is not None and compare is not None:
         text += comparison_markdown(records, run, other[0], other[1], compare)
     if plots:
@@ -113,5 +124,5 @@ def write_report(
     }
     if other is not None:
         data["compare"] = {"dir": str(compare), "run": other[1], "lines": comparison(records, other[0])}
-    (out / "results.json").write_text(json.dumps(data, indent=1, default=float) + "\n")
+    (out / REPORT_RESULTS).write_text(json.dumps(data, indent=1, default=float) + "\n")
     return out / "report.md"

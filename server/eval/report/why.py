@@ -1,0 +1,59 @@
+"""`houston eval why`: for every failed trial of a run its chain of evidence and its cause
+(`failure_cause`), then the causes counted per method and direction (giver -> receiver)."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from houston.core.bench import other_arm
+from houston.server.eval.failure_cause import TrialEvidence, cause_of, cause_table
+from houston.server.recordings.results import REPORT_RESULTS
+
+__all__ = ["results_trials", "why_lines"]
+
+
+def results_trials(run: Path) -> list[dict[str, Any]]:
+    """The trial records of a run's results.json (a committed run keeps only that); none if
+    there is none or it cannot be read."""
+    path = run / REPORT_RESULTS
+    try:
+        trials = json.loads(path.read_text()).get("trials", [])
+    except (OSError, ValueError, AttributeError):
+        return []
+    return [t for t in trials if isinstance(t, dict)]
+
+
+def why_lines(records: Iterable[Mapping[str, Any]], verbose: bool = True) -> list[str]:
+    """The report's lines from a run's trial records: each failed trial (with `verbose`), then a
+    cause table per method. Trials recorded before the evidence was (issue 31) are counted apart."""
+    failed = [r for r in records if not r.get("success")]
+    by_method: dict[str, list[tuple[str, str]]] = {}
+    unexplained: dict[str, int] = {}
+    out: list[str] = []
+    for r in failed:
+        method = str(r.get("method"))
+        if r.get("evidence") is None:
+            unexplained[method] = unexplained.get(method, 0) + 1
+            continue
+        evidence = TrialEvidence.from_json(r["evidence"])
+        cause = cause_of(evidence)
+        direction = f"{r['giver']} -> {other_arm(r['giver'])}"
+        by_method.setdefault(method, []).append((direction, cause))
+        if verbose:
+            out.append(f"{r['key']} ({r.get('failure_mode') or '-'}): {cause}")
+            out += [f"    {line}" for line in evidence.lines()]
+    for method, pairs in by_method.items():
+        out += [
+            "",
+            f"{method}: {len(pairs)} failed trials by cause and direction",
+            "",
+            *cause_table(pairs).lines(),
+        ]
+    for method, n in unexplained.items():
+        out.append(f"{method}: {n} failed trials recorded without evidence (run before issue 31's evidence)")
+    if not failed:
+        out.append("no failed trials")
+    return out
