@@ -25,6 +25,7 @@ if os.path.basename(sys.argv[0]) == "houston":
 import tyro
 
 from houston.core.errors import HoustonError, Interrupted
+from houston.core.interrupts import note_interrupt
 from houston.core.threads import one_blas_thread
 from houston.server.cli.bench import (
     BenchBus,
@@ -194,12 +195,18 @@ def _subcommands(commands: Mapping[str, type[Command] | Group]) -> Any:
     return Union[tuple(arms)]  # noqa: UP007 (a Union built at run time)
 
 
+def _keyboard_interrupt(signum: int, _frame: object) -> None:
+    """Ctrl-C before a command installs its own handling: noted, then KeyboardInterrupt."""
+    note_interrupt(signum)
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the `houston` console script (argv None: sys.argv); the exit status: 0, 2
     for a HoustonError (one line; a usage error: one line, then SystemExit(2)), 130 for Ctrl-C
     or SIGTERM (one line)."""
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGINT, _keyboard_interrupt)
     one_blas_thread()
     code = 0
     try:

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from houston.core.errors import HoustonError, Interrupted
+from houston.core.interrupts import interrupt_noted, note_interrupt
 from houston.server.bus.local_rig import (
     BusRig,
     connect_bus_rig,
@@ -73,6 +74,7 @@ def stop_on_signals(node: Callable[[], subprocess.Popen | None]) -> Iterator[Non
         os._exit(130)
 
     def handler(signum: int, _frame: object) -> None:
+        note_interrupt(signum)
         if fired.is_set():
             return
         fired.set()
@@ -81,6 +83,8 @@ def stop_on_signals(node: Callable[[], subprocess.Popen | None]) -> Iterator[Non
 
     previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
+        if (name := interrupt_noted()) is not None:
+            raise Interrupted(f"stopped by {name}")  # it came while modules loaded, and was swallowed
         yield
     finally:
         for sig, old in previous.items():
@@ -140,6 +144,8 @@ def run_console(launch: ConsoleLaunch) -> None:
             print(f"demonstrations go to {config.demos}", flush=True)
             while True:
                 time.sleep(NODE_WATCH_S)
+                if (name := interrupt_noted()) is not None:
+                    raise Interrupted(f"stopped by {name}")  # swallowed where it was raised
                 if node is not None and node.poll() is not None:
                     # The arms already read DISABLED (their state stopped); a new node on the same
                     # endpoint brings them back, and the operator resets to carry on.

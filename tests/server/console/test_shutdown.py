@@ -73,3 +73,26 @@ def test_a_signal_at_a_random_moment_is_an_interrupt(tmp_path, run):
     if proc.returncode == 130:
         assert "Traceback" not in rest and "malformed" not in rest, rest
         assert rest.count("houston: interrupted") == 1 and "houston: error" not in rest, rest
+
+
+def test_an_interrupt_swallowed_before_the_console_started_still_stops_it():
+    """A KeyboardInterrupt that a library's bare `except:` swallowed while modules loaded is
+    noted (`core.interrupts`), so the console stops as it reaches its signal handling instead of
+    serving on with the interrupt lost (found by the random-moment test: 1 hang in 14 under load)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import signal\n"
+        "from houston.core.errors import Interrupted\n"
+        "from houston.core.interrupts import note_interrupt\n"
+        "from houston.server.console.launch import stop_on_signals\n"
+        "note_interrupt(signal.SIGINT)\n"
+        "try:\n"
+        "    with stop_on_signals(lambda: None):\n"
+        "        print('served')\n"
+        "except Interrupted as exc:\n"
+        "    print('interrupted:', exc)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.stdout.strip() == "interrupted: stopped by SIGINT", (done.stdout, done.stderr)
