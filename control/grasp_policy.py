@@ -179,7 +179,10 @@ class LearnedCorrection:
             policy, stepper = self.policies[(receiver.name, axis)], DecayingStep(cfg)
             for i in range(cfg.max_iterations):
                 votes = policy.votes(self._crop(receiver, axis))
-                step = stepper.next(agreed_direction(votes, cfg.min_agreement))
+                direction = agreed_direction(votes, cfg.min_agreement)
+                step = stepper.next(direction)
+                if direction == 0 and self.on_step is not None:
+                    self.on_step(axis, i, 0.0)  # unsure: the step shrinks and nothing moves
                 if stepper.done:
                     break
                 if step == 0.0:

@@ -146,7 +146,8 @@ class HandoverResult:
 
 class GraspCorrection(Protocol):
     """Refines the receiver's grasp position from images before it closes (or does nothing);
-    `on_step(axis, iteration, step_m)` is called before each corrective step."""
+    `on_step(axis, iteration, step_m)` is called before each corrective step (a learned one also
+    with 0.0 for a vote its ensemble was unsure of)."""
 
     on_step: Callable[[str, int, float], None] | None
 
@@ -371,6 +372,7 @@ class HandoverController:
             "correct", name, iteration=i, update_size=step, text=axis
         )
         self.correction.correct(receiver)
+        self._emit("descend", receiver.name)
         command = along_approach(receiver, cfg.approach_m)
         if not command.accepted:
             raise _PhaseFailed("grasp", f"receiver refused the descent: {command.reason}")

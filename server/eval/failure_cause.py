@@ -17,10 +17,16 @@ Causes, in the order they are tested (the first that holds):
 - **retry exhausted**: the verified grasp closed on nothing as many times as it may.
 - **over the wire, not held**: the jaws closed within `ON_WIRE_M` of the wire along both axes
   yet the receiver did not hold the needle (closing above it, or losing it as the giver let go).
+- **moved off the wire in the descent**: when the policies were done the jaws were within twice
+  `ON_WIRE_M` of the wire along the axis that needed most at the close, and the descent onto it
+  (along the approach) took them `ON_WIRE_M` or more further off.
 - **pi_A wrong** (A the axis still needing most correction at the close): a step along A went
   away from the wire while the wire was at least `ON_WIRE_M` away along A.
 - **pi_A never stepped**: no step along A, though the jaws needed `ON_WIRE_M` or more along it.
-- **pi_A stopped short**: every step along A went the right way, and it stopped before the wire.
+- **pi_A unsure short of the wire**: every step along A went the right way, and the ensemble was
+  unsure at least once (a step of 0: the decaying step shrinks as on a reversal).
+- **pi_A stopped short**: every step along A went the right way, the ensemble never unsure, and
+  it stopped before the wire (its step decayed by reversals, or its reach ran out).
 """
 
 from __future__ import annotations
@@ -41,11 +47,14 @@ CAUSES = (
     "presented out of reach",
     "retry exhausted",
     "over the wire, not held",
+    "moved off the wire in the descent",
     "pi_x wrong",
     "pi_x never stepped",
+    "pi_x unsure short of the wire",
     "pi_x stopped short",
     "pi_y wrong",
     "pi_y never stepped",
+    "pi_y unsure short of the wire",
     "pi_y stopped short",
 )
 _AXIS_INDEX = {"x": 0, "y": 1}
@@ -53,8 +62,9 @@ _AXIS_INDEX = {"x": 0, "y": 1}
 
 @dataclass(frozen=True)
 class PolicyStep:
-    """One corrective step: its axis (x or y), its size (m, signed: world +axis or -axis) and
-    the correction needed along that axis just before it (m, signed; ground truth)."""
+    """One corrective step: its axis (x or y), its size (m, signed: world +axis or -axis; 0: the
+    ensemble unsure, nothing moved) and the correction needed along that axis just before it (m,
+    signed; ground truth)."""
 
     axis: str
     step_m: float
@@ -73,7 +83,8 @@ class TrialEvidence:
     the planned point's miss of the true wire; the correction needed when the approach ended
     and when the jaws closed (x, y); each policy step; the verified grasp's checks; the bound on
     the correction; the receiver's true jaws less where its encoders put them when the approach
-    ended (x, y, z: the arm's own error there)."""
+    ended (x, y, z: the arm's own error there); the correction needed when the policies were done,
+    before the jaws went down onto the wire (x, y)."""
 
     phase: str | None
     reason: str
@@ -86,6 +97,7 @@ class TrialEvidence:
     checks: tuple[str, ...] = ()
     max_correction_m: float = 0.004
     arm_error_m: tuple[float, float, float] | None = None
+    needed_before_descent_m: tuple[float, float] | None = None
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -95,7 +107,7 @@ class TrialEvidence:
         fields = dict(data)
         fields["steps"] = tuple(PolicyStep(**s) for s in fields.get("steps", ()))
         fields["checks"] = tuple(fields.get("checks", ()))
-        for key in ("needed_at_approach_m", "needed_at_close_m", "arm_error_m"):
+        for key in ("needed_at_approach_m", "needed_at_close_m", "arm_error_m", "needed_before_descent_m"):
             if fields.get(key) is not None:
                 fields[key] = tuple(fields[key])
         return TrialEvidence(**fields)
@@ -130,11 +142,13 @@ class TrialEvidence:
             out.append(
                 "steps: "
                 + " ".join(
-                    f"{s.axis}{'+' if s.step_m > 0 else '-'}{'!' if s.wrong else ''}({1e3 * s.needed_m:+.1f})"
+                    f"{s.axis}{'?' if s.step_m == 0 else '+' if s.step_m > 0 else '-'}"
+                    f"{'!' if s.wrong else ''}({1e3 * s.needed_m:+.1f})"
                     for s in self.steps
                 )
-                + "  (! away from the wire; in brackets the mm needed before the step)"
+                + "  (! away from the wire, ? unsure; in brackets the mm needed before the step)"
             )
+        out.append(f"needed before the descent: {mm(self.needed_before_descent_m)}")
         out.append(f"needed when the jaws closed: {mm(self.needed_at_close_m)}")
         out += [f"check {k + 1}: {c}" for k, c in enumerate(self.checks)]
         return out
@@ -156,11 +170,18 @@ def cause_of(e: TrialEvidence) -> str:
     if abs(needed[0]) < ON_WIRE_M and abs(needed[1]) < ON_WIRE_M:
         return "over the wire, not held"
     axis = "x" if abs(needed[0]) >= abs(needed[1]) else "y"
+    before = e.needed_before_descent_m
+    if before is not None:
+        k = _AXIS_INDEX[axis]
+        if abs(before[k]) < 2 * ON_WIRE_M and abs(needed[k]) - abs(before[k]) >= ON_WIRE_M:
+            return "moved off the wire in the descent"
     along = [s for s in e.steps if s.axis == axis]
     if any(s.wrong for s in along):
         return f"pi_{axis} wrong"
-    if not along:
+    if not any(s.step_m for s in along):
         return f"pi_{axis} never stepped"
+    if any(s.step_m == 0.0 for s in along):
+        return f"pi_{axis} unsure short of the wire"
     return f"pi_{axis} stopped short"
 
 

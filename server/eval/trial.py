@@ -72,6 +72,7 @@ class _GraspTruth:
     jaws_world: np.ndarray | None = None
     wire_world: np.ndarray | None = None
     needed_at_approach: tuple[float, float] | None = None
+    needed_before_descent: tuple[float, float] | None = None
     arm_error: tuple[float, float, float] | None = None
     steps: list[PolicyStep] = field(default_factory=list)
     checks: list[str] = field(default_factory=list)
@@ -96,6 +97,7 @@ class _GraspTruth:
             tuple(self.checks),
             max_correction_m,
             self.arm_error,
+            self.needed_before_descent,
         )
 
     def classify(self, world: SimWorld, max_correction_m: float) -> FailureClassification:
@@ -141,7 +143,7 @@ def run_trial(
             truth.planned_world = np.asarray(e.p_world_grasp, float)
             truth.lost_at_plan = truth.giver not in world.holders
             truth.wire_world = world.needle_points_world()
-        if e.phase in ("correct", "close") and truth.needed_at_approach is None:
+        if e.phase in ("correct", "descend", "close") and truth.needed_at_approach is None:
             truth.needed_at_approach = truth.needed_now(world, e.arm)  # before any policy step
             believed = LND_JAW.grip_point(rig.arms[e.arm].measured_cp())
             ex, ey, ez = (float(v) for v in jaw_point_true(world, e.arm) - believed)
@@ -149,6 +151,8 @@ def run_trial(
         if e.phase == "correct":
             needed = truth.needed_now(world, e.arm)[0 if e.text == "x" else 1]
             truth.steps.append(PolicyStep(e.text, float(e.update_size), needed))
+        if e.phase == "descend":
+            truth.needed_before_descent = truth.needed_now(world, e.arm)
         if e.phase == "verify":
             truth.checks.append(e.text)
         if e.phase == "close":

@@ -118,3 +118,24 @@ def test_an_axis_along_the_wire_is_not_corrected():
     error = world.T_world_tool_true("PSM2")[:3, 3] - target
     for k, a in enumerate("xy"):
         assert (abs(error[k]) < 0.0005) == (a in moved)
+
+
+class Unsure:
+    """A stand-in ensemble whose members never agree."""
+
+    def votes(self, crop):
+        return np.array([1, -1, 1, -1])
+
+
+def test_an_unsure_vote_is_reported_as_a_step_of_zero_and_moves_nothing():
+    world = SimWorld(options=SimOptions(cable=CableErrorConfig().scaled(0.0)))
+    world.reset(0)
+    arm = SimArm(world, "PSM2")
+    start = world.T_world_tool_true("PSM2")[:3, 3].copy()
+    cameras = {n: SimCamera(world, n) for n in ("stereo_left", "overhead")}
+    cfg = GraspPolicyConfig(min_across_wire=0.0)
+    steps = []
+    policies = {("PSM2", a): Unsure() for a in "xy"}
+    LearnedCorrection(policies, cameras, cfg, on_step=lambda axis, i, s: steps.append((axis, s))).correct(arm)
+    assert steps and all(s == 0.0 for _, s in steps) and {a for a, _ in steps} == {"x", "y"}
+    assert np.allclose(world.T_world_tool_true("PSM2")[:3, 3], start, atol=1e-6)

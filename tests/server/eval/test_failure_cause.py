@@ -39,9 +39,22 @@ def _evidence(**fields) -> TrialEvidence:
         (dict(planned_miss_m=5 * MM), "presented out of reach"),
         (dict(phase="verify", reason="the receiver missed the wire 3 times"), "retry exhausted"),
         (dict(needed_at_close_m=(0.2 * MM, -0.3 * MM)), "over the wire, not held"),
+        (
+            dict(needed_before_descent_m=(0.6 * MM, 0.1 * MM), steps=(PolicyStep("x", 0.5 * MM, 1.5 * MM),)),
+            "moved off the wire in the descent",
+        ),
+        (
+            dict(needed_before_descent_m=(1.2 * MM, 0.1 * MM), steps=(PolicyStep("x", 0.5 * MM, 1.8 * MM),)),
+            "pi_x stopped short",
+        ),
         (dict(steps=(PolicyStep("x", -0.5 * MM, 1.5 * MM),)), "pi_x wrong"),
         (dict(steps=(PolicyStep("y", 0.5 * MM, 0.2 * MM),)), "pi_x never stepped"),
         (dict(steps=(PolicyStep("x", 0.5 * MM, 2.0 * MM),)), "pi_x stopped short"),
+        (
+            dict(steps=(PolicyStep("x", 0.5 * MM, 2.0 * MM), PolicyStep("x", 0.0, 1.5 * MM))),
+            "pi_x unsure short of the wire",
+        ),
+        (dict(steps=(PolicyStep("x", 0.0, 1.5 * MM),)), "pi_x never stepped"),
         (dict(needed_at_close_m=(0.1 * MM, -2.0 * MM)), "pi_y never stepped"),
         (
             dict(needed_at_close_m=(0.1 * MM, -2.0 * MM), steps=(PolicyStep("y", 0.5 * MM, -2.5 * MM),)),
