@@ -35,10 +35,10 @@ def start_sim_node(
 ) -> subprocess.Popen:
     """`houston sim --listen ENDPOINT` in a child process, `realtime_factor` simulated seconds per
     wall second (> 1 only for tests and benches of the plumbing: a robot runs at 1), its cameras
-    drawn in `look` (none: pybullet's); its stderr
+    drawn in `look` (none: pybullet's), stopping by itself if this process is killed outright; its stderr
     goes to an unnamed temporary file (a pipe nobody reads would block the node once full), read
     by `node_error`."""
-    cmd = [sys.executable, "-m", "houston.server.cli", "sim", "--listen", endpoint]
+    cmd = [sys.executable, "-m", "houston.server.cli", "sim", "--listen", endpoint, "--exit-with-parent"]
     if bench is not None:
         cmd += ["--bench", str(bench)]
     if realtime_factor != 1.0:

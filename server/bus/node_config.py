@@ -28,6 +28,8 @@ class NodeConfig:
     """simulated s per wall s, 0..100 (0: paused; only sim/step advances time)"""
     camera_rate_hz: float = 10.0
     """camera publication rate in Hz, > 0"""
+    exit_with_parent: bool = False
+    """stop when the process that started this node is gone (a console or bench killed outright)"""
     state_rate_hz: tyro.conf.Suppress[float] = 125.0
     camera_info_rate_hz: tyro.conf.Suppress[float] = 1.0
     max_catch_up_s: tyro.conf.Suppress[float] = 0.1

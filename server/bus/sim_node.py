@@ -382,6 +382,21 @@ class SimNode:
             self._pending.clear()
 
 
+# How often (s) a node that exits with its parent looks whether the parent is still there.
+PARENT_WATCH_S = 0.5
+
+
+def _stop_without_parent(stop: threading.Event) -> None:
+    """Set `stop` once this process's parent is gone (it is then reparented): a console killed
+    with SIGKILL cannot stop its node, so the node stops itself."""
+    import os
+
+    parent = os.getppid()
+    while not stop.wait(PARENT_WATCH_S):
+        if os.getppid() != parent:
+            stop.set()
+
+
 def serve_forever(world: SimWorld, bus: BusConfig, config: NodeConfig) -> None:
     """Open the bus, run a SimNode until SIGINT or SIGTERM (at any moment, startup included),
     then withdraw from the bus and stop the render workers."""
@@ -392,6 +407,10 @@ def serve_forever(world: SimWorld, bus: BusConfig, config: NodeConfig) -> None:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
+    if config.exit_with_parent:
+        threading.Thread(
+            target=_stop_without_parent, args=(stop,), name="houston-parent-watch", daemon=True
+        ).start()
     session = open_session(bus)
     node = SimNode(world, session, bus, config)
     try:

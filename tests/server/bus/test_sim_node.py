@@ -217,3 +217,43 @@ def test_calibrate_over_the_bus_registers_an_arm(sim_node, tmp_path):
     # The node's cable error leaves the base some mm off (docs/calibration.md), never centimetres.
     assert np.linalg.norm(seen[:3, 3] - shipped[:3, 3]) < 0.02
     assert registered.arm("PSM1") == BENCH.arm("PSM1")
+
+
+@pytest.mark.slow
+def test_a_node_started_for_a_console_stops_when_the_console_is_killed_outright():
+    """SIGKILL leaves a console no way to stop its node: the node sees its parent gone and stops
+    (an orphan node kept a core busy after a killed test)."""
+    import os
+    import signal
+
+    from tests.conftest import free_port
+
+    parent = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import time\n"
+            "from houston.server.bus.local_rig import start_sim_node\n"
+            f"node = start_sim_node('tcp/127.0.0.1:{free_port()}')\n"
+            "print(node.pid, flush=True)\n"
+            "time.sleep(120)\n",
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    node_pid = int(parent.stdout.readline())
+    time.sleep(3.0)  # the node is up and serving
+    os.kill(parent.pid, signal.SIGKILL)
+    parent.wait(10)
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline:
+        try:
+            os.kill(node_pid, 0)
+        except ProcessLookupError:
+            break
+        if open(f"/proc/{node_pid}/stat").read().split()[2] == "Z":
+            break  # exited, waiting to be reaped by init
+        time.sleep(0.2)
+    else:
+        os.kill(node_pid, signal.SIGKILL)
+        pytest.fail("the node outlived its killed parent by 20 s")
