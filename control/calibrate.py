@@ -71,7 +71,7 @@ class CalibrationConfig:
 
     def __post_init__(self) -> None:
         checks = (
-            ("poses", self.poses >= 6),
+            ("poses", self.poses >= MIN_POSES),
             ("tilt-deg", 0 <= self.tilt_deg <= 40),
             ("turn-deg", 0 <= self.turn_deg <= 90),
             ("spread-m", 0.005 <= self.spread_m <= 0.08),

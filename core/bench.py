@@ -29,6 +29,7 @@ __all__ = [
     "load_bench_config",
     "other_arm",
     "parse_bench_config",
+    "read_bench_text",
 ]
 
 DEFAULT_BENCH_FILE = "bench.toml"
@@ -244,17 +245,20 @@ def parse_bench_config(data: dict[str, Any]) -> BenchConfig:
     return BenchConfig(world, arms, stereo, overhead)
 
 
-def load_bench_config(path: str | Path | None = None) -> BenchConfig:
-    """Read the bench TOML at `path` (the shipped bench.toml when None)."""
+def read_bench_text(path: str | Path | None = None) -> str:
+    """The text of the bench TOML at `path` (the shipped bench.toml when None)."""
     try:
         if path is None:
-            text = resources.files("houston.core").joinpath(DEFAULT_BENCH_FILE).read_text()
-            name = DEFAULT_BENCH_FILE
-        else:
-            text = Path(path).read_text()
-            name = str(path)
+            return resources.files("houston.core").joinpath(DEFAULT_BENCH_FILE).read_text()
+        return Path(path).read_text()
     except OSError as exc:
         raise ConfigError(f"cannot read bench config {path}: {exc.strerror or exc}") from None
+
+
+def load_bench_config(path: str | Path | None = None) -> BenchConfig:
+    """Read the bench TOML at `path` (the shipped bench.toml when None)."""
+    text = read_bench_text(path)
+    name = DEFAULT_BENCH_FILE if path is None else str(path)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -40,8 +40,9 @@ def write_atomically(path: Path, data: bytes | str) -> None:
 
 
 def write_png(path: Path, image: np.ndarray) -> None:
-    """Write a PNG atomically (temporary file, then rename)."""
-    tmp = path.with_suffix(".tmp.png")
+    """Write a PNG atomically (a temporary file of this process, then a rename), as
+    `write_atomically` writes any file."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.partial.png")
     if not cv2.imwrite(str(tmp), image):
         raise RecordError(f"cannot write {path}")
     os.replace(tmp, path)

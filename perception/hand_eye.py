@@ -68,8 +68,9 @@ class PoseObservation:
             raise ValueError("a pose observation holds either points, or pixels and their camera")
 
     def errors_m(self, T_camera_target: np.ndarray, corners_target_m: np.ndarray) -> np.ndarray:
-        """Where the fit puts the seen corners against where the camera saw them (M, 3) (a
-        camera's pixels: their offset at the corner's depth, in its image plane), m."""
+        """Where the fit puts the seen corners against where the camera saw them, m: (M, 3) for
+        triangulated points, (M, 2) for a camera's pixels (their offset at the corner's depth, in
+        its image plane)."""
         c = corners_target_m[self.corner_ids]
         predicted = c @ T_camera_target[:3, :3].T + T_camera_target[:3, 3]
         if self.points_camera_m is not None:
@@ -77,7 +78,7 @@ class PoseObservation:
         assert self.pixels is not None and self.camera is not None
         metres_per_px = predicted[:, 2] / self.camera.P[0, 0]
         offset = (self.camera.project(predicted) - self.pixels) * metres_per_px[:, None]
-        return np.column_stack([offset, np.zeros(len(offset))])
+        return offset
 
     def seen_rotation(self, corners_target_m: np.ndarray) -> np.ndarray:
         """The target's orientation (3, 3) in the camera as these corners alone show it."""

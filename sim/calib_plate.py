@@ -14,7 +14,7 @@ import numpy as np
 from houston.core.calibration_target import PLATE_MARGIN_M, CharucoTarget
 from houston.core.records import write_atomically, write_png
 
-__all__ = ["HeldPlate", "plate_mesh"]
+__all__ = ["PX_PER_SQUARE", "HeldPlate", "plate_mesh", "plate_picture"]
 
 
 @dataclass(frozen=True)
@@ -27,13 +27,14 @@ class HeldPlate:
     target: CharucoTarget
     T_tool_target: np.ndarray
 
+    @property
+    def key(self) -> tuple[str, CharucoTarget, bytes]:
+        """What tells this plate in this grip from another (hashable)."""
+        return self.arm, self.target, np.asarray(self.T_tool_target, float).tobytes()
+
     def same(self, other: HeldPlate | None) -> bool:
         """Whether `other` is this plate in the same grip."""
-        return (
-            other is not None
-            and (other.arm, other.target) == (self.arm, self.target)
-            and np.array_equal(other.T_tool_target, self.T_tool_target)
-        )
+        return other is not None and other.key == self.key
 
     def outline_target_m(self) -> tuple[np.ndarray, np.ndarray]:
         """The plate's printed face in the target frame: its low and high (x, y) corners (2,) each
@@ -43,7 +44,18 @@ class HeldPlate:
         return low, np.array([width_m, height_m]) + PLATE_MARGIN_M
 
 
-def plate_mesh(target: CharucoTarget, px_per_square: int = 64) -> tuple[Path, Path]:
+# Pixels per square of the plate's picture, in both renderers.
+PX_PER_SQUARE = 64
+
+
+def plate_picture(target: CharucoTarget, px_per_square: int = PX_PER_SQUARE) -> tuple[np.ndarray, np.ndarray]:
+    """The plate's printed face as a picture (H, W) uint8, its margin included, and the affine map
+    (3, 3) from its pixels (u, v, 1) to target points (x, y, 1), m."""
+    margin_px = round(PLATE_MARGIN_M / target.square_m * px_per_square)
+    return target.picture(px_per_square, margin_px), target.picture_to_target(px_per_square, margin_px)
+
+
+def plate_mesh(target: CharucoTarget, px_per_square: int = PX_PER_SQUARE) -> tuple[Path, Path]:
     """An OBJ of the plate's printed face (a textured quad in the target frame, margin included,
     facing -z) and its texture (PNG), written once per target into the temporary folder."""
     key = hashlib.sha256(repr((target, px_per_square)).encode()).hexdigest()[:12]
@@ -51,10 +63,8 @@ def plate_mesh(target: CharucoTarget, px_per_square: int = 64) -> tuple[Path, Pa
     obj, png = folder / f"houston-plate-{key}.obj", folder / f"houston-plate-{key}.png"
     if obj.exists() and png.exists():
         return obj, png
-    margin_px = round(PLATE_MARGIN_M / target.square_m * px_per_square)
-    picture = target.picture(px_per_square, margin_px)
+    picture, to_target = plate_picture(target, px_per_square)
     h_px, w_px = picture.shape
-    to_target = target.picture_to_target(px_per_square, margin_px)
     # The quad's corners are the picture's outer pixel edges, in the target frame.
     corners_px = np.array(
         [[-0.5, -0.5, 1], [w_px - 0.5, -0.5, 1], [w_px - 0.5, h_px - 0.5, 1], [-0.5, h_px - 0.5, 1]]

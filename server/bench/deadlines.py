@@ -130,12 +130,17 @@ def notice_targets() -> list[Target]:
 
 # ------------------------------------------------------------------------- a console that stops
 def start_console(cwd: Path) -> subprocess.Popen:
-    """`houston console --port 0` started from `cwd`, its per-user data under `cwd/data`, in a
-    session of its own (so a signal to its group reaches what it starts, as a terminal's does);
-    stdout and stderr merged, as text."""
+    """`houston console --port 0` started as `start_houston` starts a command."""
+    return start_houston(cwd, "console", "--port", "0")
+
+
+def start_houston(cwd: Path, *args: str) -> subprocess.Popen:
+    """`houston ARGS...` started from `cwd`, its per-user data under `cwd/data`, in a session of
+    its own (so a signal to its group reaches what it starts, as a terminal's does); stdout and
+    stderr merged, as text."""
     env = dict(os.environ, XDG_DATA_HOME=str(cwd / "data"))
     return subprocess.Popen(
-        [sys.executable, "-m", "houston.server.cli", "console", "--port", "0"],
+        [sys.executable, "-m", "houston.server.cli", *args],
         cwd=cwd,
         env=env,
         stdout=subprocess.PIPE,

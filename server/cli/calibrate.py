@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Annotated, Literal
 import tyro
 
 from houston.control.calibrate import CAMERA_NAMES, CalibrationConfig, CameraName
-from houston.core.bench import ARM_NAMES, load_bench_config
+from houston.core.bench import ARM_NAMES, load_bench_config, read_bench_text
 from houston.core.calibration_target import CharucoTarget
 from houston.core.errors import CalibrationError, HoustonError
 from houston.core.records import write_atomically
@@ -95,7 +95,7 @@ class Calibrate:
     def _register(self, arms: tuple[str, ...], cameras: tuple[CameraName, ...]) -> Registration:
         from houston.control.calibrate import register_arms
         from houston.server.bus.local_rig import connect_bus_rig
-        from houston.server.datasets.registration import bench_text, register_in_simulator, registration_of
+        from houston.server.datasets.registration import register_in_simulator, registration_of
 
         if self.connect is None:
             return register_in_simulator(
@@ -119,4 +119,4 @@ class Calibrate:
             runs = register_arms(bus_rig.rig, arms, cameras, bench, self.target, self.plan, print)
         finally:
             bus_rig.close(timeout_s=1.0)
-        return registration_of(runs, bench, bench_text(self.bench))
+        return registration_of(runs, bench, read_bench_text(self.bench))

@@ -34,7 +34,6 @@ from houston.control.crops import CROPS, crop_roi, jaw_point
 from houston.core.errors import HoustonError
 from houston.core.interfaces import CameraInfo, Roi
 from houston.core.needle_state import NeedleState
-from houston.core.transforms import inv_T
 from houston.server.console.actions import Actions
 from houston.server.console.assets import load_assets
 from houston.server.console.headless import HeadlessConsole
@@ -61,6 +60,7 @@ from houston.server.console.scene import (
     normal_segment,
     panel_image,
     viser_pose,
+    window_pixels,
 )
 from houston.server.console.tab_help import HelpTab
 from houston.server.console.tab_label import LabelTab
@@ -122,11 +122,9 @@ def draw_circle(
     out = np.ascontiguousarray(rgb).copy()
     if len(points_world) < 2:
         return out
-    wi = info.window(roi)
-    p = (inv_T(T_world_camera) @ np.column_stack([points_world, np.ones(len(points_world))]).T)[:3]
-    if np.any(p[2] <= 0):
+    uv = window_pixels(points_world, info, T_world_camera, roi)
+    if uv is None:
         return out
-    uv = wi.project(p.T)
     cv2.polylines(out, [np.round(uv).astype(np.int32)], False, (40, 220, 60), 1, cv2.LINE_AA)
     return out
 
@@ -475,6 +473,7 @@ class ConsoleApp:
     def _images(self, state: NeedleState | None, radius: float) -> None:
         seen = self.session.seen.images
         ring = circle_points(state, radius) if state is not None else np.zeros((0, 3))
+        panels = {}
         for name in self.run_tab.camera_panels:
             image = seen.get(name)
             if image is None or self._shown_images.get(name) == id(image):
@@ -482,13 +481,15 @@ class ConsoleApp:
             self._shown_images[name] = id(image)
             camera = self.session.cameras[name]
             shown = draw_circle(image.rgb, ring, camera.info, camera.T_world_camera, image.roi)
-            self.run_tab.show_camera(name, panel_image(self._draw_crop(shown, name, image.roi)))
+            panels[name] = panel_image(self._draw_crop(shown, name, image.roi))
             for axis, crop_handle in self.label_tab.crop_images.items():
                 if (image.roi.width, image.roi.height) == (CROPS[axis].width, CROPS[axis].height):
                     receiver = self.session.rig.arms[self.session.receiver]
                     crop_handle.image = label_crop(
                         image.rgb, image.roi, camera.info, camera.T_world_camera, receiver.measured_cp()
                     )
+        if panels:
+            self.run_tab.show_cameras(panels)
 
     def _draw_crop(self, rgb: np.ndarray, camera_name: str, window: Roi) -> np.ndarray:
         """Outline, on a camera window, the grasp-policy crop of the receiver that uses it."""

@@ -21,6 +21,7 @@ from houston.control.handover import PHASES, HandoverConfig, HandoverController,
 from houston.control.methods import SHIPPED, WeightSet, build_controller, method
 from houston.control.needle_observer import Observer
 from houston.control.read_listeners import ListenedCamera, ListenedObserver
+from houston.core.bench import read_bench_text
 from houston.core.calibration_target import CharucoTarget
 from houston.core.errors import ConfigError, Stopped
 from houston.core.interfaces import Camera, CameraImage
@@ -32,7 +33,7 @@ from houston.perception.pair_folder import GripperFile, next_snapshot_folder, wr
 from houston.server.console.teaching import TrainedPolicies, TrainingProgress, train_receiver
 from houston.server.console.worker import ControlWorker
 from houston.server.data_dir import default_demos_dir, user_data_dir
-from houston.server.datasets.registration import bench_text, registration_of
+from houston.server.datasets.registration import registration_of
 from houston.server.stats import clopper_pearson
 from houston.sim.configurations import N_CONFIGURATIONS
 from houston.sim.needle import needle_by_id
@@ -177,8 +178,13 @@ class HeadlessConsole:
 
     # ------------------------------------------------------------------ state
     def status(self) -> ConsoleStatus:
+        grasp = self.weights.grasp
         with self._lock:
-            return replace(self._status, job=self.worker.running)
+            return replace(
+                self._status,
+                job=self.worker.running,
+                grasp_weights="shipped" if grasp is None else str(grasp),
+            )
 
     def _update(self, **fields: object) -> None:
         with self._lock:
@@ -349,7 +355,9 @@ class HeadlessConsole:
 
         self._submit("snapshot", job)
 
-    def calibrate(self, arm: str, camera: CameraName = "stereo", poses: int = 15) -> None:
+    def calibrate(
+        self, arm: str, camera: CameraName = "stereo", poses: int = CalibrationConfig.poses
+    ) -> None:
         """Register `arm` (or both) to `camera` with the plate in its jaws (the simulator puts it
         there), `poses` poses each; the bench file with the arms where the camera saw them goes to
         `config.registered_bench`. Stop halts it like any motion."""
@@ -378,9 +386,8 @@ class HeadlessConsole:
             except Stopped as exc:
                 self._update(message=f"calibrate stopped ({exc}); nothing written")
                 return
-            result = registration_of(runs, self.rig.bench, bench_text(self.config.bench))
+            result = registration_of(runs, self.rig.bench, read_bench_text(self.config.bench))
             out = self.config.registered_bench
-            out.parent.mkdir(parents=True, exist_ok=True)
             write_atomically(out, result.bench_text)
             lines = (
                 *result.lines(),
@@ -448,8 +455,7 @@ class HeadlessConsole:
     def _switch(self, weights: WeightSet) -> None:
         self.weights = weights
         self.controller = self._make_controller()
-        name = "shipped" if weights.grasp is None else str(weights.grasp)
-        self._update(grasp_weights=name, message=f"grasp policies in use: {name}")
+        self._update(message=f"grasp policies in use: {self.status().grasp_weights}")
 
     def stop(self) -> None:
         """Halt motion at once (always allowed, from any thread)."""

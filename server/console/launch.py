@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from houston.core.errors import HoustonError, Interrupted
-from houston.core.interrupts import interrupt_noted, note_interrupt
+from houston.core.interrupts import note_interrupt, raise_if_interrupted
 from houston.server.bus.local_rig import (
     BusRig,
     connect_bus_rig,
@@ -83,8 +83,7 @@ def stop_on_signals(node: Callable[[], subprocess.Popen | None]) -> Iterator[Non
 
     previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        if (name := interrupt_noted()) is not None:
-            raise Interrupted(f"stopped by {name}")  # it came while modules loaded, and was swallowed
+        raise_if_interrupted()  # one came while modules loaded, and was swallowed
         yield
     finally:
         for sig, old in previous.items():
@@ -144,8 +143,7 @@ def run_console(launch: ConsoleLaunch) -> None:
             print(f"demonstrations go to {config.demos}", flush=True)
             while True:
                 time.sleep(NODE_WATCH_S)
-                if (name := interrupt_noted()) is not None:
-                    raise Interrupted(f"stopped by {name}")  # swallowed where it was raised
+                raise_if_interrupted()  # one was swallowed where it was raised
                 if node is not None and node.poll() is not None:
                     # The arms already read DISABLED (their state stopped); a new node on the same
                     # endpoint brings them back, and the operator resets to carry on.

@@ -158,6 +158,17 @@ JAW_AXIS_HALF_M = 0.004
 JAW_AXIS_RGB = (250, 160, 30)
 
 
+def window_pixels(
+    points_world: np.ndarray, info: CameraInfo, T_world_camera: np.ndarray, roi: Roi
+) -> np.ndarray | None:
+    """Pixels (N, 2) in window `roi` of a camera of world points (N, 3), m; None if any of them
+    lies behind the camera."""
+    p = (inv_T(T_world_camera) @ np.column_stack([points_world, np.ones(len(points_world))]).T)[:3]
+    if np.any(p[2] <= 0):
+        return None
+    return info.window(roi).project(p.T)
+
+
 def label_crop(
     rgb: np.ndarray, roi: Roi, info: CameraInfo, T_world_camera: np.ndarray, T_world_tool: np.ndarray
 ) -> np.ndarray:
@@ -169,10 +180,9 @@ def label_crop(
     )
     middle = LND_JAW.grip_point(T_world_tool)
     ends = middle + np.outer([-JAW_AXIS_HALF_M, 0.0, JAW_AXIS_HALF_M], T_world_tool[:3, 0])
-    p = (inv_T(T_world_camera) @ np.column_stack([ends, np.ones(3)]).T)[:3]
-    if np.any(p[2] <= 0):
+    uv = window_pixels(ends, info, T_world_camera, roi)
+    if uv is None:
         return out
-    uv = info.window(roi).project(p.T)
     # Pixel centres: camera pixel (u, v) covers zoomed pixels CROP_ZOOM * u .. CROP_ZOOM * u + 2.
     px = np.round((uv + 0.5) * CROP_ZOOM - 0.5).astype(np.int32)
     cv2.line(out, tuple(px[0]), tuple(px[2]), JAW_AXIS_RGB, 1, cv2.LINE_AA)

@@ -10,8 +10,10 @@ import numpy as np
 import viser
 from viser import uplot
 
-from houston.control.calibrate import CAMERA_NAMES
+from houston.control.calibrate import CAMERA_NAMES, CalibrationConfig
 from houston.control.methods import METHOD_NAMES, METHODS
+from houston.core.bench import ARM_NAMES
+from houston.perception.hand_eye import MIN_POSES
 from houston.server.console.actions import Actions
 from houston.server.console.headless import CalibrationProgress, HeadlessConsole, ServoSample, Tally
 from houston.server.console.scene import side_by_side, waiting_panel
@@ -98,9 +100,11 @@ class RunTab:
         self.progress = gui.add_progress_bar(0.0, visible=False)
         self.tally_md = gui.add_markdown("")
         with gui.add_folder("Calibrate", expand_by_default=False):
-            self.calibrate_arm = gui.add_dropdown("Arm", ("PSM1", "PSM2", "both"), initial_value="PSM1")
+            self.calibrate_arm = gui.add_dropdown("Arm", (*ARM_NAMES, "both"), initial_value=ARM_NAMES[0])
             self.calibrate_camera = gui.add_dropdown("Camera", CAMERA_NAMES, initial_value="stereo")
-            self.calibrate_poses = gui.add_number("Poses", 15, min=6, max=60, step=1)
+            self.calibrate_poses = gui.add_number(
+                "Poses", CalibrationConfig.poses, min=MIN_POSES, max=60, step=1
+            )
             calibrate = gui.add_button("Calibrate", hint=CALIBRATE_HINT)
             calibrate.on_click(
                 on(
@@ -130,9 +134,10 @@ class RunTab:
         )
         self._shown_servo = -1
 
-    def show_camera(self, name: str, panel: np.ndarray) -> None:
-        """Camera `name`'s new panel (`PANEL_SIZE`), shown beside the other's."""
-        self.camera_panels[name] = panel
+    def show_cameras(self, panels: dict[str, np.ndarray]) -> None:
+        """New panels (`PANEL_SIZE`) of some cameras, by name, shown beside the others' (the row
+        is encoded and sent once)."""
+        self.camera_panels.update(panels)
         self.cameras_image.image = side_by_side(list(self.camera_panels.values()))
 
     def show_progress(

@@ -15,9 +15,9 @@ from pathlib import Path
 
 from houston.control.crops import AXES
 from houston.control.grasp_net import policy_path
-from houston.control.grasp_train_config import GraspTrainConfig
-from houston.core.bench import ARM_NAMES
+from houston.control.grasp_train_config import GraspTrainConfig, ensemble_jobs
 from houston.core.errors import ConfigError
+from houston.perception.onnx_session import manifest_path, onnx_path
 
 __all__ = [
     "TrainedPolicies",
@@ -27,10 +27,8 @@ __all__ = [
     "train_receiver",
 ]
 
-# Every ensemble a folder of grasp policies holds: each arm's x and y, and Shared (x, y).
-ENSEMBLE_AXES = (*AXES, "xy")
-# The files beside an ensemble's checkpoint: its manifest, its ONNX export and that one's manifest.
-_BESIDE = (".json", ".onnx", ".onnx.json")
+# The manifest beside an ensemble's checkpoint (`houston train grasp` writes W.json beside W.pt).
+_CHECKPOINT_MANIFEST = ".json"
 
 
 @dataclass(frozen=True)
@@ -67,7 +65,7 @@ class TrainingProgress:
 
 def held_out_accuracy(folder: Path | None, arm: str, axis: str) -> float | None:
     """The held-out accuracy in an ensemble's manifest (`folder` none: the shipped ones)."""
-    manifest = policy_path(folder, arm, axis).with_suffix(".json")
+    manifest = policy_path(folder, arm, axis).with_suffix(_CHECKPOINT_MANIFEST)
     if not manifest.is_file():
         return None
     value = json.loads(manifest.read_text()).get("val_accuracy")
@@ -83,12 +81,12 @@ def next_weights_folder(root: Path) -> Path:
 def _carry_over(current: Path | None, out: Path) -> None:
     """Copy every ensemble (checkpoint and the files beside it) of the folder in use into `out`."""
     out.mkdir(parents=True)
-    for arm in ARM_NAMES:
-        for axis in ENSEMBLE_AXES:
-            pt = policy_path(current, arm, axis)
-            for path in (pt, *(pt.with_suffix(suffix) for suffix in _BESIDE)):
-                if path.is_file():
-                    shutil.copy2(path, out / path.name)
+    for arm, axis in ensemble_jobs(shared=True):  # every ensemble a folder holds, Shared's too
+        pt = policy_path(current, arm, axis)
+        model = onnx_path(pt)
+        for path in (pt, pt.with_suffix(_CHECKPOINT_MANIFEST), model, manifest_path(model)):
+            if path.is_file():
+                shutil.copy2(path, out / path.name)
 
 
 def train_receiver(

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +19,7 @@ from houston.control.calibrate import (
     bench_bases_from_fits,
     register_arms,
 )
-from houston.core.bench import DEFAULT_BENCH_FILE, BenchConfig, load_bench_config
+from houston.core.bench import BenchConfig, load_bench_config, read_bench_text
 from houston.core.bench_poses import dvrk_base_frame, with_poses
 from houston.core.calibration_target import CharucoTarget
 from houston.core.transforms import inv_T, make_T, rotation_angle
@@ -30,7 +29,7 @@ from houston.sim.look import Look
 from houston.sim.rig import sim_rig
 from houston.sim.world import SimOptions, SimWorld
 
-__all__ = ["Registration", "bench_text", "register_in_simulator", "registration_of"]
+__all__ = ["Registration", "register_in_simulator", "registration_of"]
 
 # The simulator's camera whose pose a registered camera's is (the stereo pair's: its left one's).
 SIM_CAMERA = {"stereo": "stereo_left", "overhead": "overhead"}
@@ -131,13 +130,6 @@ def registration_of(
     )
 
 
-def bench_text(bench: Path | None) -> str:
-    """The text of bench file `bench` (none: the shipped one)."""
-    if bench is None:
-        return resources.files("houston.core").joinpath(DEFAULT_BENCH_FILE).read_text()
-    return Path(bench).read_text()
-
-
 def register_in_simulator(
     arms: Sequence[str],
     bench: Path | None,
@@ -170,4 +162,4 @@ def register_in_simulator(
         }
     finally:
         world.close()
-    return registration_of(runs, in_use, bench_text(bench), truth)
+    return registration_of(runs, in_use, read_bench_text(bench), truth)

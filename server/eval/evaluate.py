@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import logging
 import multiprocessing as mp
-import os
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -22,6 +21,7 @@ from tqdm import tqdm
 
 from houston.control.methods import METHOD_NAMES, METHODS, SHIPPED, MethodName, WeightSet
 from houston.core.errors import ConfigError
+from houston.core.records import write_atomically
 from houston.server.eval.plan import TrialSpec, plan
 from houston.server.recordings.results import RECORDINGS, RUN, ResultStore, read_run_json
 from houston.sim.look import Look
@@ -144,9 +144,7 @@ class RunFile:
 
     def save(self) -> None:
         self.session["elapsed_s"] = round(time.monotonic() - self._t0, 1)
-        tmp = self.path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(self.data, indent=2) + "\n")
-        os.replace(tmp, self.path)
+        write_atomically(self.path, json.dumps(self.data, indent=2) + "\n")
 
 
 @dataclass

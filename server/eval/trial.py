@@ -143,16 +143,17 @@ def run_trial(
             truth.planned_world = np.asarray(e.p_world_grasp, float)
             truth.lost_at_plan = truth.giver not in world.holders
             truth.wire_world = world.needle_points_world()
-        if e.phase in ("correct", "descend", "close") and truth.needed_at_approach is None:
-            truth.needed_at_approach = truth.needed_now(world, e.arm)  # before any policy step
+        first_look = e.phase == "close" and truth.needed_at_approach is None  # no step, no descent event
+        needed = truth.needed_now(world, e.arm) if e.phase in ("correct", "descend") or first_look else None
+        if needed is not None and truth.needed_at_approach is None:
+            truth.needed_at_approach = needed  # before any policy step
             believed = LND_JAW.grip_point(rig.arms[e.arm].measured_cp())
             ex, ey, ez = (float(v) for v in jaw_point_true(world, e.arm) - believed)
             truth.arm_error = (ex, ey, ez)
-        if e.phase == "correct":
-            needed = truth.needed_now(world, e.arm)[0 if e.text == "x" else 1]
-            truth.steps.append(PolicyStep(e.text, float(e.update_size), needed))
+        if e.phase == "correct" and needed is not None:
+            truth.steps.append(PolicyStep(e.text, float(e.update_size), needed[0 if e.text == "x" else 1]))
         if e.phase == "descend":
-            truth.needed_before_descent = truth.needed_now(world, e.arm)
+            truth.needed_before_descent = needed
         if e.phase == "verify":
             truth.checks.append(e.text)
         if e.phase == "close":

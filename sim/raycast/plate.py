@@ -9,9 +9,9 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
-from houston.core.calibration_target import PLATE_MARGIN_M, PLATE_THICKNESS_M, CharucoTarget
+from houston.core.calibration_target import PLATE_THICKNESS_M, CharucoTarget
 from houston.core.transforms import inv_T
-from houston.sim.calib_plate import HeldPlate
+from houston.sim.calib_plate import HeldPlate, plate_picture
 from houston.sim.raycast.geometry import ConvexPolyhedron
 from houston.sim.raycast.shading import Material
 
@@ -20,9 +20,8 @@ __all__ = ["PLATE_MATERIAL", "PlateTexture", "plate_shape"]
 # Matte printed paper on plastic: its white, its ink (linear albedo) and roughness.
 _PAPER_ALBEDO, _INK_ALBEDO = 0.3, 0.03
 PLATE_MATERIAL = Material((_PAPER_ALBEDO,) * 3, 0.0, 0.85)
-# Texels per square of the printed picture, and the blur (texels) that stands in for a pixel's
+# The blur (texels of `calib_plate.PX_PER_SQUARE` a square) that stands in for a pixel's
 # footprint: at the stereo pair's 0.2-0.3 m a square covers some 20-30 pixels, a third of these.
-_PX_PER_SQUARE = 64
 _FOOTPRINT_SIGMA_TEXELS = 1.2
 
 
@@ -30,11 +29,11 @@ _FOOTPRINT_SIGMA_TEXELS = 1.2
 def _picture(target: CharucoTarget) -> tuple[np.ndarray, np.ndarray]:
     """The printed face's albedo (H, W) float32, blurred by a pixel's footprint, and the affine map
     (3, 3) from target points (x, y, 1) (m) to its pixels (u, v, 1)."""
-    margin_px = round(PLATE_MARGIN_M / target.square_m * _PX_PER_SQUARE)
-    printed = target.picture(_PX_PER_SQUARE, margin_px).astype(np.float32) / 255
+    picture, to_target = plate_picture(target)
+    printed = picture.astype(np.float32) / 255
     grey = np.asarray(cv2.GaussianBlur(printed, (0, 0), _FOOTPRINT_SIGMA_TEXELS), np.float32)
     albedo = _INK_ALBEDO + (_PAPER_ALBEDO - _INK_ALBEDO) * grey
-    return albedo.astype(np.float32), np.linalg.inv(target.picture_to_target(_PX_PER_SQUARE, margin_px))
+    return albedo.astype(np.float32), np.linalg.inv(to_target)
 
 
 def plate_shape(plate: HeldPlate, T_world_target: np.ndarray) -> ConvexPolyhedron:

@@ -213,7 +213,7 @@ def _state_key(world: SimWorld, seed: int) -> tuple:
     arms = tuple(
         (a.q_true.tobytes(), float(a.jaw.q[0]), a.T_world_base.tobytes()) for a in world.arms.values()
     )
-    plate = world.plate and (world.plate.arm, world.plate.target, world.plate.T_tool_target.tobytes())
+    plate = None if world.plate is None else world.plate.key
     return (seed, arms, world.T_world_needle().tobytes(), world.needle, world.bench.world.table_size_m, plate)
 
 

@@ -28,7 +28,7 @@ from houston.server.eval.lab import (
 )
 from houston.server.eval.paper import PAPER_TABLE_ONE
 from houston.server.eval.report.aggregate import METHOD_LABELS, table_one_lines
-from houston.server.recordings.results import REPORT_RESULTS, RESULTS, ResultStore
+from houston.server.recordings.results import REPORT_RESULTS, RESULTS, RUN, ResultStore
 from houston.server.stats import SuccessSummary, summarize_single
 
 __all__ = ["LAB_REPORT", "OPERATOR_S_PER_ACTION", "lab_summary", "write_lab_report"]
@@ -43,7 +43,7 @@ BESIDE_POINTS = 5.0
 FEW_LABELS, FEW_LABELS_POINTS = 50, 3.0
 WORKFLOW_MIN_TARGET = 120.0
 OPERATOR_MIN_TARGET = 30.0
-_RUN_FILES = ("report.md", REPORT_RESULTS, "run.json")
+_RUN_FILES = ("report.md", REPORT_RESULTS, RUN)
 # The zero-shot line (HOUSTON, the shipped weights) among a lab's Table I rows.
 ZERO_SHOT, ZERO_SHOT_LABEL = "houston_zero_shot", "HOUSTON zero-shot (shipped weights)"
 

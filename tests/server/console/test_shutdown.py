@@ -5,7 +5,7 @@ deadlines`'s to say."""
 
 import pytest
 
-from houston.server.bench.deadlines import STOP_MOMENTS, start_console, stop, wait_for_moment
+from houston.server.bench.deadlines import STOP_MOMENTS, start_console, start_houston, stop, wait_for_moment
 
 pytestmark = [pytest.mark.bus, pytest.mark.slow]
 
@@ -40,29 +40,14 @@ def test_a_signal_at_a_random_moment_is_an_interrupt(tmp_path, run):
     """Whatever the process was doing when the signal came, it ends as an interrupt: one line,
     status 130 (or the signal's own status before Python's handlers exist), no traceback, never a
     bad message or a failed step."""
-    import os
     import random
     import signal
-    import subprocess
-    import sys
     import time
 
     rng = random.Random(run)
     command = ("console", "grid")[run % 2]
     sig = (signal.SIGINT, signal.SIGTERM)[(run // 2) % 2]
-    if command == "console":
-        proc = start_console(tmp_path)
-    else:
-        env = dict(os.environ, XDG_DATA_HOME=str(tmp_path / "data"))
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "houston.server.cli", "grid"],
-            cwd=tmp_path,
-            env=env,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-            start_new_session=True,
-        )
+    proc = start_console(tmp_path) if command == "console" else start_houston(tmp_path, "grid")
     time.sleep(rng.uniform(0.0, RANDOM_WITHIN_S[command]))
     if proc.poll() is not None:
         pytest.skip(f"{command} ended before the signal (status {proc.returncode})")
