@@ -18,7 +18,7 @@ jaws over it.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Protocol
 
@@ -79,8 +79,10 @@ class GraspPolicyConfig:
     """Initial step (m), decay β, stop threshold (m), iteration cap per axis, the largest total
     correction per axis (m: more than the arm's positioning error can explain means the policy is
     wrong, so the axis stops there), the fraction of ensemble members that must agree for a step,
-    and the least part of an axis that must run across the wire for the axis to be corrected at
-    all. The crops centre on the tool model's grip depth (`houston.core.tool.LND_JAW`), as in the
+    the least part of an axis that must run across the wire for the axis to be corrected at
+    all, and the axes corrected again at the grasp height after the descent (`refine_axes`, x
+    and/or y, none: the paper's) from a first step of `refine_initial_step_m` (m).
+    The crops centre on the tool model's grip depth (`houston.core.tool.LND_JAW`), as in the
     demonstrations."""
 
     initial_step_m: float = 0.002
@@ -90,6 +92,8 @@ class GraspPolicyConfig:
     max_correction_m: float = 0.008
     min_agreement: float = 0.6
     min_across_wire: float = 0.5
+    refine_axes: tuple[str, ...] = ("y",)
+    refine_initial_step_m: float = 0.001
 
     def __post_init__(self) -> None:
         if not 0.5 < self.min_agreement <= 1.0:
@@ -100,6 +104,10 @@ class GraspPolicyConfig:
             raise ConfigError(f"grasp.beta: must be in (0, 1), got {self.beta}")
         if not 0 < self.min_step_m < self.initial_step_m:
             raise ConfigError("grasp: need 0 < min_step_m < initial_step_m")
+        if not set(self.refine_axes) <= {"x", "y"}:
+            raise ConfigError(f"grasp.refine_axes: each x or y, got {self.refine_axes!r}")
+        if not self.min_step_m < self.refine_initial_step_m <= self.initial_step_m:
+            raise ConfigError("grasp: need min_step_m < refine_initial_step_m <= initial_step_m")
 
 
 class DecayingStep:
@@ -174,8 +182,17 @@ class LearnedCorrection:
         return [a for a in AXES if across_wire(a, wire) >= self.config.min_across_wire]
 
     def correct(self, receiver: Arm) -> None:
-        cfg = self.config
-        for axis in self._axes(receiver):
+        self._correct(receiver, self._axes(receiver), self.config)
+
+    def refine(self, receiver: Arm) -> None:
+        """At the grasp height, after the descent: the `refine_axes` again, from a step of
+        `refine_initial_step_m` (the descent moves the jaws by the arm's own error changing on
+        the way down; the overhead view of π_y is the same at either height)."""
+        cfg = replace(self.config, initial_step_m=self.config.refine_initial_step_m)
+        self._correct(receiver, [a for a in self._axes(receiver) if a in cfg.refine_axes], cfg)
+
+    def _correct(self, receiver: Arm, axes: list[str], cfg: GraspPolicyConfig) -> None:
+        for axis in axes:
             policy, stepper = self.policies[(receiver.name, axis)], DecayingStep(cfg)
             for i in range(cfg.max_iterations):
                 votes = policy.votes(self._crop(receiver, axis))
@@ -213,6 +230,10 @@ class SharedCorrection(LearnedCorrection):
     ) -> SharedCorrection:
         """The Shared (x,y) ensembles for both arms in `folder` (none: the shipped ones)."""
         return SharedCorrection({arm: load_policy(folder, arm, "xy") for arm in ARM_NAMES}, cameras, config)
+
+    def refine(self, receiver: Arm) -> None:
+        """Nothing after the descent: the baseline is the paper's."""
+        return None
 
     def correct(self, receiver: Arm) -> None:
         cfg, policy = self.config, self.shared[receiver.name]

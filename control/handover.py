@@ -82,11 +82,19 @@ class VerifyConfig:
     and closes again, up to `attempts` closes in all, each aimed `retry_offsets_m[k]` (m) across
     the perceived wire from the planned grasp point (the first at it: the miss shows the wire is
     not where the jaws were); a needle lost before the grasp (acquisition, presentation or
-    positioning failed) is acquired again up to `reacquisitions` times."""
+    positioning failed) is acquired again up to `reacquisitions` times.
+
+    With `look_in_place` the retries learn from the miss: after jaws that closed on nothing (their
+    stop angle says empty) the first retry opens them where they are, lets the correction look
+    again at the grasp height (the wire now between or beside the open jaws) and closes again
+    there; the later retries back off and take the offsets signed so that the first one off the
+    planned point is on the side of the wire that look moved the jaws toward (the configured
+    signs when it did not move them)."""
 
     attempts: int = 4
     retry_offsets_m: tuple[float, ...] = (0.0, 0.0025, -0.0025, 0.0)
     reacquisitions: int = 2
+    look_in_place: bool = True
 
     def __post_init__(self) -> None:
         if not 1 <= self.attempts <= len(self.retry_offsets_m):
@@ -145,13 +153,16 @@ class HandoverResult:
 
 
 class GraspCorrection(Protocol):
-    """Refines the receiver's grasp position from images before it closes (or does nothing);
+    """Refines the receiver's grasp position from images before it closes (or does nothing):
+    `correct` above the wire, `refine` at the grasp height after the descent;
     `on_step(axis, iteration, step_m)` is called before each corrective step (a learned one also
     with 0.0 for a vote its ensemble was unsure of)."""
 
     on_step: Callable[[str, int, float], None] | None
 
     def correct(self, receiver: Arm) -> None: ...
+
+    def refine(self, receiver: Arm) -> None: ...
 
 
 class OpenLoop:
@@ -160,6 +171,9 @@ class OpenLoop:
     on_step: Callable[[str, int, float], None] | None = None
 
     def correct(self, receiver: Arm) -> None:
+        return None
+
+    def refine(self, receiver: Arm) -> None:
         return None
 
 
@@ -377,6 +391,7 @@ class HandoverController:
         if not command.accepted:
             raise _PhaseFailed("grasp", f"receiver refused the descent: {command.reason}")
         self._wait(receiver)
+        self.correction.refine(receiver)
         self._emit("close", receiver.name)
         receiver.jaw_move(LND_JAW.closed_rad)
         self._wait(receiver)
@@ -388,21 +403,51 @@ class HandoverController:
         along_approach(receiver, -self.config.approach_m)
         self._wait(receiver)
 
+    def _look_in_place(self, receiver: Arm, tangent: np.ndarray) -> float:
+        """Open the jaws where they closed on nothing, correct again at the grasp height and
+        close there; how far (m, signed along `across_wire_horizontal(tangent)`) the look moved
+        the jaws across the wire."""
+        receiver.jaw_move(LND_JAW.open_rad)
+        self._wait(receiver)
+        before = LND_JAW.grip_point(receiver.measured_cp())
+        self._emit("look", receiver.name, text="the jaws closed on nothing; looking again where they are")
+        self.correction.correct(receiver)
+        moved = LND_JAW.grip_point(receiver.measured_cp()) - before
+        self._emit("close", receiver.name)
+        receiver.jaw_move(LND_JAW.closed_rad)
+        self._wait(receiver)
+        return float(moved @ across_wire_horizontal(tangent))
+
     def _grasp(self, giver: Arm, receiver: Arm) -> None:
         cfg = self.config
         verify = cfg.verify
         offsets = (0.0,) if verify is None else verify.retry_offsets_m[: verify.attempts]
+        side, check, tangent = 1.0, None, np.zeros(3)
         for attempt, offset_m in enumerate(offsets):
-            point, tangent = self._plan_grasp(giver)
-            self._close_on(receiver, point + offset_m * across_wire_horizontal(tangent), tangent)
+            looked = (
+                verify is not None
+                and verify.look_in_place
+                and attempt == 1
+                and check is not None
+                and not check.jaws_stopped
+            )
+            if looked:
+                moved_m = self._look_in_place(receiver, tangent)
+                later = next((o for o in offsets[attempt + 1 :] if o != 0.0), 0.0)
+                side = -1.0 if moved_m != 0.0 and (moved_m > 0.0) != (later > 0.0) else 1.0
+            else:
+                if attempt > 0:
+                    self._back_off(receiver)
+                point, tangent = self._plan_grasp(giver)
+                self._close_on(receiver, point + side * offset_m * across_wire_horizontal(tangent), tangent)
             if verify is None:
                 break
             check = self.check(receiver)
             self._emit("verify", receiver.name, iteration=attempt, text=check.reason)
             if check.held:
                 break
-            self._back_off(receiver)
         else:
+            self._back_off(receiver)
             raise _PhaseFailed(
                 "verify",
                 f"the receiver missed the wire {len(offsets)} times; the giver still holds the needle",

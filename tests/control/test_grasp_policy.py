@@ -139,3 +139,34 @@ def test_an_unsure_vote_is_reported_as_a_step_of_zero_and_moves_nothing():
     LearnedCorrection(policies, cameras, cfg, on_step=lambda axis, i, s: steps.append((axis, s))).correct(arm)
     assert steps and all(s == 0.0 for _, s in steps) and {a for a, _ in steps} == {"x", "y"}
     assert np.allclose(world.T_world_tool_true("PSM2")[:3, 3], start, atol=1e-6)
+
+
+def test_refine_corrects_only_its_axes_from_its_smaller_first_step():
+    world = SimWorld(options=SimOptions(cable=CableErrorConfig().scaled(0.0)))
+    world.reset(0)
+    arm = SimArm(world, "PSM2")
+    target = world.T_world_tool_true("PSM2")[:3, 3] + np.array([0.0015, -0.0012, 0.0])
+    policies = {("PSM2", a): Oracle(world, "PSM2", target, a) for a in "xy"}
+    cameras = {n: SimCamera(world, n) for n in ("stereo_left", "overhead")}
+    cfg = GraspPolicyConfig(min_across_wire=0.0, refine_axes=("y",), refine_initial_step_m=0.001)
+    steps = []
+    LearnedCorrection(policies, cameras, cfg, on_step=lambda axis, i, s: steps.append((axis, s))).refine(arm)
+    assert {a for a, _ in steps} == {"y"} and abs(steps[0][1]) == pytest.approx(0.001)
+    error = world.T_world_tool_true("PSM2")[:3, 3] - target
+    assert abs(error[1]) < 0.0005 and abs(error[0]) == pytest.approx(0.0015, abs=1e-4)
+    none = GraspPolicyConfig(min_across_wire=0.0, refine_axes=())
+    target += np.array([0.0, 0.002, 0.0])  # off the wire again, but refine has no axis to correct
+    before = len(steps)
+    LearnedCorrection(policies, cameras, none, on_step=lambda axis, i, s: steps.append((axis, s))).refine(arm)
+    assert len(steps) == before
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [({"refine_axes": ("z",)}, "refine_axes"), ({"refine_initial_step_m": 0.003}, "refine_initial_step_m")],
+)
+def test_the_refine_settings_are_checked(kwargs, match):
+    from houston.core.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=match):
+        GraspPolicyConfig(**kwargs)

@@ -68,6 +68,9 @@ class _SidestepCorrection:
 
     on_step = None
 
+    def refine(self, receiver):
+        pass
+
     def correct(self, receiver):
         from houston.control.demos import translate
 
@@ -111,6 +114,9 @@ class _MissFirst:
 
     on_step = None
 
+    def refine(self, receiver):
+        pass
+
     def __init__(self, misses):
         self.misses = misses
 
@@ -120,12 +126,38 @@ class _MissFirst:
             _SidestepCorrection().correct(receiver)
 
 
-def _verified_run(world, correction, config_id=5):
+class _OffThenBack:
+    """A stand-in for a policy that sees the wire beside the open jaws: its first correction
+    steps the jaws `off_m` across the wire (tool y, across the jaws: a sure miss), the second
+    (the look in place after that miss) `back_m` back toward where they came from, later ones
+    nothing."""
+
+    on_step = None
+
+    def refine(self, receiver):
+        pass
+
+    def __init__(self, off_m, back_m):
+        self.off_m, self.back_m, self.calls, self.y0 = off_m, back_m, 0, None
+
+    def correct(self, receiver):
+        from houston.control.demos import translate
+
+        self.calls += 1
+        if self.calls == 1:
+            self.y0 = receiver.measured_cp()[:3, 1].copy()
+            translate(receiver, self.off_m * self.y0)
+        elif self.calls == 2:
+            translate(receiver, -self.back_m * self.y0)
+
+
+def _verified_run(world, correction, config_id=5, verify=None):
     events = []
     controller = build_controller(
         sim_rig(world),
         "houston_verified",
         world.needle.radius_m,
+        config=HandoverConfig(verify=verify or VerifyConfig()),
         correction=correction,
         on_event=events.append,
     )
@@ -149,7 +181,8 @@ def _verified_run(world, correction, config_id=5):
 def test_a_verified_grasp_catches_a_miss_and_retries_while_the_giver_holds(gentle_sim_options):
     world = SimWorld(options=gentle_sim_options)
     try:
-        result, events, holders_seen = _verified_run(world, _MissFirst(1))
+        blind = VerifyConfig(look_in_place=False)
+        result, events, holders_seen = _verified_run(world, _MissFirst(1), verify=blind)
         verdicts = [e for e in events if e.phase == "verify"]
         assert (
             len(verdicts) == 2 and "empty" in verdicts[0].text and "stopped on the wire" in verdicts[1].text
@@ -175,6 +208,49 @@ def test_a_verified_grasp_that_keeps_missing_gives_up_with_the_giver_holding(gen
         assert not any(e.phase == "release" for e in events)
     finally:
         world.close()
+
+
+@pytest.mark.slow
+def test_after_a_close_on_nothing_the_retry_looks_where_the_jaws_are_and_closes_there(gentle_sim_options):
+    world = SimWorld(options=gentle_sim_options)
+    try:
+        result, events, holders_seen = _verified_run(world, _OffThenBack(0.006, 0.006))
+        verdicts = [e.text for e in events if e.phase == "verify"]
+        assert len(verdicts) == 2 and "empty" in verdicts[0] and "stopped on the wire" in verdicts[1]
+        assert result.success and tuple(world.holders) == ("PSM2",) and all(holders_seen)
+        phases = [e.phase for e in events]
+        first_close, look = phases.index("close"), phases.index("look")
+        # No second approach, no lift: the jaws opened where they missed and closed again there.
+        between = [e for e in events[first_close:] if e.phase == "grasp" and e.text == "approach"]
+        assert first_close < look < len(phases) - 1 - phases[::-1].index("close") and not between
+    finally:
+        world.close()
+
+
+@pytest.mark.slow
+def test_the_retries_after_the_look_go_to_the_side_it_moved_toward(gentle_sim_options):
+    """8 mm off, the look brings the jaws 2 mm back (still off the wire); the next close backs
+    off and is offset 2.5 mm on that side, where the configured order would go the other way
+    first (+2.5 mm, its second offset, was the look's turn)."""
+    world = SimWorld(options=gentle_sim_options)
+    try:
+        correction = _OffThenBack(0.008, 0.002)
+        _, events, _ = _verified_run(world, correction)
+        verdicts = [e.text for e in events if e.phase == "verify"]
+        assert len(verdicts) >= 3 and "empty" in verdicts[0] and "empty" in verdicts[1]
+        approaches = [e.T_world_target[:3, 3] for e in events if e.phase == "grasp" and e.text == "approach"]
+        toward = -correction.y0  # the look moved the jaws this way
+        first, third = approaches[0], approaches[1]  # the first close's point, the third's
+        assert (third - first) @ toward == pytest.approx(0.0025, abs=0.0006)
+        assert phases_in_order([e.phase for e in events], ["close", "look", "close", "verify", "close"])
+    finally:
+        world.close()
+
+
+def phases_in_order(phases, wanted):
+    """Whether `wanted` appears in `phases` as a subsequence."""
+    it = iter(phases)
+    return all(any(p == w for p in it) for w in wanted)
 
 
 def test_verify_config_is_checked():

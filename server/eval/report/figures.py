@@ -14,7 +14,7 @@ from houston.sim.configurations import N_CONFIGURATIONS
 
 PHASE_GROUPS = {
     "presentation": ("start", "acquire", "present", "position", "reacquire"),
-    "grasp": ("grasp", "correct", "close", "verify"),
+    "grasp": ("grasp", "correct", "descend", "close", "verify", "look"),
     "release + check": ("release", "check"),
 }
 
