@@ -31,7 +31,7 @@ from houston.core.interfaces import Arm, CommandResult
 from houston.core.needle_state import MIN_INLIERS, NeedleState
 from houston.core.psm import PsmKinematics
 from houston.core.tool import LND_JAW
-from houston.core.transforms import make_T, rot_z
+from houston.core.transforms import inv_T, make_T, rot_x, rot_z
 
 __all__ = [
     "GRASP_ANGLE_RAD",
@@ -117,7 +117,9 @@ GRASP_ANGLE_RAD = float(np.deg2rad(35.0))
 class HandoverConfig:
     """Where on the arc the receiver grasps (rad from the tip); the turns of the jaws about the
     approach the receiver may try when its wrist cannot reach the grasp square to the wire (steps
-    of `approach_yaw_step_rad`, up to `approach_yaw_steps` each way); approach height (m), lift
+    of `approach_yaw_step_rad`, up to `approach_yaw_steps` each way), then the tilts of the
+    approach about the wire when it cannot reach it from above at all (steps of
+    `approach_tilt_step_rad`, up to `approach_tilt_steps` each way); approach height (m), lift
     after the grasp (m), the rule that says whether the receiver holds the needle (`check`),
     N_max, and the verified grasp (`verify`; None: the paper's single close). The grip depth
     (how far from the jaws' hinge the wire is aimed) is `LND_JAW.grip_depth_m`. How these were
@@ -127,6 +129,8 @@ class HandoverConfig:
     grasp_angle_rad: float = GRASP_ANGLE_RAD
     approach_yaw_step_rad: float = np.deg2rad(10.0)
     approach_yaw_steps: int = 2
+    approach_tilt_step_rad: float = np.deg2rad(10.0)
+    approach_tilt_steps: int = 2
     approach_m: float = 0.01
     lift_m: float = 0.01
     check: GraspCheckConfig = field(default_factory=GraspCheckConfig)
@@ -139,6 +143,11 @@ class HandoverConfig:
             raise ConfigError(f"handover.approach_yaw_step_rad: must be within 0..pi/4 rad, got {step!r}")
         if not 0 <= steps <= 4:
             raise ConfigError(f"handover.approach_yaw_steps: must be within 0..4, got {steps!r}")
+        step, steps = self.approach_tilt_step_rad, self.approach_tilt_steps
+        if not (np.isfinite(step) and 0 <= step <= np.pi / 8):
+            raise ConfigError(f"handover.approach_tilt_step_rad: must be within 0..pi/8 rad, got {step!r}")
+        if not 0 <= steps <= 3:
+            raise ConfigError(f"handover.approach_tilt_steps: must be within 0..3, got {steps!r}")
 
 
 @dataclass(frozen=True)
@@ -177,12 +186,34 @@ class OpenLoop:
         return None
 
 
-def approach_candidates(T_grasp: np.ndarray, yaw_step_rad: float, yaw_steps: int) -> list[np.ndarray]:
+def _steps_each_way(step: float, steps: int) -> list[float]:
+    """0, then +-step, +-2 step, ... up to `steps` each way."""
+    return [0.0] + [sign * k * step for k in range(1, steps + 1) for sign in (1.0, -1.0)]
+
+
+def approach_candidates(
+    T_grasp: np.ndarray,
+    yaw_step_rad: float,
+    yaw_steps: int,
+    tilt_step_rad: float = 0.0,
+    tilt_steps: int = 0,
+) -> list[np.ndarray]:
     """Jaw poses T_world_tool (4, 4) that grasp the wire as `T_grasp` does, in the order to try:
     either jaw first (half a turn about the approach), then each turned by one, two, ...
-    `yaw_step_rad` about the approach, either way (the wire then crosses the jaws obliquely)."""
-    yaws = [0.0] + [sign * k * yaw_step_rad for k in range(1, yaw_steps + 1) for sign in (1.0, -1.0)]
-    return [T_grasp @ make_T(rot_z(flip + yaw)) for yaw in yaws for flip in (0.0, np.pi)]
+    `yaw_step_rad` about the approach, either way (the wire then crosses the jaws obliquely);
+    then all of those with the approach tilted by one, two, ... `tilt_step_rad` about the wire
+    (the jaws' x axis through the grip point: the jaws still close across the wire, from the
+    side). Every candidate keeps the grip point (`LND_JAW.grip_depth_m` along the approach)."""
+    to_grip = make_T(p=np.array([0.0, 0.0, LND_JAW.grip_depth_m]))
+    tilts = [
+        to_grip @ make_T(rot_x(tilt)) @ inv_T(to_grip) for tilt in _steps_each_way(tilt_step_rad, tilt_steps)
+    ]
+    return [
+        T_grasp @ T_tilt @ make_T(rot_z(flip + yaw))
+        for T_tilt in tilts
+        for yaw in _steps_each_way(yaw_step_rad, yaw_steps)
+        for flip in (0.0, np.pi)
+    ]
 
 
 def send_approach(
@@ -197,7 +228,13 @@ def send_approach(
     before it is sent. The jaw pose tried last and the arm's answer to it."""
     command = CommandResult(False, "no approach tried")
     T_jaws = T_grasp
-    for T_jaws in approach_candidates(T_grasp, cfg.approach_yaw_step_rad, cfg.approach_yaw_steps):
+    for T_jaws in approach_candidates(
+        T_grasp,
+        cfg.approach_yaw_step_rad,
+        cfg.approach_yaw_steps,
+        cfg.approach_tilt_step_rad,
+        cfg.approach_tilt_steps,
+    ):
         T_pre = T_jaws @ make_T(p=np.array([0.0, 0.0, -approach_m]))
         if on_try is not None:
             on_try(T_pre)
@@ -344,6 +381,7 @@ class HandoverController:
             self.config.presentation,
             self.config.grasp_angle_rad,
             self._hook(giver.name),
+            self.observer.carried,
         )
         if not result.steps and result.reason:
             raise _PhaseFailed("position", result.reason)

@@ -223,13 +223,19 @@ def position_for_handover(
     cfg: PresentationConfig,
     grasp_angle_rad: float,
     on_event: Event | None = None,
+    carried: Callable[[Arm], NeedleState | None] | None = None,
 ) -> ServoResult:
     """IK to the handover pose (`handover_targets`, the receiver to grasp `grasp_angle_rad` along
-    the arc from the tip) from the current estimate, then Algorithm 1 on the remainder."""
+    the arc from the tip) from the current estimate, then Algorithm 1 on the remainder. When the
+    needle is not seen now, `carried` may give the last view of it moved by the holder's encoders
+    (the needle is rigid in the jaws that held it then)."""
     emit = on_event or (lambda *_: None)
     state = observer.observe(arm)
     if not seen(state):
-        return ServoResult(False, (), "needle not seen before positioning")
+        last = None if carried is None else carried(arm)
+        if last is None:
+            return ServoResult(False, (), "needle not seen before positioning")
+        state = last
     targets = handover_targets(center_world, other.measured_cp()[:3, 3] - center_world, grasp_angle_rad)
     T_tool_needle = inv_T(arm.measured_cp()) @ counter_clockwise_frame(state, needle_frame(state))
     try:

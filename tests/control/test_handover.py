@@ -109,6 +109,28 @@ def test_approach_candidates_keep_the_grip_point_and_turn_about_the_approach():
         HandoverConfig(approach_yaw_steps=9)
 
 
+def test_tilted_approach_candidates_keep_the_grip_point_and_the_wire_across_the_jaws():
+    from houston.core.tool import LND_JAW
+
+    T_grasp = make_T(rot_z(0.3), np.array([0.01, -0.02, 0.05]))
+    grip = (T_grasp @ np.array([0.0, 0.0, LND_JAW.grip_depth_m, 1.0]))[:3]
+    candidates = approach_candidates(T_grasp, np.deg2rad(10.0), 2, np.deg2rad(10.0), 2)
+    assert len(candidates) == 50
+    for T in candidates[:10]:  # untilted first, as without tilts
+        np.testing.assert_allclose(T[:3, 2], T_grasp[:3, 2], atol=1e-12)
+    tilts = set()
+    for T in candidates:
+        np.testing.assert_allclose(
+            (T @ np.array([0.0, 0.0, LND_JAW.grip_depth_m, 1.0]))[:3], grip, atol=1e-12
+        )
+        # The wire (T_grasp's x) stays square to the approach: tilted about it, not across it.
+        assert abs(T[:3, 2] @ T_grasp[:3, 0]) < 1e-12
+        tilts.add(round(float(np.rad2deg(np.arccos(np.clip(T[:3, 2] @ T_grasp[:3, 2], -1, 1)))), 6))
+    assert tilts == {0.0, 10.0, 20.0}
+    with pytest.raises(ConfigError, match="approach_tilt_steps"):
+        HandoverConfig(approach_tilt_steps=5)
+
+
 class _MissFirst:
     """Sidesteps off the wire on the first `misses` closes only, then does nothing."""
 

@@ -132,3 +132,40 @@ def test_flat_pose_ik_keeps_the_tool_in_its_box_and_above_the_table(config_id, g
     assert np.all(np.abs(tool[:2] - wanted[:2]) <= half[:2] + 1e-4)
     box_centre_z = max(wanted[2], cfg.min_tool_height_m + half[2])  # raised off the table
     assert abs(tool[2] - box_centre_z) <= half[2] + 1e-4
+
+
+class _BlindOnce:
+    """An observer that sees nothing the first time it is asked, then what `observer` sees."""
+
+    def __init__(self, observer):
+        self.observer, self.radius_m, self.blind = observer, observer.radius_m, True
+
+    def observe(self, holder):
+        from houston.core.needle_state import NeedleState
+
+        if self.blind:
+            self.blind = False
+            return NeedleState(found=False, reason="blinded")
+        return self.observer.observe(holder)
+
+
+@pytest.mark.slow
+def test_positioning_goes_on_from_the_last_view_carried_by_the_encoders_when_the_needle_is_not_seen(rig):
+    from houston.control.needle_track import TrackingObserver
+
+    world, observer = rig
+    world.reset(5, seed=5)
+    giver, receiver = SimArm(world, "PSM1"), SimArm(world, "PSM2")
+    cfg = PresentationConfig()
+    tracker = TrackingObserver(observer)
+    assert acquire(giver, world.arms["PSM1"].home, tracker, cfg).found
+    centre = np.array(world.bench.world.workspace_center_m)
+    args = (giver, receiver, _BlindOnce(tracker), world.kinematics, centre, cfg, np.deg2rad(35.0))
+    refused = position_for_handover(*args)
+    assert not refused.steps and refused.reason == "needle not seen before positioning"
+    args = (giver, receiver, _BlindOnce(tracker), world.kinematics, centre, cfg, np.deg2rad(35.0))
+    result = position_for_handover(*args, carried=tracker.carried)
+    assert result.steps and result.reason != "needle not seen before positioning"
+    T = world.T_world_needle()
+    assert np.rad2deg(np.arccos(abs(T[2, 2]))) < 10.0  # laid flat from the carried view
+    assert np.all(np.abs(T[:3, 3] - centre) < np.array(cfg.box_size_m) / 2 + 0.02)

@@ -1,4 +1,4 @@
-"""The project's targets beyond the paper (issue 15), each with a run's figure for it."""
+"""The project's targets beyond the paper (issues 15 and 31), each with a run's figure for it."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from houston.core.bench import ARM_NAMES
 from houston.server.eval.paper import MULTI_CONFIGS, MULTI_N_MAX, MULTI_TRIALS, UNSEEN_NEEDLES
 from houston.server.eval.report.aggregate import METHOD_LABELS
 from houston.server.eval.report.hold_check import hold_check_agreement
@@ -23,10 +24,11 @@ class Target:
     met: bool | None
 
 
-# The project's targets beyond the paper (issue 15): success rates as fractions, chain lengths in
-# handovers, the wall time of `houston eval all` in minutes.
+# The project's targets beyond the paper (issues 15 and 31): success rates as fractions, chain
+# lengths in handovers, the wall time of `houston eval all` in minutes.
 TARGET_SINGLE = {"houston": 0.96, "houston_verified": 0.99}
-TARGET_UNSEEN = 0.90
+TARGET_DIRECTION = 0.94  # HOUSTON's single handovers in each direction (by giver)
+TARGET_UNSEEN = {2: 0.90, 3: 0.90, 4: 0.85}
 TARGET_CHAIN_AVG = 26.0
 TARGET_FULL_CHAINS = 8
 TARGET_EVAL_MIN = 30.0
@@ -43,13 +45,26 @@ def targets(records: list[dict[str, Any]], run: dict[str, Any]) -> list[Target]:
     """Each target with the run's figure for it."""
     single = [r for r in records if r["suite"] == "single"]
     unseen = [r for r in records if r["suite"] == "unseen" and r["method"] == "houston"]
-    out = [
-        _rate_target(f"{METHOD_LABELS.get(m, m)} single", [r for r in single if r["method"] == m], bound)
-        for m, bound in TARGET_SINGLE.items()
-    ] + [
-        _rate_target(f"HOUSTON unseen needle {n}", [r for r in unseen if r["needle_id"] == n], TARGET_UNSEEN)
-        for n in UNSEEN_NEEDLES
-    ]
+    out = (
+        [
+            _rate_target(f"{METHOD_LABELS.get(m, m)} single", [r for r in single if r["method"] == m], bound)
+            for m, bound in TARGET_SINGLE.items()
+        ]
+        + [
+            _rate_target(
+                f"HOUSTON single, {giver} giving",
+                [r for r in single if r["method"] == "houston" and r["giver"] == giver],
+                TARGET_DIRECTION,
+            )
+            for giver in ARM_NAMES
+        ]
+        + [
+            _rate_target(
+                f"HOUSTON unseen needle {n}", [r for r in unseen if r["needle_id"] == n], TARGET_UNSEEN[n]
+            )
+            for n in UNSEEN_NEEDLES
+        ]
+    )
     multi = [r for r in records if r["suite"] == "multi"]
     chains = [r["handovers"] for r in multi if r["method"] == "houston"]
     avg = float(np.mean(chains)) if chains else None

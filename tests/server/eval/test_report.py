@@ -244,4 +244,8 @@ def test_targets_say_met_missed_or_not_run():
     assert found["HOUSTON single"].measured == pytest.approx(54 / 56) and found["HOUSTON single"].met is True
     assert found["HOUSTON verified single"].met is None  # not run
     assert found["HOUSTON unseen needle 4"].met is False  # 20 of 28
+    assert found["HOUSTON unseen needle 4"].bound == ">= 85%"
+    # c05 fails in both directions: 27 of 28 each, 96.4% >= 94%
+    assert [found[f"HOUSTON single, {g} giving"].measured for g in ("PSM1", "PSM2")] == [27 / 28] * 2
+    assert found["HOUSTON single, PSM2 giving"].met is True
     assert found["`houston eval all` wall (min)"].measured is None  # not every suite ran
