@@ -78,34 +78,36 @@ class HandoverEvent:
 @dataclass(frozen=True)
 class VerifyConfig:
     """The verified grasp (method `houston_verified`): before the giver opens, the controller
-    checks the receiver's grasp (`check`); on a miss the receiver opens, backs off, looks again
-    and closes again, up to `attempts` closes in all, each aimed `retry_offsets_m[k]` (m) across
-    the perceived wire from the planned grasp point (the first at it: the miss shows the wire is
-    not where the jaws were); a needle lost before the grasp (acquisition, presentation or
-    positioning failed) is acquired again up to `reacquisitions` times.
+    checks the receiver's grasp (`check`); on a miss the retries learn from it instead of
+    repeating it. After jaws that closed on nothing (their stop angle says empty), with
+    `look_in_place`, the receiver opens them where they are, lets the correction look again at
+    the grasp height (its `refine`: the wire now between or beside the open jaws) and closes
+    there. Then each
+    of `search_offsets_m` in turn: the receiver backs off, the needle is looked at again, and the
+    jaws go down that far (m) across the perceived wire from where they last closed (moved as the
+    needle was seen to move), without asking the correction again (its answer was the miss); the
+    first offset on the side the look moved the jaws toward (the signs as given when it did not
+    move them). After the last miss the handover fails in phase `verify`, the giver still
+    holding the needle. A needle lost before the grasp (acquisition, presentation or positioning
+    failed) is acquired again up to `reacquisitions` times."""
 
-    With `look_in_place` the retries learn from the miss: after jaws that closed on nothing (their
-    stop angle says empty) the first retry opens them where they are, lets the correction look
-    again at the grasp height (the wire now between or beside the open jaws) and closes again
-    there; the later retries back off and take the offsets signed so that the first one off the
-    planned point is on the side of the wire that look moved the jaws toward (the configured
-    signs when it did not move them)."""
-
-    attempts: int = 4
-    retry_offsets_m: tuple[float, ...] = (0.0, 0.0025, -0.0025, 0.0)
-    reacquisitions: int = 2
+    search_offsets_m: tuple[float, ...] = (0.003, -0.003)
     look_in_place: bool = True
+    reacquisitions: int = 2
 
     def __post_init__(self) -> None:
-        if not 1 <= self.attempts <= len(self.retry_offsets_m):
+        offsets = self.search_offsets_m
+        if len(offsets) > 4 or not all(np.isfinite(o) and 0.0 < abs(o) <= 0.008 for o in offsets):
             raise ConfigError(
-                f"verify.attempts: must be within 1..{len(self.retry_offsets_m)} (one offset per attempt),"
-                f" got {self.attempts!r}"
+                f"verify.search_offsets_m: at most 4, each within +-0.008 m and not 0, got {offsets!r}"
             )
-        if not all(np.isfinite(o) and abs(o) <= 0.008 for o in self.retry_offsets_m):
-            raise ConfigError(f"verify.retry_offsets_m: each within +-0.008 m, got {self.retry_offsets_m!r}")
         if not 0 <= self.reacquisitions <= 5:
             raise ConfigError(f"verify.reacquisitions: must be within 0..5, got {self.reacquisitions!r}")
+
+    @property
+    def max_closes(self) -> int:
+        """How many times the receiver may close on the wire in one handover."""
+        return 1 + int(self.look_in_place) + len(self.search_offsets_m)
 
 
 # Where on the arc the receiver grasps (rad from the tip): the controller's grasp point, and the
@@ -399,11 +401,19 @@ class HandoverController:
         T_needle = counter_clockwise_frame(state, needle_frame(state))
         return arc_point(T_needle, self.observer.radius_m, self.config.grasp_angle_rad)
 
-    def _close_on(self, receiver: Arm, point: np.ndarray, tangent: np.ndarray) -> None:
-        """Approach above `point` (world, m) with the jaws across the wire's `tangent`, correct,
-        descend and close."""
+    def _close_on(
+        self,
+        receiver: Arm,
+        point: np.ndarray,
+        tangent: np.ndarray,
+        aim: np.ndarray | None = None,
+        correct: bool = True,
+    ) -> np.ndarray:
+        """Approach above `aim` (world, m; None: the planned `point` on the perceived wire) with
+        the jaws across the wire's `tangent`, correct (unless `correct` is False), descend, refine
+        and close; where the encoders put the middle of the jaws as they closed (world, m, (3,))."""
         cfg = self.config
-        T_grasp = top_down_grasp(point, tangent, LND_JAW.grip_depth_m)
+        T_grasp = top_down_grasp(point if aim is None else aim, tangent, LND_JAW.grip_depth_m)
         # The two jaws are alike: turned half a turn about the approach they grasp the same
         # wire, which the wrist may reach when it cannot reach the first; turned a little,
         # they still close across it.
@@ -423,16 +433,25 @@ class HandoverController:
         self.correction.on_step = lambda axis, i, step: self._emit(
             "correct", name, iteration=i, update_size=step, text=axis
         )
-        self.correction.correct(receiver)
+        if correct:
+            self.correction.correct(receiver)
         self._emit("descend", receiver.name)
         command = along_approach(receiver, cfg.approach_m)
         if not command.accepted:
             raise _PhaseFailed("grasp", f"receiver refused the descent: {command.reason}")
         self._wait(receiver)
-        self.correction.refine(receiver)
+        if correct:
+            self.correction.refine(receiver)
+        return self._close(receiver)
+
+    def _close(self, receiver: Arm) -> np.ndarray:
+        """Close the receiver's jaws where they are; where the encoders put their middle then
+        (world, m, (3,))."""
+        p_world_jaws = LND_JAW.grip_point(receiver.measured_cp())
         self._emit("close", receiver.name)
         receiver.jaw_move(LND_JAW.closed_rad)
         self._wait(receiver)
+        return p_world_jaws
 
     def _back_off(self, receiver: Arm) -> None:
         """Open the receiver's jaws and lift them clear of the wire."""
@@ -441,55 +460,64 @@ class HandoverController:
         along_approach(receiver, -self.config.approach_m)
         self._wait(receiver)
 
-    def _look_in_place(self, receiver: Arm, tangent: np.ndarray) -> float:
-        """Open the jaws where they closed on nothing, correct again at the grasp height and
-        close there; how far (m, signed along `across_wire_horizontal(tangent)`) the look moved
-        the jaws across the wire."""
+    def _look_in_place(self, receiver: Arm) -> tuple[np.ndarray, np.ndarray]:
+        """Open the jaws where they closed on nothing, refine at the grasp height and close
+        there; how the look moved the jaws and where the encoders put their middle as
+        they closed (world, m, (3,) each)."""
         receiver.jaw_move(LND_JAW.open_rad)
         self._wait(receiver)
         before = LND_JAW.grip_point(receiver.measured_cp())
         self._emit("look", receiver.name, text="the jaws closed on nothing; looking again where they are")
-        self.correction.correct(receiver)
+        self.correction.refine(receiver)
         moved = LND_JAW.grip_point(receiver.measured_cp()) - before
-        self._emit("close", receiver.name)
-        receiver.jaw_move(LND_JAW.closed_rad)
-        self._wait(receiver)
-        return float(moved @ across_wire_horizontal(tangent))
+        return moved, self._close(receiver)
+
+    def _verify(
+        self,
+        giver: Arm,
+        receiver: Arm,
+        verify: VerifyConfig,
+        planned: np.ndarray,
+        p_close: np.ndarray,
+    ) -> None:
+        """The verified grasp's checks and retries after the first close (`VerifyConfig`):
+        `planned` the first close's planned grasp point, `p_close` where the encoders put the
+        jaws as they closed (world, m, (3,) each)."""
+        closes = 1
+        check = self.check(receiver)
+        self._emit("verify", receiver.name, iteration=0, text=check.reason)
+        moved = np.zeros(3)
+        looks = verify.look_in_place and not check.jaws_stopped
+        retries: list[float | None] = ([None] if looks else []) + list(verify.search_offsets_m)
+        for offset_m in retries:
+            if check.held:
+                return
+            if offset_m is None:
+                moved, p_close = self._look_in_place(receiver)
+            else:
+                self._back_off(receiver)
+                point, tangent = self._plan_grasp(giver)
+                across = across_wire_horizontal(tangent)
+                if float(moved @ across) < 0.0:
+                    across = -across  # the first offset toward where the look moved the jaws
+                aim = p_close + (point - planned) + offset_m * across
+                self._close_on(receiver, point, tangent, aim, correct=False)
+            check = self.check(receiver)
+            self._emit("verify", receiver.name, iteration=closes, text=check.reason)
+            closes += 1
+        if check.held:
+            return
+        self._back_off(receiver)
+        raise _PhaseFailed(
+            "verify", f"the receiver missed the wire {closes} times; the giver still holds the needle"
+        )
 
     def _grasp(self, giver: Arm, receiver: Arm) -> None:
         cfg = self.config
-        verify = cfg.verify
-        offsets = (0.0,) if verify is None else verify.retry_offsets_m[: verify.attempts]
-        side, check, tangent = 1.0, None, np.zeros(3)
-        for attempt, offset_m in enumerate(offsets):
-            looked = (
-                verify is not None
-                and verify.look_in_place
-                and attempt == 1
-                and check is not None
-                and not check.jaws_stopped
-            )
-            if looked:
-                moved_m = self._look_in_place(receiver, tangent)
-                later = next((o for o in offsets[attempt + 1 :] if o != 0.0), 0.0)
-                side = -1.0 if moved_m != 0.0 and (moved_m > 0.0) != (later > 0.0) else 1.0
-            else:
-                if attempt > 0:
-                    self._back_off(receiver)
-                point, tangent = self._plan_grasp(giver)
-                self._close_on(receiver, point + side * offset_m * across_wire_horizontal(tangent), tangent)
-            if verify is None:
-                break
-            check = self.check(receiver)
-            self._emit("verify", receiver.name, iteration=attempt, text=check.reason)
-            if check.held:
-                break
-        else:
-            self._back_off(receiver)
-            raise _PhaseFailed(
-                "verify",
-                f"the receiver missed the wire {len(offsets)} times; the giver still holds the needle",
-            )
+        point, tangent = self._plan_grasp(giver)
+        p_close = self._close_on(receiver, point, tangent)
+        if cfg.verify is not None:
+            self._verify(giver, receiver, cfg.verify, point, p_close)
         self._emit("release", giver.name)
         giver.jaw_move(LND_JAW.open_rad)
         self._wait(giver)

@@ -132,44 +132,50 @@ def test_tilted_approach_candidates_keep_the_grip_point_and_the_wire_across_the_
 
 
 class _MissFirst:
-    """Sidesteps off the wire on the first `misses` closes only, then does nothing."""
+    """Sidesteps `off_m` across the jaws (tool y) on the first `misses` corrections only, then
+    does nothing; counts the times it was asked."""
 
     on_step = None
 
     def refine(self, receiver):
         pass
 
-    def __init__(self, misses):
-        self.misses = misses
-
-    def correct(self, receiver):
-        if self.misses > 0:
-            self.misses -= 1
-            _SidestepCorrection().correct(receiver)
-
-
-class _OffThenBack:
-    """A stand-in for a policy that sees the wire beside the open jaws: its first correction
-    steps the jaws `off_m` across the wire (tool y, across the jaws: a sure miss), the second
-    (the look in place after that miss) `back_m` back toward where they came from, later ones
-    nothing."""
-
-    on_step = None
-
-    def refine(self, receiver):
-        pass
-
-    def __init__(self, off_m, back_m):
-        self.off_m, self.back_m, self.calls, self.y0 = off_m, back_m, 0, None
+    def __init__(self, misses, off_m=0.015):
+        self.misses, self.off_m, self.calls = misses, off_m, 0
 
     def correct(self, receiver):
         from houston.control.demos import translate
 
         self.calls += 1
-        if self.calls == 1:
+        if self.misses > 0:
+            self.misses -= 1
+            translate(receiver, self.off_m * receiver.measured_cp()[:3, 1])
+
+
+class _OffThenBack:
+    """A stand-in for policies that see the wire beside the open jaws: the first correction
+    steps the jaws `off_m` across the wire (tool y, across the jaws: a sure miss); the second
+    refine (the look in place after that miss; the first follows the first descent) steps them
+    `back_m` back toward where they came from; every other call does nothing."""
+
+    on_step = None
+
+    def __init__(self, off_m, back_m):
+        self.off_m, self.back_m, self.corrections, self.refines, self.y0 = off_m, back_m, 0, 0, None
+
+    def correct(self, receiver):
+        from houston.control.demos import translate
+
+        self.corrections += 1
+        if self.corrections == 1:
             self.y0 = receiver.measured_cp()[:3, 1].copy()
             translate(receiver, self.off_m * self.y0)
-        elif self.calls == 2:
+
+    def refine(self, receiver):
+        from houston.control.demos import translate
+
+        self.refines += 1
+        if self.refines == 2:
             translate(receiver, -self.back_m * self.y0)
 
 
@@ -200,21 +206,26 @@ def _verified_run(world, correction, config_id=5, verify=None):
 
 
 @pytest.mark.slow
-def test_a_verified_grasp_catches_a_miss_and_retries_while_the_giver_holds(gentle_sim_options):
+def test_a_verified_grasp_searches_across_the_wire_from_its_miss_while_the_giver_holds(gentle_sim_options):
+    """6 mm off the wire: a miss; the search goes 3 mm either side of where the jaws closed
+    (without the look here), one of which is 3 mm from the wire, close enough, and never asks the
+    correction again (its answer was the miss)."""
     world = SimWorld(options=gentle_sim_options)
     try:
-        blind = VerifyConfig(look_in_place=False)
-        result, events, holders_seen = _verified_run(world, _MissFirst(1), verify=blind)
-        verdicts = [e for e in events if e.phase == "verify"]
-        assert (
-            len(verdicts) == 2 and "empty" in verdicts[0].text and "stopped on the wire" in verdicts[1].text
+        correction = _MissFirst(1, off_m=0.006)
+        result, events, holders_seen = _verified_run(
+            world, correction, verify=VerifyConfig(look_in_place=False)
         )
-        assert [e.iteration for e in verdicts] == [0, 1]
+        verdicts = [e for e in events if e.phase == "verify"]
+        assert len(verdicts) in (2, 3) and "empty" in verdicts[0].text
+        assert "stopped on the wire" in verdicts[-1].text
+        assert [e.iteration for e in verdicts] == list(range(len(verdicts)))
         assert result.success and tuple(world.holders) == ("PSM2",)
         assert all(holders_seen), "the needle was dropped during a verified retry"
+        assert correction.calls == 1 and not any(e.phase == "look" for e in events)
         closes = [i for i, e in enumerate(events) if e.phase == "close"]
         release = next(i for i, e in enumerate(events) if e.phase == "release")
-        assert len(closes) == 2 and release > closes[-1]
+        assert len(closes) == len(verdicts) and release > closes[-1]
     finally:
         world.close()
 
@@ -226,7 +237,7 @@ def test_a_verified_grasp_that_keeps_missing_gives_up_with_the_giver_holding(gen
         result, events, holders_seen = _verified_run(world, _MissFirst(99))
         assert not result.success and result.phase == "verify"
         assert tuple(world.holders) == ("PSM1",) and all(holders_seen)
-        assert len([e for e in events if e.phase == "close"]) == VerifyConfig().attempts
+        assert len([e for e in events if e.phase == "close"]) == VerifyConfig().max_closes == 4
         assert not any(e.phase == "release" for e in events)
     finally:
         world.close()
@@ -252,8 +263,7 @@ def test_after_a_close_on_nothing_the_retry_looks_where_the_jaws_are_and_closes_
 @pytest.mark.slow
 def test_the_retries_after_the_look_go_to_the_side_it_moved_toward(gentle_sim_options):
     """8 mm off, the look brings the jaws 2 mm back (still off the wire); the next close backs
-    off and is offset 2.5 mm on that side, where the configured order would go the other way
-    first (+2.5 mm, its second offset, was the look's turn)."""
+    off and goes down 3 mm further that way from where the look closed, without the correction."""
     world = SimWorld(options=gentle_sim_options)
     try:
         correction = _OffThenBack(0.008, 0.002)
@@ -262,9 +272,10 @@ def test_the_retries_after_the_look_go_to_the_side_it_moved_toward(gentle_sim_op
         assert len(verdicts) >= 3 and "empty" in verdicts[0] and "empty" in verdicts[1]
         approaches = [e.T_world_target[:3, 3] for e in events if e.phase == "grasp" and e.text == "approach"]
         toward = -correction.y0  # the look moved the jaws this way
-        first, third = approaches[0], approaches[1]  # the first close's point, the third's
-        assert (third - first) @ toward == pytest.approx(0.0025, abs=0.0006)
+        first, third = approaches[0], approaches[1]  # the first close's approach, the third's
+        assert (third - first) @ toward == pytest.approx(-0.008 + 0.002 + 0.003, abs=0.0006)
         assert phases_in_order([e.phase for e in events], ["close", "look", "close", "verify", "close"])
+        assert (correction.corrections, correction.refines) == (1, 2)  # the search asks neither
     finally:
         world.close()
 
@@ -276,10 +287,10 @@ def phases_in_order(phases, wanted):
 
 
 def test_verify_config_is_checked():
-    with pytest.raises(ConfigError, match="attempts"):
-        VerifyConfig(attempts=9)
-    with pytest.raises(ConfigError, match="retry_offsets_m"):
-        VerifyConfig(retry_offsets_m=(0.0, 0.02, 0.0, 0.0))
+    for offsets in ((0.0,), (0.02,), (0.001,) * 5, (float("nan"),)):
+        with pytest.raises(ConfigError, match="search_offsets_m"):
+            VerifyConfig(search_offsets_m=offsets)
+    assert VerifyConfig(look_in_place=False, search_offsets_m=()).max_closes == 1
 
 
 class _BlindUntilReacquired:
