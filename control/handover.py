@@ -82,17 +82,19 @@ class VerifyConfig:
     repeating it. After jaws that closed on nothing (their stop angle says empty), with
     `look_in_place`, the receiver opens them where they are, lets the correction look again at
     the grasp height (its `refine`: the wire now between or beside the open jaws) and closes
-    there. Then each
-    of `search_offsets_m` in turn: the receiver backs off, the needle is looked at again, and the
-    jaws go down that far (m) across the perceived wire from where they last closed (moved as the
-    needle was seen to move), without asking the correction again (its answer was the miss); the
-    first offset on the side the look moved the jaws toward (the signs as given when it did not
-    move them). After the last miss the handover fails in phase `verify`, the giver still
-    holding the needle. A needle lost before the grasp (acquisition, presentation or positioning
-    failed) is acquired again up to `reacquisitions` times."""
+    there. Then each of `search_offsets_m` in turn: the receiver backs off, the needle is looked
+    at again, and the jaws go down that far (m) across the perceived wire from where they last
+    closed (moved as the needle was seen to move), without asking the correction again (its
+    answer was the miss); the first offset on the side the look moved the jaws toward (the signs
+    as given when it did not move them). Then `fresh_attempts` closes planned afresh, the
+    correction run again from the planned point (a first answer far off the wire is not near a
+    search's reach). After the last miss the handover fails in phase `verify`, the giver still
+    holding the needle. A needle lost before the grasp (acquisition,
+    presentation or positioning failed) is acquired again up to `reacquisitions` times."""
 
     search_offsets_m: tuple[float, ...] = (0.003, -0.003)
     look_in_place: bool = True
+    fresh_attempts: int = 1
     reacquisitions: int = 2
 
     def __post_init__(self) -> None:
@@ -103,11 +105,13 @@ class VerifyConfig:
             )
         if not 0 <= self.reacquisitions <= 5:
             raise ConfigError(f"verify.reacquisitions: must be within 0..5, got {self.reacquisitions!r}")
+        if not 0 <= self.fresh_attempts <= 3:
+            raise ConfigError(f"verify.fresh_attempts: must be within 0..3, got {self.fresh_attempts!r}")
 
     @property
     def max_closes(self) -> int:
         """How many times the receiver may close on the wire in one handover."""
-        return 1 + int(self.look_in_place) + len(self.search_offsets_m)
+        return 1 + int(self.look_in_place) + len(self.search_offsets_m) + self.fresh_attempts
 
 
 # Where on the arc the receiver grasps (rad from the tip): the controller's grasp point, and the
@@ -483,30 +487,41 @@ class HandoverController:
         """The verified grasp's checks and retries after the first close (`VerifyConfig`):
         `planned` the first close's planned grasp point, `p_close` where the encoders put the
         jaws as they closed (world, m, (3,) each)."""
-        closes = 1
-        check = self.check(receiver)
-        self._emit("verify", receiver.name, iteration=0, text=check.reason)
-        moved = np.zeros(3)
-        looks = verify.look_in_place and not check.jaws_stopped
-        retries: list[float | None] = ([None] if looks else []) + list(verify.search_offsets_m)
-        for offset_m in retries:
-            if check.held:
-                return
-            if offset_m is None:
-                moved, p_close = self._look_in_place(receiver)
-            else:
-                self._back_off(receiver)
-                point, tangent = self._plan_grasp(giver)
-                across = across_wire_horizontal(tangent)
-                if float(moved @ across) < 0.0:
-                    across = -across  # the first offset toward where the look moved the jaws
-                aim = p_close + (point - planned) + offset_m * across
-                self._close_on(receiver, point, tangent, aim, correct=False)
+        closes = 0
+
+        def held() -> bool:
+            nonlocal closes
             check = self.check(receiver)
             self._emit("verify", receiver.name, iteration=closes, text=check.reason)
             closes += 1
+            return check.held
+
+        check = self.check(receiver)
+        self._emit("verify", receiver.name, iteration=0, text=check.reason)
+        closes = 1
         if check.held:
             return
+        moved = np.zeros(3)
+        if verify.look_in_place and not check.jaws_stopped:
+            moved, p_close = self._look_in_place(receiver)
+            if held():
+                return
+        for offset_m in verify.search_offsets_m:
+            self._back_off(receiver)
+            point, tangent = self._plan_grasp(giver)
+            across = across_wire_horizontal(tangent)
+            if float(moved @ across) < 0.0:
+                across = -across  # the first offset toward where the look moved the jaws
+            self._close_on(
+                receiver, point, tangent, p_close + (point - planned) + offset_m * across, correct=False
+            )
+            if held():
+                return
+        for _ in range(verify.fresh_attempts):
+            self._back_off(receiver)
+            self._close_on(receiver, *self._plan_grasp(giver))
+            if held():
+                return
         self._back_off(receiver)
         raise _PhaseFailed(
             "verify", f"the receiver missed the wire {closes} times; the giver still holds the needle"

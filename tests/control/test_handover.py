@@ -234,10 +234,13 @@ def test_a_verified_grasp_searches_across_the_wire_from_its_miss_while_the_giver
 def test_a_verified_grasp_that_keeps_missing_gives_up_with_the_giver_holding(gentle_sim_options):
     world = SimWorld(options=gentle_sim_options)
     try:
-        result, events, holders_seen = _verified_run(world, _MissFirst(99))
+        correction = _MissFirst(99)
+        result, events, holders_seen = _verified_run(world, correction)
         assert not result.success and result.phase == "verify"
         assert tuple(world.holders) == ("PSM1",) and all(holders_seen)
-        assert len([e for e in events if e.phase == "close"]) == VerifyConfig().max_closes == 4
+        # The first close, the look, two searches and one close planned afresh.
+        assert len([e for e in events if e.phase == "close"]) == VerifyConfig().max_closes == 5
+        assert correction.calls == 2  # the policies asked again only by the fresh attempt
         assert not any(e.phase == "release" for e in events)
     finally:
         world.close()
@@ -290,7 +293,9 @@ def test_verify_config_is_checked():
     for offsets in ((0.0,), (0.02,), (0.001,) * 5, (float("nan"),)):
         with pytest.raises(ConfigError, match="search_offsets_m"):
             VerifyConfig(search_offsets_m=offsets)
-    assert VerifyConfig(look_in_place=False, search_offsets_m=()).max_closes == 1
+    assert VerifyConfig(look_in_place=False, search_offsets_m=(), fresh_attempts=0).max_closes == 1
+    with pytest.raises(ConfigError, match="fresh_attempts"):
+        VerifyConfig(fresh_attempts=4)
 
 
 class _BlindUntilReacquired:
