@@ -28,13 +28,15 @@ def results_trials(run: Path) -> list[dict[str, Any]]:
 
 def why_lines(records: Iterable[Mapping[str, Any]], verbose: bool = True) -> list[str]:
     """The report's lines from a run's trial records: each failed trial (with `verbose`), then a
-    cause table per method. Trials recorded before the evidence was (issue 31) are counted apart."""
+    cause table per method and suite (single, multi, unseen: a chain's last handover and an
+    unseen needle fail differently from a single handover). Trials recorded before the evidence
+    was (issue 31) are counted apart."""
     failed = [r for r in records if not r.get("success")]
     by_method: dict[str, list[tuple[str, str]]] = {}
     unexplained: dict[str, int] = {}
     out: list[str] = []
     for r in failed:
-        method = str(r.get("method"))
+        method = str(r.get("method")) + (f" ({r['suite']})" if r.get("suite") else "")
         if r.get("evidence") is None:
             unexplained[method] = unexplained.get(method, 0) + 1
             continue

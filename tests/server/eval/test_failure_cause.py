@@ -92,8 +92,18 @@ def test_the_why_report_counts_causes_per_method_and_direction():
         {"key": "c", "method": "houston", "giver": "PSM2", "success": False, "evidence": lost},
         {"key": "d", "method": "houston", "giver": "PSM2", "success": True},
         {"key": "e", "method": "open_loop", "giver": "PSM2", "success": False},
+        {
+            "key": "f",
+            "method": "houston",
+            "suite": "multi",
+            "giver": "PSM1",
+            "success": False,
+            "evidence": lost,
+        },
     ]
     lines = why_lines(records)
+    assert "houston (multi): 1 failed trials by cause and direction" in lines  # apart from the singles'
+    assert "houston: 3 failed trials by cause and direction" in lines
     assert "a (-): pi_x wrong" in lines
     assert "| pi_x wrong | 1 | 1 | 2 |" in lines and "| lost before the grasp | 0 | 1 | 1 |" in lines
     assert "| all | 1 | 2 | 3 |" in lines
