@@ -489,22 +489,21 @@ class HandoverController:
         jaws as they closed (world, m, (3,) each)."""
         closes = 0
 
-        def held() -> bool:
+        def verdict() -> GraspCheck:
+            """The check after a close, said as that close's verdict."""
             nonlocal closes
             check = self.check(receiver)
             self._emit("verify", receiver.name, iteration=closes, text=check.reason)
             closes += 1
-            return check.held
+            return check
 
-        check = self.check(receiver)
-        self._emit("verify", receiver.name, iteration=0, text=check.reason)
-        closes = 1
+        check = verdict()
         if check.held:
             return
         moved = np.zeros(3)
         if verify.look_in_place and not check.jaws_stopped:
             moved, p_close = self._look_in_place(receiver)
-            if held():
+            if verdict().held:
                 return
         for offset_m in verify.search_offsets_m:
             self._back_off(receiver)
@@ -515,12 +514,12 @@ class HandoverController:
             self._close_on(
                 receiver, point, tangent, p_close + (point - planned) + offset_m * across, correct=False
             )
-            if held():
+            if verdict().held:
                 return
         for _ in range(verify.fresh_attempts):
             self._back_off(receiver)
             self._close_on(receiver, *self._plan_grasp(giver))
-            if held():
+            if verdict().held:
                 return
         self._back_off(receiver)
         raise _PhaseFailed(

@@ -40,14 +40,23 @@ class Oracle:
         return np.array([1 if self.target[self.k] > here else -1])
 
 
-def test_stepping_with_beta_decay_converges_below_the_stop_threshold():
+def _bench(arm="PSM2"):
+    """A world without cable error at configuration 0, its receiving `arm` and the crops'
+    cameras."""
     world = SimWorld(options=SimOptions(cable=CableErrorConfig().scaled(0.0)))
     world.reset(0)
-    arm = SimArm(world, "PSM2")
+    return world, SimArm(world, arm), {n: SimCamera(world, n) for n in ("stereo_left", "overhead")}
+
+
+def _oracles(world, target):
+    return {("PSM2", a): Oracle(world, "PSM2", target, a) for a in "xy"}
+
+
+def test_stepping_with_beta_decay_converges_below_the_stop_threshold():
+    world, arm, cameras = _bench()
     target = world.T_world_tool_true("PSM2")[:3, 3] + np.array([0.0031, -0.0024, 0.0])
-    policies = {("PSM2", a): Oracle(world, "PSM2", target, a) for a in "xy"}
+    policies = _oracles(world, target)
     steps = []
-    cameras = {n: SimCamera(world, n) for n in ("stereo_left", "overhead")}
     every_axis = GraspPolicyConfig(min_across_wire=0.0)
     record = lambda axis, i, s: steps.append((axis, s))  # noqa: E731
     LearnedCorrection(policies, cameras, every_axis, on_step=record).correct(arm)
@@ -69,11 +78,8 @@ class SharedOracle:
 
 
 def test_shared_stepping_moves_both_axes_at_once_and_converges():
-    world = SimWorld(options=SimOptions(cable=CableErrorConfig().scaled(0.0)))
-    world.reset(0)
-    arm = SimArm(world, "PSM1")
+    world, arm, cameras = _bench("PSM1")
     target = world.T_world_tool_true("PSM1")[:3, 3] + np.array([-0.0027, 0.0035, 0.0])
-    cameras = {n: SimCamera(world, n) for n in ("stereo_left", "overhead")}
     steps = []
     correction = SharedCorrection(
         {"PSM1": SharedOracle(world, "PSM1", target)}, cameras, GraspPolicyConfig(min_across_wire=0.0)
@@ -99,14 +105,11 @@ def test_an_axis_along_the_wire_is_not_corrected():
     assert across_wire("x", np.array([1.0, 0.0, 0.0])) == pytest.approx(0.0)
     assert across_wire("y", np.array([1.0, 0.0, 0.3])) == pytest.approx(1.0)
     assert across_wire("x", np.array([1.0, 1.0, 0.0])) == pytest.approx(np.sqrt(0.5))
-    world = SimWorld(options=SimOptions(cable=CableErrorConfig().scaled(0.0)))
-    world.reset(0)
-    arm = SimArm(world, "PSM2")
+    world, arm, cameras = _bench()
     wire = arm.measured_cp()[:3, 0]
     start = world.T_world_tool_true("PSM2")[:3, 3]
     target = start + np.array([0.003, 0.003, 0.0])
-    policies = {("PSM2", a): Oracle(world, "PSM2", target, a) for a in "xy"}
-    cameras = {n: SimCamera(world, n) for n in ("stereo_left", "overhead")}
+    policies = _oracles(world, target)
     across = {a: across_wire(a, wire) for a in "xy"}
     assert abs(across["x"] - across["y"]) > 0.1  # the jaws are not at 45 degrees here
     threshold = (across["x"] + across["y"]) / 2  # one axis passes, the other does not
@@ -128,11 +131,8 @@ class Unsure:
 
 
 def test_an_unsure_vote_is_reported_as_a_step_of_zero_and_moves_nothing():
-    world = SimWorld(options=SimOptions(cable=CableErrorConfig().scaled(0.0)))
-    world.reset(0)
-    arm = SimArm(world, "PSM2")
+    world, arm, cameras = _bench()
     start = world.T_world_tool_true("PSM2")[:3, 3].copy()
-    cameras = {n: SimCamera(world, n) for n in ("stereo_left", "overhead")}
     cfg = GraspPolicyConfig(min_across_wire=0.0)
     steps = []
     policies = {("PSM2", a): Unsure() for a in "xy"}
@@ -142,12 +142,9 @@ def test_an_unsure_vote_is_reported_as_a_step_of_zero_and_moves_nothing():
 
 
 def test_refine_corrects_only_its_axes_from_its_smaller_first_step():
-    world = SimWorld(options=SimOptions(cable=CableErrorConfig().scaled(0.0)))
-    world.reset(0)
-    arm = SimArm(world, "PSM2")
+    world, arm, cameras = _bench()
     target = world.T_world_tool_true("PSM2")[:3, 3] + np.array([0.0015, -0.0012, 0.0])
-    policies = {("PSM2", a): Oracle(world, "PSM2", target, a) for a in "xy"}
-    cameras = {n: SimCamera(world, n) for n in ("stereo_left", "overhead")}
+    policies = _oracles(world, target)
     cfg = GraspPolicyConfig(min_across_wire=0.0, refine_axes=("y",), refine_initial_step_m=0.001)
     steps = []
     LearnedCorrection(policies, cameras, cfg, on_step=lambda axis, i, s: steps.append((axis, s))).refine(arm)
