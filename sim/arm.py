@@ -38,7 +38,7 @@ class SimArm:
         return OperatingState.ENABLED
 
     def measured_jp(self) -> np.ndarray:
-        return self._state.cable.measured(self._state.motion.q)
+        return self._state.cable.measured(self._state.motion.q, self.world.step_index)
 
     def setpoint_jp(self) -> np.ndarray:
         return self._state.motion.q.copy()
@@ -56,7 +56,7 @@ class SimArm:
 
     def jaw_measured(self) -> float:
         """The jaw angle as its encoder reports it (rad; `houston.sim.jaw_encoder`)."""
-        return self._state.encoder.read(float(self._state.jaw.q[0]))
+        return self._state.encoder.read(float(self._state.jaw.q[0]), self.world.step_index)
 
     def _joint(self, q: object) -> CommandResult:
         q_ok = np.asarray(q, dtype=float)

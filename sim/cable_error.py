@@ -16,7 +16,9 @@ geometry and IK, no visual correction of the grasp; `houston eval single --metho
 open_loop`) then succeeds about as often as on the real robot (50% in the paper) and misses
 along y as it did there. The runs that set it are in docs/calibration.md.
 The bias field is fixed per robot (`robot_seed`): the same configuration has the same bias on
-every trial, as on a real arm; backlash state and noise come from the trial seed.
+every trial, as on a real arm; backlash state and noise come from the trial seed, and the noise
+of a read from the simulated instant too (`houston.sim.instant_noise`): reading the encoders
+changes nothing about what is read next.
 """
 
 from __future__ import annotations
@@ -26,11 +28,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from houston.core.errors import ConfigError
+from houston.sim.instant_noise import InstantNoise
 
 __all__ = ["CableErrorConfig", "CableErrorModel"]
 
 # Joint-space length scales of the bias field: radians for revolute joints, metres for insertion.
 _JOINT_SCALE = np.array([1.0, 1.0, 0.05, 1.0, 1.0, 1.0])
+# The backlash's resting place is drawn in a stream of its own, beside the encoder noise.
+_BACKLASH_SALT = 3
 
 
 def _six(name: str, value: tuple[float, ...]) -> np.ndarray:
@@ -87,7 +92,7 @@ class CableErrorModel:
         self._phase = robot_rng.uniform(0, 2 * np.pi, size=(6, k))
         self._weight = robot_rng.uniform(-1, 1, size=(6, k + 1))
         self._weight /= np.abs(self._weight).sum(axis=1, keepdims=True)
-        self._rng = np.random.default_rng([trial_seed, arm_index, 1])
+        self._noise_draw = InstantNoise(trial_seed, arm_index, 1)
         self._play: np.ndarray | None = None
 
     def bias(self, q_enc: np.ndarray) -> np.ndarray:
@@ -97,9 +102,13 @@ class CableErrorModel:
         waves = np.sin(np.einsum("jkd,d->jk", self._freq, q_enc) + self._phase)
         return self._amplitude * (self._weight[:, 0] + np.sum(self._weight[:, 1:] * waves, axis=1))
 
-    def reset(self, q_enc: np.ndarray) -> None:
-        """Start a trial at q_enc with the backlash resting at a random place in its band."""
-        offset = self._rng.uniform(-0.5, 0.5, size=6) * self._width if self.config.enabled else 0.0
+    def reset(self, q_enc: np.ndarray, step_index: int = 0) -> None:
+        """Start at q_enc with the backlash resting at a random place in its band, drawn for the
+        instant `step_index` (the world's physics step)."""
+        if self.config.enabled:
+            offset = (self._noise_draw.uniform(step_index, 6, salt=_BACKLASH_SALT) - 0.5) * self._width
+        else:
+            offset = 0.0
         self._play = np.asarray(q_enc, dtype=float) + offset
 
     def true_joints(self, q_enc: np.ndarray) -> np.ndarray:
@@ -112,7 +121,8 @@ class CableErrorModel:
         self._play = np.clip(self._play, q_enc - half, q_enc + half)
         return self._play + self.bias(q_enc)
 
-    def measured(self, q_enc: np.ndarray) -> np.ndarray:
-        """What the encoders report (6,): q_enc plus noise."""
-        noise = self._rng.normal(size=6) * self._noise if self.config.enabled else 0.0
+    def measured(self, q_enc: np.ndarray, step_index: int) -> np.ndarray:
+        """What the encoders report (6,) at the instant `step_index` (the world's physics step):
+        q_enc plus that instant's noise, the same however often it is read."""
+        noise = self._noise_draw.normal(step_index, 6) * self._noise if self.config.enabled else 0.0
         return np.asarray(q_enc, dtype=float) + noise

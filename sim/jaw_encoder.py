@@ -1,7 +1,8 @@
 """The jaw angle as the LND's encoder reports it: the true angle plus a calibration offset fixed
 per robot and noise on every read. Jaws that close on the wire stop short of their closed angle
 (`houston.sim.grasp.GraspRule.held_angle_rad`), so the measured angle tells a held wire from
-empty jaws, as on the real instrument, but only through this noise."""
+empty jaws, as on the real instrument, but only through this noise. The noise is keyed to the
+simulated instant (`houston.sim.instant_noise`), so a read changes nothing about the next."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from houston.core.errors import ConfigError
+from houston.sim.instant_noise import InstantNoise
 
 __all__ = ["JawEncoder", "JawEncoderConfig"]
 
@@ -31,14 +33,16 @@ class JawEncoderConfig:
 
 
 class JawEncoder:
-    """One arm's jaw encoder: `read(true_angle)` is what the arm reports (rad)."""
+    """One arm's jaw encoder: `read(true_angle, step_index)` is what the arm reports (rad)."""
 
     def __init__(self, config: JawEncoderConfig, arm_index: int, trial_seed: int) -> None:
         robot = np.random.default_rng([config.robot_seed, arm_index])
         self.offset_rad = float(robot.uniform(-1.0, 1.0) * config.max_offset_rad)
         self._noise = config.noise_std_rad
-        self._rng = np.random.default_rng([trial_seed, arm_index, 2])
+        self._noise_draw = InstantNoise(trial_seed, arm_index, 2)
 
-    def read(self, true_angle_rad: float) -> float:
-        """The measured jaw angle (rad) when the jaws are at `true_angle_rad`."""
-        return float(true_angle_rad) + self.offset_rad + float(self._rng.normal()) * self._noise
+    def read(self, true_angle_rad: float, step_index: int) -> float:
+        """The measured jaw angle (rad) when the jaws are at `true_angle_rad` at the instant
+        `step_index` (the world's physics step)."""
+        noise = float(self._noise_draw.normal(step_index, 1)[0]) * self._noise
+        return float(true_angle_rad) + self.offset_rad + noise

@@ -357,7 +357,7 @@ class SimWorld:
         generation and tests; commands go through SimArm)."""
         arm = self.arms[arm_name]
         arm.motion.reset(np.asarray(q_enc, dtype=float))
-        arm.cable.reset(arm.motion.q)
+        arm.cable.reset(arm.motion.q, self.step_index)
         arm.q_true = arm.cable.true_joints(arm.motion.q)
 
     def T_world_tool_true(self, arm_name: str) -> np.ndarray:
@@ -425,6 +425,12 @@ class SimWorld:
             )
 
     # ------------------------------------------------------------------ time
+    @property
+    def step_index(self) -> int:
+        """Physics steps since the trial's reset: the simulated instant that keyed noise is drawn
+        for (`houston.sim.instant_noise`)."""
+        return max(0, round(self.time_s / self.dt_s))
+
     def step(self, n: int = 1) -> None:
         """Advance simulated time by n physics steps."""
         for _ in range(n):

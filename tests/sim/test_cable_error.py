@@ -15,7 +15,7 @@ Q = np.array([0.55, 0.05, 0.135, 0.3, -0.2, 0.1])
 def test_disabled_model_is_exact():
     model = CableErrorModel(CableErrorConfig().scaled(0.0), 0, 0)
     np.testing.assert_array_equal(model.true_joints(Q), Q)
-    np.testing.assert_array_equal(model.measured(Q), Q)
+    np.testing.assert_array_equal(model.measured(Q, 5), Q)
 
 
 def test_bias_is_bounded_and_fixed_per_robot():
@@ -62,8 +62,20 @@ def test_small_reversal_inside_the_band_does_not_move_the_tool():
 def test_measured_noise_has_the_configured_spread():
     cfg = CableErrorConfig()
     model = CableErrorModel(cfg, 0, 3)
-    samples = np.array([model.measured(Q) for _ in range(4000)]) - Q
+    samples = np.array([model.measured(Q, step) for step in range(4000)]) - Q
     np.testing.assert_allclose(samples.std(axis=0), cfg.encoder_noise_std, rtol=0.1)
+
+
+def test_measured_noise_is_keyed_to_the_instant_not_to_the_number_of_reads():
+    cfg = CableErrorConfig()
+    watched, unwatched = CableErrorModel(cfg, 0, 3), CableErrorModel(cfg, 0, 3)
+    for step in range(50):
+        for _ in range(step % 4):  # a passive reader's extra reads, some instants more than others
+            watched.measured(Q, step)
+        np.testing.assert_array_equal(watched.measured(Q, step), unwatched.measured(Q, step))
+    assert not np.array_equal(watched.measured(Q, 1), watched.measured(Q, 2))
+    other_trial = CableErrorModel(cfg, 0, 4)
+    assert not np.array_equal(other_trial.measured(Q, 1), watched.measured(Q, 1))
 
 
 def test_tool_tip_error_is_a_few_mm_and_degrees():

@@ -132,7 +132,11 @@ def test_jaws_stop_on_the_wire_and_the_encoder_tells_held_from_empty(exact_world
     held = grasp_with_receiver(exact_world)
     angle = exact_world.arms["PSM2"].held_angle
     assert np.deg2rad(4.0) < angle < np.deg2rad(14.0)
-    readings = [held.jaw_measured() for _ in range(50)]
+    readings = []
+    for _ in range(50):  # one read per physics step: within one step the encoder reads one value
+        exact_world.step(1)
+        readings.append(held.jaw_measured())
+    assert held.jaw_measured() == readings[-1]
     assert abs(np.mean(readings) - angle) <= encoder.max_offset_rad + encoder.noise_std_rad
     assert np.std(readings) == pytest.approx(encoder.noise_std_rad, rel=0.4)
     exact_world.reset(2)

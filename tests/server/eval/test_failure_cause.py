@@ -127,5 +127,7 @@ def test_a_failed_trial_carries_its_evidence_and_cause():
     evidence = TrialEvidence.from_json(outcome.evidence)
     assert outcome.cause == cause_of(evidence) == "pi_y never stepped"
     assert evidence.planned and evidence.steps == () and evidence.arm_error_m is not None
-    assert evidence.needed_at_close_m == pytest.approx(evidence.needed_at_approach_m, abs=2e-4)
+    # Nothing stepped: only the descent moved the jaws against the wire (the arm's error changes
+    # with its configuration by up to a millimetre over it; docs/eval/why).
+    assert evidence.needed_at_close_m == pytest.approx(evidence.needed_at_approach_m, abs=1e-3)
     assert abs(evidence.needed_at_close_m[1]) >= ON_WIRE_M

@@ -2,13 +2,18 @@
 
 import json
 
+import numpy as np
 import pytest
 
+import houston.server.eval.trial as trial_module
 from houston.control.grasp_policy import GraspPolicyConfig
 from houston.control.methods import METHOD_NAMES, METHODS
+from houston.control.read_listeners import ListenedCamera
 from houston.core.errors import ConfigError
 from houston.server.cli import main
 from houston.server.eval.trial import run_trial
+from houston.server.recordings.writer import TrialRecorder
+from houston.sim.arm import sim_arms
 from houston.sim.world import SimWorld
 
 
@@ -78,3 +83,51 @@ def test_phase_times_add_up_to_the_trial(world):
         sum(outcome.phase_s.values()) <= outcome.sim_s_per_handover * max(outcome.handovers, 1) + 0.005
     )  # phases rounded to ms
     assert_scored_from_the_plan_and_the_close(outcome)
+
+
+class _Watcher:
+    """A passive reader beside the controller, as a console or a bench's probe is: at every
+    camera read it reads every arm's encoders and jaw (and nothing else)."""
+
+    def __init__(self, world):
+        self.arms = sim_arms(world)
+        self.reads = 0
+
+    def wrap(self, cameras):
+        return {name: ListenedCamera(name, camera, self.on_read) for name, camera in cameras.items()}
+
+    def on_read(self, name, camera, image):
+        for arm in self.arms.values():
+            arm.measured_jp(), arm.measured_cp(), arm.jaw_measured()
+        self.reads += 1
+
+
+def _run_and_pose(world, recorder=None, **kwargs):
+    outcome = run_trial(world, recorder=recorder, **kwargs)
+    poses = {name: world.T_world_tool_true(name) for name in world.arms}
+    return outcome, poses, world.T_world_needle(), tuple(world.holders)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("config_id", "giver", "method"), [(5, "PSM1", "houston"), (12, "PSM2", "houston_verified")]
+)
+def test_a_trial_repeats_exactly_whoever_watches(world, monkeypatch, config_id, giver, method):
+    """Recorded, unrecorded, or with a reader of every arm at every camera read: the same events
+    at the same simulated instants, the same outcome and the same final poses, bit for bit (the
+    encoders' noise is keyed to the instant, not to the number of reads)."""
+    trial = dict(config_id=config_id, giver=giver, method_name=method, seed=17, repeat=2)
+    plain = _run_and_pose(world, **trial)
+    recorded = _run_and_pose(world, recorder=TrialRecorder(), **trial)
+    watcher = _Watcher(world)
+    rig = trial_module.sim_rig
+    monkeypatch.setattr(trial_module, "sim_rig", lambda w, wrap=None: rig(w, watcher.wrap))
+    watched = _run_and_pose(world, **trial)
+    assert watcher.reads > 10
+    for other in (recorded, watched):
+        assert other[0].events == plain[0].events
+        assert other[0].to_json() == plain[0].to_json()
+        for name, T in plain[1].items():
+            np.testing.assert_array_equal(other[1][name], T)
+        np.testing.assert_array_equal(other[2], plain[2])
+        assert other[3] == plain[3]
