@@ -72,6 +72,10 @@ SETTLED_SAMPLES = 5
 STALE_AFTER_S = 1.0
 
 
+# A header stamp is whole nanoseconds: a simulated time compared with one is compared to within this.
+STAMP_RESOLUTION_S = 1e-9
+
+
 def header_stamp_s(payload: bytes) -> float:
     """Stamp (s) of a CDR message whose first field is a std_msgs/Header."""
     sec, nanosec = struct.unpack_from("<iI", payload, 4)
@@ -159,6 +163,20 @@ class BusConnection:
                 remaining = end - time.monotonic()
                 if remaining <= 0:
                     return None
+                self._cond.wait(remaining)
+
+    def wait_stamp(self, name: str, at_least_s: float, timeout_s: float) -> bool:
+        """Block until the newest sample of `name` (a message whose first field is a Header) is
+        stamped `at_least_s` (s) or later; False on timeout."""
+        end = time.monotonic() + timeout_s
+        with self._cond:
+            while True:
+                sample = self._latest.get(name)
+                if sample is not None and header_stamp_s(sample[0]) >= at_least_s - STAMP_RESOLUTION_S:
+                    return True
+                remaining = end - time.monotonic()
+                if remaining <= 0:
+                    return False
                 self._cond.wait(remaining)
 
     def publish(self, name: str, message: Any) -> None:
@@ -517,7 +535,13 @@ class BusSimControl:
         self._arms = list(arms)
         self._timeout_s = timeout_s
         self._reset_window_s = 2.0
+        self._replied_time_s: float | None = None
         connection.subscribe(CLOCK.name)
+
+    def replied_time_s(self) -> float:
+        """The sim time (s) the last reset or step here replied with; the clock key's latest
+        before either."""
+        return self.sim_time_s() if self._replied_time_s is None else self._replied_time_s
 
     def reset(self, config_id: int, needle_id: int = 1, seed: int = 0, giver: str = "PSM1") -> None:
         SimReset = msg_class("houston_msgs/msg/SimReset")
@@ -527,6 +551,7 @@ class BusSimControl:
         reply = self._conn.query("sim/reset", request, "houston_msgs/msg/SimReply", self._timeout_s)
         if not reply.ok:
             raise ConfigError(reply.reason)
+        self._replied_time_s = float(reply.sim_time_s)
         # Samples published before the reset may still be in flight. They are stamped no earlier
         # than the last one seen before it, and the new trial's clock restarts near zero.
         newest = float(reply.sim_time_s) + self._reset_window_s
@@ -544,16 +569,24 @@ class BusSimControl:
                     break
                 seq = sample[2]
 
-    def step(self, duration_s: float) -> float:
-        """Advance simulated time by duration_s (s); returns the sim time after."""
+    def step(self, duration_s: float, until_idle: str = "") -> tuple[float, bool]:
+        """Advance simulated time by `duration_s` (s, whole physics steps) or, with `until_idle`
+        an arm's name, until that arm is still (at most that long). Returns the sim time after
+        and whether the arm came to rest, once every arm's state at that instant is cached here
+        (so what is read next is of the new instant)."""
         reply = self._conn.query(
             "sim/step",
-            msg_class("houston_msgs/msg/SimStep")(duration_s=duration_s),
+            msg_class("houston_msgs/msg/SimStep")(duration_s=duration_s, until_idle=until_idle),
             "houston_msgs/msg/SimReply",
+            self._timeout_s + duration_s,
         )
         if not reply.ok:
             raise HoustonError(reply.reason)
-        return float(reply.sim_time_s)
+        after = self._replied_time_s = float(reply.sim_time_s)
+        for key in (*(key for arm in self._arms for key in arm.state_keys()), CLOCK.name):
+            if not self._conn.wait_stamp(key, after, self._timeout_s):
+                raise BusUnavailable(f"no {key} at sim time {after:.3f} s after a step")
+        return after, bool(reply.idle)
 
     def hold_plate(self, arm: str, target: CharucoTarget) -> None:
         self._plate(arm, target)

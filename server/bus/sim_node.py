@@ -59,6 +59,9 @@ from houston.sim.world import SimWorld
 
 log = logging.getLogger(__name__)
 
+MAX_STEP_S = 60.0
+"""The longest simulated time one sim/step may ask for (s)."""
+
 
 def _reply(query: zenoh.Query, message: Any) -> None:
     query.reply(query.key_expr, encode(message))
@@ -188,8 +191,23 @@ class SimNode:
                     query.reply_err(str(exc).encode())
                     query.drop()
 
-    def _sim_reply(self, ok: bool, reason: str = "") -> Any:
-        return msg_class("houston_msgs/msg/SimReply")(ok=ok, reason=reason, sim_time_s=self.world.time_s)
+    def _sim_reply(self, ok: bool, reason: str = "", idle: bool = False) -> Any:
+        return msg_class("houston_msgs/msg/SimReply")(
+            ok=ok, reason=reason, sim_time_s=self.world.time_s, idle=idle
+        )
+
+    def _step(self, duration_s: float, until_idle: str) -> bool:
+        """Advance time by `duration_s` in whole physics steps or, with `until_idle` an arm's
+        name, until that arm is still (at most that long); whether it is still after."""
+        if not (np.isfinite(duration_s) and 0 <= duration_s <= MAX_STEP_S):
+            raise HoustonError(f"step duration must be within 0..{MAX_STEP_S:g} s, got {duration_s}")
+        if not until_idle:
+            self.world.step(round(duration_s / self.world.dt_s))
+            return True
+        if until_idle not in self.arms:
+            raise HoustonError(f"until_idle: unknown arm {until_idle!r}; expected one of {sorted(self.arms)}")
+        arm = self.arms[until_idle]
+        return self.world.run_until(lambda: not arm.is_moving(), duration_s)
 
     def _serve(self, name: str, query: zenoh.Query) -> None:
         payload = query.payload.to_bytes() if query.payload is not None else b""
@@ -206,13 +224,16 @@ class SimNode:
                 _reply(query, self._sim_reply(False, str(exc)))
             self._publish_state()
         elif name == "sim/step":
+            # Commands sent before the step are in their queues by now (one session, in order):
+            # they act before time passes, so a lockstep client's trial does not depend on when
+            # this node's thread last polled them.
+            self._poll_commands()
             try:
-                duration = float(decode(payload, "houston_msgs/msg/SimStep").duration_s)
-                if not (np.isfinite(duration) and 0 <= duration <= 60):
-                    raise HoustonError(f"step duration must be within 0..60 s, got {duration}")
-                self.world.run_until(lambda: False, duration)
+                request = decode(payload, "houston_msgs/msg/SimStep")
+                idle = self._step(float(request.duration_s), request.until_idle)
                 self._reanchor()
-                _reply(query, self._sim_reply(True))
+                self._publish_state()
+                _reply(query, self._sim_reply(True, idle=idle))
             except HoustonError as exc:
                 _reply(query, self._sim_reply(False, str(exc)))
         elif name == "sim/plate":

@@ -145,7 +145,7 @@ def test_an_interrupt_while_decoding_stays_an_interrupt(monkeypatch):
     from houston.core.errors import Interrupted
     from houston.server.bus import cdr
 
-    payload = cdr.encode(msg_class("houston_msgs/msg/SimStep")(duration_s=1.0))
+    payload = cdr.encode(msg_class("houston_msgs/msg/SimStep")(duration_s=1.0, until_idle=""))
 
     def interrupted(*_):
         raise Interrupted("stopped by SIGINT")
