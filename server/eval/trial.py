@@ -21,6 +21,7 @@ from houston.core.bench import other_arm
 from houston.core.tool import LND_JAW
 from houston.server.eval.failure_cause import PolicyStep, TrialEvidence, cause_of
 from houston.server.eval.failure_mode import FailureClassification, classify, correction_needed_xy_m
+from houston.server.eval.in_hand import in_hand_from_truth
 from houston.server.recordings.writer import TrialRecorder
 from houston.sim.rig import sim_rig
 from houston.sim.scorer import Scorer
@@ -34,7 +35,8 @@ class TrialOutcome:
     close in the last handover tried; `planned_miss_mm`: how far (per axis, horizontally) the
     true wire was from that handover's planned grasp point, None if no grasp was planned; for a
     failed trial, the evidence of its failed handover (`failure_cause.TrialEvidence.to_json`)
-    and the cause it points to."""
+    and the cause it points to; `in_hand`: after each handover done, how the receiver holds the
+    needle (`in_hand.InHandPose.to_json`), what the next handover starts from."""
 
     config_id: int
     giver: str
@@ -52,6 +54,7 @@ class TrialOutcome:
     planned_miss_mm: float | None = None
     evidence: dict | None = None
     cause: str | None = None
+    in_hand: list[dict] = field(default_factory=list)
 
     def to_json(self) -> dict:
         return {k: v for k, v in asdict(self).items() if k != "events"}
@@ -174,6 +177,7 @@ def run_trial(
         recorder.attach(world, controller.arms)
     done, current, mode, phase, perceived = 0, giver, None, None, True
     evidence: TrialEvidence | None = None
+    in_hand: list[dict] = []
     for _ in range(repeat):
         truth = _GraspTruth(current)
         receiver = other_arm(current)
@@ -187,6 +191,9 @@ def run_trial(
             perceived = result.success
             break
         done += 1
+        truth_now = rig.sim.ground_truth()
+        held = in_hand_from_truth(truth_now.T_world_tool[receiver], truth_now.T_world_needle, world.needle)
+        in_hand.append(held.to_json())
         perceived = result.success
         if not result.success:
             break
@@ -210,4 +217,5 @@ def run_trial(
         _mm(last.planned_miss_m),
         None if evidence is None else evidence.to_json(),
         None if evidence is None else cause_of(evidence),
+        in_hand,
     )

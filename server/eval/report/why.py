@@ -1,5 +1,6 @@
 """`houston eval why`: for every failed trial of a run its chain of evidence and its cause
-(`failure_cause`), then the causes counted per method and direction (giver -> receiver)."""
+(`failure_cause`), then the causes counted per method and direction (giver -> receiver), then
+why the chains ended (`chains`: the in-hand pose each handover started from)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from typing import Any
 
 from houston.core.bench import other_arm
 from houston.server.eval.failure_cause import TrialEvidence, cause_of, cause_table
+from houston.server.eval.report.chains import chain_lines
 from houston.server.recordings.results import REPORT_RESULTS
 
 __all__ = ["results_trials", "why_lines"]
@@ -30,7 +32,8 @@ def why_lines(records: Iterable[Mapping[str, Any]], verbose: bool = True) -> lis
     """The report's lines from a run's trial records: each failed trial (with `verbose`), then a
     cause table per method and suite (single, multi, unseen: a chain's last handover and an
     unseen needle fail differently from a single handover). Trials recorded before the evidence
-    was (issue 31) are counted apart."""
+    was (issue 31) are counted apart; then why the chains ended (`chains.chain_lines`)."""
+    records = list(records)
     failed = [r for r in records if not r.get("success")]
     by_method: dict[str, list[tuple[str, str]]] = {}
     unexplained: dict[str, int] = {}
@@ -58,4 +61,6 @@ def why_lines(records: Iterable[Mapping[str, Any]], verbose: bool = True) -> lis
         out.append(f"{method}: {n} failed trials recorded without evidence (run before issue 31's evidence)")
     if not failed:
         out.append("no failed trials")
+    if any(r.get("suite") == "multi" for r in records):
+        out += ["", "Why the chains ended", *chain_lines(records)]
     return out
