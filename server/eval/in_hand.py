@@ -23,6 +23,9 @@ from houston.sim.needle import NeedleSpec
 
 __all__ = ["InHandPose", "in_hand_from_truth", "in_hand_pose", "start_poses"]
 
+# The two jaws are alike: a hold turned half a turn about the jaws' length (z) is the same hold.
+_JAWS_SWAPPED = np.diag([-1.0, -1.0, 1.0])
+_ALIKE_RAD = np.deg2rad(0.5)  # wire frames this close are the same crossing of the jaws
 _ARC_SAMPLES = 2001  # centreline samples searched for the grip point: ~0.01 mm apart on a 12.5 mm needle
 
 
@@ -31,9 +34,11 @@ class InHandPose:
     """The needle in the jaws. `arc_mm`: arc length from the tip to the held point (the
     centreline point nearest the jaws' axis); `depth_mm`: how far along the jaws that point
     is; `tilt_deg`: the wire's angle off the jaws' x axis there (0 in every start
-    configuration); `config_id`: the start configuration whose orientation in the jaws is
-    nearest; `off_start_deg`: the rotation from that orientation (at most 15 deg about the wire
-    between two configurations, their omegas being 30 deg apart); `off_start_arc_mm`: the held
+    configuration); `config_id`: the start configuration whose wire crosses the jaws most nearly
+    as this one does (the wire's own frame at the held point: its tangent, the way to the
+    centre, the needle's normal; either jaw on either side, the jaws being alike);
+    `off_start_deg`: the rotation between the two (at most 15 deg about the wire between two
+    configurations, their omegas being 30 deg apart); `off_start_arc_mm`: the held
     point's arc offset from that configuration's (+: toward the tail)."""
 
     arc_mm: float
@@ -55,6 +60,19 @@ def start_poses(needle: NeedleSpec) -> list[np.ndarray]:
     ]
 
 
+def _start_phi(config_id: int, needle: NeedleSpec) -> float:
+    return grip_angle_rad(StartConfiguration.from_id(config_id), needle)
+
+
+def _grasp_frame_in_jaw(T_jaw_needle_now: np.ndarray, needle: NeedleSpec, phi: float) -> np.ndarray:
+    """The wire's own frame at arc angle `phi` (x the tangent, y toward the centre, z the
+    needle's normal) in the jaw frame (3, 3): how the wire crosses the jaws there, whatever
+    point of the arc it is."""
+    p, t = needle.point(phi), needle.tangent(phi)
+    inward = -p / np.linalg.norm(p)
+    return np.asarray(T_jaw_needle_now, float)[:3, :3] @ np.column_stack([t, inward, np.cross(t, inward)])
+
+
 def in_hand_pose(T_jaw_needle_now: np.ndarray, needle: NeedleSpec) -> InHandPose:
     """Where `needle` sits in the jaws at T_jaw_needle_now (4, 4: the needle frame in the jaw
     frame of the arm holding it)."""
@@ -65,9 +83,18 @@ def in_hand_pose(T_jaw_needle_now: np.ndarray, needle: NeedleSpec) -> InHandPose
     phi = float(angles[i])
     tangent = T[:3, :3] @ needle.tangent(phi)
     tilt = float(np.degrees(np.arccos(np.clip(abs(tangent[0]), 0.0, 1.0))))
-    offsets = [rotation_angle(T[:3, :3], S[:3, :3]) for S in start_poses(needle)]
-    nearest = int(np.argmin(offsets))
-    phi_start = grip_angle_rad(StartConfiguration.from_id(nearest), needle)
+    grasp = _grasp_frame_in_jaw(T, needle, phi)
+    offsets = [
+        min(rotation_angle(grasp, G), rotation_angle(grasp, _JAWS_SWAPPED @ G))
+        for G in (
+            _grasp_frame_in_jaw(S, needle, _start_phi(c, needle)) for c, S in enumerate(start_poses(needle))
+        )
+    ]
+    # Configurations that differ only in where along the arc they hold (end or 30 deg inward)
+    # cross the jaws alike: of those, the one held nearest this point along the arc.
+    alike = [c for c, off in enumerate(offsets) if off <= min(offsets) + _ALIKE_RAD]
+    nearest = min(alike, key=lambda c: abs(phi - _start_phi(c, needle)))
+    phi_start = _start_phi(nearest, needle)
     return InHandPose(
         1e3 * phi * needle.radius_m,
         1e3 * float(points[i, 2]),

@@ -32,7 +32,14 @@ def about_grip(R):
 def test_each_start_configuration_is_measured_as_itself(config_id):
     pose = in_hand_pose(start_poses(NEEDLE)[config_id], NEEDLE)
     phi = grip_angle_rad(StartConfiguration.from_id(config_id), NEEDLE)
-    assert pose.config_id == config_id and pose.off_start_deg == pytest.approx(0.0, abs=1e-6)
+    assert pose.off_start_deg == pytest.approx(0.0, abs=0.05)
+    mine, found = StartConfiguration.from_id(config_id), StartConfiguration.from_id(pose.config_id)
+    # Toward at 180 deg and away at 0 deg (and the reverse) are one hold: the same wire frame in
+    # the jaws, the centre on the same side.
+    same_hold = found.grip is mine.grip and found.curve is not mine.curve
+    assert pose.config_id == config_id or (
+        same_hold and found.omega_rad + mine.omega_rad == pytest.approx(np.pi)
+    )
     assert pose.arc_mm == pytest.approx(1e3 * phi * NEEDLE.radius_m, abs=0.02)
     assert pose.depth_mm == pytest.approx(1e3 * LND_JAW.grip_depth_m, abs=0.01)
     assert pose.tilt_deg < 0.1 and abs(pose.off_start_arc_mm) < 0.02
@@ -102,3 +109,9 @@ def test_a_grasp_in_the_simulator_is_measured_where_it_held(exact_world, arc_deg
     assert pose.tilt_deg < 5.0
     assert abs(pose.depth_mm - 1e3 * LND_JAW.grip_depth_m) < 1.5
     assert pose.off_start_arc_mm < -3.0  # far from the end the single handovers' needles are held at
+
+
+def test_the_same_hold_with_the_jaws_swapped_is_the_same_configuration():
+    swapped = make_T(np.diag([-1.0, -1.0, 1.0])) @ start_poses(NEEDLE)[16]
+    pose = in_hand_pose(swapped, NEEDLE)
+    assert pose.config_id == 16 and pose.off_start_deg == pytest.approx(0.0, abs=0.05)
