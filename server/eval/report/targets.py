@@ -1,4 +1,4 @@
-"""The project's targets beyond the paper (issues 15 and 31), each with a run's figure for it."""
+"""The project's targets beyond the paper (issues 15, 31 and 40), each with a run's figure for it."""
 
 from __future__ import annotations
 
@@ -24,14 +24,15 @@ class Target:
     met: bool | None
 
 
-# The project's targets beyond the paper (issues 15 and 31): success rates as fractions, chain
-# lengths in handovers, the wall time of `houston eval all` in minutes.
+# The project's targets beyond the paper (issue 40's, which raised 15's and 31's): success rates
+# as fractions, chain lengths in handovers, the wall time of `houston eval all` in minutes.
 TARGET_SINGLE = {"houston": 0.96, "houston_verified": 0.99}
-TARGET_DIRECTION = 0.94  # HOUSTON's single handovers in each direction (by giver)
+TARGET_DIRECTION = 0.95  # HOUSTON's single handovers in each direction (by giver)
 TARGET_UNSEEN = {2: 0.90, 3: 0.90, 4: 0.85}
-TARGET_CHAIN_AVG = 26.0
+TARGET_CHAIN_AVG = {"towards": 30.0, "away": 26.0}  # HOUSTON's average handovers per start
 TARGET_FULL_CHAINS = 8
-TARGET_EVAL_MIN = 30.0
+TARGET_PER_HANDOVER = 0.98  # handovers done / handovers tried inside the chains, each method
+TARGET_EVAL_MIN = 20.0
 TARGET_HOLD_CHECK = 0.99
 
 
@@ -66,16 +67,33 @@ def targets(records: list[dict[str, Any]], run: dict[str, Any]) -> list[Target]:
         ]
     )
     multi = [r for r in records if r["suite"] == "multi"]
-    chains = [r["handovers"] for r in multi if r["method"] == "houston"]
-    avg = float(np.mean(chains)) if chains else None
-    out.append(
-        Target(
-            "Table II, HOUSTON avg. handovers",
-            avg,
-            f">= {TARGET_CHAIN_AVG:.0f}",
-            None if avg is None else avg >= TARGET_CHAIN_AVG,
+    for start, bound in TARGET_CHAIN_AVG.items():
+        chains = [
+            r["handovers"]
+            for r in multi
+            if r["method"] == "houston" and r["config_id"] == MULTI_CONFIGS[start]
+        ]
+        avg = float(np.mean(chains)) if chains else None
+        out.append(
+            Target(
+                f"Table II, HOUSTON avg. handovers, {start.capitalize()}",
+                avg,
+                f">= {bound:.0f}",
+                None if avg is None else avg >= bound,
+            )
         )
-    )
+    for method in TARGET_SINGLE:
+        trials = [r for r in multi if r["method"] == method]
+        tried = sum(r["handovers"] + (not r["success"]) for r in trials)
+        rate = sum(r["handovers"] for r in trials) / tried if tried else None
+        out.append(
+            Target(
+                f"Table II, {METHOD_LABELS.get(method, method)} per-handover success",
+                rate,
+                f">= {100 * TARGET_PER_HANDOVER:.0f}%",
+                None if rate is None else rate >= TARGET_PER_HANDOVER,
+            )
+        )
     verified = [r["handovers"] for r in multi if r["method"] == "houston_verified"]
     full = sum(n >= MULTI_N_MAX for n in verified) if verified else None
     out.append(

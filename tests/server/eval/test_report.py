@@ -245,7 +245,17 @@ def test_targets_say_met_missed_or_not_run():
     assert found["HOUSTON verified single"].met is None  # not run
     assert found["HOUSTON unseen needle 4"].met is False  # 20 of 28
     assert found["HOUSTON unseen needle 4"].bound == ">= 85%"
-    # c05 fails in both directions: 27 of 28 each, 96.4% >= 94%
+    # c05 fails in both directions: 27 of 28 each, 96.4% >= 95%
     assert [found[f"HOUSTON single, {g} giving"].measured for g in ("PSM1", "PSM2")] == [27 / 28] * 2
     assert found["HOUSTON single, PSM2 giving"].met is True
     assert found["`houston eval all` wall (min)"].measured is None  # not every suite ran
+    # Chains from Towards only: 12, 50, 50, 50, 50 (42.4 on average), one failure in 213 tried.
+    towards, away = (
+        found["Table II, HOUSTON avg. handovers, Towards"],
+        found["Table II, HOUSTON avg. handovers, Away"],
+    )
+    assert towards.measured == pytest.approx(42.4) and towards.met is True and towards.bound == ">= 30"
+    assert away.met is None and away.bound == ">= 26"
+    per = found["Table II, HOUSTON per-handover success"]
+    assert per.measured == pytest.approx(212 / 213) and per.met is True
+    assert found["Table II, HOUSTON verified per-handover success"].met is None
