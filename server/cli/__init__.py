@@ -32,6 +32,7 @@ from houston.server.cli.bench import (
     BenchConsole,
     BenchDeadlines,
     BenchFaults,
+    BenchGrasp,
     BenchLook,
     BenchPerception,
     BenchSim,
@@ -88,7 +89,8 @@ COMMANDS: dict[str, type[Command] | Group] = {
         {"masks": LabelMasks, "status": LabelStatus},
     ),
     "bench": Group(
-        "Print performance figures of the simulator, the bus, perception, the console or a lab look.",
+        "Print performance figures of the simulator, the bus, perception, the console, a lab look"
+        " or the grasp policies.",
         {
             "sim": BenchSim,
             "bus": BenchBus,
@@ -97,6 +99,7 @@ COMMANDS: dict[str, type[Command] | Group] = {
             "faults": BenchFaults,
             "deadlines": BenchDeadlines,
             "look": BenchLook,
+            "grasp": BenchGrasp,
         },
     ),
     "calibrate": Calibrate,

@@ -21,6 +21,7 @@ from houston.server.cli.options import (
     at_least,
     check_camera_scale,
     check_endpoint,
+    input_folder,
     positive,
     sim_world,
 )
@@ -114,6 +115,32 @@ class BenchConsole:
         from houston.server.bench.console import bench_console
 
         for line in bench_console(self.configs, self.hogs, self.browser).lines():
+            print(line)
+
+
+@dataclass(frozen=True)
+class BenchGrasp:
+    """The grasp policies' accuracy on stored demonstrations the policies did not train on (a
+    `houston collect` with another seed, or a lab's own), per arm and axis, overall and on
+    offsets of 1 mm or more across the wire, against issue 40's 97%."""
+
+    data: Path
+    """folder of demonstrations (`houston collect --out`, or the console's Label tab)"""
+    grasp: Path | None = None
+    """folder of grasp-policy ensembles (`houston train grasp --out`); none: the shipped ones"""
+
+    def __post_init__(self) -> None:
+        input_folder("data", self.data)
+        if self.grasp is not None:
+            input_folder("grasp", self.grasp)
+
+    def run(self) -> None:
+        from houston.server.bench.grasp_accuracy import grasp_accuracy
+
+        result = grasp_accuracy(self.data, self.grasp)
+        if not result.axes:
+            raise HoustonError(f"bench grasp: no demonstrations in {self.data}; run `houston collect` first")
+        for line in result.lines():
             print(line)
 
 
