@@ -34,6 +34,7 @@ from houston.core.transforms import make_T, rot_z
 __all__ = [
     "COLLECT_MANIFEST",
     "MANIFEST",
+    "MAX_AFTER_HANDOVERS",
     "DemoDataset",
     "OffsetConfig",
     "OperatorLabeller",
@@ -44,6 +45,8 @@ __all__ = [
 
 MANIFEST = "manifest.jsonl"
 COLLECT_MANIFEST = "collect.json"  # how `houston collect` made the samples, if it did
+MAX_AFTER_HANDOVERS = 5
+"""The most handovers a collected demonstration may start after (`houston collect --after-handovers`)."""
 
 
 class DemoDataset:

@@ -10,6 +10,7 @@ from typing import Annotated
 
 import tyro
 
+from houston.control.demos import MAX_AFTER_HANDOVERS
 from houston.control.methods import WeightSet
 from houston.core.bench import ARM_NAMES
 from houston.core.errors import HoustonError
@@ -66,9 +67,16 @@ class Collect:
     """CPU threads for perception, 1..64 (1 lets collectors run side by side, one per core)"""
     look: LookOption = field(default_factory=Look)
     weights: Annotated[WeightSet, tyro.conf.arg(name="")] = field(default_factory=WeightSet)
+    after_handovers: int = 0
+    """0..5: start each demonstration after that many HOUSTON handovers, the needle held as a
+    chain's grasps left it (K odd: the first from the receiver); 0: from a start configuration"""
 
     def __post_init__(self) -> None:
         at_least("demos", self.demos, 1)
+        if not 0 <= self.after_handovers <= MAX_AFTER_HANDOVERS:
+            raise HoustonError(
+                f"--after-handovers must be within 0..{MAX_AFTER_HANDOVERS}, got {self.after_handovers}"
+            )
         at_least("seed", self.seed, 0)
         check_threads(self.threads)
         if not self.arms:
@@ -88,6 +96,7 @@ class Collect:
             seed=self.seed,
             receivers=self.arms,
             weights=self.weights,
+            after_handovers=self.after_handovers,
         )
         print(
             ", ".join(f"{arm}: {n} labelled crops" for arm, n in sorted(counts.items())) + f" in {self.out}"

@@ -8,6 +8,12 @@ controller) and visits random x/y offsets (see `OffsetConfig`), both crops of ea
 labelled by the direction along their axis that brings the jaws back over the wire (only the
 offset across the wire counts: along it the grasp is as good and the crop shows no difference). Resumable:
 demonstrations already stored are skipped.
+
+With `after_handovers` K > 0 a demonstration starts where a chain's (K+1)th handover starts: the
+shipped HOUSTON controller first hands the needle over K times (from the receiver when K is odd,
+so that the giver holds it at the end), and the giver then holds it wherever those grasps left
+it (issue 40: the chains' handovers meet needles, and so arm configurations, that the start
+configurations never show). A demonstration whose handovers fail is skipped.
 """
 
 from __future__ import annotations
@@ -19,10 +25,17 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from houston.control.demos import COLLECT_MANIFEST, DemoDataset, OffsetConfig, auto_offsets
+from houston.control.demos import (
+    COLLECT_MANIFEST,
+    MAX_AFTER_HANDOVERS,
+    DemoDataset,
+    OffsetConfig,
+    auto_offsets,
+)
 from houston.control.handover import GRASP_ANGLE_RAD
 from houston.control.methods import SHIPPED, WeightSet, build_controller
 from houston.core.bench import ARM_NAMES, other_arm
+from houston.core.errors import ConfigError
 from houston.core.interfaces import Arm
 from houston.core.rig import Rig
 from houston.core.tool import LND_JAW
@@ -69,6 +82,21 @@ def pre_handover(world: SimWorld, rig: Rig, giver_name: str, weights: WeightSet 
     return result.phase != "acquire" and bool(world.holders)
 
 
+def handed_over(
+    world: SimWorld, rig: Rig, first_giver: str, times: int, weights: WeightSet = SHIPPED
+) -> bool:
+    """Hand the needle over `times` times with the HOUSTON controller from `first_giver`, scored
+    from ground truth; whether every one of them succeeded."""
+    controller = build_controller(rig, "houston", world.needle.radius_m, weights=weights)
+    giver = first_giver
+    for _ in range(times):
+        receiver = other_arm(giver)
+        if not controller.handover(giver).success or tuple(world.holders) != (receiver,):
+            return False
+        giver = receiver
+    return True
+
+
 def collect_demonstrations(
     world: SimWorld,
     out: Path,
@@ -79,14 +107,19 @@ def collect_demonstrations(
     offsets: OffsetConfig | None = None,
     receivers: tuple[str, ...] = ARM_NAMES,
     weights: WeightSet = SHIPPED,
+    after_handovers: int = 0,
 ) -> dict[str, int]:
     """Collect auto-offset demonstrations with `receivers` (both arms by default) receiving, the
-    presentation seeing through `weights`' segmentation (a lab's fine-tuned one on its bench);
-    returns samples per arm."""
+    presentation seeing through `weights`' segmentation (a lab's fine-tuned one on its bench),
+    each after `after_handovers` handovers (0: from a start configuration); returns samples per
+    arm."""
+    if not 0 <= after_handovers <= MAX_AFTER_HANDOVERS:
+        raise ConfigError(f"--after-handovers must be within 0..{MAX_AFTER_HANDOVERS}, got {after_handovers}")
     dataset = DemoDataset(out)
+    chained = f" --after-handovers {after_handovers}" if after_handovers else ""
     made_by = {
         "command": f"houston collect --out {out} --demos {demos_per_arm} --seed {seed}"
-        f" --arms {' '.join(receivers)}",
+        f" --arms {' '.join(receivers)}{chained}",
         "weights": weights.to_json(),
         "grasp_angle_rad": grasp_angle_rad,
         "offsets": asdict(offsets or OffsetConfig()),
@@ -102,8 +135,11 @@ def collect_demonstrations(
         for k in tqdm(todo, desc=f"collect {receiver_name}", disable=not progress or not todo, unit="demo"):
             rng = np.random.default_rng([seed, a, k])
             config_id = int(rng.integers(28))
-            world.reset(config_id, seed=int(rng.integers(1 << 30)), giver=giver_name)
+            first = giver_name if after_handovers % 2 == 0 else receiver_name
+            world.reset(config_id, seed=int(rng.integers(1 << 30)), giver=first)
             receiver = rig.arms[receiver_name]
+            if not handed_over(world, rig, first, after_handovers, weights):
+                continue
             if not pre_handover(world, rig, giver_name, weights):
                 continue
             receiver.jaw_move(LND_JAW.open_rad)
@@ -126,6 +162,7 @@ def collect_demonstrations(
                 wire_tangent=tangent,
                 demo=k,
                 config_id=config_id,
+                **({"after_handovers": after_handovers} if after_handovers else {}),
             )
     counts: dict[str, int] = {}
     for e in dataset.entries():
