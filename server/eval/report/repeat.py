@@ -4,7 +4,8 @@ command twice) ran them identically, trial by trial.
 Two trials are the same trial when their keys and seeds agree; they ran identically when what
 the scorer recorded agrees exactly: the outcome, the handovers done, the failure's mode, phase
 and cause, the simulated time per handover and per phase, the corrections still needed and the
-in-hand poses. Wall time and the recording's own name are left out (they are not the trial).
+in-hand poses. Wall time and the recording's own name are left out (they are not the trial),
+and so is a field only one of the two records has (a run made before that field was recorded).
 """
 
 from __future__ import annotations
@@ -39,8 +40,9 @@ class SameTrials:
         return out
 
 
-def _trial(record: Mapping[str, Any]) -> dict[str, Any]:
-    return {k: v for k, v in record.items() if k not in NOT_THE_TRIAL}
+def _same(a: Mapping[str, Any], b: Mapping[str, Any]) -> bool:
+    shared = (set(a) & set(b)) - set(NOT_THE_TRIAL)
+    return all(a[k] == b[k] for k in shared)
 
 
 def same_trials(a: Iterable[Mapping[str, Any]], b: Iterable[Mapping[str, Any]]) -> SameTrials:
@@ -56,7 +58,7 @@ def same_trials(a: Iterable[Mapping[str, Any]], b: Iterable[Mapping[str, Any]]) 
         method = f"{r['method']} ({r['suite']})"
         common[method] = common.get(method, 0) + 1
         identical.setdefault(method, 0)
-        if _trial(r) == _trial(other):
+        if _same(r, other):
             identical[method] += 1
         else:
             differing.setdefault(method, []).append(str(r["key"]))

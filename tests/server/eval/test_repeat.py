@@ -21,8 +21,13 @@ def record(key, seed=1, success=True, sim_s=10.0, **extra):
 
 
 def test_trials_that_differ_only_in_how_they_were_run_are_identical():
-    a = [record("t1", recording="recordings/t1.mcap", wall_s=3.0), record("t2"), record("t3", seed=2)]
-    b = [record("t1", wall_s=9.0), record("t2", sim_s=10.5), record("t3", seed=3)]  # t3: another seed
+    a = [
+        record("t1", recording="recordings/t1.mcap", wall_s=3.0, in_hand=[]),
+        record("t2"),
+        record("t3", seed=2),
+    ]
+    # t1's in-hand poses recorded by one run only; t2's simulated time differs; t3: another seed
+    b = [record("t1", wall_s=9.0), record("t2", sim_s=10.5), record("t3", seed=3)]
     same = same_trials(a, b)
     assert same.common == {"houston (single)": 2}
     assert same.identical == {"houston (single)": 1}
