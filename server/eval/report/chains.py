@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from houston.core.bench import other_arm
+
 __all__ = ["ChainStart", "chain_lines", "chain_starts"]
 
 SUCCEEDED, FAILED = "succeeded", "failed (ended the chain)"
@@ -32,12 +34,13 @@ MEASURES = (
 
 @dataclass(frozen=True)
 class ChainStart:
-    """One handover of a chain: its method, its index in the chain (1-based), the in-hand pose
-    it started from (None: a start configuration) and whether it succeeded; `cause`, for the
-    handover that ended the chain, the failure's cause."""
+    """One handover of a chain: its method, trial key, giver and index in the chain (1-based),
+    the in-hand pose it started from (None: a start configuration) and whether it succeeded;
+    `cause`, for the handover that ended the chain, the failure's cause."""
 
     method: str
     key: str
+    giver: str
     index: int
     start: Mapping[str, float] | None
     success: bool
@@ -55,11 +58,9 @@ def chain_starts(records: Iterable[Mapping[str, Any]]) -> list[ChainStart]:
         for k in range(1, tried + 1):
             start = None if k == 1 else held[k - 2]
             failed = k == done + 1
-            out.append(
-                ChainStart(
-                    str(r["method"]), str(r["key"]), k, start, not failed, r.get("cause") if failed else None
-                )
-            )
+            giver = str(r["giver"]) if k % 2 else other_arm(str(r["giver"]))
+            cause = r.get("cause") if failed else None
+            out.append(ChainStart(str(r["method"]), str(r["key"]), giver, k, start, not failed, cause))
     return out
 
 

@@ -14,7 +14,7 @@ from houston.server.eval.failure_cause import TrialEvidence, cause_of, cause_tab
 from houston.server.eval.report.chains import chain_lines
 from houston.server.recordings.results import REPORT_RESULTS
 
-__all__ = ["results_trials", "why_lines"]
+__all__ = ["failed_giver", "results_trials", "why_lines"]
 
 
 def results_trials(run: Path) -> list[dict[str, Any]]:
@@ -26,6 +26,13 @@ def results_trials(run: Path) -> list[dict[str, Any]]:
     except (OSError, ValueError, AttributeError):
         return []
     return [t for t in trials if isinstance(t, dict)]
+
+
+def failed_giver(record: Mapping[str, Any]) -> str:
+    """Who gave in a trial's failed handover: the first giver, or in a chain whoever held the
+    needle after the handovers done (they alternate)."""
+    giver = str(record["giver"])
+    return other_arm(giver) if int(record.get("handovers", 0)) % 2 else giver
 
 
 def why_lines(records: Iterable[Mapping[str, Any]], verbose: bool = True) -> list[str]:
@@ -45,7 +52,8 @@ def why_lines(records: Iterable[Mapping[str, Any]], verbose: bool = True) -> lis
             continue
         evidence = TrialEvidence.from_json(r["evidence"])
         cause = cause_of(evidence)
-        direction = f"{r['giver']} -> {other_arm(r['giver'])}"
+        giver = failed_giver(r)
+        direction = f"{giver} -> {other_arm(giver)}"
         by_method.setdefault(method, []).append((direction, cause))
         if verbose:
             out.append(f"{r['key']} ({r.get('failure_mode') or '-'}): {cause}")

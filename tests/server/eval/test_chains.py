@@ -1,7 +1,7 @@
 """Why a chain ends: each handover of a chain paired with the in-hand pose it started from."""
 
 from houston.server.eval.report.chains import chain_lines, chain_starts
-from houston.server.eval.report.why import why_lines
+from houston.server.eval.report.why import failed_giver, why_lines
 
 
 def pose(off, tilt=0.0, arc=0.0, depth=6.0):
@@ -76,6 +76,7 @@ def test_each_handover_is_paired_with_the_pose_the_grasp_before_it_left():
     assert by_key[("multi/a", 2)].start["off_start_deg"] == 2.0
     end = by_key[("multi/a", 4)]
     assert not end.success and end.start["off_start_deg"] == 40.0 and end.cause == "pi_x wrong"
+    assert [by_key[("multi/a", k)].giver for k in (1, 2, 3, 4)] == ["PSM1", "PSM2", "PSM1", "PSM2"]
     assert all(s.success for s in starts if s.key == "multi/b")
     assert not by_key[("multi/c", 1)].success and by_key[("multi/c", 1)].start is None
 
@@ -90,6 +91,12 @@ def test_the_table_sets_the_failed_handovers_starts_beside_the_successful_ones()
     assert any(
         "`multi/c` handover 1 (pi_y wrong): started from a start configuration" in line for line in lines
     )
+
+
+def test_a_chains_failure_is_counted_in_the_direction_of_the_handover_that_failed():
+    assert failed_giver(CHAINS[0]) == "PSM2"  # multi/a: PSM1 gave first, 3 handovers done
+    assert failed_giver(CHAINS[2]) == "PSM1"  # multi/c: PSM1 gave first and failed
+    assert failed_giver(CHAINS[3]) == "PSM2"  # a single handover done: whoever gives next
 
 
 def test_why_says_why_chains_ended_only_where_there_are_chains():
