@@ -112,7 +112,6 @@ def chain_lines(records: Iterable[Mapping[str, Any]]) -> list[str]:
                     if s.start is None
                     else ", ".join(f"{name} {_value(s, name):.1f}" for name, _ in MEASURES)
                 )
-                out.append(
-                    f"- `{s.key}` handover {s.index} ({s.cause or 'no cause recorded'}): started from {pose}"
-                )
+                cause = s.cause or "no cause recorded"
+                out.append(f"- `{s.key}` handover {s.index}, {s.giver} giving ({cause}): started from {pose}")
     return out

@@ -87,9 +87,13 @@ def test_the_table_sets_the_failed_handovers_starts_beside_the_successful_ones()
     assert row.split(" | ")[1] == "1" and row.split(" | ")[2].startswith("40.0")
     ok = next(line for line in lines if line.startswith("| 2+, succeeded"))
     assert ok.split(" | ")[1] == "3"  # multi/a's 2nd and 3rd, multi/b's 2nd
-    assert any("`multi/a` handover 4 (pi_x wrong): started from off_start_deg 40.0" in line for line in lines)
     assert any(
-        "`multi/c` handover 1 (pi_y wrong): started from a start configuration" in line for line in lines
+        "`multi/a` handover 4, PSM2 giving (pi_x wrong): started from off_start_deg 40.0" in line
+        for line in lines
+    )
+    assert any(
+        "`multi/c` handover 1, PSM1 giving (pi_y wrong): started from a start configuration" in line
+        for line in lines
     )
 
 
