@@ -241,6 +241,7 @@ BAD_INPUTS: tuple[BadInput, ...] = (
     BadInput(("bench", "faults"), OUT_OF_RANGE, "--eval-kills 0", ("--eval-kills", "0"), "--eval-kills"),
     BadInput(("bench", "deadlines"), OUT_OF_RANGE, "--hogs 17", ("--hogs", "17"), "--hogs"),
     BadInput(("bench", "look"), OUT_OF_RANGE, "--look -1", ("--look", "-1"), "--look"),
+    BadInput(("bench", "grasp"), MISSING, "--data (missing)", ("--data", "{missing}"), "{missing}"),
     BadInput(
         ("label", "masks"),
         MISSING,
