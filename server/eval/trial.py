@@ -36,7 +36,10 @@ class TrialOutcome:
     true wire was from that handover's planned grasp point, None if no grasp was planned; for a
     failed trial, the evidence of its failed handover (`failure_cause.TrialEvidence.to_json`)
     and the cause it points to; `in_hand`: after each handover done, how the receiver holds the
-    needle (`in_hand.InHandPose.to_json`), what the next handover starts from."""
+    needle (`in_hand.InHandPose.to_json`), what the next handover starts from; `handover_log`:
+    for each handover tried, succeeded or not, its giver, the receiving arm's own error and the
+    correction needed when its approach ended (mm; ground truth), and the policy steps taken
+    (`_GraspTruth.log_entry`), so a chain's handovers can be set beside single ones."""
 
     config_id: int
     giver: str
@@ -55,6 +58,7 @@ class TrialOutcome:
     evidence: dict | None = None
     cause: str | None = None
     in_hand: list[dict] = field(default_factory=list)
+    handover_log: list[dict] = field(default_factory=list)
 
     def to_json(self) -> dict:
         return {k: v for k, v in asdict(self).items() if k != "events"}
@@ -102,6 +106,18 @@ class _GraspTruth:
             self.arm_error,
             self.needed_before_descent,
         )
+
+    def log_entry(self, success: bool) -> dict:
+        """This handover for the trial's `handover_log` (mm, rounded to 0.01)."""
+        return {
+            "giver": self.giver,
+            "success": success,
+            "arm_error_mm": None if self.arm_error is None else [_mm(v) for v in self.arm_error],
+            "needed_at_approach_mm": None
+            if self.needed_at_approach is None
+            else [_mm(v) for v in self.needed_at_approach],
+            "steps": len(self.steps),
+        }
 
     def classify(self, world: SimWorld, max_correction_m: float) -> FailureClassification:
         lost = self.lost_at_plan if self.planned_world is not None else not world.holders
@@ -178,11 +194,13 @@ def run_trial(
     done, current, mode, phase, perceived = 0, giver, None, None, True
     evidence: TrialEvidence | None = None
     in_hand: list[dict] = []
+    handover_log: list[dict] = []
     for _ in range(repeat):
         truth = _GraspTruth(current)
         receiver = other_arm(current)
         result = controller.handover(current)
         truly = scorer.verdict(receiver).success
+        handover_log.append(truth.log_entry(truly))
         if not truly:
             phase = result.phase
             classified = truth.classify(world, max_correction_m)
@@ -218,4 +236,5 @@ def run_trial(
         None if evidence is None else evidence.to_json(),
         None if evidence is None else cause_of(evidence),
         in_hand,
+        handover_log,
     )

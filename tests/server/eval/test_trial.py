@@ -124,6 +124,11 @@ def test_a_trial_repeats_exactly_whoever_watches(world, monkeypatch, config_id, 
     monkeypatch.setattr(trial_module, "sim_rig", lambda w, wrap=None: rig(w, watcher.wrap))
     watched = _run_and_pose(world, **trial)
     assert watcher.reads > 10
+    log = plain[0].handover_log  # every handover tried, in order, the givers alternating
+    assert len(log) == plain[0].handovers + (not plain[0].success)
+    assert [e["giver"] for e in log] == [giver, "PSM2" if giver == "PSM1" else "PSM1"][: len(log)]
+    assert [e["success"] for e in log] == [True] * plain[0].handovers + [False] * (not plain[0].success)
+    assert all(e["arm_error_mm"] is not None and len(e["needed_at_approach_mm"]) == 2 for e in log)
     for other in (recorded, watched):
         assert other[0].events == plain[0].events
         assert other[0].to_json() == plain[0].to_json()
