@@ -194,6 +194,7 @@ def auto_offsets(
     cfg: OffsetConfig | None = None,
     timeout_s: float = 5.0,
     wire_tangent: np.ndarray | None = None,
+    arm_error: Callable[[], np.ndarray] | None = None,
     **meta: Any,
 ) -> int:
     """From a correct grasp position, visit random x/y offsets and label both crops of each
@@ -202,8 +203,10 @@ def auto_offsets(
     the simulator, the commanded offset when an operator placed the arm on a real robot. With
     the wire's direction at the grasp point (`wire_tangent`, world), only the part of the
     offset across the wire counts: moving along the wire neither helps nor harms the grasp and
-    cannot be told from the crop. The arm returns to the correct position at the end. Returns
-    the number of samples stored."""
+    cannot be told from the crop. `arm_error()`, where the simulator knows it, says how far the
+    jaws truly are from where the encoders put them (world, m, (3,)); each crop then records it
+    (`arm_error_mm`), the offset of the jaws from the crop's centre before its shift. The arm
+    returns to the correct position at the end. Returns the number of samples stored."""
     cfg = cfg or OffsetConfig()
     across = _across_wire(wire_tangent)
     T_correct = arm.measured_cp()
@@ -217,6 +220,7 @@ def auto_offsets(
         arm.wait(timeout_s)
         actual = np.asarray(true_offset(), float)
         shift = np.append(rng.uniform(-cfg.window_shift_mm, cfg.window_shift_mm, 2), 0.0) * 1e-3
+        error = {} if arm_error is None else {"arm_error_mm": [round(1e3 * float(v), 2) for v in arm_error()]}
         centre = jaw_point(arm) + shift
         for axis in AXES:
             along = float(actual @ across[axis])
@@ -233,6 +237,7 @@ def auto_offsets(
                 "auto",
                 offset_mm=along * 1e3,
                 placement=placement,
+                **error,
                 **meta,
             )
             stored += 1

@@ -19,12 +19,23 @@ from houston.control.grasp_net import load_policy
 from houston.core.bench import ARM_NAMES
 from houston.server.bench.target import Target
 
-__all__ = ["FAR_OFFSET_MM", "TARGET_FAR_ACCURACY", "AxisAccuracy", "GraspAccuracy", "grasp_accuracy"]
+__all__ = [
+    "FAR_OFFSET_MM",
+    "LARGE_ARM_ERROR_MM",
+    "TARGET_FAR_ACCURACY",
+    "AxisAccuracy",
+    "GraspAccuracy",
+    "grasp_accuracy",
+]
 
 FAR_OFFSET_MM = 1.0
 """Offsets across the wire (mm) at and beyond which the target counts."""
 TARGET_FAR_ACCURACY = 0.97
 """Issue 40's held-out accuracy on offsets >= FAR_OFFSET_MM, each arm and axis."""
+LARGE_ARM_ERROR_MM = 7.0
+"""The receiving arm's own error across the table (mm, true jaws less the encoders', x-y) from
+which a handover fails about a third of the time (docs/eval/why, issue 40): where a crop centred
+on the encoders' jaws shows the jaws far from its centre."""
 
 
 @dataclass(frozen=True)
@@ -38,6 +49,8 @@ class AxisAccuracy:
     right: int
     far_samples: int
     far_right: int
+    large_error_samples: int = 0
+    large_error_right: int = 0
 
     @property
     def accuracy(self) -> float:
@@ -46,6 +59,10 @@ class AxisAccuracy:
     @property
     def far_accuracy(self) -> float:
         return self.far_right / self.far_samples if self.far_samples else float("nan")
+
+    @property
+    def large_error_accuracy(self) -> float:
+        return self.large_error_right / self.large_error_samples if self.large_error_samples else float("nan")
 
 
 @dataclass(frozen=True)
@@ -63,6 +80,12 @@ class GraspAccuracy:
             out.append(
                 f"  {a.arm} pi_{a.axis}: {a.samples} crops, {100 * a.accuracy:.1f}% right; "
                 f"offsets >= {FAR_OFFSET_MM:g} mm: {a.far_samples} crops, {100 * a.far_accuracy:.1f}% right"
+                + (
+                    f"; of those, the arm's own error >= {LARGE_ARM_ERROR_MM:g} mm:"
+                    f" {a.large_error_samples} crops, {100 * a.large_error_accuracy:.1f}% right"
+                    if a.large_error_samples
+                    else ""
+                )
             )
         for a in self.axes:
             if a.far_samples:
@@ -74,6 +97,14 @@ class GraspAccuracy:
                 )
                 out.append(target.line())
         return out
+
+
+def _arm_error_xy_mm(entry: dict) -> float:
+    """The arm's own error across the table a crop recorded (mm); nan where it recorded none."""
+    error = entry.get("arm_error_mm")
+    return (
+        float(np.hypot(error[0], error[1])) if isinstance(error, list) and len(error) >= 2 else float("nan")
+    )
 
 
 def grasp_accuracy(data: Path, grasp: Path | None = None) -> GraspAccuracy:
@@ -94,7 +125,17 @@ def grasp_accuracy(data: Path, grasp: Path | None = None) -> GraspAccuracy:
             right = np.array([ensemble.direction(dataset.read_crop(e)) == int(e["label"]) for e in mine])
             offset = np.array([abs(float(e.get("offset_mm", float("nan")))) for e in mine])
             far = offset >= FAR_OFFSET_MM  # nan (no offset recorded) is not far
+            large = far & (np.array([_arm_error_xy_mm(e) for e in mine]) >= LARGE_ARM_ERROR_MM)
             found.append(
-                AxisAccuracy(arm, axis, len(mine), int(right.sum()), int(far.sum()), int(right[far].sum()))
+                AxisAccuracy(
+                    arm,
+                    axis,
+                    len(mine),
+                    int(right.sum()),
+                    int(far.sum()),
+                    int(right[far].sum()),
+                    int(large.sum()),
+                    int(right[large].sum()),
+                )
             )
     return GraspAccuracy(Path(data), grasp, tuple(found))

@@ -149,6 +149,10 @@ def collect_demonstrations(
             place_truly(world, receiver, T_pre)
             correct = LND_JAW.grip_point(T_pre)
 
+            def arm_error(receiver: Arm = receiver) -> np.ndarray:
+                true_jaws = LND_JAW.grip_point(world.T_world_tool_true(receiver.name))
+                return true_jaws - LND_JAW.grip_point(receiver.measured_cp())
+
             def true_offset(receiver: Arm = receiver, correct: np.ndarray = correct) -> np.ndarray:
                 return LND_JAW.grip_point(world.T_world_tool_true(receiver.name)) - correct
 
@@ -160,6 +164,7 @@ def collect_demonstrations(
                 rng,
                 offsets,
                 wire_tangent=tangent,
+                arm_error=arm_error,
                 demo=k,
                 config_id=config_id,
                 **({"after_handovers": after_handovers} if after_handovers else {}),

@@ -3,11 +3,12 @@
 import json
 import shutil
 
+import numpy as np
 import pytest
 
 from houston.control.demos import MANIFEST, DemoDataset, OffsetConfig
 from houston.core.records import read_jsonl
-from houston.server.bench.grasp_accuracy import FAR_OFFSET_MM, grasp_accuracy
+from houston.server.bench.grasp_accuracy import FAR_OFFSET_MM, LARGE_ARM_ERROR_MM, grasp_accuracy
 from houston.server.cli import main
 from houston.server.datasets.demonstrations import collect_demonstrations
 from houston.sim.world import SimWorld
@@ -45,6 +46,14 @@ def test_the_shipped_policies_vote_right_on_crops_they_never_saw_and_the_counts_
             abs(e["offset_mm"]) >= FAR_OFFSET_MM for e in mine
         )
         assert a.far_samples and a.far_accuracy > 0.7  # well above chance, where a wrong vote walks away
+        # every crop says how far the arm's own error put the true jaws from the crop's centre
+        assert all(len(e["arm_error_mm"]) == 3 for e in mine)
+        large = [
+            e
+            for e in mine
+            if abs(e["offset_mm"]) >= FAR_OFFSET_MM and np.hypot(*e["arm_error_mm"][:2]) >= LARGE_ARM_ERROR_MM
+        ]
+        assert a.large_error_samples == len(large)
     assert any(line.startswith("target: PSM2 pi_") for line in result.lines())
 
 
