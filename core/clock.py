@@ -47,6 +47,7 @@ __all__ = [
     "ClockedDepthCamera",
     "FrameClock",
     "LatencyModel",
+    "SteppedClock",
     "WallClock",
     "camera_group",
     "check_duration",
@@ -79,6 +80,39 @@ def check_duration(duration_s: float) -> float:
     if not (math.isfinite(d) and d >= 0.0):
         raise ValueError(f"a duration must be finite and >= 0, got {duration_s!r}")
     return d
+
+
+class SteppedClock:
+    """A simulator's clock (`Clock`): its time passes only in whole physics steps of `dt_s` (s).
+    `time_s()` is the simulator's time now; `advance(steps)` steps it that many physics steps.
+    `elapse` rounds what is owed to the nearest number of steps and carries the remainder to the
+    next, so `now_s` advances by exactly what was elapsed and the simulator's time stays within
+    half a step of it, with no drift over many looks; a simulator whose time went back (a reset:
+    a new trial) starts owing nothing."""
+
+    def __init__(self, time_s: Callable[[], float], dt_s: float, advance: Callable[[int], object]) -> None:
+        self._time_s, self._dt_s, self._advance = time_s, dt_s, advance
+        self._owed_s = 0.0  # elapsed but not yet stepped: in [-dt/2, dt/2)
+        self._seen_s = time_s()
+
+    def _sync(self) -> float:
+        now = self._time_s()
+        if now < self._seen_s:
+            self._owed_s = 0.0
+        self._seen_s = now
+        return now
+
+    def now_s(self) -> float:
+        return self._sync() + self._owed_s
+
+    def elapse(self, duration_s: float) -> None:
+        before = self._sync()
+        self._owed_s += check_duration(duration_s)
+        steps = math.floor(self._owed_s / self._dt_s + 0.5)
+        if steps > 0:
+            self._advance(steps)
+            self._owed_s -= self._time_s() - before
+        self._seen_s = self._time_s()
 
 
 class WallClock:

@@ -67,3 +67,27 @@ def gentle_sim_options():
     from houston.sim.world import SimOptions
 
     return SimOptions(cable=CableErrorConfig().scaled(0.5))
+
+
+def grasp_with_receiver(world, lateral_offset_m=0.0, receiver="PSM2", arc_rad=None):
+    """Send `receiver` to the true needle (ground truth, for the test) from above at arc angle
+    `arc_rad` (none: 35 deg), `lateral_offset_m` to the side, and close its jaws; the arm."""
+    import numpy as np
+
+    from houston.core.tool import LND_JAW
+    from houston.core.transforms import make_T
+    from houston.server.datasets.open_loop_handover import receiver_grasp_pose
+    from houston.sim.arm import SimArm
+
+    arm = SimArm(world, receiver)
+    angle = np.deg2rad(35) if arc_rad is None else arc_rad
+    T = receiver_grasp_pose(world.T_world_needle(), world.needle, angle)
+    T = T @ make_T(p=np.array([0.0, lateral_offset_m, 0.0]))
+    arm.jaw_move(LND_JAW.open_rad)
+    assert arm.move_cp(T @ make_T(p=np.array([0, 0, -0.01]))).accepted
+    arm.wait()
+    assert arm.move_cp(T).accepted
+    arm.wait()
+    arm.jaw_move(LND_JAW.closed_rad)
+    arm.wait()
+    return arm

@@ -14,12 +14,11 @@ the console, run in real time.
 
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 from typing import Any
 
 from houston.core.bench import BenchConfig
-from houston.core.clock import check_duration
+from houston.core.clock import SteppedClock, check_duration
 from houston.core.interfaces import Arm, ArmWrapper, OperatingState
 from houston.server.bus.client import BusSimControl
 from houston.server.bus.local_rig import BusRig, connect_bus_rig, free_local_port, start_sim_node
@@ -28,35 +27,12 @@ from houston.sim.look import Look
 __all__ = ["LockstepArm", "LockstepClock", "LockstepSimControl", "lockstep_sim_rig"]
 
 
-class LockstepClock:
+class LockstepClock(SteppedClock):
     """The clock of a paused simulator node (`houston.core.clock.Clock`): `elapse` steps it in
     whole physics steps of `dt_s` (s), the remainder carried to the next, as `SimClock` does."""
 
     def __init__(self, sim: BusSimControl, dt_s: float) -> None:
-        self._sim = sim
-        self._dt_s = dt_s
-        self._owed_s = 0.0
-        self._seen_s = sim.replied_time_s()
-
-    def _sync(self) -> float:
-        now = self._sim.replied_time_s()
-        if now < self._seen_s:  # the node was reset: a new trial's time
-            self._owed_s = 0.0
-        self._seen_s = now
-        return now
-
-    def now_s(self) -> float:
-        return self._sync() + self._owed_s
-
-    def elapse(self, duration_s: float) -> None:
-        self._sync()
-        self._owed_s += check_duration(duration_s)
-        steps = math.floor(self._owed_s / self._dt_s + 0.5)
-        if steps > 0:
-            before = self._seen_s
-            after, _ = self._sim.step(steps * self._dt_s)
-            self._owed_s -= after - before
-            self._seen_s = after
+        super().__init__(sim.replied_time_s, dt_s, lambda steps: sim.step(steps * dt_s))
 
 
 class LockstepArm(ArmWrapper):

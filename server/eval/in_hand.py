@@ -13,6 +13,7 @@ none of these: they are fixed until the needle is grasped again. Ground truth, f
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from functools import cache
 
 import numpy as np
 
@@ -60,8 +61,14 @@ def start_poses(needle: NeedleSpec) -> list[np.ndarray]:
     ]
 
 
-def _start_phi(config_id: int, needle: NeedleSpec) -> float:
-    return grip_angle_rad(StartConfiguration.from_id(config_id), needle)
+@cache
+def _start_crossings(needle: NeedleSpec) -> tuple[tuple[np.ndarray, float], ...]:
+    """Per start configuration, by id: its wire frame in the jaws (3, 3) and its grip's arc angle
+    (rad), once per needle."""
+    phis = [grip_angle_rad(StartConfiguration.from_id(c), needle) for c in range(N_CONFIGURATIONS)]
+    return tuple(
+        (_grasp_frame_in_jaw(S, needle, phi), phi) for S, phi in zip(start_poses(needle), phis, strict=True)
+    )
 
 
 def _grasp_frame_in_jaw(T_jaw_needle_now: np.ndarray, needle: NeedleSpec, phi: float) -> np.ndarray:
@@ -81,20 +88,15 @@ def in_hand_pose(T_jaw_needle_now: np.ndarray, needle: NeedleSpec) -> InHandPose
     points = needle.point(angles) @ T[:3, :3].T + T[:3, 3]
     i = int(np.argmin(points[:, 0] ** 2 + points[:, 1] ** 2))
     phi = float(angles[i])
-    tangent = T[:3, :3] @ needle.tangent(phi)
-    tilt = float(np.degrees(np.arccos(np.clip(abs(tangent[0]), 0.0, 1.0))))
     grasp = _grasp_frame_in_jaw(T, needle, phi)
-    offsets = [
-        min(rotation_angle(grasp, G), rotation_angle(grasp, _JAWS_SWAPPED @ G))
-        for G in (
-            _grasp_frame_in_jaw(S, needle, _start_phi(c, needle)) for c, S in enumerate(start_poses(needle))
-        )
-    ]
+    tilt = float(np.degrees(np.arccos(np.clip(abs(grasp[0, 0]), 0.0, 1.0))))  # the tangent's x
+    starts = _start_crossings(needle)
+    offsets = [min(rotation_angle(grasp, G), rotation_angle(grasp, _JAWS_SWAPPED @ G)) for G, _ in starts]
     # Configurations that differ only in where along the arc they hold (end or 30 deg inward)
     # cross the jaws alike: of those, the one held nearest this point along the arc.
     alike = [c for c, off in enumerate(offsets) if off <= min(offsets) + _ALIKE_RAD]
-    nearest = min(alike, key=lambda c: abs(phi - _start_phi(c, needle)))
-    phi_start = _start_phi(nearest, needle)
+    nearest = min(alike, key=lambda c: abs(phi - starts[c][1]))
+    phi_start = starts[nearest][1]
     return InHandPose(
         1e3 * phi * needle.radius_m,
         1e3 * float(points[i, 2]),

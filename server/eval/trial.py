@@ -24,7 +24,7 @@ from houston.server.eval.failure_mode import FailureClassification, classify, co
 from houston.server.eval.in_hand import in_hand_from_truth
 from houston.server.recordings.writer import TrialRecorder
 from houston.sim.rig import sim_rig
-from houston.sim.scorer import Scorer
+from houston.sim.scorer import handover_verdict
 from houston.sim.world import SimWorld
 
 
@@ -146,7 +146,6 @@ def run_trial(
     wrap = None if recorder is None else recorder.wrap_cameras
     rig = sim_rig(world, wrap)
     assert rig.sim is not None  # an in-process world always offers its services
-    scorer = Scorer(rig.sim)
     max_correction_m = GraspPolicyConfig().max_correction_m
     truth = _GraspTruth(giver)
     log: list[str] = []
@@ -199,7 +198,8 @@ def run_trial(
         truth = _GraspTruth(current)
         receiver = other_arm(current)
         result = controller.handover(current)
-        truly = scorer.verdict(receiver).success
+        after = rig.sim.ground_truth()
+        truly = handover_verdict(after, receiver).success
         handover_log.append(truth.log_entry(truly))
         if not truly:
             phase = result.phase
@@ -209,8 +209,7 @@ def run_trial(
             perceived = result.success
             break
         done += 1
-        truth_now = rig.sim.ground_truth()
-        held = in_hand_from_truth(truth_now.T_world_tool[receiver], truth_now.T_world_needle, world.needle)
+        held = in_hand_from_truth(after.T_world_tool[receiver], after.T_world_needle, world.needle)
         in_hand.append(held.to_json())
         perceived = result.success
         if not result.success:

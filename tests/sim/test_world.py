@@ -5,13 +5,13 @@ import pytest
 
 from houston.core.tool import LND_JAW
 from houston.core.transforms import inv_T, make_T
-from houston.server.datasets.open_loop_handover import receiver_grasp_pose
 from houston.sim.arm import SimArm
 from houston.sim.cable_error import CableErrorConfig
 from houston.sim.configurations import StartConfiguration, T_jaw_needle
 from houston.sim.scorer import Scorer
 from houston.sim.sim_control import InProcessSimControl
 from houston.sim.world import SimOptions, SimWorld
+from tests.conftest import grasp_with_receiver
 
 EXACT = SimOptions(cable=CableErrorConfig().scaled(0.0))
 
@@ -47,21 +47,6 @@ def test_released_needle_falls_onto_the_table(exact_world):
     assert scorer.dropped()
     z = exact_world.needle_points_world()[:, 2]
     assert z.min() > -1e-3 and z.max() < 3e-3
-
-
-def grasp_with_receiver(world, lateral_offset_m=0.0):
-    """Send PSM2 to the true needle (ground truth, for the test) and close its jaws."""
-    receiver = SimArm(world, "PSM2")
-    T = receiver_grasp_pose(world.T_world_needle(), world.needle, np.deg2rad(35))
-    T = T @ make_T(p=np.array([0.0, lateral_offset_m, 0.0]))
-    receiver.jaw_move(LND_JAW.open_rad)
-    assert receiver.move_cp(T @ make_T(p=np.array([0, 0, -0.01]))).accepted
-    receiver.wait()
-    assert receiver.move_cp(T).accepted
-    receiver.wait()
-    receiver.jaw_move(LND_JAW.closed_rad)
-    receiver.wait()
-    return receiver
 
 
 def test_both_arms_can_hold_and_the_needle_follows_the_last_holder(exact_world):

@@ -20,7 +20,7 @@ import numpy as np
 
 from houston.core.bench import other_arm
 
-__all__ = ["ChainStart", "chain_lines", "chain_starts"]
+__all__ = ["ChainStart", "chain_lines", "chain_starts", "handover_giver"]
 
 SUCCEEDED, FAILED = "succeeded", "failed (ended the chain)"
 # The in-hand measures the table shows, with their headings.
@@ -47,6 +47,12 @@ class ChainStart:
     cause: str | None = None
 
 
+def handover_giver(first_giver: str, index: int) -> str:
+    """Who gives the `index`th handover (1-based) of a trial `first_giver` began: the arms take
+    turns."""
+    return first_giver if index % 2 else other_arm(first_giver)
+
+
 def chain_starts(records: Iterable[Mapping[str, Any]]) -> list[ChainStart]:
     """Every handover tried in the run's chains (suite `multi`) that records its in-hand poses."""
     out: list[ChainStart] = []
@@ -58,7 +64,7 @@ def chain_starts(records: Iterable[Mapping[str, Any]]) -> list[ChainStart]:
         for k in range(1, tried + 1):
             start = None if k == 1 else held[k - 2]
             failed = k == done + 1
-            giver = str(r["giver"]) if k % 2 else other_arm(str(r["giver"]))
+            giver = handover_giver(str(r["giver"]), k)
             cause = r.get("cause") if failed else None
             out.append(ChainStart(str(r["method"]), str(r["key"]), giver, k, start, not failed, cause))
     return out

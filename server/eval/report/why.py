@@ -11,7 +11,7 @@ from typing import Any
 
 from houston.core.bench import other_arm
 from houston.server.eval.failure_cause import TrialEvidence, cause_of, cause_table
-from houston.server.eval.report.chains import chain_lines
+from houston.server.eval.report.chains import chain_lines, handover_giver
 from houston.server.recordings.results import REPORT_RESULTS
 
 __all__ = ["failed_giver", "results_trials", "why_lines"]
@@ -31,8 +31,7 @@ def results_trials(run: Path) -> list[dict[str, Any]]:
 def failed_giver(record: Mapping[str, Any]) -> str:
     """Who gave in a trial's failed handover: the first giver, or in a chain whoever held the
     needle after the handovers done (they alternate)."""
-    giver = str(record["giver"])
-    return other_arm(giver) if int(record.get("handovers", 0)) % 2 else giver
+    return handover_giver(str(record["giver"]), int(record.get("handovers", 0)) + 1)
 
 
 def why_lines(records: Iterable[Mapping[str, Any]], verbose: bool = True) -> list[str]:

@@ -7,12 +7,12 @@ import pytest
 
 from houston.core.tool import LND_JAW
 from houston.core.transforms import make_T, rot_x
-from houston.server.datasets.open_loop_handover import receiver_grasp_pose
 from houston.server.eval.in_hand import in_hand_from_truth, in_hand_pose, start_poses
 from houston.sim.arm import SimArm
 from houston.sim.configurations import N_CONFIGURATIONS, StartConfiguration, grip_angle_rad
 from houston.sim.needle import needle_by_id
 from houston.sim.world import SimWorld
+from tests.conftest import grasp_with_receiver
 
 NEEDLE = needle_by_id(1)
 GRIP = np.array([0.0, 0.0, LND_JAW.grip_depth_m])
@@ -82,15 +82,7 @@ def exact_world():
 
 def _hand_over(world, giver, receiver, arc_rad):
     """The receiver grasps the true wire from above at arc angle `arc_rad`, the giver lets go."""
-    arm = SimArm(world, receiver)
-    T = receiver_grasp_pose(world.T_world_needle(), world.needle, arc_rad)
-    arm.jaw_move(LND_JAW.open_rad)
-    assert arm.move_cp(T @ make_T(p=np.array([0, 0, -0.01]))).accepted
-    arm.wait()
-    assert arm.move_cp(T).accepted
-    arm.wait()
-    arm.jaw_move(LND_JAW.closed_rad)
-    arm.wait()
+    grasp_with_receiver(world, receiver=receiver, arc_rad=arc_rad)
     SimArm(world, giver).jaw_move(LND_JAW.open_rad)
     SimArm(world, giver).wait()
     assert tuple(world.holders) == (receiver,)
