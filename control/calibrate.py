@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
@@ -25,6 +25,7 @@ from houston.core.rig import Rig
 from houston.core.transforms import inv_T, make_T, so3_exp
 from houston.perception.calib_target import detect_target, stereo_target_points
 from houston.perception.hand_eye import MIN_POSES, HandEyeFit, PoseObservation, base_in_camera, fit_hand_eye
+from houston.perception.joint_fit import JointPose
 
 __all__ = [
     "CAMERA_NAMES",
@@ -33,6 +34,7 @@ __all__ = [
     "CameraName",
     "bench_bases_from_fits",
     "calibrate_arm",
+    "correction_plan",
     "observe_plate",
     "plan_calibration_poses",
     "register_arms",
@@ -44,6 +46,16 @@ CameraName = Literal["stereo", "overhead"]
 CAMERA_NAMES: tuple[CameraName, ...] = ("stereo", "overhead")
 # Draws of a plate pose per pose wanted before the plan gives up (most draws IK reaches).
 _DRAWS_PER_POSE = 20
+# The approach's size per joint per radian of `approach_rad` (insertion: m per rad).
+_APPROACH_SCALE = np.array([1.0, 1.0, 0.05, 1.0, 1.0, 1.0])
+# The plan of a registration that fits the joint correction too (`houston calibrate --correction`):
+# the plate's centre over a 10 cm cube, tilted up to 35 deg and turned up to 90 deg so the wrist's
+# joints sweep their range, each joint approaching its pose from a random side 0.03 rad away
+# (1.5 mm for insertion), beyond the outer joints' backlash bands (0.0012-0.008 rad).
+CORRECTION_SPREAD_M = 0.05
+CORRECTION_TILT_DEG = 35.0
+CORRECTION_TURN_DEG = 90.0
+CORRECTION_APPROACH_RAD = 0.03
 
 
 @dataclass(frozen=True)
@@ -66,6 +78,8 @@ class CalibrationConfig:
     """simulated or real seconds to wait at each pose before the cameras look, 0..5"""
     min_corners: int = 6
     """corners the pair must both see at a pose for it to count, 3..100"""
+    approach_rad: float = 0.0
+    """how far each joint starts from its pose, on a random side (backlash seen both ways), rad in 0..0.3"""
     seed: int = 0
     """random seed of the poses, an integer >= 0"""
 
@@ -78,6 +92,7 @@ class CalibrationConfig:
             ("limit-margin-rad", 0 <= self.limit_margin_rad <= 0.3),
             ("settle-s", 0 <= self.settle_s <= 5),
             ("min-corners", 3 <= self.min_corners <= 100),
+            ("approach-rad", 0 <= self.approach_rad <= 0.3),
             ("seed", self.seed >= 0),
         )
         for name, ok in checks:
@@ -88,11 +103,35 @@ class CalibrationConfig:
 @dataclass(frozen=True)
 class CalibrationRun:
     """What a registration saw and fitted: the poses visited (joints (6,) each), what each
-    showed (None: too few corners), and the fit."""
+    showed (None: too few corners), the fit, and at each look the encoder joints (6,) and the
+    direction each joint last moved (6,: -1, 0, +1)."""
 
     joints: tuple[np.ndarray, ...]
     observations: tuple[PoseObservation | None, ...]
     fit: HandEyeFit
+    measured: tuple[np.ndarray, ...] = ()
+    directions: tuple[np.ndarray, ...] = ()
+
+    def joint_poses(self) -> list[JointPose]:
+        """The poses that showed the plate, as the joint correction's fit takes them."""
+        return [
+            JointPose(q, d, seen)
+            for q, d, seen in zip(self.measured, self.directions, self.observations, strict=True)
+            if seen is not None
+        ]
+
+
+def correction_plan(cfg: CalibrationConfig, poses: int) -> CalibrationConfig:
+    """`cfg` with `poses` poses and the joint correction's spread, tilt, turn and approach
+    (`CORRECTION_*`); its seed, settle, corners and margin kept."""
+    return replace(
+        cfg,
+        poses=poses,
+        spread_m=CORRECTION_SPREAD_M,
+        tilt_deg=CORRECTION_TILT_DEG,
+        turn_deg=CORRECTION_TURN_DEG,
+        approach_rad=CORRECTION_APPROACH_RAD,
+    )
 
 
 def plan_calibration_poses(
@@ -192,15 +231,21 @@ def calibrate_arm(
         arm.measured_jp(),
     )
     seen: list[PoseObservation | None] = []
+    measured: list[np.ndarray] = []
+    directions: list[np.ndarray] = []
+    sides = np.random.default_rng([cfg.seed, 1])
+    last = arm.measured_jp()
     for k, q in enumerate(plan):
         if stop():
             raise Stopped(f"calibrate: stopped after {k} of {len(plan)} poses")
-        arm.move_jp(q)
-        arm.wait()
+        direction = _move_to(rig, arm_name, q, last, cfg, sides)
+        last = q
         if rig.clock is not None:
             rig.clock.elapse(cfg.settle_s)
         else:
             time.sleep(cfg.settle_s)  # a robot or a node in real time: the arm settles by itself
+        measured.append(arm.measured_jp())
+        directions.append(direction)
         seen.append(observe_plate(rig, arm_name, target, cfg.min_corners, camera))
         if progress is not None:
             progress(k + 1, len(plan))
@@ -212,7 +257,32 @@ def calibrate_arm(
             "--square-m, or a smaller --tilt-deg)"
         )
     fit = fit_hand_eye(usable, target.corners_target_m, T_camera_base_guess, T_tool_target_guess)
-    return CalibrationRun(tuple(plan), tuple(seen), fit)
+    return CalibrationRun(tuple(plan), tuple(seen), fit, tuple(measured), tuple(directions))
+
+
+def _move_to(
+    rig: Rig,
+    arm_name: str,
+    q: np.ndarray,
+    last: np.ndarray,
+    cfg: CalibrationConfig,
+    sides: np.random.Generator,
+) -> np.ndarray:
+    """Move arm `arm_name` to joints q (6,), from a random side of each joint `cfg.approach_rad`
+    away when that is set (and within the limits), and say the direction (6,) each joint last
+    moved: -1, 0 (it did not move) or +1."""
+    arm = rig.arms[arm_name]
+    start = np.asarray(last, float)
+    if cfg.approach_rad > 0:
+        side = sides.choice([-1.0, 1.0], 6)
+        before = q + side * cfg.approach_rad * _APPROACH_SCALE
+        if rig.kinematics.within_limits(before):
+            arm.move_jp(before)
+            arm.wait()
+            start = before
+    arm.move_jp(q)
+    arm.wait()
+    return np.sign(np.round(q - start, 9))
 
 
 def bench_bases_from_fits(T_world_camera: np.ndarray, fits: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -231,11 +301,13 @@ def register_arms(
     cfg: CalibrationConfig,
     say: Callable[[str], None] = lambda _: None,
     stop: Callable[[], bool] = lambda: False,
+    after_pose: Callable[[str], None] = lambda _: None,
 ) -> dict[str, tuple[np.ndarray, CalibrationRun]]:
     """Register each arm to each camera in turn (keys `CAMERA/ARM`): the arm's base in the
     camera as `bench` says it (4, 4) and the run. On a simulator the rig's services put the plate
     in the arm's jaws and take it away after; on a robot it is in the jaws already (one arm). Each
-    arm goes back home after its poses; `say` hears the progress."""
+    arm goes back home after its poses; `say` hears the progress and `after_pose(key)` is called
+    at each pose, after its look (the simulator's scorer reads the truth there)."""
     camera_poses = {"stereo": bench.stereo.T_world_camera, "overhead": bench.overhead.T_world_camera}
     X = nominal_T_tool_target(target)
     out: dict[str, tuple[np.ndarray, CalibrationRun]] = {}
@@ -250,6 +322,7 @@ def register_arms(
             centre = (inv_T(bench.arm(name).T_world_base) @ np.r_[bench.world.workspace_center_m, 1.0])[:3]
 
             def progress(k: int, n: int, key: str = key) -> None:
+                after_pose(key)
                 say(f"{key}: pose {k} of {n}")
 
             try:

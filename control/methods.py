@@ -33,8 +33,10 @@ from houston.control.handover import (
 from houston.control.look_timing import Looks
 from houston.control.needle_observer import NeedleObserver, Observer
 from houston.core.clock import LatencyModel
+from houston.core.corrected_arm import corrected_arms
 from houston.core.errors import ConfigError
 from houston.core.interfaces import Camera
+from houston.core.joint_correction import JointCorrections, shipped_correction_path
 from houston.core.rig import Rig
 
 __all__ = [
@@ -65,11 +67,14 @@ class WeightSet:
     """segmentation weights (.pt) of No Sim Data, e.g. trained on a lab's labels alone; none: the shipped"""
     grasp: Path | None = None
     """folder of grasp-policy ensembles (`houston train grasp --out`), e.g. a lab's; none: the shipped"""
+    correction: Path | None = None
+    """joint correction JSON for the compensated methods (`houston calibrate --correction`); none: shipped"""
 
     def __post_init__(self) -> None:
         for name, path in (
             ("segmentation", self.segmentation),
             ("segmentation-no-sim", self.segmentation_no_sim),
+            ("correction", self.correction),
         ):
             if path is not None and not Path(path).is_file():
                 raise ConfigError(f"--{name} {path} does not exist")
@@ -139,8 +144,9 @@ def _shared(cameras: Mapping[str, Camera], weights: WeightSet) -> GraspCorrectio
 
 @dataclass(frozen=True)
 class Method:
-    """A named method: its report label, a one-line description, its parts, and whether it
-    verifies the grasp (`houston.control.handover.VerifyConfig`)."""
+    """A named method: its report label, a one-line description, its parts, whether it
+    verifies the grasp (`houston.control.handover.VerifyConfig`) and whether its arms are seen
+    and driven through the joint correction (`houston.core.corrected_arm`)."""
 
     name: str
     label: str
@@ -148,6 +154,7 @@ class Method:
     observer: ObserverFactory
     correction: CorrectionFactory
     verified: bool = False
+    compensated: bool = False
 
 
 METHODS: dict[str, Method] = {
@@ -196,6 +203,22 @@ METHODS: dict[str, Method] = {
             "presentation from stereo depth, learned pi_x, pi_y",
             _depth,
             _learned,
+        ),
+        Method(
+            "houston_compensated",
+            "HOUSTON, compensated",
+            "HOUSTON with the arms' joints corrected for the cable error (houston calibrate --correction)",
+            _rgb,
+            _learned,
+            compensated=True,
+        ),
+        Method(
+            "open_loop_compensated",
+            "Open Loop, compensated",
+            "Open Loop with the arms' joints corrected for the cable error (houston calibrate --correction)",
+            _rgb,
+            _open_loop,
+            compensated=True,
         ),
     )
 }
@@ -256,8 +279,13 @@ def build_controller(
         hold_observer = counted
     if wrap_observer is not None:
         observer, hold_observer = wrap_observer(observer), wrap_observer(hold_observer)
+    arms = rig.arms
+    if spec.compensated:
+        arms = corrected_arms(
+            rig.arms, JointCorrections.load(weights.correction or shipped_correction_path()), rig.kinematics
+        )
     return HandoverController(
-        rig.arms,
+        arms,
         rig.home_jp(),
         observer,
         rig.kinematics,

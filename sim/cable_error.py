@@ -66,7 +66,10 @@ class CableErrorConfig:
             raise ConfigError("cable_error.bias_length_scale: must be positive")
 
     def scaled(self, factor: float) -> CableErrorConfig:
-        """The same model with bias, backlash and noise multiplied by `factor`."""
+        """The same model with bias, backlash and noise multiplied by `factor` (>= 0, else
+        ConfigError)."""
+        if not (np.isfinite(factor) and factor >= 0):
+            raise ConfigError(f"--cable-scale must be a non-negative number, got {factor}")
         return CableErrorConfig(
             tuple(float(v) * factor for v in self.bias_amplitude),
             tuple(float(v) * factor for v in self.backlash_width),

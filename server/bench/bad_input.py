@@ -242,6 +242,7 @@ BAD_INPUTS: tuple[BadInput, ...] = (
     BadInput(("bench", "deadlines"), OUT_OF_RANGE, "--hogs 17", ("--hogs", "17"), "--hogs"),
     BadInput(("bench", "look"), OUT_OF_RANGE, "--look -1", ("--look", "-1"), "--look"),
     BadInput(("bench", "grasp"), MISSING, "--data (missing)", ("--data", "{missing}"), "{missing}"),
+    BadInput(("bench", "registration"), OUT_OF_RANGE, "--files 0", ("--files", "0"), "--files"),
     BadInput(
         ("label", "masks"),
         MISSING,

@@ -35,6 +35,7 @@ from houston.server.cli.bench import (
     BenchGrasp,
     BenchLook,
     BenchPerception,
+    BenchRegistration,
     BenchSim,
 )
 from houston.server.cli.calibrate import Calibrate
@@ -100,6 +101,7 @@ COMMANDS: dict[str, type[Command] | Group] = {
             "deadlines": BenchDeadlines,
             "look": BenchLook,
             "grasp": BenchGrasp,
+            "registration": BenchRegistration,
         },
     ),
     "calibrate": Calibrate,

@@ -38,6 +38,7 @@ __all__ = [
     "BenchFaults",
     "BenchLook",
     "BenchPerception",
+    "BenchRegistration",
     "BenchSim",
 ]
 
@@ -142,6 +143,35 @@ class BenchGrasp:
             raise HoustonError(f"bench grasp: no demonstrations in {self.data}; run `houston collect` first")
         for line in result.lines():
             print(line)
+
+
+@dataclass(frozen=True)
+class BenchRegistration:
+    """Is the bench file `houston calibrate` writes closer to the truth than the one it was given?
+    `--files` bench files wrong at random (each arm's base and the stereo camera 1-8 mm and
+    0.5-4 deg off), each registered in the simulator with the cable error on, as a new user
+    would: written only where better on held-out poses. Prints each file's outcome and the
+    target (issue 41): every file written is closer, or none is written."""
+
+    files: int = 10
+    """bench files to draw, 1..100"""
+    poses: int = 15
+    """poses per arm, >= 6 (`houston calibrate --poses`)"""
+    out: Path = Path("runs/bench-registration")
+    """folder for the drawn bench files (made if missing)"""
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.files <= 100:
+            raise HoustonError(f"--files must be within 1..100, got {self.files}")
+        if self.poses < 6:
+            raise HoustonError(f"--poses must be >= 6, got {self.poses}")
+
+    def run(self) -> None:
+        from houston.server.bench.registration import bench_registration
+
+        self.out.mkdir(parents=True, exist_ok=True)
+        result = bench_registration(self.files, self.poses, self.out, lambda line: print(line, flush=True))
+        print(result.lines()[-1])
 
 
 @dataclass(frozen=True)

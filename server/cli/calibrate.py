@@ -15,7 +15,9 @@ from houston.control.calibrate import CAMERA_NAMES, CalibrationConfig, CameraNam
 from houston.core.bench import ARM_NAMES, load_bench_config, read_bench_text
 from houston.core.calibration_target import CharucoTarget
 from houston.core.errors import CalibrationError, HoustonError
+from houston.core.joint_correction import correction_path_beside
 from houston.core.records import write_atomically
+from houston.perception.joint_fit import CorrectionFitConfig
 from houston.server.cli.options import BenchFile, LookOption, check_cable_scale, check_endpoint, output_file
 from houston.sim.look import Look
 
@@ -34,7 +36,12 @@ class Calibrate:
     (mm, deg), the change against the bench file and (simulator) the error against the truth;
     writes OUT, the bench file with the arms' bases moved where the pair saw them and the
     overhead camera where it saw the arms (the rest carried over), and with `--dvrk-json` the
-    same transforms as the dVRK's `base_frame` blocks."""
+    same transforms as the dVRK's `base_frame` blocks. Each stereo registration's error on poses
+    no fit saw (held out) is printed beside the bench file's, and OUT is not written when it is
+    not better (unless `--write-worse`). With `--correction`, the arms visit the correction's
+    plan (`--correction-poses`, each joint approached from a random side) and each gets a joint correction
+    of the cable error too, chosen by held-out error, written beside OUT as
+    NAME.correction.json (`core/joint_correction.py`) with the base fitted with it."""
 
     out: Path
     """file path of the new bench TOML to write"""
@@ -56,6 +63,15 @@ class Calibrate:
     """--connect is a robot: no simulator services, the plate is in --arm's jaws already (one arm)"""
     dvrk_json: Path | None = None
     """file path of a JSON with each arm's dVRK `base_frame` block; none: not written"""
+    correction: bool = False
+    """fit a joint correction of the cable error too (stereo, on the correction's plan), written beside OUT"""
+    correction_poses: int = 400
+    """poses of the correction's plan, >= 20 (400: about ten minutes of a simulated arm, 1.5 s a pose)"""
+    keep_bases: bool = False
+    """with --correction: hold the arms' bases as the bench file says and fit the correction to them"""
+    write_worse: bool = False
+    """write OUT even when it is not better than the bench file on held-out poses"""
+    fit: Annotated[CorrectionFitConfig, tyro.conf.arg(name="")] = field(default_factory=CorrectionFitConfig)
     plan: Annotated[CalibrationConfig, tyro.conf.arg(name="")] = field(default_factory=CalibrationConfig)
     target: Annotated[CharucoTarget, tyro.conf.arg(name="")] = field(default_factory=CharucoTarget)
 
@@ -68,6 +84,14 @@ class Calibrate:
             output_file("dvrk-json", self.dvrk_json)
         if self.connect is not None:
             check_endpoint("connect", self.connect)
+        if self.correction_poses < 20:
+            raise HoustonError(f"--correction-poses must be >= 20, got {self.correction_poses}")
+        if self.keep_bases and not self.correction:
+            raise HoustonError(
+                "--keep-bases is for --correction (the correction fitted to the bench file's bases)"
+            )
+        if self.correction and self.camera == "overhead":
+            raise HoustonError("--correction fits from the stereo pair; use --camera stereo or all")
         if self.robot and (self.connect is None or self.arm == "both"):
             raise HoustonError("--robot needs --connect and one --arm (the arm holding the plate)")
         for option, path in (("bench", self.bench), ("sim-bench", self.sim_bench)):
@@ -86,28 +110,41 @@ class Calibrate:
                 f"RMS corner residual {worst:.2f} mm is above --max-rms-mm {self.max_rms_mm:g}; "
                 f"{self.out} not written"
             )
+        if result.worse and not self.write_worse:
+            raise CalibrationError(
+                f"{', '.join(result.worse)}: on poses no fit saw, the new file is not better than "
+                f"the bench file in use; {self.out} not written (--write-worse writes it)"
+            )
         write_atomically(self.out, result.bench_text)
         print(f"wrote {self.out}")
+        if result.correction_text is not None:
+            beside = correction_path_beside(self.out)
+            write_atomically(beside, result.correction_text)
+            print(f"wrote {beside}")
         if self.dvrk_json is not None:
             write_atomically(self.dvrk_json, json.dumps(result.dvrk_blocks, indent=2) + "\n")
             print(f"wrote {self.dvrk_json}")
 
     def _register(self, arms: tuple[str, ...], cameras: tuple[CameraName, ...]) -> Registration:
-        from houston.control.calibrate import register_arms
+        from houston.control.calibrate import correction_plan, register_arms
         from houston.server.bus.local_rig import connect_bus_rig
         from houston.server.datasets.registration import register_in_simulator, registration_of
 
+        plan = correction_plan(self.plan, self.correction_poses) if self.correction else self.plan
+        fit = self.fit if self.correction else None
         if self.connect is None:
             return register_in_simulator(
                 arms,
                 self.bench,
                 self.sim_bench,
                 self.cable_scale,
-                self.plan,
+                plan,
                 print,
                 cameras,
                 self.look,
                 self.target,
+                fit,
+                self.keep_bases,
             )
         bench = load_bench_config(self.bench)
         print(
@@ -116,7 +153,9 @@ class Calibrate:
         )
         bus_rig = connect_bus_rig(self.connect, bench, simulator=not self.robot)
         try:
-            runs = register_arms(bus_rig.rig, arms, cameras, bench, self.target, self.plan, print)
+            runs = register_arms(bus_rig.rig, arms, cameras, bench, self.target, plan, print)
         finally:
             bus_rig.close(timeout_s=1.0)
-        return registration_of(runs, bench, read_bench_text(self.bench))
+        return registration_of(
+            runs, bench, read_bench_text(self.bench), None, self.target, fit, None, self.keep_bases
+        )

@@ -388,6 +388,14 @@ class HeadlessConsole:
                 return
             result = registration_of(runs, self.rig.bench, read_bench_text(self.config.bench))
             out = self.config.registered_bench
+            if result.worse:
+                lines = (
+                    *result.lines(),
+                    f"{out} not written: on poses no fit saw, the new file is not better than the bench "
+                    "file in use",
+                )
+                self._update(calibration=replace(progress, lines=lines), message="calibrate: nothing written")
+                return
             write_atomically(out, result.bench_text)
             lines = (
                 *result.lines(),

@@ -24,6 +24,7 @@ from houston.core.errors import ConfigError
 from houston.core.records import write_atomically
 from houston.server.eval.plan import TrialSpec, plan
 from houston.server.recordings.results import RECORDINGS, RUN, ResultStore, read_run_json
+from houston.sim.cable_error import CableErrorConfig
 from houston.sim.look import Look
 
 if TYPE_CHECKING:
@@ -57,8 +58,11 @@ class EvalConfig:
     weights: Annotated[WeightSet, tyro.conf.arg(name="")] = field(default_factory=WeightSet)
     bench: Path | None = None
     """bench TOML the controller is given, the simulator staying the shipped one; none: the shipped"""
+    cable_scale: float = 1.0
+    """factor on the simulated cable-driven error, >= 0 (a robot whose cable error drifted: 1.25)"""
 
     def __post_init__(self) -> None:
+        CableErrorConfig().scaled(self.cable_scale)  # validates it
         if self.bench is not None and not Path(self.bench).is_file():
             raise ConfigError(f"--bench {self.bench} does not exist")
         if self.seed < 0:
@@ -84,11 +88,15 @@ class EvalConfig:
         """What every command adding to one run directory must share: the base seed (trial keys
         name the scene, the seed makes it) and the look the cameras are drawn in (none:
         pybullet's, as runs before looks record it), the weights and the bench file the controller is
-        told. Other suites, methods and passes may be added."""
+        told, and the cable error's scale where it is not the shipped one. Other suites, methods
+        and passes may be added."""
         look = None if self.look.is_pybullet else {"renderer": self.look.renderer, "seed": self.look.seed}
         weights = None if self.weights == SHIPPED else self.weights.to_json()
         bench = None if self.bench is None else str(self.bench)  # runs before --bench record none
-        return {"seed": self.seed, "look": look, "weights": weights, "bench": bench}
+        identity: dict[str, Any] = {"seed": self.seed, "look": look, "weights": weights, "bench": bench}
+        if self.cable_scale != 1.0:  # runs before --cable-scale record none
+            identity["cable_scale"] = self.cable_scale
+        return identity
 
     def sim_options(self) -> SimOptions:
         """The options every trial's simulator is built with."""
@@ -96,7 +104,8 @@ class EvalConfig:
         from houston.sim.world import SimOptions
 
         believed = None if self.bench is None else load_bench_config(self.bench)
-        return SimOptions(look=self.look, believed_bench=believed)
+        cable = CableErrorConfig().scaled(self.cable_scale)
+        return SimOptions(look=self.look, believed_bench=believed, cable=cable)
 
 
 class RunFile:

@@ -58,6 +58,9 @@ PAPER_SINGLE: dict[str, Protocol] = {
     "shared_xy": Protocol(1, LEFT_TO_RIGHT),
     "no_sim_data": Protocol(1),
     "depth_based": Protocol(1, LEFT_TO_RIGHT),
+    # Ours, beside the paper's methods they change: their counts.
+    "houston_compensated": Protocol(4),
+    "open_loop_compensated": Protocol(1),
 }
 # Needles unseen in training (Table I, lower part): 28 each, "Right to Left".
 PAPER_UNSEEN = Protocol(1, RIGHT_TO_LEFT)

@@ -1,6 +1,7 @@
 """The methods registry's weights: a method runs the shipped networks unless a weight set names a
 lab's own, and a named file that is not there is one clear line."""
 
+import numpy as np
 import pytest
 
 from houston.control.grasp_net import load_policy, shipped_policy
@@ -59,3 +60,37 @@ def test_weights_that_are_not_there_are_named(tmp_path):
         WeightSet(segmentation=tmp_path / "none.pt")
     with pytest.raises(ConfigError, match="--grasp"):
         WeightSet(grasp=tmp_path / "none")
+
+
+def test_a_compensated_method_drives_its_arms_through_the_joint_correction(rig):
+    from houston.core.corrected_arm import CorrectedArm
+
+    for name in ("houston_compensated", "open_loop_compensated"):
+        controller = build_controller(rig, name, 0.0125)
+        assert all(isinstance(arm.inner, CorrectedArm) for arm in controller.arms.values()), name
+        plain = build_controller(rig, name.removesuffix("_compensated"), 0.0125)
+        assert not any(isinstance(arm.inner, CorrectedArm) for arm in plain.arms.values())
+    # The corrected arm reports the joints where its correction puts them.
+    arm = build_controller(rig, "open_loop_compensated", 0.0125).arms["PSM1"].inner
+    assert isinstance(arm, CorrectedArm)
+    raw = arm.inner.measured_jp()
+    np.testing.assert_allclose(arm.measured_jp(), arm.correction.true_joints(raw, arm.direction))
+
+
+def test_a_correction_fitted_with_another_base_is_one_clear_line(rig, tmp_path):
+    from dataclasses import replace
+
+    from houston.core.joint_correction import JointCorrections, shipped_correction_path
+    from houston.core.transforms import make_T
+
+    shipped = JointCorrections.load(shipped_correction_path())
+    moved = {
+        name: replace(c, T_world_base=make_T(p=np.array([0.0, 0.0, 0.005])) @ c.T_world_base)
+        for name, c in shipped.arms.items()
+    }
+    path = tmp_path / "lab.correction.json"
+    path.write_text(JointCorrections(moved).to_text())
+    with pytest.raises(ConfigError, match="another base"):
+        build_controller(rig, "houston_compensated", 0.0125, weights=WeightSet(correction=path))
+    with pytest.raises(ConfigError, match="--correction"):
+        WeightSet(correction=tmp_path / "none.json")

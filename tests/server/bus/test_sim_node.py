@@ -204,12 +204,15 @@ def test_calibrate_over_the_bus_registers_an_arm(sim_node, tmp_path):
             "8",
             "--connect",
             node.endpoint,
+            "--write-worse",
         ],
         capture_output=True,
         text=True,
         timeout=300,
     )
     assert done.returncode == 0, done.stderr
+    # The shipped bench file is the node's own: on held-out poses a refitted one is no better.
+    assert "stereo/PSM2: the new file is NOT better than the bench file" in done.stdout
     assert "stereo/PSM2: 8 poses kept" in done.stdout or "stereo/PSM2: 7 poses kept" in done.stdout
     registered = load_bench_config(out)
     seen = inv_T(registered.stereo.T_world_camera) @ registered.arm("PSM2").T_world_base
@@ -217,6 +220,47 @@ def test_calibrate_over_the_bus_registers_an_arm(sim_node, tmp_path):
     # The node's cable error leaves the base some mm off (docs/calibration.md), never centimetres.
     assert np.linalg.norm(seen[:3, 3] - shipped[:3, 3]) < 0.02
     assert registered.arm("PSM1") == BENCH.arm("PSM1")
+
+
+@pytest.mark.slow
+def test_calibrate_over_the_bus_fits_a_joint_correction(sim_node, tmp_path):
+    from houston.core.joint_correction import JointCorrections, correction_path_beside
+
+    node = sim_node("--realtime-factor", "4")
+    out = tmp_path / "lab.toml"
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "houston.server.cli",
+            "calibrate",
+            "--out",
+            str(out),
+            "--arm",
+            "PSM1",
+            "--correction",
+            "--correction-poses",
+            "20",
+            "--correction-degrees",
+            "1",
+            "--correction-folds",
+            "3",
+            "--keep-bases",
+            "--write-worse",
+            "--connect",
+            node.endpoint,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=400,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "stereo/PSM1: held out (each pose fitted without it)" in done.stdout
+    # Over the bus there is no truth to score against.
+    assert "against the simulator's truth" not in done.stdout
+    psm1 = JointCorrections.load(correction_path_beside(out)).arms["PSM1"]
+    np.testing.assert_allclose(psm1.T_world_base, BENCH.arm("PSM1").T_world_base, atol=1e-9)
+    assert len(psm1.support) >= 10
 
 
 @pytest.mark.slow

@@ -85,3 +85,50 @@ def test_the_overhead_camera_is_registered_from_its_pixels(tmp_path):
     assert new.arms == old.arms and new.stereo == old.stereo  # only the overhead camera moved
     seen = inv_T(new.overhead.T_world_camera) @ new.arm("PSM2").T_world_base
     np.testing.assert_allclose(seen, result.after["overhead/PSM2"], atol=1e-7)
+
+
+def test_a_registration_no_better_than_the_bench_file_is_not_written(tmp_path, capsys):
+    """Issue 41's case: the shipped (right) bench file, the cable error on, a few poses: the
+    refitted base puts the plate farther off on held-out poses than the bench file does."""
+    out = tmp_path / "bench.toml"
+    args = ["calibrate", "--out", str(out), "--arm", "PSM2", "--poses", "8"]
+    assert main(args) == 2 and not out.exists()
+    captured = capsys.readouterr()
+    assert "the new file is NOT better than the bench file" in captured.out
+    assert "not better than the bench file in use" in captured.err and "Traceback" not in captured.err
+    assert main([*args, "--write-worse"]) == 0 and out.exists()
+
+
+def test_the_joint_correction_is_fitted_and_written_beside_the_bench_file(tmp_path, capsys):
+    from houston.core.joint_correction import JointCorrections, correction_path_beside
+
+    out = tmp_path / "lab.toml"
+    code = main(
+        [
+            "calibrate",
+            "--out",
+            str(out),
+            "--arm",
+            "PSM1",
+            "--correction",
+            "--correction-poses",
+            "30",
+            "--correction-degrees",
+            "1",
+            "--correction-ridges",
+            "1e-3",
+            "--keep-bases",
+            "--write-worse",
+        ]
+    )
+    text = capsys.readouterr().out
+    assert code == 0, text
+    written = JointCorrections.load(correction_path_beside(out))
+    psm1 = written.arms["PSM1"]
+    assert psm1.degree == 1 and set(written.arms) == {"PSM1"}
+    # The bases held: the correction belongs to the bench file as it was.
+    np.testing.assert_allclose(psm1.T_world_base, load_bench_config(out).arm("PSM1").T_world_base, atol=1e-9)
+    np.testing.assert_allclose(psm1.T_world_base, load_bench_config().arm("PSM1").T_world_base, atol=1e-9)
+    assert {"median", "p90", "x", "y", "z", "bench_file_median"} <= set(psm1.held_out_mm)
+    assert "with the correction (degree 1, ridge 0.001)" in text
+    assert "the jaws' grip point on the same poses" in text

@@ -89,9 +89,10 @@ def test_bad_eval_arguments_are_named():
 
 
 def test_the_default_is_the_papers_protocol_and_trials_overrides_it():
-    # HOUSTON and HOUSTON verified 224 each, Open Loop and No Sim Data 56, Shared and Depth-Based 28.
-    assert len(EvalConfig(suite="single").trials_to_run()) == 224 + 224 + 56 + 56 + 28 + 28
-    assert len(EvalConfig(suite="single", trials=1).trials_to_run()) == 56 + 56 + 56 + 56 + 28 + 28
+    # HOUSTON, HOUSTON verified and HOUSTON compensated 224 each, Open Loop (and compensated) and
+    # No Sim Data 56, Shared and Depth-Based 28.
+    assert len(EvalConfig(suite="single").trials_to_run()) == 3 * 224 + 2 * 56 + 56 + 28 + 28
+    assert len(EvalConfig(suite="single", trials=1).trials_to_run()) == 6 * 56 + 28 + 28
     # Multi and unseen: the first method and the verified one.
     assert len(EvalConfig(suite="unseen").trials_to_run()) == 2 * 3 * 28
     assert len(EvalConfig(suite="multi").trials_to_run()) == 2 * 10

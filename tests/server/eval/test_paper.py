@@ -79,8 +79,11 @@ def test_the_paper_table_two_is_transcribed_exactly():
 
 def test_the_plan_runs_at_least_the_papers_counts():
     for method, proto in PAPER_SINGLE.items():
-        paper = PAPER_TABLE_ONE.get((method, None, 1), PAPER_TABLE_ONE[("houston", None, 1)])
-        assert proto.trials >= paper.total, method  # a method of ours: at least HOUSTON's count
+        # A method of ours: at least the count of the paper's method it changes (the compensated
+        # ones), or else HOUSTON's.
+        beside = method.removesuffix("_compensated")
+        paper = PAPER_TABLE_ONE.get((beside, None, 1), PAPER_TABLE_ONE[("houston", None, 1)])
+        assert proto.trials >= paper.total, method
     for needle in (2, 3, 4):
         assert PAPER_UNSEEN.trials >= PAPER_TABLE_ONE[("houston", "PSM2", needle)].total
     assert all(len(p.trials) == MULTI_TRIALS for p in PAPER_TABLE_TWO.values())

@@ -17,14 +17,16 @@ def test_the_paper_protocol_is_the_default():
     assert per == {
         "houston": 224,
         "houston_verified": 224,
+        "houston_compensated": 224,
         "open_loop": 56,
+        "open_loop_compensated": 56,
         "no_sim_data": 56,
         "shared_xy": 28,
         "depth_based": 28,
     }
-    for m in ("houston", "houston_verified"):
+    for m in ("houston", "houston_verified", "houston_compensated"):
         assert Counter(t.giver for t in trials if t.method == m) == {"PSM1": 112, "PSM2": 112}  # 108/112
-    for m in ("open_loop", "no_sim_data"):
+    for m in ("open_loop", "open_loop_compensated", "no_sim_data"):
         assert Counter(t.giver for t in trials if t.method == m) == {"PSM1": 28, "PSM2": 28}
     for m in ("shared_xy", "depth_based"):  # one pass, left to right (the paper names no direction)
         assert Counter((t.giver, t.index) for t in trials if t.method == m) == {("PSM1", 0): 28}
@@ -41,7 +43,7 @@ def test_unseen_and_multi_follow_the_paper():
     assert {t.repeat for t in multi} == {MULTI_N_MAX} == {50} and {t.giver for t in multi} == {"PSM1"}
     both = plan("multi", ("houston", "open_loop", "houston_verified"))
     assert Counter(t.method for t in both) == {"houston": 10, "houston_verified": 10}
-    assert len(plan("all", METHOD_NAMES)) == 2 * 224 + 56 + 56 + 28 + 28 + 2 * (3 * 28 + 10)
+    assert len(plan("all", METHOD_NAMES)) == 3 * 224 + 2 * 56 + 56 + 28 + 28 + 2 * (3 * 28 + 10)
 
 
 def test_every_method_has_the_papers_counts_in_one_table():
@@ -53,6 +55,8 @@ def test_every_method_has_the_papers_counts_in_one_table():
         "shared_xy": 28,
         "no_sim_data": 56,
         "depth_based": 28,
+        "houston_compensated": 224,
+        "open_loop_compensated": 56,
     }
     assert PAPER_UNSEEN.trials == 28
     assert protocol("a_new_method").trials == 56  # one pass both ways for a method the paper lacks
@@ -64,7 +68,9 @@ def test_trials_overrides_the_passes_of_every_method():
     assert per == {
         "houston": 56,
         "houston_verified": 56,
+        "houston_compensated": 56,
         "open_loop": 56,
+        "open_loop_compensated": 56,
         "no_sim_data": 56,
         "shared_xy": 28,
         "depth_based": 28,
@@ -91,7 +97,7 @@ def test_keys_are_stable_so_runs_resume_into_the_full_protocol():
     ]
     kept = [o for o in old if o.key in full]
     assert all(full[o.key] == o.seed for o in kept)
-    assert len(kept) == 56 + 56 + 56 + 56 + 28 + 28  # Shared and Depth-Based now run left to right only
+    assert len(kept) == 8 * 56 - 2 * 28  # Shared and Depth-Based now run left to right only
 
 
 def test_every_method_meets_the_same_scenes_and_passes_come_in_order():
@@ -102,7 +108,7 @@ def test_every_method_meets_the_same_scenes_and_passes_come_in_order():
     for m in METHOD_NAMES:
         assert all(scenes["houston"][k] == seed for k, seed in scenes[m].items())
     assert len(set(scenes["houston"].values())) == 224
-    first = trials[: 56 + 56 + 56 + 56 + 28 + 28]  # pass 0 of every method comes before pass 1
+    first = trials[: 6 * 56 + 28 + 28]  # pass 0 of every method comes before pass 1
     assert {t.index for t in first} == {0} and {t.method for t in first} == set(METHOD_NAMES)
 
 
