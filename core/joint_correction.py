@@ -26,8 +26,8 @@ The file (JSON, `FORMAT` 1) a lab can load and write by hand::
 the first, the constant; then the six directions) and one column per joint; `T_world_base` is
 the arm's base the correction was fitted with (a correction and its base belong together: what
 the offset cannot tell from a turned base went into the base); `support` holds the encoder
-joints of the poses it was fitted on and `radius` how far apart they lie (the 90th percentile
-of the distance from one to its nearest other, in units of `scale`); `held_out_mm` is what the fit measured on
+joints of the poses it was fitted on and `radius` how far apart they lie (the median distance
+from one to its nearest other, in units of `scale`); `held_out_mm` is what the fit measured on
 poses it did not see.
 """
 

@@ -56,7 +56,7 @@ CONVERGED = 1e-9
 # is not blown up into a large feature.
 _MIN_SCALE = np.array([1e-3, 1e-3, 1e-4, 1e-3, 1e-3, 1e-3])
 # The percentile of the poses' nearest-neighbour distances that is the support's radius.
-SUPPORT_PERCENTILE = 90
+SUPPORT_PERCENTILE = 50
 # A ridge that holds the weights at zero: the fit of the base and the grip alone.
 NO_CORRECTION_RIDGE = 1e12
 
@@ -167,9 +167,10 @@ class CorrectionChoice:
 
 
 def support_radius(q: np.ndarray, scale: np.ndarray) -> float:
-    """How far apart poses (N, 6) lie: the 90th percentile of the distance from one to its
-    nearest other, in units of `scale` (6,) (a few stray poses do not stretch it); 1 for a
-    single pose."""
+    """How far apart poses (N, 6) lie: the median distance from one to its nearest other, in
+    units of `scale` (6,); 1 for a single pose. The median, not a wider percentile: in the
+    simulator the 90th percentile let the correction reach the handover's grasps, which no plate
+    pose was near, and made the jaws' error there worse (docs/calibration.md)."""
     if len(q) < 2:
         return 1.0
     u = q / scale

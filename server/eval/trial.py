@@ -18,6 +18,7 @@ from houston.control.grasp_policy import GraspPolicyConfig
 from houston.control.handover import HandoverEvent, HandoverResult
 from houston.control.methods import SHIPPED, WeightSet, build_controller, method
 from houston.core.bench import other_arm
+from houston.core.interfaces import Arm
 from houston.core.tool import LND_JAW
 from houston.server.eval.failure_cause import PolicyStep, TrialEvidence, cause_of
 from houston.server.eval.failure_mode import FailureClassification, classify, correction_needed_xy_m
@@ -37,8 +38,9 @@ class TrialOutcome:
     failed trial, the evidence of its failed handover (`failure_cause.TrialEvidence.to_json`)
     and the cause it points to; `in_hand`: after each handover done, how the receiver holds the
     needle (`in_hand.InHandPose.to_json`), what the next handover starts from; `handover_log`:
-    for each handover tried, succeeded or not, its giver, the receiving arm's own error and the
-    correction needed when its approach ended (mm; ground truth), and the policy steps taken
+    for each handover tried, succeeded or not, its giver, the receiving arm's own error (its
+    true jaws less where the controller's arm says they are: a compensated method's corrected
+    one) and the correction needed when its approach ended (mm; ground truth), and the policy steps taken
     (`_GraspTruth.log_entry`), so a chain's handovers can be set beside single ones."""
 
     config_id: int
@@ -148,6 +150,7 @@ def run_trial(
     assert rig.sim is not None  # an in-process world always offers its services
     max_correction_m = GraspPolicyConfig().max_correction_m
     truth = _GraspTruth(giver)
+    controller_arms: dict[str, Arm] = dict(rig.arms)  # the controller's own, once it is built
     log: list[str] = []
     phase_s: dict[str, float] = {}
     last_phase, last_t = "start", 0.0
@@ -165,7 +168,9 @@ def run_trial(
         needed = truth.needed_now(world, e.arm) if e.phase in ("correct", "descend") or first_look else None
         if needed is not None and truth.needed_at_approach is None:
             truth.needed_at_approach = needed  # before any policy step
-            believed = LND_JAW.grip_point(rig.arms[e.arm].measured_cp())
+            # Where the controller believes the jaws are: its own arms (a compensated method's
+            # corrected ones), not the encoders'.
+            believed = LND_JAW.grip_point(controller_arms[e.arm].measured_cp())
             ex, ey, ez = (float(v) for v in jaw_point_true(world, e.arm) - believed)
             truth.arm_error = (ex, ey, ez)
         if e.phase == "correct" and needed is not None:
@@ -188,6 +193,7 @@ def run_trial(
         wrap_observer=None if recorder is None else recorder.wrap_observer,
         weights=weights,
     )
+    controller_arms.update(controller.arms)
     if recorder is not None:
         recorder.attach(world, controller.arms)
     done, current, mode, phase, perceived = 0, giver, None, None, True
