@@ -2,11 +2,14 @@
 than the one it was given? Bench files wrong in ways drawn at random (each arm's base and the
 stereo camera's pose moved 1-8 mm and turned 0.5-4 deg), each registered in the simulator (the
 cable error on) as a new user would (`houston calibrate --bench FILE`); for each, whether the
-command wrote a file, and how far the file given and the file written put the tool from the
-truth over the poses the arm visited (the median of the tool's position from the base in the
-camera each file says against the true one, at the joints the encoders read). The promise
-(issue 41): every file written is closer than the one given, or nothing is written, with the
-reason."""
+command wrote a file, and how far the file given and the file written put the jaws from the
+truth over the poses that showed the plate: the median distance between the grip point where
+each file's base in the camera and the encoders put it and where it really was (the tool's true
+pose in the true camera). That is the truth the controller acts on. Beside it the mount's own
+(the base alone against the true base, at the same joints), which no registration from the
+encoders recovers under the cable error (its mean is a turned base, docs/calibration.md). The
+promise (issue 41), on the jaws: every file written is closer than the one given, or nothing is
+written, with the reason."""
 
 from __future__ import annotations
 
@@ -20,6 +23,7 @@ from houston.control.calibrate import CalibrationConfig
 from houston.core.bench import ARM_NAMES, load_bench_config, read_bench_text
 from houston.core.bench_poses import with_poses
 from houston.core.psm import PsmKinematics
+from houston.core.tool import LND_JAW
 from houston.core.transforms import make_T, so3_exp
 from houston.server.bench.target import Target
 from houston.server.datasets.registration import Registration, register_in_simulator
@@ -51,13 +55,15 @@ def wrong_bench_text(seed: int) -> str:
 @dataclass(frozen=True)
 class FileOutcome:
     """One drawn bench file: whether the registration would write (no arm's file worse on held-out
-    poses), and per arm the tool's median distance from the truth with the file given and with
-    the file written (mm)."""
+    poses), and per arm the jaws' median distance from the truth with the file given and with the
+    file written, and the mount's (mm)."""
 
     seed: int
     written: bool
     given_mm: dict[str, float]
     new_mm: dict[str, float]
+    mount_given_mm: dict[str, float]
+    mount_new_mm: dict[str, float]
 
     @property
     def kept_promise(self) -> bool:
@@ -66,26 +72,32 @@ class FileOutcome:
 
     def line(self) -> str:
         arms = ", ".join(f"{a} {self.given_mm[a]:.2f} -> {self.new_mm[a]:.2f} mm" for a in self.given_mm)
-        verdict = "written" if self.written else "not written (no better on held-out poses)"
-        return f"file {self.seed}: {verdict}; the tool from the truth: {arms}"
-
-
-def _tool_error_mm(registration: Registration, key: str, T_camera_base: np.ndarray) -> float:
-    """The median distance (mm) of the tool from where the true base puts it, with the base in the
-    camera `T_camera_base`, at the joints the encoders read at each pose of `key`."""
-    kinematics = PsmKinematics()
-    truth = registration.truth[key]
-    joints = registration.runs[key].measured
-    return 1e3 * float(
-        np.median(
-            [
-                np.linalg.norm(
-                    (T_camera_base @ kinematics.forward(q))[:3, 3] - (truth @ kinematics.forward(q))[:3, 3]
-                )
-                for q in joints
-            ]
+        mounts = ", ".join(
+            f"{a} {self.mount_given_mm[a]:.2f} -> {self.mount_new_mm[a]:.2f}" for a in self.given_mm
         )
-    )
+        verdict = "written" if self.written else "not written (no better on held-out poses)"
+        return f"file {self.seed}: {verdict}; the jaws from the truth: {arms} (the mount: {mounts})"
+
+
+def _errors_mm(registration: Registration, key: str, T_camera_base: np.ndarray) -> tuple[float, float]:
+    """With the base in the camera `T_camera_base`, at the poses of `key` that showed the plate:
+    the median distance (mm) of the grip point from where it really was, and of the tool from
+    where the true base puts it at the same encoder joints (the mount alone)."""
+    kinematics = PsmKinematics()
+    joints = [p.q_encoder for p in registration.runs[key].joint_poses()]
+    real = registration.truth_T_camera_tool[key]
+    mount = registration.truth[key]
+    jaws = [
+        np.linalg.norm(LND_JAW.grip_point(T_camera_base @ kinematics.forward(q)) - LND_JAW.grip_point(T))
+        for q, T in zip(joints, real, strict=True)
+    ]
+    mounts = [
+        np.linalg.norm(
+            (T_camera_base @ kinematics.forward(q))[:3, 3] - (mount @ kinematics.forward(q))[:3, 3]
+        )
+        for q in joints
+    ]
+    return 1e3 * float(np.median(jaws)), 1e3 * float(np.median(mounts))
 
 
 @dataclass(frozen=True)
@@ -98,7 +110,7 @@ class RegistrationBench:
         kept = sum(o.kept_promise for o in self.outcomes)
         n = len(self.outcomes)
         target = Target(
-            "every file written closer to the truth than the file given, or none written",
+            "every file written puts the jaws closer to the truth than the file given, or none is written",
             f"{kept} of {n}",
             kept == n,
         )
@@ -115,8 +127,17 @@ def bench_registration(
         path = folder / f"wrong_{seed}.toml"
         path.write_text(wrong_bench_text(seed))
         result = register_in_simulator(ARM_NAMES, path, None, 1.0, CalibrationConfig(poses=poses))
-        given = {a: _tool_error_mm(result, f"stereo/{a}", result.before[f"stereo/{a}"]) for a in ARM_NAMES}
-        new = {a: _tool_error_mm(result, f"stereo/{a}", result.after[f"stereo/{a}"]) for a in ARM_NAMES}
-        outcomes.append(FileOutcome(seed, not result.worse, given, new))
+        given = {a: _errors_mm(result, f"stereo/{a}", result.before[f"stereo/{a}"]) for a in ARM_NAMES}
+        new = {a: _errors_mm(result, f"stereo/{a}", result.after[f"stereo/{a}"]) for a in ARM_NAMES}
+        outcomes.append(
+            FileOutcome(
+                seed,
+                not result.worse,
+                {a: v[0] for a, v in given.items()},
+                {a: v[0] for a, v in new.items()},
+                {a: v[1] for a, v in given.items()},
+                {a: v[1] for a, v in new.items()},
+            )
+        )
         say(outcomes[-1].line())
     return RegistrationBench(tuple(outcomes))

@@ -7,6 +7,7 @@ error against the simulator's truth), the new bench file's text, the correction'
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,8 +44,15 @@ __all__ = ["HeldOutReport", "Registration", "register_in_simulator", "registrati
 
 # The simulator's camera whose pose a registered camera's is (the stereo pair's: its left one's).
 SIM_CAMERA = {"stereo": "stereo_left", "overhead": "overhead"}
+# The sign test's bound for "better on held-out poses": at 15 poses, 11 of them nearer.
+BETTER_P = 0.1
 # Where the needle is put while the arms calibrate: a table corner, out of the plate's way.
 _NEEDLE_AWAY_M = np.array([0.2, 0.2, 0.002])
+
+
+def sign_test_p(successes: int, n: int) -> float:
+    """The chance of at least `successes` of `n` fair coin tosses coming up heads."""
+    return sum(math.comb(n, k) for k in range(successes, n + 1)) / 2**n
 
 
 def _off(T_a: np.ndarray, T_b: np.ndarray) -> tuple[float, float]:
@@ -73,10 +81,20 @@ class HeldOutReport:
         return self.corrected if self.corrected is not None else self.refitted
 
     @property
+    def nearer(self) -> int:
+        """On how many held-out poses the new files put the plate nearer than the bench file."""
+        new = np.linalg.norm(self.written.errors_m, axis=1)
+        old = np.linalg.norm(self.bench.errors_m, axis=1)
+        return int(np.sum(new < old))
+
+    @property
     def better(self) -> bool:
         """Whether the new files put the plate nearer where the camera sees it than the bench file
-        does, on poses no fit saw (the median pose)."""
-        return self.written.median_mm < self.bench.median_mm
+        does, on poses no fit saw: at the median pose, and on so many more poses than not that
+        chance would give as many under `BETTER_P` (a one-sided sign test): a few poses cannot
+        tell a millimetre apart in the cable error's few."""
+        n = len(self.written.errors_m)
+        return self.written.median_mm < self.bench.median_mm and sign_test_p(self.nearer, n) <= BETTER_P
 
     def axes_mm(self, held: HeldOut) -> np.ndarray:
         """The median error (3,) along the world's x, y and z, mm."""
@@ -129,9 +147,12 @@ class HeldOutReport:
                 f"{medians} mm, p90 {tails} mm ({names})"
             )
         verdict = "better than" if self.better else "NOT better than"
+        n = len(self.written.errors_m)
         out.append(
             f"{key}: the new file is {verdict} the bench file on poses no fit saw "
-            f"({self.written.median_mm:.2f} against {self.bench.median_mm:.2f} mm)"
+            f"({self.written.median_mm:.2f} against {self.bench.median_mm:.2f} mm; nearer at "
+            f"{self.nearer} of {n} poses, sign test p = {sign_test_p(self.nearer, n):.3f}, "
+            f"better needs <= {BETTER_P:g})"
         )
         return out
 

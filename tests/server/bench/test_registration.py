@@ -33,9 +33,10 @@ def test_a_drawn_bench_file_is_wrong_by_the_stated_amounts_in_each_pose():
 
 
 def test_a_file_keeps_the_promise_when_not_written_or_closer_for_every_arm():
-    closer = FileOutcome(0, True, {"PSM1": 4.0, "PSM2": 3.0}, {"PSM1": 1.0, "PSM2": 2.0})
-    one_farther = FileOutcome(1, True, {"PSM1": 4.0, "PSM2": 3.0}, {"PSM1": 1.0, "PSM2": 3.5})
-    refused = FileOutcome(2, False, {"PSM1": 4.0, "PSM2": 3.0}, {"PSM1": 9.0, "PSM2": 9.0})
+    given = {"PSM1": 4.0, "PSM2": 3.0}
+    closer = FileOutcome(0, True, given, {"PSM1": 1.0, "PSM2": 2.0}, given, given)
+    one_farther = FileOutcome(1, True, given, {"PSM1": 1.0, "PSM2": 3.5}, given, given)
+    refused = FileOutcome(2, False, given, {"PSM1": 9.0, "PSM2": 9.0}, given, given)
     assert closer.kept_promise and not one_farther.kept_promise and refused.kept_promise
 
 
@@ -44,5 +45,6 @@ def test_the_bench_registers_a_drawn_file_and_says_the_target(tmp_path):
     result = bench_registration(1, 6, tmp_path)
     lines = result.lines()
     assert lines[0].startswith("file 0: ") and "PSM1" in lines[0] and "PSM2" in lines[0]
-    assert lines[-1].startswith("target: every file written closer to the truth") and "of 1" in lines[-1]
+    assert lines[-1].startswith("target: every file written puts the jaws closer") and "of 1" in lines[-1]
+    assert "the mount:" in lines[0]
     assert (tmp_path / "wrong_0.toml").is_file()
