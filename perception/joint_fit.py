@@ -42,6 +42,7 @@ __all__ = [
     "held_out",
     "held_out_errors",
     "normalisation",
+    "registration_fit",
     "registration_held_out",
     "support_radius",
 ]
@@ -300,6 +301,7 @@ def fit_correction(
     ridge: float,
     fit_base: bool = True,
     normalise: tuple[np.ndarray, np.ndarray] | None = None,
+    fit_grip: bool = True,
 ) -> CorrectionFit:
     """With `ridge` below `NO_CORRECTION_RIDGE`: the base (unless `fit_base` is False: held at
     the guess) and a correction of `degree` with ridge `ridge`, the plate's grip held at
@@ -307,7 +309,8 @@ def fit_correction(
     the plate cannot tell a joint offset that is about the same over its poses (the mean of an
     even term) from a plate gripped elsewhere: with the grip free too, the grip wandered
     centimetres in the simulator and took the tool with it, the plate's own error falling while
-    the jaws' grew. Otherwise the hand-eye fit: the base and the grip, no correction.
+    the jaws' grew. Otherwise no correction: the base, and the grip unless `fit_grip` is False
+    (the hand-eye fit, or the base alone with the grip held).
     `normalise` (centre, scale) defaults to the poses'. CalibrationError with fewer than two
     poses."""
     if len(poses) < 2:
@@ -320,9 +323,10 @@ def fit_correction(
     W = np.zeros((feature_count(degree), 6))
     Z, X = np.asarray(T_camera_base_guess, float), np.asarray(T_tool_target_guess, float)
     if ridge >= NO_CORRECTION_RIDGE:
-        Z, X, _, r = _levenberg_marquardt(
-            poses, corners, kinematics, Z, X, W, phi, ridge, Free(fit_base, True, False)
-        )
+        if fit_base or fit_grip:
+            Z, X, _, r = _levenberg_marquardt(
+                poses, corners, kinematics, Z, X, W, phi, ridge, Free(fit_base, fit_grip, False)
+            )
     else:
         # The base first with the grip held, then the weights with both held.
         if fit_base:
@@ -367,6 +371,7 @@ def held_out(
     ridge: float,
     fit_base: bool,
     folds: Sequence[np.ndarray],
+    fit_grip: bool = True,
 ) -> HeldOut:
     """Each pose as the fit (`fit_correction`) without its fold sees it; the features'
     normalisation is every pose's, so each fold's fit is the same model."""
@@ -386,6 +391,7 @@ def held_out(
             ridge,
             fit_base,
             normalise,
+            fit_grip,
         )
         errors[fold], tools[fold] = held_out_errors(
             fit, [poses[i] for i in fold], corners_target_m, kinematics
@@ -410,9 +416,11 @@ def registration_held_out(
     folds: int,
     seed: int,
 ) -> tuple[HeldOut, HeldOut]:
-    """The registration's own held-out error with no correction: the base and grip refitted
-    (the hand-eye fit, what the new bench file holds) and the bench file's base held (what it
-    held), each pose seen by the fit without its fold."""
+    """The registration's own held-out error with no correction, each pose seen by the fit
+    without its fold: the base refitted with the plate's grip held at `T_tool_target_guess` (its
+    holder's nominal: what the new bench file holds; a grip fitted too can put the plate right
+    where the jaws are not), and the bench file's base held with the grip fitted to it (what
+    the bench file says, at its best)."""
     split = folds_of(len(poses), folds, seed)
     args = (
         poses,
@@ -423,7 +431,31 @@ def registration_held_out(
         0,
         NO_CORRECTION_RIDGE,
     )
-    return held_out(*args, True, split), held_out(*args, False, split)
+    return held_out(*args, True, split, fit_grip=False), held_out(*args, False, split)
+
+
+def registration_fit(
+    poses: Sequence[JointPose],
+    corners_target_m: np.ndarray,
+    kinematics: PsmKinematics,
+    T_camera_base_guess: np.ndarray,
+    T_tool_target_guess: np.ndarray,
+) -> np.ndarray:
+    """The arm's base in the camera (4, 4) fitted to every pose with the plate's grip held at its
+    holder's nominal: what the new bench file holds (`registration_held_out`'s refitted base)."""
+    fit = fit_correction(
+        poses,
+        corners_target_m,
+        kinematics,
+        T_camera_base_guess,
+        T_tool_target_guess,
+        0,
+        NO_CORRECTION_RIDGE,
+        True,
+        None,
+        False,
+    )
+    return fit.T_camera_base
 
 
 def choose_correction(

@@ -33,6 +33,7 @@ from houston.perception.joint_fit import (
     CorrectionFitConfig,
     HeldOut,
     choose_correction,
+    registration_fit,
     registration_held_out,
 )
 from houston.sim.cable_error import CableErrorConfig
@@ -264,6 +265,7 @@ def registration_of(
                 poses, target.corners_target_m, kinematics, guess, grip, folds, 0
             )
             held_out[key] = HeldOutReport(held, refitted, None, None, None, R_world_camera)
+            after[key] = registration_fit(poses, target.corners_target_m, kinematics, guess, grip)
             continue
         choice = choose_correction(
             poses, target.corners_target_m, kinematics, guess, grip, fit, not keep_bases
