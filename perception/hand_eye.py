@@ -33,6 +33,7 @@ __all__ = [
     "base_in_camera",
     "fit_hand_eye",
     "kabsch",
+    "perturbed",
 ]
 
 # Levenberg-Marquardt: iterations, the finite-difference step (m and rad) and the stop (the
@@ -123,7 +124,7 @@ def kabsch(source: np.ndarray, target: np.ndarray) -> np.ndarray:
     return make_T(R, ct - R @ cs)
 
 
-def _perturbed(T: np.ndarray, delta: np.ndarray) -> np.ndarray:
+def perturbed(T: np.ndarray, delta: np.ndarray) -> np.ndarray:
     """`T` (4, 4) moved by `delta` (6,): translation (m) then rotation vector (rad), applied on
     the left."""
     return make_T(so3_exp(delta[3:]) @ T[:3, :3], T[:3, 3] + delta[:3])
@@ -136,7 +137,7 @@ def _residuals(
     poses: Sequence[PoseObservation],
     corners: np.ndarray,
 ) -> np.ndarray:
-    Z, X = _perturbed(Z0, params[:6]), _perturbed(X0, params[6:])
+    Z, X = perturbed(Z0, params[:6]), perturbed(X0, params[6:])
     out = []
     for pose in poses:
         out.append(pose.errors_m(Z @ pose.T_base_tool @ X, corners).ravel())
@@ -166,7 +167,7 @@ def _solve(
             damping *= 10
             if damping > 1e8:
                 break
-    return _perturbed(Z0, params[:6]), _perturbed(X0, params[6:])
+    return perturbed(Z0, params[:6]), perturbed(X0, params[6:])
 
 
 def _pose_residuals(

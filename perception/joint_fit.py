@@ -27,8 +27,7 @@ import numpy as np
 from houston.core.errors import CalibrationError, ConfigError
 from houston.core.joint_correction import MAX_DEGREE, ArmCorrection, feature_count
 from houston.core.psm import PsmKinematics
-from houston.core.transforms import make_T, so3_exp
-from houston.perception.hand_eye import PoseObservation
+from houston.perception.hand_eye import PoseObservation, perturbed
 
 __all__ = [
     "CorrectionChoice",
@@ -186,11 +185,6 @@ def normalisation(poses: Sequence[JointPose]) -> tuple[np.ndarray, np.ndarray]:
     return q.mean(axis=0), np.maximum(q.std(axis=0), _MIN_SCALE)
 
 
-def _perturbed(T: np.ndarray, delta: np.ndarray) -> np.ndarray:
-    """`T` (4, 4) moved by `delta` (6,): translation (m), then rotation vector (rad), on the left."""
-    return make_T(so3_exp(delta[3:]) @ T[:3, :3], T[:3, 3] + delta[:3])
-
-
 def _pose_errors(
     pose: JointPose, q: np.ndarray, Z: np.ndarray, X: np.ndarray, kin: PsmKinematics, corners: np.ndarray
 ) -> np.ndarray:
@@ -216,10 +210,10 @@ def _system(
         r = pose.seen.errors_m(Z @ T @ X, corners).ravel()
         blocks = []
         if free.base:
-            moved = [pose.seen.errors_m(_perturbed(Z, e) @ T @ X, corners).ravel() for e in STEP * np.eye(6)]
+            moved = [pose.seen.errors_m(perturbed(Z, e) @ T @ X, corners).ravel() for e in STEP * np.eye(6)]
             blocks.append((np.column_stack(moved) - r[:, None]) / STEP)
         if free.grip:
-            moved = [pose.seen.errors_m(Z @ T @ _perturbed(X, e), corners).ravel() for e in STEP * np.eye(6)]
+            moved = [pose.seen.errors_m(Z @ T @ perturbed(X, e), corners).ravel() for e in STEP * np.eye(6)]
             blocks.append((np.column_stack(moved) - r[:, None]) / STEP)
         if free.weights:
             moved = [_pose_errors(pose, q + e, Z, X, kin, corners) for e in STEP * np.eye(6)]
@@ -261,9 +255,9 @@ def _levenberg_marquardt(
         k = 0
         Z_new, X_new, W_new = Z, X, W
         if free.base:
-            Z_new, k = _perturbed(Z, step[:6]), 6
+            Z_new, k = perturbed(Z, step[:6]), 6
         if free.grip:
-            X_new, k = _perturbed(X, step[k : k + 6]), k + 6
+            X_new, k = perturbed(X, step[k : k + 6]), k + 6
         if free.weights:
             W_new = W + step[k:].reshape(W.shape)
         return Z_new, X_new, W_new

@@ -17,6 +17,7 @@ import tyro
 from houston.control.methods import MethodName
 from houston.core.bench import ARM_NAMES, load_bench_config
 from houston.core.errors import HoustonError
+from houston.sim.cable_error import CableErrorConfig
 from houston.sim.configurations import N_CONFIGURATIONS, StartConfiguration
 from houston.sim.look import Look
 from houston.sim.needle import needle_by_id
@@ -97,8 +98,7 @@ def check_camera_scale(camera_scale: float) -> None:
 
 
 def check_cable_scale(cable_scale: float) -> None:
-    if not (np.isfinite(cable_scale) and cable_scale >= 0):
-        raise HoustonError(f"--cable-scale must be a non-negative number, got {cable_scale}")
+    CableErrorConfig().scaled(cable_scale)  # the one rule: ConfigError naming --cable-scale
 
 
 def _writable(option: str, path: Path, folder: Path) -> None:
