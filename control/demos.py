@@ -33,6 +33,7 @@ from houston.core.transforms import make_T, rot_z
 
 __all__ = [
     "COLLECT_MANIFEST",
+    "FAR_OFFSET_MM",
     "MANIFEST",
     "MAX_AFTER_HANDOVERS",
     "DemoDataset",
@@ -47,6 +48,10 @@ MANIFEST = "manifest.jsonl"
 COLLECT_MANIFEST = "collect.json"  # how `houston collect` made the samples, if it did
 MAX_AFTER_HANDOVERS = 5
 """The most handovers a collected demonstration may start after (`houston collect --after-handovers`)."""
+FAR_OFFSET_MM = 1.0
+"""Offsets across the wire (mm) from which a policy's vote is judged on its own (held-out accuracy
+in training, `houston bench grasp`): near the goal either answer moves the jaws under the 0.2 mm
+stop, farther a wrong vote walks them away from the wire."""
 
 
 class DemoDataset:

@@ -167,6 +167,13 @@ BAD_INPUTS: tuple[BadInput, ...] = (
     ),
     BadInput(
         ("train", "grasp"),
+        MISSING,
+        "--from (missing)",
+        ("--data", "{empty}", "--out", "{work}/g", "--from", "{missing}"),
+        "{missing}",
+    ),
+    BadInput(
+        ("train", "grasp"),
         NO_PERMISSION,
         "--out (not writable)",
         ("--data", "{empty}", "--out", "{blocked}"),

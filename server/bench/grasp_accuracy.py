@@ -14,13 +14,12 @@ from pathlib import Path
 import numpy as np
 
 from houston.control.crops import AXES
-from houston.control.demos import MANIFEST, DemoDataset
+from houston.control.demos import FAR_OFFSET_MM, MANIFEST, DemoDataset
 from houston.control.grasp_net import load_policy
 from houston.core.bench import ARM_NAMES
 from houston.server.bench.target import Target
 
 __all__ = [
-    "FAR_OFFSET_MM",
     "LARGE_ARM_ERROR_MM",
     "TARGET_FAR_ACCURACY",
     "AxisAccuracy",
@@ -28,8 +27,6 @@ __all__ = [
     "grasp_accuracy",
 ]
 
-FAR_OFFSET_MM = 1.0
-"""Offsets across the wire (mm) at and beyond which the target counts."""
 TARGET_FAR_ACCURACY = 0.97
 """Issue 40's held-out accuracy on offsets >= FAR_OFFSET_MM, each arm and axis."""
 LARGE_ARM_ERROR_MM = 7.0

@@ -56,24 +56,39 @@ class TrainSegmentation:
 @dataclass(frozen=True)
 class TrainGrasp:
     """Train the grasp-policy ensembles and the Shared baseline; OUT is the folder for
-    grasp_{arm}_{axis}.pt. `--only` trains some of them, e.g. one arm per process."""
+    grasp_{arm}_{axis}.pt. `--only` trains some of them, e.g. one arm per process. `--data` takes
+    one folder or several (pooled); `--from DIR` fine-tunes DIR's ensembles (e.g. the shipped
+    control/weights/) instead of training anew, and prints their held-out accuracy before."""
 
-    data: Path
-    """folder of demonstrations (`houston collect` or the console's labels)"""
+    data: tuple[Path, ...]
+    """one or more folders of demonstrations (`houston collect` or the console's labels), pooled"""
     out: Path
     """folder to write the ensembles into"""
+    from_: Annotated[Path | None, tyro.conf.arg(name="from")] = None
+    """folder of ensembles to fine-tune (a `train grasp --out`; control/weights/: the shipped); none: anew"""
     training: Annotated[GraspTrainConfig, tyro.conf.arg(name="")] = field(default_factory=GraspTrainConfig)
 
     def __post_init__(self) -> None:
         training_extra("train grasp")
-        input_folder("data", self.data)
+        if not self.data:
+            raise HoustonError("--data needs at least one folder")
+        for folder in self.data:
+            input_folder("data", folder)
+        if self.from_ is not None:
+            input_folder("from", self.from_)
         output_folder("out", self.out)
 
     def run(self) -> None:
-        from houston.control.train_grasp import train_grasp
+        from houston.control.train_grasp import FAR_ACCURACY_KEY, FAR_OFFSET_MM, train_grasp
 
-        for name, m in train_grasp(self.data, self.out, self.training).items():
-            print(f"{name}: {m['train_samples']} demonstrations, held-out accuracy {m['val_accuracy']:.3f}")
+        for name, m in train_grasp(self.data, self.out, self.training, start=self.from_).items():
+            far, far_before = m[FAR_ACCURACY_KEY], m.get(f"{FAR_ACCURACY_KEY}_before")
+            line = f"{name}: {m['train_samples']} demonstrations, held-out accuracy {m['val_accuracy']:.3f}"
+            line += "" if far is None else f" ({far:.3f} on offsets >= {FAR_OFFSET_MM:g} mm)"
+            if "val_accuracy_before" in m:
+                line += f"; before fine-tuning {m['val_accuracy_before']:.3f}"
+                line += "" if far_before is None else f" ({far_before:.3f})"
+            print(line)
 
 
 @dataclass(frozen=True)

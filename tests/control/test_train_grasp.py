@@ -79,3 +79,54 @@ def test_a_tiny_training_learns_which_side_of_the_wire_the_jaw_is(tmp_path):
 def test_unknown_ensemble_names_are_refused():
     with pytest.raises(ConfigError, match="unknown ensembles"):
         GraspTrainConfig(only=("PSM3_x",))
+
+
+def _jaw_demos(root, rng: np.random.Generator, demos: int, arm: str = "PSM1") -> DemoDataset:
+    dataset = DemoDataset(root)
+    for demo in range(demos):
+        for _ in range(8):
+            offset = int(rng.choice([-1, 1]) * rng.integers(4, 14))
+            dataset.append(
+                arm,
+                "x",
+                _jaw_and_wire(rng, offset),
+                -int(np.sign(offset)),
+                "auto",
+                demo=demo,
+                offset_mm=0.1 * offset,
+            )
+    return dataset
+
+
+@pytest.mark.slow
+def test_several_folders_pool_and_a_fine_tuning_starts_from_the_given_ensembles(tmp_path):
+    rng = np.random.default_rng(3)
+    _jaw_demos(tmp_path / "a", rng, 30)
+    _jaw_demos(tmp_path / "b", rng, 30)  # the same demo numbers: other scenes all the same
+    cfg = GraspTrainConfig(members=2, epochs=8, threads=1, only=("PSM1_x",), val_fraction=0.2)
+    first = train_grasp([tmp_path / "a", tmp_path / "b"], tmp_path / "w0", cfg, progress=False)["PSM1_x"]
+    assert first["train_samples"] + first["val_samples"] == 2 * 30 * 8
+    assert first["val_samples"] == round(0.2 * 60) * 8  # whole demonstrations of either folder
+    assert first["data"] == f"{tmp_path / 'a'} {tmp_path / 'b'}" and len(first["data_made_by"]) == 2
+    assert "val_accuracy_before" not in first and "from" not in first
+
+    _jaw_demos(tmp_path / "c", rng, 20)
+    tuned_cfg = GraspTrainConfig(members=2, epochs=1, threads=1, only=("PSM1_x",), val_fraction=0.25, lr=1e-6)
+    tuned = train_grasp(tmp_path / "c", tmp_path / "w1", tuned_cfg, progress=False, start=tmp_path / "w0")[
+        "PSM1_x"
+    ]
+    # at a learning rate that leaves the weights nearly where they were, a fine-tuning keeps what
+    # the start knew: the jaw's side, on scenes neither saw (a network trained anew would guess)
+    assert tuned["val_accuracy_before"] > 0.8
+    assert abs(tuned["val_accuracy"] - tuned["val_accuracy_before"]) <= 0.1
+    assert tuned["from"] == str(tmp_path / "w0") and tuned["from_made_by"] == first["command"]
+    assert f"--from {tmp_path / 'w0'}" in tuned["command"]
+    fresh = train_grasp(tmp_path / "c", tmp_path / "w2", tuned_cfg, progress=False)["PSM1_x"]
+    assert fresh["val_accuracy"] < 0.75
+
+
+def test_a_fine_tuning_needs_the_ensemble_it_starts_from(tmp_path):
+    _jaw_demos(tmp_path / "c", np.random.default_rng(4), 3)
+    cfg = GraspTrainConfig(members=1, epochs=1, threads=1, only=("PSM2_x",))
+    with pytest.raises(ConfigError, match=r"has no grasp_PSM2_x\.pt"):
+        train_grasp(tmp_path / "c", tmp_path / "w", cfg, progress=False, start=tmp_path / "c")

@@ -6,9 +6,9 @@ import shutil
 import numpy as np
 import pytest
 
-from houston.control.demos import MANIFEST, DemoDataset, OffsetConfig
+from houston.control.demos import FAR_OFFSET_MM, MANIFEST, DemoDataset, OffsetConfig
 from houston.core.records import read_jsonl
-from houston.server.bench.grasp_accuracy import FAR_OFFSET_MM, LARGE_ARM_ERROR_MM, grasp_accuracy
+from houston.server.bench.grasp_accuracy import LARGE_ARM_ERROR_MM, grasp_accuracy
 from houston.server.cli import main
 from houston.server.datasets.demonstrations import collect_demonstrations
 from houston.sim.world import SimWorld
