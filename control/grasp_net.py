@@ -10,6 +10,7 @@ logits at once, `logits` (B, members, outputs): > 0 says move + along the output
 
 from __future__ import annotations
 
+import shutil
 from functools import cache
 from importlib import resources
 from pathlib import Path
@@ -18,7 +19,7 @@ import numpy as np
 import onnxruntime as ort
 
 from houston.core.errors import ConfigError
-from houston.perception.onnx_session import KIND_KEY, image_batch, open_session
+from houston.perception.onnx_session import KIND_KEY, image_batch, manifest_path, onnx_path, open_session
 
 __all__ = [
     "INPUT_NAMES",
@@ -27,6 +28,8 @@ __all__ = [
     "OUTPUT_NAME",
     "VERSION_KEY",
     "Ensemble",
+    "copy_ensemble",
+    "ensemble_files",
     "load_policy",
     "load_shipped",
     "majority",
@@ -124,6 +127,21 @@ def policy_path(folder: Path | None, arm: str, axis: str) -> Path:
     if folder is None:
         return Path(str(resources.files("houston.control").joinpath("weights", policy_file(arm, axis))))
     return Path(folder) / policy_file(arm, axis)
+
+
+def ensemble_files(folder: Path | None, arm: str, axis: str) -> tuple[Path, ...]:
+    """The files of one ensemble in `folder` (none: the shipped): its checkpoint, the checkpoint's
+    manifest, its ONNX model and the model's manifest."""
+    checkpoint = policy_path(folder, arm, axis)
+    model = onnx_path(checkpoint)
+    return checkpoint, checkpoint.with_suffix(".json"), model, manifest_path(model)
+
+
+def copy_ensemble(source: Path | None, out: Path, arm: str, axis: str) -> None:
+    """Copy one ensemble's files that `source` (none: the shipped) has into the folder `out`."""
+    for path in ensemble_files(source, arm, axis):
+        if path.is_file():
+            shutil.copy2(path, Path(out) / path.name)
 
 
 def policy_file(arm: str, axis: str) -> str:

@@ -80,12 +80,12 @@ class VerifyConfig:
     """The verified grasp (method `houston_verified`): before the giver opens, the controller
     checks the receiver's grasp (`check`); on a miss the retries learn from it instead of
     repeating it. After jaws that closed on nothing (their stop angle says empty), with
-    `look_in_place`, the receiver opens them where they are, lets the correction look again at
+    `reopen_in_place`, the receiver opens them where they are, lets the correction look again at
     the grasp height (its `refine`: the wire now between or beside the open jaws) and closes
     there. Then each of `search_offsets_m` in turn: the receiver backs off, the needle is looked
     at again, and the jaws go down that far (m) across the perceived wire from where they last
     closed (moved as the needle was seen to move), without asking the correction again (its
-    answer was the miss); the first offset on the side the look moved the jaws toward (the signs
+    answer was the miss); the first offset on the side the refinement moved the jaws toward (the signs
     as given when it did not move them). Then `fresh_attempts` closes planned afresh, the
     correction run again from the planned point (a first answer far off the wire is not near a
     search's reach). After the last miss the handover fails in phase `verify`, the giver still
@@ -93,7 +93,7 @@ class VerifyConfig:
     presentation or positioning failed) is acquired again up to `reacquisitions` times."""
 
     search_offsets_m: tuple[float, ...] = (0.003, -0.003)
-    look_in_place: bool = True
+    reopen_in_place: bool = True
     fresh_attempts: int = 1
     reacquisitions: int = 2
 
@@ -111,7 +111,7 @@ class VerifyConfig:
     @property
     def max_closes(self) -> int:
         """How many times the receiver may close on the wire in one handover."""
-        return 1 + int(self.look_in_place) + len(self.search_offsets_m) + self.fresh_attempts
+        return 1 + int(self.reopen_in_place) + len(self.search_offsets_m) + self.fresh_attempts
 
 
 # Where on the arc the receiver grasps (rad from the tip): the controller's grasp point, and the
@@ -464,9 +464,9 @@ class HandoverController:
         along_approach(receiver, -self.config.approach_m)
         self._wait(receiver)
 
-    def _look_in_place(self, receiver: Arm) -> tuple[np.ndarray, np.ndarray]:
+    def _reopen_in_place(self, receiver: Arm) -> tuple[np.ndarray, np.ndarray]:
         """Open the jaws where they closed on nothing, refine at the grasp height and close
-        there; how the look moved the jaws and where the encoders put their middle as
+        there; how the refinement moved the jaws and where the encoders put their middle as
         they closed (world, m, (3,) each)."""
         receiver.jaw_move(LND_JAW.open_rad)
         self._wait(receiver)
@@ -501,8 +501,8 @@ class HandoverController:
         if check.held:
             return
         moved = np.zeros(3)
-        if verify.look_in_place and not check.jaws_stopped:
-            moved, p_close = self._look_in_place(receiver)
+        if verify.reopen_in_place and not check.jaws_stopped:
+            moved, p_close = self._reopen_in_place(receiver)
             if verdict().held:
                 return
         for offset_m in verify.search_offsets_m:
@@ -510,7 +510,7 @@ class HandoverController:
             point, tangent = self._plan_grasp(giver)
             across = across_wire_horizontal(tangent)
             if float(moved @ across) < 0.0:
-                across = -across  # the first offset toward where the look moved the jaws
+                across = -across  # the first offset toward where the refinement moved the jaws
             self._close_on(
                 receiver, point, tangent, p_close + (point - planned) + offset_m * across, correct=False
             )

@@ -8,7 +8,7 @@ report's labels and the console's picker all read `METHODS`; the console, the ru
 demonstration collection all call `build_controller`.
 
 Where the rig has a clock, `build_controller` counts every look of the controller on it
-(`houston.control.look_timing`): the camera's frame interval at each read, the perception latency
+(`houston.control.timed_reads`): the camera's frame interval at each read, the perception latency
 (`houston.core.clock.LatencyModel`) after each estimate and after each grasp-policy crop.
 """
 
@@ -30,8 +30,8 @@ from houston.control.handover import (
     OpenLoop,
     VerifyConfig,
 )
-from houston.control.look_timing import Looks
 from houston.control.needle_observer import NeedleObserver, Observer
+from houston.control.timed_reads import TimedReads
 from houston.core.clock import LatencyModel
 from houston.core.corrected_arm import corrected_arms
 from houston.core.errors import ConfigError
@@ -261,20 +261,20 @@ def build_controller(
     config = config or HandoverConfig()
     if spec.verified and config.verify is None:
         config = replace(config, verify=VerifyConfig())
-    looks = None if rig.clock is None else Looks(rig, rig.clock, latency or LatencyModel())
-    seen = rig if looks is None else looks.rig
+    timed = None if rig.clock is None else TimedReads(rig, rig.clock, latency or LatencyModel())
+    seen = rig if timed is None else timed.rig
     observer = spec.observer(seen, radius_m, weights)
     hold_observer: Observer = (
         observer if isinstance(observer, NeedleObserver) else rgb_observer(seen, radius_m, weights)
     )
-    if looks is not None:
-        counted = looks.observer(hold_observer, looks.latency.stereo_rgb_s)
+    if timed is not None:
+        counted = timed.observer(hold_observer, timed.latency.stereo_rgb_s)
         if observer is hold_observer:
             observer = counted
         else:
             depth = isinstance(observer, DepthNeedleObserver)
-            observer = looks.observer(
-                observer, looks.latency.stereo_depth_s if depth else looks.latency.stereo_rgb_s
+            observer = timed.observer(
+                observer, timed.latency.stereo_depth_s if depth else timed.latency.stereo_rgb_s
             )
         hold_observer = counted
     if wrap_observer is not None:
@@ -291,7 +291,7 @@ def build_controller(
         rig.kinematics,
         np.array(rig.bench.world.workspace_center_m),
         rig.cameras["stereo_left"].T_world_camera[:3, 3],
-        correction or spec.correction(rig.cameras if looks is None else looks.correction_cameras, weights),
+        correction or spec.correction(rig.cameras if timed is None else timed.correction_cameras, weights),
         config,
         on_event=on_event,
         hold_observer=hold_observer,

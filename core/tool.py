@@ -1,9 +1,9 @@
 """The shape of the Large Needle Driver 400006 on a PSM: shaft, wrist, jaws and grip depth.
 
 One model, read by the generated URDF (so pybullet and pinocchio), the console's meshes, the
-simulator's grasp rule and the grasp policies' crops. The sizes are those of the simulator's
-URDF, on whose pybullet render every measured figure was made. The ray caster
-(`houston.sim.raycast`) keeps its own wrist and jaw shapes on purpose.
+simulator's grasp rule, the grasp policies' crops and the ray caster (`houston.sim.raycast`, which
+draws these sizes its own way: pins for the wrist balls, tapered jaws). The sizes are those of the
+simulator's URDF, on whose pybullet render every measured figure was made.
 
 Frames: the shaft runs along z of the roll link from the wrist-pitch joint toward the remote
 centre of motion (RCM); each wrist link carries a ball on its joint axis; the jaws are hinged

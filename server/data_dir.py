@@ -6,6 +6,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+__all__ = ["default_demos_dir", "user_data_dir"]
+
 
 def user_data_dir() -> Path:
     """The per-user data folder (not created here)."""

@@ -10,6 +10,21 @@ import numpy as np
 
 from houston.core.errors import ConfigError
 
+__all__ = [
+    "FAILURE_MODES",
+    "FRACTION_EPS",
+    "MAX_BISECTIONS",
+    "MAX_FRACTION_TERMS",
+    "QUANTILE_REL_TOL",
+    "ChainSummary",
+    "SuccessSummary",
+    "beta_cdf",
+    "beta_quantile",
+    "clopper_pearson",
+    "summarize_chains",
+    "summarize_single",
+]
+
 FAILURE_MODES = ("P", "X", "Y")
 # The incomplete beta's continued fraction (modified Lentz): stop when a step changes it by less
 # than FRACTION_EPS (relative); it needs about sqrt(max(a, b)) terms, at most MAX_FRACTION_TERMS.

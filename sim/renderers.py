@@ -1,4 +1,6 @@
-"""The renderers of the bench, by name: one registry that every caller looks a renderer up in.
+"""The renderers of the bench, by name: one registry that every caller looks a renderer up in
+(`SimWorld` too, for its look's renderer, unless it is given one). Each is a
+`houston.sim.render_interface.Renderer`, drawing a world through that module's protocols.
 
 - "pybullet": the simulator's own (pybullet's TinyRenderer through `SimWorld.render_model`), what
   perception is trained on; its appearance is the world's `PybulletAppearance` (set by `SimWorld.reset`).
@@ -12,7 +14,6 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Protocol
 
 from houston.core.errors import ConfigError
 from houston.core.interfaces import Roi
@@ -20,36 +21,20 @@ from houston.sim.look import PYBULLET, RAYCAST, RAYCAST_BENCH
 from houston.sim.pinhole import CameraModel
 from houston.sim.raycast.appearance import BENCH_APPEARANCE
 from houston.sim.raycast.renderer import RaycastRenderer
-from houston.sim.world import RenderResult, SimWorld
+from houston.sim.render_interface import DrawnWorld, Renderer, RenderResult
 
-__all__ = ["ALL_RENDERERS", "RENDERERS", "PybulletRenderer", "Renderer", "make_renderer", "renderer_names"]
-
-
-class Renderer(Protocol):
-    """Draws a world's current state through a camera model (or its window `roi`); `seed` picks
-    the appearance of a renderer that randomises it, `frame` (none: the seed's) its sensor noise."""
-
-    name: str
-
-    def render(
-        self,
-        world: SimWorld,
-        model: CameraModel,
-        roi: Roi | None = None,
-        seed: int = 0,
-        frame: int | None = None,
-    ) -> RenderResult: ...
+__all__ = ["ALL_RENDERERS", "RENDERERS", "PybulletRenderer", "make_renderer", "renderer_names"]
 
 
 class PybulletRenderer:
-    """pybullet's TinyRenderer, as `SimWorld.render_model` uses it; `seed` is not used (the appearance
+    """pybullet's TinyRenderer, as the world's `render_model` uses it; `seed` is not used (the appearance
     is the world's `PybulletAppearance`), nor is `frame` (it draws no noise)."""
 
     name = PYBULLET
 
     def render(
         self,
-        world: SimWorld,
+        world: DrawnWorld,
         model: CameraModel,
         roi: Roi | None = None,
         seed: int = 0,

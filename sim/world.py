@@ -13,7 +13,6 @@ import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
@@ -24,7 +23,6 @@ __all__ = [
     "NEEDLE_CENTRELINE_POINTS",
     "NEEDLE_COLLISION_SEGMENTS",
     "TABLE_THICKNESS_M",
-    "RenderResult",
     "SceneSnapshot",
     "SimOptions",
     "SimWorld",
@@ -57,9 +55,8 @@ from houston.sim.motion import JointMotion, TrajectoryLimits
 from houston.sim.needle import NeedleSpec, needle_by_id
 from houston.sim.pinhole import CameraModel, camera_from_config, stereo_pair_from_config
 from houston.sim.pybullet_appearance import PybulletAppearance, table_texture
-
-if TYPE_CHECKING:
-    from houston.sim.renderers import Renderer
+from houston.sim.render_interface import Renderer, RenderResult
+from houston.sim.renderers import make_renderer
 
 log = logging.getLogger(__name__)
 
@@ -72,7 +69,8 @@ NEEDLE_COLLISION_SEGMENTS = 12
 class SimOptions:
     """Simulator settings beyond the bench geometry (`trajectory`: the dVRK's trajectory limits,
     which every arm and jaw motion follows, `houston.sim.motion`; `look`: the renderer, and its
-    appearance's seed, that every camera read is drawn by, `houston.sim.look`)."""
+    appearance's seed, that every camera read is drawn by, `houston.sim.look`; a world given its
+    own renderer draws by that one, in the look's seed)."""
 
     cable: CableErrorConfig = field(default_factory=CableErrorConfig)
     grasp: GraspRule = field(default_factory=GraspRule)
@@ -102,16 +100,6 @@ class SceneSnapshot:
     plate: HeldPlate | None = None
 
 
-@dataclass(frozen=True)
-class RenderResult:
-    """One rendered view: RGB (H, W, 3) uint8, z-depth (H, W) float32 m, needle mask (H, W) bool."""
-
-    rgb: np.ndarray
-    depth_m: np.ndarray
-    needle_mask: np.ndarray
-    roi: Roi
-
-
 class _ArmState:
     """Motors, jaw, cable error and pybullet body of one arm."""
 
@@ -139,13 +127,28 @@ class _ArmState:
             int(shape[1]): tuple(shape[7]) for shape in world.p.getVisualShapeData(uid)
         }
 
+    @property
+    def jaw_rad(self) -> float:
+        """The jaw angle now (rad): the angle between the two jaws."""
+        return float(self.jaw.q[0])
+
 
 class SimWorld:
-    """The bench in pybullet (headless). Use `reset` to start a trial."""
+    """The bench in pybullet (headless). Use `reset` to start a trial.
 
-    def __init__(self, bench: BenchConfig | None = None, options: SimOptions | None = None) -> None:
+    `bench`: its geometry (none: `load_bench_config()`); `options`: the simulator's settings (none:
+    the defaults); `renderer`: what draws every camera read (`render`), the options' look's seed
+    picking its appearance (none: the look's renderer, `houston.sim.renderers.make_renderer`)."""
+
+    def __init__(
+        self,
+        bench: BenchConfig | None = None,
+        options: SimOptions | None = None,
+        renderer: Renderer | None = None,
+    ) -> None:
         self.bench = bench or load_bench_config()
         self.options = options or SimOptions()
+        self.renderer = renderer or make_renderer(self.options.look.renderer)
         self.kinematics = PsmKinematics()
         with c_output_silenced():
             self.p = BulletClient(connection_mode=pybullet.DIRECT)
@@ -201,7 +204,6 @@ class SimWorld:
         self.configuration: StartConfiguration | None = None
         self.needle_id = 1
         self.seed = 0
-        self._look_renderer: Renderer | None = None
 
     # ------------------------------------------------------------------ scene building
     def _make_table(self) -> int:
@@ -527,17 +529,10 @@ class SimWorld:
         self._sync_plate()
 
     def render(self, camera: str, roi: Roi | None = None) -> RenderResult:
-        """Render camera `camera` (or its window `roi`) as it truly is, in the options' look."""
-        look = self.options.look
-        if look.is_pybullet:
-            return self.render_model(self.cameras[camera], roi)
-        if self._look_renderer is None:
-            # The registry's renderers draw a SimWorld, so their module imports this one.
-            from houston.sim.renderers import make_renderer
-
-            self._look_renderer = make_renderer(look.renderer)
+        """Render camera `camera` (or its window `roi`) as it truly is, by the world's renderer in
+        the options' look's seed."""
         frame = round(self.time_s * 1e3)  # a new sensor noise every millisecond of simulated time
-        return self._look_renderer.render(self, self.cameras[camera], roi, look.seed, frame=frame)
+        return self.renderer.render(self, self.cameras[camera], roi, self.options.look.seed, frame=frame)
 
     def render_model(self, model: CameraModel, roi: Roi | None = None) -> RenderResult:
         """Render through any camera model (e.g. a displaced camera, for perception data)."""

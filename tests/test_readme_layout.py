@@ -1,4 +1,4 @@
-"""The README's layout table ("What is here") names every package folder, and only folders that
+"""The README's layout table (under "For developers") names every package folder, and only folders that
 are there."""
 
 from __future__ import annotations
@@ -8,12 +8,13 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 LAYERS = ("core", "sim", "perception", "control", "server", "web_assets")
+SECTION = "## For developers"
 ROW = re.compile(r"^\| `(?P<folder>[\w/]+)/` \| (?P<what>.*) \|$", re.M)
 
 
 def table_rows(readme: str) -> dict[str, str]:
-    """Folder -> its description, from the table under "## What is here"."""
-    section = readme.split("## What is here", 1)[1].split("\n## ", 1)[0]
+    """Folder -> its description, from the table under the README's SECTION."""
+    section = readme.split(SECTION, 1)[1].split("\n## ", 1)[0]
     return {m["folder"]: m["what"] for m in ROW.finditer(section)}
 
 
@@ -30,5 +31,13 @@ def test_the_table_names_every_package_folder_and_no_other() -> None:
 
 
 def test_the_parser_reads_a_row() -> None:
-    text = "## What is here\n\n| folder | what |\n|---|---|\n| `sim/raycast/` | the ray caster |\n\n## Next\n"
+    text = f"{SECTION}\n\n| folder | what |\n|---|---|\n| `sim/raycast/` | the ray caster |\n\n## Next\n"
     assert table_rows(text) == {"sim/raycast": "the ray caster"}
+
+
+def test_pyproject_packages_every_package_folder() -> None:
+    import tomllib
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    folders = {"houston." + folder.replace("/", ".") for folder in package_folders()}
+    assert folders - listed == set(), "a wheel would leave these out"

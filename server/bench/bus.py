@@ -22,6 +22,8 @@ from houston.server.bus import ros_convert as rc
 from houston.server.bus.cdr import decode, encode
 from houston.server.bus.zenoh_session import client_bus, node_bus, open_session
 
+__all__ = ["STREAMS", "BusBenchResult", "bench_bus", "codec_times", "publish"]
+
 STREAMS: dict[str, tuple[int, int]] = {
     "stereo/left/image_raw": (1280, 720),
     "stereo/right/image_raw": (1280, 720),

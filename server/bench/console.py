@@ -44,6 +44,15 @@ from houston.server.console.app import ConsoleApp
 from houston.server.console.chromium import chromium_path, open_console_page
 from houston.server.console.headless import ConsoleConfig, HeadlessConsole
 
+__all__ = [
+    "CLICK_S",
+    "CLICK_TIMEOUT_MS",
+    "STATE_GAP_S",
+    "ConsoleBenchResult",
+    "HandoverTiming",
+    "bench_console",
+]
+
 # Targets (issue 30): a handover from the button idle and beside the hogs (s), the longest state
 # gap (s) and the slowest click the page takes (s).
 WALL_IDLE_S, WALL_LOADED_S = 15.0, 18.0

@@ -9,6 +9,8 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 
+__all__ = ["HOG_CODE", "HOG_START_S", "MAX_HOGS", "cpu_hogs"]
+
 # The most CPU hogs a bench takes (`--hogs`).
 MAX_HOGS = 16
 

@@ -24,13 +24,32 @@ from pathlib import Path
 from houston.core.bench import load_bench_config
 from houston.core.interfaces import OperatingState
 from houston.server.bench.cpu_load import cpu_hogs
-from houston.server.bench.faults import alive, descendants, read_until
+from houston.server.bench.processes import alive, descendants, read_until
 from houston.server.bench.target import Target
 from houston.server.bus.client import STALE_AFTER_S, BusConnection, bus_arm
 from houston.server.bus.local_rig import free_local_port, start_sim_node
 from houston.server.bus.zenoh_session import client_bus, open_session
 from houston.server.console.launch import STOP_WITHIN_S
 from houston.sim.world import SimWorld
+
+__all__ = [
+    "CASES",
+    "CASE_TIMEOUT_S",
+    "NOTICE_MARGIN_S",
+    "REALTIME_SPAN_S",
+    "STOP_MOMENTS",
+    "DeadlineResult",
+    "bench_deadlines",
+    "notice_targets",
+    "realtime_target",
+    "seconds_until_disabled",
+    "simulated_per_wall_s",
+    "start_console",
+    "start_houston",
+    "stop",
+    "stop_targets",
+    "wait_for_moment",
+]
 
 # How long after the freshness rule (s) a dead or hung node may take to read DISABLED: the
 # client's own polling and the machine's scheduling.

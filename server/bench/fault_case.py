@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 
 from houston.core.errors import ConfigError
 
+__all__ = ["FaultConfig", "FaultResult"]
+
 
 @dataclass(frozen=True)
 class FaultResult:

@@ -39,6 +39,8 @@ from houston.sim.renderers import make_renderer
 from houston.sim.sgbm import StereoDepthConfig, depth_from_strips, matching_strip
 from houston.sim.world import SimWorld
 
+__all__ = ["EDGE_ON_DEG", "PerceptionBenchResult", "bench_perception", "seen_edge_on"]
+
 EDGE_ON_DEG = 15.0  # a needle whose plane is within this of the line of sight is seen edge-on
 
 

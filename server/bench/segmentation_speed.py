@@ -38,6 +38,35 @@ from houston.server.bench.cpu_load import cpu_hogs
 from houston.sim.arm import sim_arm
 from houston.sim.world import SimWorld
 
+__all__ = [
+    "AGREEMENT_MIN",
+    "BESIDE_HOG",
+    "CALIBRATION_DOWNSCALE",
+    "HD_PAIR",
+    "HD_SIZE",
+    "HOG_SLOWDOWN",
+    "IDLE",
+    "MAX_REPEATS",
+    "REFERENCE",
+    "TARGETS_MS",
+    "TORCH_THREADS",
+    "TWO_K_PAIR",
+    "TWO_K_SIZE",
+    "WINDOW_PAIR",
+    "PairSegmenter",
+    "Pairs",
+    "SpeedConfig",
+    "SpeedResult",
+    "bench_segmentation_speed",
+    "openvino_variant",
+    "rendered_pairs",
+    "run_speed_bench",
+    "speed_pairs",
+    "speed_variants",
+    "time_variants",
+    "torch_variant",
+]
+
 PairSegmenter = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 Pairs = dict[str, tuple[np.ndarray, np.ndarray]]
 

@@ -13,6 +13,8 @@ from houston.sim.arm import sim_arm
 from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
 
+__all__ = ["SimBenchResult", "bench_sim"]
+
 
 @dataclass(frozen=True)
 class SimBenchResult:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+__all__ = ["Target"]
+
 
 @dataclass(frozen=True)
 class Target:

@@ -11,6 +11,8 @@ import re
 
 from houston.server.bus.keys import Direction, all_keys
 
+__all__ = ["SHIPPED_NAME", "bridge_config"]
+
 SHIPPED_NAME = "zenoh-bridge-ros2dds.json5"
 
 

@@ -16,6 +16,8 @@ from rosbags.typesys.store import Typestore
 
 from houston.core.errors import HoustonError, Interrupted
 
+__all__ = ["BusDecodeError", "decode", "encode", "msg_class", "typestore"]
+
 
 class BusDecodeError(HoustonError):
     """A payload is not a valid CDR message of the expected type."""

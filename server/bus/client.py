@@ -54,6 +54,20 @@ from houston.server.bus.keys import (
 )
 from houston.server.bus.zenoh_session import BusConfig
 
+__all__ = [
+    "JAW_DONE_TOLERANCE_RAD",
+    "SETTLED_SAMPLES",
+    "STALE_AFTER_S",
+    "STAMP_RESOLUTION_S",
+    "BusArm",
+    "BusCamera",
+    "BusConnection",
+    "BusDepthCamera",
+    "BusSimControl",
+    "bus_arm",
+    "header_stamp_s",
+]
+
 _Sample = tuple[bytes, float, int]  # payload, monotonic receive time, sequence number
 
 # How close (rad) a measured jaw must come to its goal, or how far it must have moved, for a

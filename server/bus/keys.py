@@ -12,6 +12,44 @@ from enum import Enum
 
 from houston.core.bench import ARM_NAMES
 
+__all__ = [
+    "ARM_KEYS",
+    "CAMERA_INFO",
+    "CAMERA_KEYS",
+    "CAMERA_TOPICS",
+    "CLOCK",
+    "IMAGE",
+    "JAW_MEASURED_JS",
+    "JAW_MOVE_JP",
+    "JAW_SERVO_JP",
+    "JOINT_STATE",
+    "LOCAL_MEASURED_CP",
+    "MEASURED_CP",
+    "MEASURED_JS",
+    "MOVE_CP",
+    "MOVE_JP",
+    "OPERATING_STATE",
+    "OPERATING_STATE_KEY",
+    "POSE_STAMPED",
+    "SERVO_CP",
+    "SERVO_JP",
+    "SETPOINT_CP",
+    "SETPOINT_JS",
+    "SIM_ALIVE_TOKEN",
+    "SIM_KEYS",
+    "SIM_RENDER",
+    "STATE_COMMAND",
+    "STEREO_DEPTH",
+    "STRING_STAMPED",
+    "BusKey",
+    "Direction",
+    "all_keys",
+    "arm_suffix",
+    "image_key",
+    "info_key",
+    "key_table_markdown",
+]
+
 
 class Direction(Enum):
     FROM_ROBOT = "robot -> controller"

@@ -20,6 +20,19 @@ from houston.server.bus.client import BusCamera, BusConnection, BusDepthCamera, 
 from houston.server.bus.zenoh_session import client_bus, open_session
 from houston.sim.look import Look
 
+__all__ = [
+    "CAMERAS",
+    "BusRig",
+    "connect_bus_rig",
+    "free_local_port",
+    "local_sim_rig",
+    "node_error",
+    "node_exit",
+    "reap_node",
+    "start_sim_node",
+    "stop_node",
+]
+
 CAMERAS = ("stereo_left", "stereo_right", "overhead")
 
 

@@ -28,6 +28,19 @@ from houston.server.bus.keys import STEREO_DEPTH, image_key
 from houston.sim.stereo_depth import stereo_depth
 from houston.sim.world import SceneSnapshot, SimOptions, SimWorld
 
+__all__ = [
+    "WORKER_EXIT_S",
+    "Done",
+    "Job",
+    "RenderWorker",
+    "StreamDone",
+    "StreamJob",
+    "WindowDone",
+    "WindowJob",
+    "render_job",
+    "worker_main",
+]
+
 log = logging.getLogger(__name__)
 
 # How long (s) a worker gets to exit by itself before it is terminated.

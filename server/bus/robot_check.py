@@ -10,6 +10,8 @@ from houston.server.bus.client import BusConnection, bus_arm
 from houston.server.bus.keys import CAMERA_TOPICS, MEASURED_JS, info_key
 from houston.server.bus.zenoh_session import BusConfig, open_session
 
+__all__ = ["check_robot"]
+
 
 def check_robot(bus: BusConfig, bench: BenchConfig, timeout_s: float) -> tuple[list[str], bool]:
     """Lines describing each arm and camera topic, and whether at least one arm answered."""

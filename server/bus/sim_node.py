@@ -57,6 +57,8 @@ from houston.server.bus.zenoh_session import BusConfig
 from houston.sim.arm import sim_arms
 from houston.sim.world import SimWorld
 
+__all__ = ["MAX_STEP_S", "PARENT_WATCH_S", "SimNode", "render_roi", "serve_forever"]
+
 log = logging.getLogger(__name__)
 
 MAX_STEP_S = 60.0

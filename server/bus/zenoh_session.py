@@ -13,6 +13,8 @@ import zenoh
 
 from houston.core.errors import ConfigError
 
+__all__ = ["DEFAULT_ENDPOINT", "BusConfig", "client_bus", "node_bus", "open_session"]
+
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 
 

@@ -49,7 +49,16 @@ from houston.server.cli.robot import Keys, Robot
 from houston.server.cli.simulator import Demo, Grid, Handover, Sim, Snapshot, Urdf
 from houston.server.cli.train import Export, TrainGrasp, TrainSegmentation
 
-__all__ = ["COMMANDS", "Command", "Group", "MethodName", "main", "unknown_command", "usage_error_line"]
+__all__ = [
+    "COMMANDS",
+    "Command",
+    "Group",
+    "MethodName",
+    "main",
+    "parse",
+    "unknown_command",
+    "usage_error_line",
+]
 
 
 class Command(Protocol):
@@ -163,7 +172,7 @@ def unknown_command(argv: list[str]) -> str | None:
     return None
 
 
-def _parse(argv: list[str] | None) -> Command:
+def parse(argv: list[str] | None) -> Command:
     """The command line parsed into the command to run, its options checked (a HoustonError
     otherwise); a usage error is one line on stderr and then the SystemExit tyro gives (status 2)."""
     problem = unknown_command(sys.argv[1:] if argv is None else argv)
@@ -215,7 +224,7 @@ def main(argv: list[str] | None = None) -> int:
     one_blas_thread()
     code = 0
     try:
-        _parse(argv).run()
+        parse(argv).run()
     except (Interrupted, KeyboardInterrupt) as exc:
         print(f"houston: interrupted ({exc})" if str(exc) else "houston: interrupted", file=sys.stderr)
         code = 130
@@ -230,4 +239,20 @@ def main(argv: list[str] | None = None) -> int:
     except HoustonError as exc:
         print(f"houston: error: {exc}", file=sys.stderr)
         code = 2
+    except BrokenPipeError:
+        # The reader went away (`houston --help | head`): nothing more to say, to anyone.
+        _discard_stdout()
+        code = CLOSED_PIPE_STATUS
     return code
+
+
+CLOSED_PIPE_STATUS = 128 + signal.SIGPIPE
+"""The exit status when standard output's reader has gone, as a tool that SIGPIPE ends has."""
+
+
+def _discard_stdout() -> None:
+    """Point standard output at /dev/null, so that the interpreter's last flush of what could
+    not be written adds no second error."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)

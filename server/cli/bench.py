@@ -36,6 +36,7 @@ __all__ = [
     "BenchConsole",
     "BenchDeadlines",
     "BenchFaults",
+    "BenchGrasp",
     "BenchLook",
     "BenchPerception",
     "BenchRegistration",

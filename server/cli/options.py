@@ -28,6 +28,7 @@ if TYPE_CHECKING:
 __all__ = [
     "ArmName",
     "BenchFile",
+    "CameraScale",
     "ConfigId",
     "LookOption",
     "MethodName",
@@ -35,6 +36,8 @@ __all__ = [
     "Scene",
     "Seed",
     "at_least",
+    "check_cable_scale",
+    "check_camera_scale",
     "check_endpoint",
     "check_scene",
     "input_folder",

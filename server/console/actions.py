@@ -9,6 +9,8 @@ from dataclasses import dataclass
 
 import viser
 
+__all__ = ["Actions"]
+
 
 @dataclass(frozen=True)
 class Actions:

@@ -74,6 +74,18 @@ from houston.server.datasets.mask_labels import MaskLabelSession
 from houston.server.recordings.reader import Moment
 from houston.sim.needle import needle_by_id
 
+__all__ = [
+    "ARM_REDRAW_TOLERANCE",
+    "FOLLOW_TOLERANCE_M",
+    "STOP_HOTKEY",
+    "TAKE_CONTROL",
+    "ConsoleApp",
+    "ControlLock",
+    "ShareRefused",
+    "control_label",
+    "draw_circle",
+]
+
 log = logging.getLogger(__name__)
 
 

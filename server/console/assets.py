@@ -22,6 +22,18 @@ from viser.theme import TitlebarConfig
 
 from houston.core.errors import ConfigError
 
+__all__ = [
+    "BRAND_FILE",
+    "REPORT_FILE",
+    "WEB_ASSETS",
+    "ConsoleAssets",
+    "checkout_report",
+    "latest_report",
+    "load_assets",
+    "report_page",
+    "web_assets_root",
+]
+
 WEB_ASSETS = "houston.web_assets"
 BRAND_FILE = "brand.toml"
 REPORT_FILE = "report.md"

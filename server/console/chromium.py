@@ -7,6 +7,16 @@ import shutil
 import time
 from typing import Any
 
+__all__ = [
+    "CHROMIUM_ARGS",
+    "PAGE_TIMEOUT_MS",
+    "POLL_MS",
+    "VIEWPORT",
+    "chromium_path",
+    "open_console_page",
+    "wait_for_visible",
+]
+
 CHROMIUM_ARGS = ("--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader")
 VIEWPORT = {"width": 1280, "height": 800}
 # How long (ms) a fresh page may take to show the console's status.

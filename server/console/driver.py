@@ -19,6 +19,8 @@ from websockets.typing import Subprotocol
 
 from houston.core.errors import HoustonError
 
+__all__ = ["ConsoleClientError", "ConsoleDriver", "decode_frame"]
+
 
 class ConsoleClientError(HoustonError):
     """The console did not show what the script waited for, or has no such control."""

@@ -38,6 +38,16 @@ from houston.server.stats import clopper_pearson
 from houston.sim.configurations import N_CONFIGURATIONS
 from houston.sim.needle import needle_by_id
 
+__all__ = [
+    "SERVO_HISTORY",
+    "CalibrationProgress",
+    "ConsoleConfig",
+    "ConsoleStatus",
+    "HeadlessConsole",
+    "ServoSample",
+    "Tally",
+]
+
 # Servo iterations the console keeps for its plots (the latest job's).
 SERVO_HISTORY = 500
 

@@ -32,6 +32,16 @@ from houston.sim.look import Look
 if TYPE_CHECKING:
     from houston.server.datasets.mask_labels import MaskLabelSession
 
+__all__ = [
+    "NODE_WATCH_S",
+    "STOP_WITHIN_S",
+    "ConsoleLaunch",
+    "mask_session",
+    "run_console",
+    "serving_port",
+    "stop_on_signals",
+]
+
 
 def serving_port(host: str, port: int) -> int:
     """The port the console will serve on: `port` itself if it can be bound on `host` now, a free

@@ -18,6 +18,8 @@ from houston.server.recordings.reader import (
 )
 from houston.server.recordings.results import RESULTS
 
+__all__ = ["ReviewSession", "outcome_text"]
+
 
 def outcome_text(trial: dict[str, Any]) -> str:
     """A trial's verdict in words: "success", or "failure <mode> in <phase>"."""

@@ -13,6 +13,42 @@ from houston.core.needle_state import NeedleState
 from houston.core.tool import LND_JAW
 from houston.core.transforms import R_to_quat_xyzw, inv_T, xyzw_to_wxyz
 
+__all__ = [
+    "CIRCLE_RGB",
+    "CLOUD_POINT_SIZE_M",
+    "CROP_ZOOM",
+    "DRAPE_RGB",
+    "FITTED_NEEDLE_RGB",
+    "FOLLOW_DISTANCE_M",
+    "FRUSTUM_RGB",
+    "FRUSTUM_SCALE_M",
+    "INLIER_RGB",
+    "JAW_AXIS_HALF_M",
+    "JAW_AXIS_RGB",
+    "OUTLIER_RGB",
+    "PANEL_FILL",
+    "PANEL_GAP_PX",
+    "PANEL_SIZE",
+    "SUPERVISE_DISTANCE_M",
+    "TABLE_THICKNESS_M",
+    "TRUE_NEEDLE_RGB",
+    "TUBE_RADIUS_M",
+    "Vec3",
+    "circle_points",
+    "circle_segments",
+    "cloud_colors",
+    "follow_view",
+    "initial_view",
+    "label_crop",
+    "needle_pose",
+    "normal_segment",
+    "panel_image",
+    "side_by_side",
+    "viser_pose",
+    "waiting_panel",
+    "window_pixels",
+]
+
 INLIER_RGB = np.array([40, 200, 80], np.uint8)
 OUTLIER_RGB = np.array([230, 60, 50], np.uint8)
 

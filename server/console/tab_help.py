@@ -10,6 +10,8 @@ import viser
 
 from houston.server.console.assets import report_page
 
+__all__ = ["HelpTab"]
+
 
 class HelpTab:
     """The Help tab's text and report; `runs_root` gives the review root when the report is read."""

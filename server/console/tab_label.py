@@ -15,6 +15,8 @@ from houston.server.console.headless import HeadlessConsole
 from houston.server.console.scene import waiting_panel
 from houston.server.console.teaching import TrainingProgress
 
+__all__ = ["ARROWS", "HOTKEYS", "TRAIN_HINT", "LabelTab"]
+
 ARROWS = {"←": ("x", -1), "→": ("x", 1), "↑": ("y", 1), "↓": ("y", -1)}
 HOTKEYS = {"arrowleft": "←", "arrowright": "→", "arrowup": "↑", "arrowdown": "↓"}
 TRAIN_HINT = (

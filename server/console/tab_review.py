@@ -14,6 +14,8 @@ from houston.server.console.review import ReviewSession
 from houston.server.console.scene import waiting_panel
 from houston.server.recordings.reader import Moment
 
+__all__ = ["ReviewTab"]
+
 
 class ReviewTab:
     """The Review tab's controls and what the refresh loop reads: `reviewing` (the view shows the

@@ -18,6 +18,16 @@ from houston.server.console.actions import Actions
 from houston.server.console.headless import CalibrationProgress, HeadlessConsole, ServoSample, Tally
 from houston.server.console.scene import side_by_side, waiting_panel
 
+__all__ = [
+    "ACTIONS",
+    "CALIBRATE_HINT",
+    "CAMERA_PANELS",
+    "METHOD_HINT",
+    "RunTab",
+    "calibration_markdown",
+    "tally_markdown",
+]
+
 # The cameras the Run tab shows, by name, with their labels.
 CAMERA_PANELS = {"stereo_left": "stereo left", "overhead": "overhead"}
 ACTIONS = {"Acquire": "acquire", "Present": "present", "Position": "position", "Grasp": "grasp"}

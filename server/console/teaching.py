@@ -14,10 +14,9 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from houston.control.crops import AXES
-from houston.control.grasp_net import policy_path
+from houston.control.grasp_net import copy_ensemble, ensemble_files
 from houston.control.grasp_train_config import GraspTrainConfig, ensemble_jobs
 from houston.core.errors import ConfigError
-from houston.perception.onnx_session import manifest_path, onnx_path
 
 __all__ = [
     "TrainedPolicies",
@@ -26,9 +25,6 @@ __all__ = [
     "next_weights_folder",
     "train_receiver",
 ]
-
-# The manifest beside an ensemble's checkpoint (`houston train grasp` writes W.json beside W.pt).
-_CHECKPOINT_MANIFEST = ".json"
 
 
 @dataclass(frozen=True)
@@ -65,7 +61,7 @@ class TrainingProgress:
 
 def held_out_accuracy(folder: Path | None, arm: str, axis: str) -> float | None:
     """The held-out accuracy in an ensemble's manifest (`folder` none: the shipped ones)."""
-    manifest = policy_path(folder, arm, axis).with_suffix(_CHECKPOINT_MANIFEST)
+    manifest = ensemble_files(folder, arm, axis)[1]
     if not manifest.is_file():
         return None
     value = json.loads(manifest.read_text()).get("val_accuracy")
@@ -82,11 +78,7 @@ def _carry_over(current: Path | None, out: Path) -> None:
     """Copy every ensemble (checkpoint and the files beside it) of the folder in use into `out`."""
     out.mkdir(parents=True)
     for arm, axis in ensemble_jobs(shared=True):  # every ensemble a folder holds, Shared's too
-        pt = policy_path(current, arm, axis)
-        model = onnx_path(pt)
-        for path in (pt, pt.with_suffix(_CHECKPOINT_MANIFEST), model, manifest_path(model)):
-            if path.is_file():
-                shutil.copy2(path, out / path.name)
+        copy_ensemble(current, out, arm, axis)
 
 
 def train_receiver(

@@ -42,6 +42,25 @@ from houston.core.urdf import dh_link_transform, shaft_sign
 if TYPE_CHECKING:
     from houston.core.psm import PsmKinematics
 
+__all__ = [
+    "BALL_SUBDIVISIONS",
+    "CANNULA_LENGTH_M",
+    "CANNULA_RADIUS_M",
+    "CANNULA_RGB",
+    "CLEVIS_RADIUS_M",
+    "JAW_RGB",
+    "NEEDLE_SEGMENTS",
+    "NEEDLE_SIDES",
+    "PART_NAMES",
+    "SECTIONS",
+    "SHAFT_RGB",
+    "WRIST_RGB",
+    "ToolPart",
+    "needle_tube",
+    "part_poses",
+    "tool_parts",
+]
+
 # The console's own parts (m), which the URDF does not have: the cannula sleeve at the RCM and
 # the clevis rod between the two wrist balls.
 CANNULA_RADIUS_M = 0.0055

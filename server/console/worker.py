@@ -10,6 +10,8 @@ from collections.abc import Callable
 
 from houston.core.errors import HoustonError
 
+__all__ = ["Busy", "ControlWorker"]
+
 log = logging.getLogger(__name__)
 
 

@@ -20,6 +20,16 @@ import time
 import traceback
 from types import TracebackType
 
+__all__ = [
+    "GUARDED_LOGGERS",
+    "REASON_CHARS",
+    "REPORT_EVERY_S",
+    "VISER_INTAKE",
+    "UndecodableMessages",
+    "from_viser_intake",
+    "install_ws_guard",
+]
+
 log = logging.getLogger(__name__)
 
 # The loggers that report a failure of viser taking a message in: websockets' server (its

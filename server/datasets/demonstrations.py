@@ -44,6 +44,8 @@ from houston.server.datasets.open_loop_handover import receiver_grasp_pose
 from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
 
+__all__ = ["collect_demonstrations", "far_end_frame", "handed_over", "place_truly", "pre_handover"]
+
 
 def place_truly(world: SimWorld, arm: Arm, T_target: np.ndarray, iterations: int = 4) -> None:
     """Command the arm until its *true* tool position is at the target (ground truth loop)."""

@@ -28,6 +28,19 @@ from houston.sim.configurations import StartConfiguration, T_jaw_needle
 from houston.sim.needle import NeedleSpec, needle_by_id
 from houston.sim.scorer import handover_verdict
 
+__all__ = [
+    "HandoverOutcome",
+    "OpenLoopHandoverConfig",
+    "format_grid",
+    "lateral_error_m",
+    "open_loop_grid",
+    "open_loop_handover",
+    "present",
+    "presentation_targets",
+    "receiver_grasp_pose",
+    "services",
+]
+
 
 @dataclass(frozen=True)
 class OpenLoopHandoverConfig:

@@ -31,6 +31,23 @@ from houston.perception.pair_folder import (
 from houston.perception.segnet import Segmenter
 from houston.perception.stereo_check import check_rectified_pair
 
+__all__ = [
+    "ERROR_DECIMALS",
+    "MAX_RADIUS_M",
+    "MIN_RADIUS_M",
+    "POINT_DECIMALS",
+    "FolderSummary",
+    "PairEstimate",
+    "StereoPair",
+    "check_radius",
+    "estimate_files",
+    "estimate_pair_folder",
+    "gripper_window",
+    "load_pair",
+    "make_estimator",
+    "parse_point",
+]
+
 log = logging.getLogger(__name__)
 
 # The needle radii `--radius` (or a snapshot's radius_m) may give (m).

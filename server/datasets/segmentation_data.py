@@ -19,6 +19,8 @@ from houston.sim.datagen import SAMPLERS
 from houston.sim.datagen_config import DatagenConfig
 from houston.sim.world import SimWorld
 
+__all__ = ["generate"]
+
 
 def generate(
     out: Path, cfg: DatagenConfig, world: SimWorld | None = None, progress: bool = True

@@ -21,6 +21,14 @@ from houston.sim.rig import sim_rig
 from houston.sim.sim_camera import SimCamera
 from houston.sim.world import SimWorld
 
+__all__ = [
+    "STEREO_LEFT",
+    "STEREO_RIGHT",
+    "render_snapshot",
+    "render_stereo_snapshot",
+    "render_stereo_snapshots",
+]
+
 STEREO_LEFT = "stereo_left"
 STEREO_RIGHT = "stereo_right"
 

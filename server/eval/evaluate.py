@@ -30,6 +30,8 @@ from houston.sim.look import Look
 if TYPE_CHECKING:
     from houston.sim.world import SimOptions
 
+__all__ = ["EvalConfig", "RecordWhat", "RunFile", "run_eval", "run_one"]
+
 RecordWhat = Literal["failures", "all", "none"]
 
 

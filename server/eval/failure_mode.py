@@ -25,6 +25,15 @@ from typing import Literal
 
 import numpy as np
 
+__all__ = [
+    "FAILURE_MODES",
+    "FailureClassification",
+    "Mode",
+    "classify",
+    "correction_needed_xy_m",
+    "planned_miss_m",
+]
+
 Mode = Literal["P", "X", "Y"]
 # What each mode means, as the paper's Table II counts them.
 FAILURE_MODES: dict[str, str] = {

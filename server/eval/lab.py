@@ -37,11 +37,17 @@ from houston.sim.look import LAB_A
 
 __all__ = [
     "DONE",
+    "GRASP",
     "JOURNAL",
+    "LABELS",
     "LAB_METHODS",
+    "RUNS",
+    "TABLE_RUN",
+    "ZERO_SHOT_RUN",
     "LabConfig",
     "LabJournal",
     "Step",
+    "curve_run",
     "lab_stages",
     "run_lab",
 ]

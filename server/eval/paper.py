@@ -25,6 +25,22 @@ from houston.core.bench import ARM_NAMES, arm_on_side
 from houston.server.stats import ChainSummary, clopper_pearson, summarize_chains
 from houston.sim.configurations import N_CONFIGURATIONS
 
+__all__ = [
+    "MULTI_CONFIGS",
+    "MULTI_N_MAX",
+    "MULTI_TRIALS",
+    "PAPER_OPEN_LOOP",
+    "PAPER_SINGLE",
+    "PAPER_TABLE_ONE",
+    "PAPER_TABLE_TWO",
+    "PAPER_UNSEEN",
+    "UNSEEN_NEEDLES",
+    "LineKey",
+    "PaperChains",
+    "PaperLine",
+    "Protocol",
+]
+
 MULTI_CONFIGS = {"towards": 0, "away": 14}
 MULTI_TRIALS = 5
 MULTI_N_MAX = 50

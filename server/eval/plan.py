@@ -31,6 +31,8 @@ from houston.server.eval.paper import (
 )
 from houston.sim.configurations import N_CONFIGURATIONS
 
+__all__ = ["OTHER_METHOD", "SUITES", "TrialSpec", "chain_methods", "plan", "protocol", "scene_seed"]
+
 SUITES = ("single", "multi", "unseen")
 # A method the paper did not run: one pass, both directions.
 OTHER_METHOD = Protocol(1)

@@ -25,6 +25,18 @@ from houston.core.errors import ConfigError, HoustonError
 from houston.core.records import write_atomically
 from houston.server.eval.plan import TrialSpec
 
+__all__ = [
+    "ACTOR_CPUS",
+    "REACH_TIMEOUT_S",
+    "RECORDING_FIELD",
+    "Finished",
+    "RayTrials",
+    "RayUnavailable",
+    "TrialActor",
+    "TrialRunner",
+    "connect",
+]
+
 # Runs one trial: (spec, world, folder for its recording, which trials to record, weights) -> its record.
 TrialRunner = Callable[[TrialSpec, Any, Path, Any, Any], dict[str, Any]]
 

@@ -28,6 +28,8 @@ from houston.sim.rig import sim_rig
 from houston.sim.scorer import handover_verdict
 from houston.sim.world import SimWorld
 
+__all__ = ["TrialOutcome", "jaw_point_true", "run_trial"]
+
 
 @dataclass(frozen=True)
 class TrialOutcome:

@@ -30,6 +30,8 @@ from houston.server.recordings.writer import (
     pose_topic,
 )
 
+__all__ = ["Moment", "Recording", "failed_trials", "mcap_file", "read_verdict", "recordings_in"]
+
 
 @dataclass(frozen=True)
 class Moment:

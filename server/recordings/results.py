@@ -19,6 +19,8 @@ from typing import Any
 from houston.core.errors import ConfigError
 from houston.core.records import JsonlManifest
 
+__all__ = ["RECORDINGS", "RECORD_FIELDS", "REPORT_RESULTS", "RESULTS", "RUN", "ResultStore", "read_run_json"]
+
 RESULTS = "results.jsonl"
 RUN = "run.json"
 # The report's machine-readable half (`houston eval` writes it beside report.md): the tables and

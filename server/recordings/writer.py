@@ -30,6 +30,21 @@ from houston.server.bus import ros_convert as rc
 from houston.server.bus.cdr import typestore
 from houston.server.bus.keys import JAW_MEASURED_JS, MEASURED_CP, MEASURED_JS, image_key, info_key
 
+__all__ = [
+    "CLOUD",
+    "EVENTS",
+    "NEEDLE_STATE",
+    "VERDICT",
+    "TrialRecorder",
+    "image_topic",
+    "info_topic",
+    "jaw_topic",
+    "joints_topic",
+    "pose_topic",
+    "topic_types",
+    "true_tool_topic",
+]
+
 EVENTS, VERDICT, NEEDLE_STATE = "/houston/events", "/houston/verdict", "/houston/needle_state"
 CLOUD, NEEDLE_POSE, TRUE_NEEDLE = "/houston/needle/cloud", "/houston/needle/pose", "/truth/needle"
 

@@ -34,7 +34,7 @@ from houston.sim.raycast.scene import Part, RaycastScene, build_scene, scene_dra
 from houston.sim.raycast.shading import PointLight, environment_radiance, shade
 from houston.sim.raycast.shadows import ShadowCaster, ShadowMap, ShadowMapSpec
 from houston.sim.raycast.still_layer import STILL_PARTS, StillLayer, id_edges, supersample_offsets
-from houston.sim.world import RenderResult, SimWorld
+from houston.sim.render_interface import DrawnWorld, RenderResult
 
 __all__ = [
     "NEEDLE_BAND_MARGIN_PX",
@@ -207,19 +207,17 @@ def prepare_scene(
     )
 
 
-def _state_key(world: SimWorld, seed: int) -> tuple:
+def _state_key(world: DrawnWorld, seed: int) -> tuple:
     """What a render of `world` depends on: the seed, every arm's true joints and jaw, the needle,
     the plate held."""
-    arms = tuple(
-        (a.q_true.tobytes(), float(a.jaw.q[0]), a.T_world_base.tobytes()) for a in world.arms.values()
-    )
+    arms = tuple((a.q_true.tobytes(), a.jaw_rad, a.T_world_base.tobytes()) for a in world.arms.values())
     plate = None if world.plate is None else world.plate.key
     return (seed, arms, world.T_world_needle().tobytes(), world.needle, world.bench.world.table_size_m, plate)
 
 
 class RaycastRenderer:
-    """Renders a `SimWorld` through any `CameraModel`, its appearance drawn from `config` by a seed;
-    `name` is what reports call it."""
+    """Renders a world (a `DrawnWorld`, as `SimWorld` is) through any `CameraModel`, its appearance
+    drawn from `config` by a seed; `name` is what reports call it."""
 
     name = RAYCAST
 
@@ -238,16 +236,16 @@ class RaycastRenderer:
     def _sample_look(self, seed: int, center: tuple[float, float, float]) -> RaycastAppearance:
         return sample_appearance(self.config, seed, np.asarray(center))
 
-    def appearance(self, world: SimWorld, seed: int) -> RaycastAppearance:
+    def appearance(self, world: DrawnWorld, seed: int) -> RaycastAppearance:
         """The appearance of scene `seed` on this world's bench."""
         x, y, z = (float(v) for v in world.bench.world.workspace_center_m)
         return self._look(seed, (x, y, z))
 
-    def scene(self, world: SimWorld, seed: int) -> RaycastScene:
+    def scene(self, world: DrawnWorld, seed: int) -> RaycastScene:
         """The shapes and materials that scene `seed` of `world` is drawn from."""
         return self._prepare(world, seed).scene
 
-    def _prepare(self, world: SimWorld, seed: int) -> PreparedScene:
+    def _prepare(self, world: DrawnWorld, seed: int) -> PreparedScene:
         key = _state_key(world, seed)
         if key != self._prepared_key or self._prepared is None:
             appearance = self.appearance(world, seed)
@@ -303,7 +301,7 @@ class RaycastRenderer:
 
     def render(
         self,
-        world: SimWorld,
+        world: DrawnWorld,
         model: CameraModel,
         roi: Roi | None = None,
         seed: int = 0,

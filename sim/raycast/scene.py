@@ -1,9 +1,12 @@
 """The bench as analytic shapes for the ray caster: the table top, each PSM's shaft, wrist and
 jaws posed from its true joints, the needle at its true pose, and clutter on the drape.
 
-Poses and sizes come from the simulator's state (`SimWorld`: the arms' base poses, true joints
-and jaw angles, the needle's pose and spec, the table size) and the DH table; the tool shapes
-are this renderer's own (a capped shaft, a wrist of three cylinders, tapered jaws).
+Poses and sizes come from the simulator's state (a `DrawnWorld`, as `SimWorld` is: the arms' base
+poses, true joints and jaw angles, the needle's pose and spec, the table size), the DH table and
+the one tool model (`houston.core.tool.LND`: the shaft's diameter and length, the wrist balls'
+radii, the jaws' length, width and thickness); the renderer draws that tool its own way: the shaft
+as a capped cylinder, each wrist ball as a pin on its joint axis as long as the ball is wide with a
+clevis between the two, each jaw tapered toward its tip.
 """
 
 from __future__ import annotations
@@ -17,26 +20,21 @@ import numpy as np
 
 from houston.core.dh import PSM_LND_DH, TOOLTIP_R
 from houston.core.errors import ConfigError
-from houston.core.tool import LND_JAW
+from houston.core.tool import LND, LND_JAW
 from houston.core.transforms import make_T, rot_x, rot_y, rot_z
-from houston.core.urdf import SHAFT_LENGTH_M, SHAFT_RADIUS_M, dh_link_transform, shaft_sign
+from houston.core.urdf import dh_link_transform, shaft_sign
 from houston.sim.needle import NeedleSpec
 from houston.sim.raycast.drape import DrapeSpec, DrapeTexture, drape_texture
 from houston.sim.raycast.geometry import ConvexPolyhedron, Cylinder, NeedleArc, Shape, Sphere, TableTop
 from houston.sim.raycast.plate import PLATE_MATERIAL, PlateTexture, plate_shape
 from houston.sim.raycast.shading import Material
-from houston.sim.world import SimWorld
+from houston.sim.render_interface import DrawnWorld
 
 __all__ = [
     "CLEVIS_RADIUS_M",
     "CLUTTER_SHAPES",
-    "JAW_THICKNESS_M",
-    "JAW_WIDTH_TIP_M",
+    "JAW_TIP_SCALE",
     "SHAFT_PIECES",
-    "WRIST_PITCH_LENGTH_M",
-    "WRIST_PITCH_RADIUS_M",
-    "WRIST_YAW_LENGTH_M",
-    "WRIST_YAW_RADIUS_M",
     "ClutterSpec",
     "Part",
     "RaycastScene",
@@ -47,15 +45,11 @@ __all__ = [
     "tool_shapes",
 ]
 
-# Wrist of the Large Needle Driver (m): the pitch and yaw pins and the clevis between them.
-WRIST_PITCH_RADIUS_M = 0.0026
-WRIST_PITCH_LENGTH_M = 0.0075
-WRIST_YAW_RADIUS_M = 0.0019
-WRIST_YAW_LENGTH_M = 0.005
+# Radius (m) of the clevis drawn between the wrist's pitch and yaw pins (the tool model has none).
 CLEVIS_RADIUS_M = 0.0016
-# Jaw taper (m): width along x at the tip; thickness along y at the hinge and at the tip.
-JAW_WIDTH_TIP_M = 0.0013
-JAW_THICKNESS_M = (0.0011, 0.0005)
+# Jaw taper: a jaw's width (along x) and thickness (along y) at its tip, as fractions of the tool
+# model's (`LND_JAW.width_m`, `LND_JAW.thickness_m`), which it has at the hinge.
+JAW_TIP_SCALE = (0.52, 0.42)
 # The shaft is cast as this many pieces, so that each piece's bounding sphere culls well.
 SHAFT_PIECES = 10
 
@@ -171,9 +165,10 @@ def _jaw_points(side: float) -> np.ndarray:
     """Corners (8, 3) of a jaw in its frame: hinge at z = 0, tip at the jaw length, on the `side`
     (+1 or -1) of the y = 0 plane."""
     corners = []
+    width_scale, thickness_scale = JAW_TIP_SCALE
     for z, half_w, t in (
-        (0.0, LND_JAW.width_m / 2, JAW_THICKNESS_M[0]),
-        (LND_JAW.length_m, JAW_WIDTH_TIP_M / 2, JAW_THICKNESS_M[1]),
+        (0.0, LND_JAW.width_m / 2, LND_JAW.thickness_m),
+        (LND_JAW.length_m, width_scale * LND_JAW.width_m / 2, thickness_scale * LND_JAW.thickness_m),
     ):
         corners += [(-half_w, 0.0, z), (half_w, 0.0, z), (half_w, side * t, z), (-half_w, side * t, z)]
     return np.array(corners)
@@ -192,12 +187,14 @@ def tool_shapes(T_world_base: np.ndarray, q: np.ndarray, jaw_rad: float) -> list
         T = T @ dh_link_transform(joint, float(value))
         frames.append(T)
     T_roll, T_pitch, T_yaw = frames[3], frames[4], frames[5]
-    ends = np.linspace(0.0, shaft_sign(PSM_LND_DH) * SHAFT_LENGTH_M, SHAFT_PIECES + 1)
-    shaft = [Cylinder(T_roll, SHAFT_RADIUS_M, a, b) for a, b in itertools.pairwise(ends)]
+    ends = np.linspace(0.0, shaft_sign(PSM_LND_DH) * LND.shaft_length_m, SHAFT_PIECES + 1)
+    shaft = [Cylinder(T_roll, LND.shaft_diameter_m / 2, a, b) for a, b in itertools.pairwise(ends)]
     yaw_offset = PSM_LND_DH[5].a_m
     clevis = Cylinder(T_pitch @ make_T(rot_y(np.pi / 2)), CLEVIS_RADIUS_M, 0.0, yaw_offset)
-    pitch_pin = Cylinder(T_pitch, WRIST_PITCH_RADIUS_M, -WRIST_PITCH_LENGTH_M / 2, WRIST_PITCH_LENGTH_M / 2)
-    yaw_pin = Cylinder(T_yaw, WRIST_YAW_RADIUS_M, -WRIST_YAW_LENGTH_M / 2, WRIST_YAW_LENGTH_M / 2)
+    # Each wrist ball of the model as a pin along its joint's axis (z), as long as the ball is wide.
+    pitch_r, yaw_r = LND.wrist_pitch_radius_m, LND.wrist_yaw_radius_m
+    pitch_pin = Cylinder(T_pitch, pitch_r, -pitch_r, pitch_r)
+    yaw_pin = Cylinder(T_yaw, yaw_r, -yaw_r, yaw_r)
     T_cp = T_yaw @ make_T(TOOLTIP_R)
     half = max(float(jaw_rad), 0.0) / 2
     jaws = [
@@ -219,7 +216,7 @@ def needle_shape(needle: NeedleSpec, T_world_needle: np.ndarray, taper_m: float)
 
 
 def build_scene(
-    world: SimWorld,
+    world: DrawnWorld,
     tools: ToolMaterials,
     needle_material: Material,
     needle_taper_m: float,
@@ -234,7 +231,7 @@ def build_scene(
     parts, materials = [Part.TABLE], [Material((0.5, 0.5, 0.5), 0.0, drape_roughness)]
     by_part = {Part.JAW: tools.jaw, Part.WRIST: tools.wrist, Part.SHAFT: tools.shaft}
     for arm in world.arms.values():
-        for shape, part in tool_shapes(arm.T_world_base, arm.q_true, float(arm.jaw.q[0])):
+        for shape, part in tool_shapes(arm.T_world_base, arm.q_true, arm.jaw_rad):
             shapes.append(shape)
             parts.append(part)
             materials.append(by_part[part])
@@ -255,7 +252,7 @@ def build_scene(
     return RaycastScene(tuple(shapes), tuple(parts), tuple(materials), drape, len(shapes) - 1, plate)
 
 
-def scene_drape(world: SimWorld, spec: DrapeSpec) -> DrapeTexture:
+def scene_drape(world: DrawnWorld, spec: DrapeSpec) -> DrapeTexture:
     """The drape texture `spec` over this world's table."""
     half_x, half_y = (s / 2 for s in world.bench.world.table_size_m)
     return drape_texture(spec, half_x, half_y)

@@ -214,7 +214,7 @@ def test_a_verified_grasp_searches_across_the_wire_from_its_miss_while_the_giver
     try:
         correction = _MissFirst(1, off_m=0.006)
         result, events, holders_seen = _verified_run(
-            world, correction, verify=VerifyConfig(look_in_place=False)
+            world, correction, verify=VerifyConfig(reopen_in_place=False)
         )
         verdicts = [e for e in events if e.phase == "verify"]
         assert len(verdicts) in (2, 3) and "empty" in verdicts[0].text
@@ -293,7 +293,7 @@ def test_verify_config_is_checked():
     for offsets in ((0.0,), (0.02,), (0.001,) * 5, (float("nan"),)):
         with pytest.raises(ConfigError, match="search_offsets_m"):
             VerifyConfig(search_offsets_m=offsets)
-    assert VerifyConfig(look_in_place=False, search_offsets_m=(), fresh_attempts=0).max_closes == 1
+    assert VerifyConfig(reopen_in_place=False, search_offsets_m=(), fresh_attempts=0).max_closes == 1
     with pytest.raises(ConfigError, match="fresh_attempts"):
         VerifyConfig(fresh_attempts=4)
 

@@ -130,3 +130,24 @@ def test_a_fine_tuning_needs_the_ensemble_it_starts_from(tmp_path):
     cfg = GraspTrainConfig(members=1, epochs=1, threads=1, only=("PSM2_x",))
     with pytest.raises(ConfigError, match=r"has no grasp_PSM2_x\.pt"):
         train_grasp(tmp_path / "c", tmp_path / "w", cfg, progress=False, start=tmp_path / "c")
+
+
+@pytest.mark.slow
+def test_a_fine_tuning_writes_a_whole_set_what_it_did_not_train_copied_from_its_start(tmp_path):
+    _jaw_demos(tmp_path / "c", np.random.default_rng(5), 6)
+    cfg = GraspTrainConfig(members=1, epochs=1, threads=1, only=("PSM1_x",))
+    start = tmp_path / "start"
+    train_grasp(tmp_path / "c", start, cfg, progress=False)
+    others = ("grasp_PSM1_y", "grasp_PSM2_x", "grasp_PSM2_y", "grasp_PSM1_xy", "grasp_PSM2_xy")
+    for name in others:
+        for suffix in (".pt", ".json", ".onnx", ".onnx.json"):
+            (start / f"{name}{suffix}").write_text(f"{name}{suffix}")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "grasp_PSM1_y.pt").write_text("trained here before")  # another process's: kept
+    train_grasp(tmp_path / "c", out, cfg, progress=False, start=start)
+    assert (out / "grasp_PSM1_y.pt").read_text() == "trained here before"
+    for name in others[1:]:
+        for suffix in (".pt", ".json", ".onnx", ".onnx.json"):
+            assert (out / f"{name}{suffix}").read_text() == f"{name}{suffix}"
+    assert json.loads((out / "grasp_PSM1_x.json").read_text())["from"] == str(start)

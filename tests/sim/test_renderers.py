@@ -6,8 +6,11 @@ import pytest
 
 from houston.core.errors import ConfigError
 from houston.core.interfaces import Roi
+from houston.sim.look import LAB_A, Look
+from houston.sim.pinhole import CameraModel
+from houston.sim.render_interface import DrawnWorld, RenderResult
 from houston.sim.renderers import ALL_RENDERERS, RENDERERS, make_renderer, renderer_names
-from houston.sim.world import SimWorld
+from houston.sim.world import SimOptions, SimWorld
 
 
 def test_names_and_lookup():
@@ -20,6 +23,41 @@ def test_names_and_lookup():
         renderer_names("blender")
     with pytest.raises(ConfigError, match="renderer"):
         make_renderer("blender")
+
+
+class _Recording:
+    """Draws as pybullet does, noting each read's camera, seed and frame."""
+
+    name = "recording"
+
+    def __init__(self) -> None:
+        self.reads: list[tuple[str, int, int | None]] = []
+
+    def render(
+        self,
+        world: DrawnWorld,
+        model: CameraModel,
+        roi: Roi | None = None,
+        seed: int = 0,
+        frame: int | None = None,
+    ) -> RenderResult:
+        self.reads.append((model.name, seed, frame))
+        return world.render_model(model, roi)
+
+
+def test_a_world_draws_by_the_renderer_it_is_given_or_else_its_looks():
+    bench = SimWorld().bench.with_camera_scale(0.1)
+    assert SimWorld(bench).renderer.name == "pybullet"
+    assert SimWorld(bench, SimOptions(look=LAB_A)).renderer.name == LAB_A.renderer
+    recording = _Recording()
+    world = SimWorld(bench, SimOptions(look=Look(seed=7)), renderer=recording)
+    world.reset(3, seed=1)
+    world.step(2)
+    result = world.render("stereo_left")
+    roi = world.cameras["stereo_left"].full_roi
+    assert result.rgb.shape == (roi.height, roi.width, 3)
+    assert recording.reads == [("stereo_left", 7, round(world.time_s * 1e3))]
+    world.close()
 
 
 @pytest.mark.slow

@@ -18,6 +18,20 @@ from houston.server.eval.paper import (
 )
 from houston.server.stats import ChainSummary, SuccessSummary, summarize_chains, summarize_single
 
+__all__ = [
+    "DIRECTION",
+    "METHOD_LABELS",
+    "Line",
+    "chain_row",
+    "chain_summary",
+    "comparison",
+    "line_label",
+    "table_one",
+    "table_one_lines",
+    "table_two",
+    "within",
+]
+
 METHOD_LABELS = {name: m.label for name, m in METHODS.items()}
 DIRECTION = {ARM_NAMES[0]: "Left to Right", ARM_NAMES[1]: "Right to Left"}
 

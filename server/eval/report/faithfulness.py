@@ -6,6 +6,14 @@ from typing import Any
 
 from houston.server.eval.paper import PAPER_OPEN_LOOP
 
+__all__ = [
+    "FAITHFUL_DEPTH_P_SHARE",
+    "FAITHFUL_OPEN_LOOP_MAX",
+    "FAITHFUL_OPEN_LOOP_MIN",
+    "FAITHFUL_OPEN_LOOP_Y_SHARE",
+    "faithfulness",
+]
+
 # Bounds of the check, fractions of a method's trials (Open Loop's rate) or of its failures.
 FAITHFUL_OPEN_LOOP_MIN = 0.35
 FAITHFUL_OPEN_LOOP_MAX = 0.65

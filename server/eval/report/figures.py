@@ -12,6 +12,17 @@ from houston.server.eval.report.aggregate import METHOD_LABELS, Line, chain_row,
 from houston.server.stats import FAILURE_MODES
 from houston.sim.configurations import N_CONFIGURATIONS
 
+__all__ = [
+    "CONFIG_COLOURS",
+    "MODE_COLOURS",
+    "PAPER_HATCH",
+    "PHASE_COLOURS",
+    "PHASE_GROUPS",
+    "ROW_LABELS",
+    "figures",
+    "save_figures",
+]
+
 PHASE_GROUPS = {
     "presentation": ("start", "acquire", "present", "position", "reacquire"),
     "grasp": ("grasp", "correct", "descend", "close", "verify", "look"),

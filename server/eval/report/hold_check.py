@@ -7,6 +7,8 @@ from typing import Any
 
 from houston.server.stats import clopper_pearson
 
+__all__ = ["HOLD_CHECK_PHASES", "HoldCheckAgreement", "hold_check_agreement", "hold_check_markdown"]
+
 
 @dataclass(frozen=True)
 class HoldCheckAgreement:

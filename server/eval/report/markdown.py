@@ -20,6 +20,16 @@ from houston.server.eval.report.aggregate import (
 )
 from houston.server.stats import FAILURE_MODES, ChainSummary
 
+__all__ = [
+    "INSIDE",
+    "OUTSIDE",
+    "bench_line",
+    "comparison_markdown",
+    "footer",
+    "table_one_markdown",
+    "table_two_markdown",
+]
+
 INSIDE, OUTSIDE = "✓", "✗"
 
 

@@ -12,6 +12,20 @@ from houston.server.eval.paper import MULTI_CONFIGS, MULTI_N_MAX, MULTI_TRIALS, 
 from houston.server.eval.report.aggregate import METHOD_LABELS
 from houston.server.eval.report.hold_check import hold_check_agreement
 
+__all__ = [
+    "TARGET_CHAIN_AVG",
+    "TARGET_DIRECTION",
+    "TARGET_EVAL_MIN",
+    "TARGET_FULL_CHAINS",
+    "TARGET_HOLD_CHECK",
+    "TARGET_PER_HANDOVER",
+    "TARGET_SINGLE",
+    "TARGET_UNSEEN",
+    "Target",
+    "targets",
+    "targets_markdown",
+]
+
 
 @dataclass(frozen=True)
 class Target:

@@ -25,6 +25,8 @@ from houston.server.eval.report.targets import targets, targets_markdown
 from houston.server.eval.report.why import why_lines
 from houston.server.recordings.results import REPORT_RESULTS
 
+__all__ = ["load_run", "write_report"]
+
 
 def load_run(directory: Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """The records and run.json of a run directory (for `compare`)."""

@@ -6,15 +6,8 @@ from dataclasses import fields
 
 import pytest
 
-from houston.server.bench.bad_input import (
-    BAD_INPUTS,
-    REFUSED,
-    WARNED,
-    BadFiles,
-    BadInput,
-    bad_input_case,
-    check,
-)
+from houston.server.bench.faults.bad_input import BadFiles, bad_input_case, check
+from houston.server.bench.faults.bad_input_cases import BAD_INPUTS, REFUSED, WARNED, BadInput
 from houston.server.cli import COMMANDS, Group
 
 # Seconds the whole case may take on a busy two-core machine (about 3 minutes on an idle one).

@@ -7,7 +7,7 @@ import time
 import pytest
 
 from houston.server.bench.cpu_load import cpu_hogs
-from houston.server.bench.faults import alive
+from houston.server.bench.processes import alive
 
 # How long an orphaned hog may take to notice (s): it looks between bursts of a few ms; this
 # is a margin a loaded machine keeps, not a figure.

@@ -4,16 +4,14 @@ import re
 
 import pytest
 
-from houston.server.bench.faults import (
-    FaultResult,
-    faults_markdown,
-    fuzz_bus,
-    kill_collect,
-    kill_eval,
-    kill_labeller,
-    loopback_only,
-    websocket_abuse,
-)
+from houston.server.bench.fault_case import FaultResult
+from houston.server.bench.faults import faults_markdown
+from houston.server.bench.faults.fuzz_bus import fuzz_bus
+from houston.server.bench.faults.kill_collect import kill_collect
+from houston.server.bench.faults.kill_eval import kill_eval
+from houston.server.bench.faults.kill_labeller import kill_labeller
+from houston.server.bench.faults.loopback import loopback_only
+from houston.server.bench.faults.websocket_abuse import websocket_abuse
 
 pytestmark = [pytest.mark.bus, pytest.mark.slow]
 
@@ -67,14 +65,14 @@ def test_the_table_marks_a_case_that_did_not_hold():
 
 
 def test_a_short_soak_keeps_scoring_every_handover():
-    from houston.server.bench.faults import soak
+    from houston.server.bench.faults.soak import soak
 
     result = soak(handovers=2, realtime_factor=4.0)  # of the plumbing, not of pace
     assert result.figures["errors (not scored)"] == "0", result
 
 
 def test_proc_net_addresses_read_as_written():
-    from houston.server.bench.faults import proc_net_ip
+    from houston.server.bench.processes import proc_net_ip
 
     assert proc_net_ip("0100007F", 8) == "127.0.0.1"
     assert proc_net_ip("00000000", 8) == "0.0.0.0"

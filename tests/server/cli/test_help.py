@@ -2,13 +2,16 @@
 with a help line of its own (not tyro's bare `(default: ...)`)."""
 
 import dataclasses
+import os
 import re
+import subprocess
+import sys
 import typing
 
 import pytest
 import tyro
 
-from houston.server.cli import COMMANDS, Group, main
+from houston.server.cli import CLOSED_PIPE_STATUS, COMMANDS, Group, main
 
 BOX_TITLES = ("options", "positional arguments")
 SUPPRESS = typing.get_args(tyro.conf.Suppress[int])[1]  # the marker tyro.conf.Suppress adds
@@ -242,3 +245,29 @@ def test_a_command_that_does_not_exist_is_one_line_and_exit_2_even_with_help(cap
     assert captured.out == ""
     lines = captured.err.strip().splitlines()
     assert len(lines) == 1 and f"no command {named}" in lines[0] and f"(see `{helps}`)" in lines[0], lines
+
+
+def _command_words() -> list[tuple[str, ...]]:
+    """Every command as its words, groups expanded (`bench sim`), and the bare `houston`."""
+    words: list[tuple[str, ...]] = [()]
+    for name, target in COMMANDS.items():
+        words += [(name, sub) for sub in target.commands] if isinstance(target, Group) else [(name,)]
+    return words
+
+
+@pytest.mark.slow
+def test_help_into_a_closed_pipe_ends_quietly_for_every_command():
+    # as `houston bench --help | head -1`: the reader gone before the page is written
+    runs = []
+    for words in [*((*w, "--help") for w in _command_words()), ("keys",)]:
+        read, write = os.pipe()
+        os.close(read)
+        argv = [sys.executable, "-c", "from houston.server.cli import main; raise SystemExit(main())"]
+        runs.append(
+            (words, subprocess.Popen([*argv, *words], stdout=write, stderr=subprocess.PIPE, text=True))
+        )
+        os.close(write)
+    for words, proc in runs:
+        _, err = proc.communicate(timeout=300)
+        assert proc.returncode in (0, CLOSED_PIPE_STATUS), (words, proc.returncode, err)
+        assert "Traceback" not in err and "Error" not in err, (words, err)

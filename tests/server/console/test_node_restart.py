@@ -3,7 +3,7 @@ second, Stop still works, the console starts the node again, and Reset carries o
 
 import pytest
 
-from houston.server.bench.faults import kill_node_under_console
+from houston.server.bench.faults.kill_node import kill_node_under_console
 
 pytestmark = [pytest.mark.bus, pytest.mark.slow]
 

@@ -16,7 +16,7 @@ import websockets
 from websockets.typing import Subprotocol
 
 from houston.core.errors import ConfigError
-from houston.server.bench.faults import undecodable_messages
+from houston.server.bench.faults.websocket_abuse import undecodable_messages
 from houston.server.console.driver import ConsoleDriver
 from houston.server.console.ws_guard import UndecodableMessages, from_viser_intake, install_ws_guard
 

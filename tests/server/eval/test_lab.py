@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from houston.core.errors import ConfigError, HoustonError
-from houston.server.cli import _parse
+from houston.server.cli import parse
 from houston.server.eval.lab import JOURNAL, LabConfig, LabJournal, Step, lab_stages, run_lab
 from houston.server.eval.report.lab import (
     _busy_minutes,
@@ -71,7 +71,7 @@ def test_every_step_is_a_houston_command_that_parses(cfg, tmp_path, monkeypatch)
     (tmp_path / cfg.no_sim_weights).touch()
     for stage in lab_stages(cfg):
         for step in stage:
-            command = _parse(list(step.argv))
+            command = parse(list(step.argv))
             assert type(command).__name__, step.command
             if step.argv[0] in ("snapshot", "collect", "eval"):
                 look = getattr(command, "look", None) or command.plan.look

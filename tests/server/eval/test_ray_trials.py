@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from houston.server.bench.faults import is_loopback, listening
+from houston.server.bench.processes import is_loopback, listening
 from houston.server.recordings.results import RESULTS, ResultStore
 
 pytest.importorskip("ray")

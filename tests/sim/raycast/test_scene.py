@@ -3,11 +3,12 @@
 import numpy as np
 import pytest
 
-from houston.core.tool import LND_JAW
+from houston.core.tool import LND, LND_JAW
 from houston.sim.raycast.drape import DrapeSpec, DrapeTexture
 from houston.sim.raycast.geometry import Cylinder, NeedleArc
 from houston.sim.raycast.scene import (
     CLUTTER_SHAPES,
+    SHAFT_PIECES,
     ClutterSpec,
     Part,
     ToolMaterials,
@@ -30,7 +31,7 @@ def world():
 
 def test_the_shaft_runs_through_the_remote_centre_and_the_jaws_reach_the_grip(world):
     arm = world.arms["PSM1"]
-    shapes = tool_shapes(arm.T_world_base, arm.q_true, float(arm.jaw.q[0]))
+    shapes = tool_shapes(arm.T_world_base, arm.q_true, arm.jaw_rad)
     shaft = [s for s, part in shapes if part is Part.SHAFT]
     assert all(isinstance(s, Cylinder) for s in shaft)
     axis_T = shaft[0].T  # type: ignore[attr-defined]
@@ -43,6 +44,26 @@ def test_the_shaft_runs_through_the_remote_centre_and_the_jaws_reach_the_grip(wo
     grip = LND_JAW.grip_point(world.T_world_tool_true("PSM1"))
     for jaw in jaws:
         assert np.linalg.norm(jaw.bound_center - grip) < LND_JAW.length_m
+
+
+def test_the_tool_is_drawn_at_the_tool_models_sizes(world):
+    """Shaft, wrist pins and jaws at `houston.core.tool.LND`'s sizes, drawn the ray caster's way."""
+    arm = world.arms["PSM1"]
+    shapes = tool_shapes(arm.T_world_base, arm.q_true, 0.0)  # closed jaws, each on its side of y = 0
+    shaft = [s for s, part in shapes if part is Part.SHAFT and isinstance(s, Cylinder)]
+    assert len(shaft) == SHAFT_PIECES and {s.radius for s in shaft} == {LND.shaft_diameter_m / 2}
+    assert sum(s.z1 - s.z0 for s in shaft) == pytest.approx(LND.shaft_length_m)
+    _clevis, pitch_pin, yaw_pin = (s for s, part in shapes if part is Part.WRIST and isinstance(s, Cylinder))
+    for pin, radius in ((pitch_pin, LND.wrist_pitch_radius_m), (yaw_pin, LND.wrist_yaw_radius_m)):
+        assert pin.radius == radius and pin.z1 - pin.z0 == pytest.approx(2 * radius)
+    # Across the jaws just past the hinge: the model's width (along x) and both jaws' thickness (y).
+    jaws = [s for s, part in shapes if part is Part.JAW]
+    T = world.T_world_tool_true("PSM1")
+    at = T[:3, 3] + 1e-4 * T[:3, 2]
+    for axis, size in ((T[:3, 0], LND_JAW.width_m), (T[:3, 1], 2 * LND_JAW.thickness_m)):
+        near = min(float(j.hit(at - 0.01 * axis, axis[None])[0]) for j in jaws)
+        far = min(float(j.hit(at + 0.01 * axis, -axis[None])[0]) for j in jaws)
+        assert 0.02 - near - far == pytest.approx(size, rel=0.01)
 
 
 def test_the_needle_shape_is_the_worlds_needle(world):

@@ -1,4 +1,4 @@
-"""Looks cost time on the rig's clock: a frame interval per frame plus the perception latency
+"""Timed camera reads cost time on the rig's clock: a frame interval per frame plus the perception latency
 per estimate or crop, counted once each; a robot's clock adds nothing; a handover takes the
 order of time the paper reports on the robot."""
 
@@ -6,9 +6,9 @@ from dataclasses import replace
 
 import pytest
 
-from houston.control.look_timing import LatencyObserver
 from houston.control.methods import build_controller
 from houston.control.read_listeners import ListenedObserver
+from houston.control.timed_reads import LatencyObserver
 from houston.core.clock import LatencyModel, WallClock
 from houston.core.interfaces import Roi
 from houston.sim.rig import sim_rig

@@ -1,10 +1,10 @@
-"""The controller's looks, counted on the rig's clock (`houston.core.clock`).
+"""The controller's camera reads, timed on the rig's clock (`houston.core.clock`).
 
-A look costs the camera's frame interval plus the perception latency. `Looks` gives the
+A timed read costs the camera's frame interval plus the perception latency. `TimedReads` gives the
 controller's parts cameras that count the frame interval (`ClockedCamera`: a stereo pair's two
 images are one frame) and wraps each observer in a `LatencyObserver` that counts the estimate's
 latency once the estimate is made; the cameras a grasp correction reads also let its policy's
-inference pass after each crop. So every look is counted once: the frame at the camera, the
+inference pass after each crop. So every read is counted once: the frame at the camera, the
 latency where the work is done. The camera wrap, not the observer wrap, is what reaches the
 grasp policies' crops, which read cameras directly; the observer wrap is what knows which
 estimator ran (stereo RGB or depth) and can time it.
@@ -32,7 +32,7 @@ from houston.core.interfaces import Arm, Camera
 from houston.core.needle_state import NeedleState
 from houston.core.rig import Rig
 
-__all__ = ["LatencyObserver", "Looks"]
+__all__ = ["LatencyObserver", "TimedReads"]
 
 
 class LatencyObserver:
@@ -66,7 +66,7 @@ class LatencyObserver:
         return state
 
 
-class Looks:
+class TimedReads:
     """The looks of one controller on `clock`: a rig whose cameras (and depth) count frames, the
     cameras for a grasp correction (frames plus the policy's inference), and the observer wrap."""
 
