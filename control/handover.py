@@ -1,52 +1,43 @@
 """The handover loop: present -> position -> grasp -> giver opens -> check -> roles swap.
 
 Everything the controller knows comes from the arm and camera interfaces; whether the receiver
-holds the needle is decided from perception. The grasp correction is pluggable: the identity
-is the paper's Open Loop baseline (geometry + IK, no correction); the learned x/y policies plug
-in the same way.
+holds the needle is decided from perception. The grasp correction is pluggable
+(`houston.control.grasp_correction`): the identity is the paper's Open Loop baseline (geometry +
+IK, no correction); the learned x/y policies plug in the same way. Its settings are in
+`houston.control.handover_config`, its events and results in `houston.control.handover_events`,
+the receiver's approach in `houston.control.grasp_approach`; the verified grasp's checks and
+retries (`VerifyConfig`) run here, on the controller's own grasp steps.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
-from typing import Protocol
 
 import numpy as np
 
-from houston.control.grasp_check import GraspCheck, GraspCheckConfig, check_grasp
+from houston.control.grasp_approach import along_approach, send_approach
+from houston.control.grasp_check import GraspCheck, check_grasp
+from houston.control.grasp_correction import GraspCorrection, OpenLoop
 from houston.control.grasp_geometry import (
     across_wire_horizontal,
     arc_point,
     counter_clockwise_frame,
     top_down_grasp,
 )
+from houston.control.handover_config import HandoverConfig, VerifyConfig
+from houston.control.handover_events import HandoverEvent, HandoverResult
 from houston.control.needle_observer import Observer, needle_frame
 from houston.control.needle_track import TrackingObserver, seen
-from houston.control.presentation import PresentationConfig, acquire, position_for_handover, present_to_camera
+from houston.control.presentation import acquire, position_for_handover, present_to_camera
 from houston.control.stop import StoppableArm, StopSignal
 from houston.core.bench import other_arm
 from houston.core.errors import ConfigError, Stopped
-from houston.core.interfaces import Arm, CommandResult
+from houston.core.interfaces import Arm
 from houston.core.needle_state import MIN_INLIERS, NeedleState
 from houston.core.psm import PsmKinematics
 from houston.core.tool import LND_JAW
-from houston.core.transforms import inv_T, make_T, rot_x, rot_z
 
-__all__ = [
-    "GRASP_ANGLE_RAD",
-    "PHASES",
-    "GraspCorrection",
-    "HandoverConfig",
-    "HandoverController",
-    "HandoverEvent",
-    "HandoverResult",
-    "OpenLoop",
-    "VerifyConfig",
-    "along_approach",
-    "approach_candidates",
-    "send_approach",
-]
+__all__ = ["PHASES", "HandoverController"]
 
 PHASES = ("acquire", "present", "position", "grasp")
 
@@ -55,205 +46,6 @@ class _PhaseFailed(Exception):
     def __init__(self, phase: str, reason: str) -> None:
         super().__init__(f"{phase}: {reason}")
         self.phase, self.reason = phase, reason
-
-
-@dataclass(frozen=True)
-class HandoverEvent:
-    """One event for the console and the recorder: phase, arm, servo iteration, update size
-    (rad or m), RANSAC inliers, text, and the target of this step where it has one
-    (T_world_target: the receiver's approach pose, or the needle pose handover positioning aims
-    for); the approach also carries the planned grasp point (p_world_grasp, m: the point on the
-    perceived wire where the middle of the receiver's jaws is aimed, before any correction)."""
-
-    phase: str
-    arm: str
-    iteration: int = 0
-    update_size: float = float("nan")
-    inliers: int = 0
-    text: str = ""
-    T_world_target: np.ndarray | None = None
-    p_world_grasp: np.ndarray | None = None
-
-
-@dataclass(frozen=True)
-class VerifyConfig:
-    """The verified grasp (method `houston_verified`): before the giver opens, the controller
-    checks the receiver's grasp (`check`); on a miss the retries learn from it instead of
-    repeating it. After jaws that closed on nothing (their stop angle says empty), with
-    `reopen_in_place`, the receiver opens them where they are, lets the correction look again at
-    the grasp height (its `refine`: the wire now between or beside the open jaws) and closes
-    there. Then each of `search_offsets_m` in turn: the receiver backs off, the needle is looked
-    at again, and the jaws go down that far (m) across the perceived wire from where they last
-    closed (moved as the needle was seen to move), without asking the correction again (its
-    answer was the miss); the first offset on the side the refinement moved the jaws toward (the signs
-    as given when it did not move them). Then `fresh_attempts` closes planned afresh, the
-    correction run again from the planned point (a first answer far off the wire is not near a
-    search's reach). After the last miss the handover fails in phase `verify`, the giver still
-    holding the needle. A needle lost before the grasp (acquisition,
-    presentation or positioning failed) is acquired again up to `reacquisitions` times."""
-
-    search_offsets_m: tuple[float, ...] = (0.003, -0.003)
-    reopen_in_place: bool = True
-    fresh_attempts: int = 1
-    reacquisitions: int = 2
-
-    def __post_init__(self) -> None:
-        offsets = self.search_offsets_m
-        if len(offsets) > 4 or not all(np.isfinite(o) and 0.0 < abs(o) <= 0.008 for o in offsets):
-            raise ConfigError(
-                f"verify.search_offsets_m: at most 4, each within +-0.008 m and not 0, got {offsets!r}"
-            )
-        if not 0 <= self.reacquisitions <= 5:
-            raise ConfigError(f"verify.reacquisitions: must be within 0..5, got {self.reacquisitions!r}")
-        if not 0 <= self.fresh_attempts <= 3:
-            raise ConfigError(f"verify.fresh_attempts: must be within 0..3, got {self.fresh_attempts!r}")
-
-    @property
-    def max_closes(self) -> int:
-        """How many times the receiver may close on the wire in one handover."""
-        return 1 + int(self.reopen_in_place) + len(self.search_offsets_m) + self.fresh_attempts
-
-
-# Where on the arc the receiver grasps (rad from the tip): the controller's grasp point, and the
-# one demonstrations are collected and the open-loop handover grasps at.
-GRASP_ANGLE_RAD = float(np.deg2rad(35.0))
-
-
-@dataclass(frozen=True)
-class HandoverConfig:
-    """Where on the arc the receiver grasps (rad from the tip); the turns of the jaws about the
-    approach the receiver may try when its wrist cannot reach the grasp square to the wire (steps
-    of `approach_yaw_step_rad`, up to `approach_yaw_steps` each way), then the tilts of the
-    approach about the wire when it cannot reach it from above at all (steps of
-    `approach_tilt_step_rad`, up to `approach_tilt_steps` each way); approach height (m), lift
-    after the grasp (m), the rule that says whether the receiver holds the needle (`check`),
-    N_max, and the verified grasp (`verify`; None: the paper's single close). The grip depth
-    (how far from the jaws' hinge the wire is aimed) is `LND_JAW.grip_depth_m`. How these were
-    set: docs/calibration.md."""
-
-    presentation: PresentationConfig = field(default_factory=PresentationConfig)
-    grasp_angle_rad: float = GRASP_ANGLE_RAD
-    approach_yaw_step_rad: float = np.deg2rad(10.0)
-    approach_yaw_steps: int = 2
-    approach_tilt_step_rad: float = np.deg2rad(10.0)
-    approach_tilt_steps: int = 2
-    approach_m: float = 0.01
-    lift_m: float = 0.01
-    check: GraspCheckConfig = field(default_factory=GraspCheckConfig)
-    n_max: int = 50
-    verify: VerifyConfig | None = None
-
-    def __post_init__(self) -> None:
-        step, steps = self.approach_yaw_step_rad, self.approach_yaw_steps
-        if not (np.isfinite(step) and 0 <= step <= np.pi / 4):
-            raise ConfigError(f"handover.approach_yaw_step_rad: must be within 0..pi/4 rad, got {step!r}")
-        if not 0 <= steps <= 4:
-            raise ConfigError(f"handover.approach_yaw_steps: must be within 0..4, got {steps!r}")
-        step, steps = self.approach_tilt_step_rad, self.approach_tilt_steps
-        if not (np.isfinite(step) and 0 <= step <= np.pi / 8):
-            raise ConfigError(f"handover.approach_tilt_step_rad: must be within 0..pi/8 rad, got {step!r}")
-        if not 0 <= steps <= 3:
-            raise ConfigError(f"handover.approach_tilt_steps: must be within 0..3, got {steps!r}")
-
-
-@dataclass(frozen=True)
-class HandoverResult:
-    """Outcome of one handover as the controller perceives it."""
-
-    giver: str
-    receiver: str
-    success: bool
-    phase: str
-    reason: str = ""
-
-
-class GraspCorrection(Protocol):
-    """Refines the receiver's grasp position from images before it closes (or does nothing):
-    `correct` above the wire, `refine` at the grasp height after the descent;
-    `on_step(axis, iteration, step_m)` is called before each corrective step (a learned one also
-    with 0.0 for a vote its ensemble was unsure of)."""
-
-    on_step: Callable[[str, int, float], None] | None
-
-    def correct(self, receiver: Arm) -> None: ...
-
-    def refine(self, receiver: Arm) -> None: ...
-
-
-class OpenLoop:
-    """No correction: the paper's Open Loop baseline."""
-
-    on_step: Callable[[str, int, float], None] | None = None
-
-    def correct(self, receiver: Arm) -> None:
-        return None
-
-    def refine(self, receiver: Arm) -> None:
-        return None
-
-
-def _steps_each_way(step: float, steps: int) -> list[float]:
-    """0, then +-step, +-2 step, ... up to `steps` each way."""
-    return [0.0] + [sign * k * step for k in range(1, steps + 1) for sign in (1.0, -1.0)]
-
-
-def approach_candidates(
-    T_grasp: np.ndarray,
-    yaw_step_rad: float,
-    yaw_steps: int,
-    tilt_step_rad: float = 0.0,
-    tilt_steps: int = 0,
-) -> list[np.ndarray]:
-    """Jaw poses T_world_tool (4, 4) that grasp the wire as `T_grasp` does, in the order to try:
-    either jaw first (half a turn about the approach), then each turned by one, two, ...
-    `yaw_step_rad` about the approach, either way (the wire then crosses the jaws obliquely);
-    then all of those with the approach tilted by one, two, ... `tilt_step_rad` about the wire
-    (the jaws' x axis through the grip point: the jaws still close across the wire, from the
-    side). Every candidate keeps the grip point (`LND_JAW.grip_depth_m` along the approach)."""
-    to_grip = make_T(p=np.array([0.0, 0.0, LND_JAW.grip_depth_m]))
-    tilts = [
-        to_grip @ make_T(rot_x(tilt)) @ inv_T(to_grip) for tilt in _steps_each_way(tilt_step_rad, tilt_steps)
-    ]
-    return [
-        T_grasp @ T_tilt @ make_T(rot_z(flip + yaw))
-        for T_tilt in tilts
-        for yaw in _steps_each_way(yaw_step_rad, yaw_steps)
-        for flip in (0.0, np.pi)
-    ]
-
-
-def send_approach(
-    arm: Arm,
-    T_grasp: np.ndarray,
-    approach_m: float,
-    cfg: HandoverConfig,
-    on_try: Callable[[np.ndarray], None] | None = None,
-) -> tuple[np.ndarray, CommandResult]:
-    """Send `arm` `approach_m` (m) above the grasp, trying `approach_candidates` of `T_grasp`
-    (T_world_tool, (4, 4)) in order until one is accepted; `on_try` hears each approach pose
-    before it is sent. The jaw pose tried last and the arm's answer to it."""
-    command = CommandResult(False, "no approach tried")
-    T_jaws = T_grasp
-    for T_jaws in approach_candidates(
-        T_grasp,
-        cfg.approach_yaw_step_rad,
-        cfg.approach_yaw_steps,
-        cfg.approach_tilt_step_rad,
-        cfg.approach_tilt_steps,
-    ):
-        T_pre = T_jaws @ make_T(p=np.array([0.0, 0.0, -approach_m]))
-        if on_try is not None:
-            on_try(T_pre)
-        command = arm.move_cp(T_pre)
-        if command.accepted:
-            break
-    return T_jaws, command
-
-
-def along_approach(arm: Arm, distance_m: float) -> CommandResult:
-    """Move the tool `distance_m` (m) along its approach axis (tool z: + toward the jaws' tips,
-    down onto the wire; - back up) from where the encoders say it is."""
-    return arm.move_cp(arm.measured_cp() @ make_T(p=np.array([0.0, 0.0, distance_m])))
 
 
 class HandoverController:

@@ -22,14 +22,10 @@ from typing import Literal
 import numpy as np
 
 from houston.control.depth_observer import DepthNeedleObserver
-from houston.control.handover import (
-    GraspCorrection,
-    HandoverConfig,
-    HandoverController,
-    HandoverEvent,
-    OpenLoop,
-    VerifyConfig,
-)
+from houston.control.grasp_correction import GraspCorrection, OpenLoop
+from houston.control.handover import HandoverController
+from houston.control.handover_config import HandoverConfig, VerifyConfig
+from houston.control.handover_events import HandoverEvent
 from houston.control.needle_observer import NeedleObserver, Observer
 from houston.control.timed_reads import TimedReads
 from houston.core.clock import LatencyModel
@@ -145,8 +141,8 @@ def _shared(cameras: Mapping[str, Camera], weights: WeightSet) -> GraspCorrectio
 @dataclass(frozen=True)
 class Method:
     """A named method: its report label, a one-line description, its parts, whether it
-    verifies the grasp (`houston.control.handover.VerifyConfig`) and whether its arms are seen
-    and driven through the joint correction (`houston.core.corrected_arm`)."""
+    verifies the grasp (`houston.control.handover_config.VerifyConfig`) and whether its arms
+    are seen and driven through the joint correction (`houston.core.corrected_arm`)."""
 
     name: str
     label: str

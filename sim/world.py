@@ -3,37 +3,27 @@
 Arms are kinematic (their joints follow the motors through the cable-error model); the needle
 is rigidly attached to every jaw that grasped it and is a free rigid body, falling under gravity,
 when none holds it. Time is simulated: nothing moves between calls to `step`.
+
+Poses are (4, 4) in the world frame (m), joints rad and m, times simulated seconds. Each arm's
+state is a `houston.sim.arm_state.ArmState`; the table, distractors and the needle's body are
+built by `houston.sim.scene_bodies`.
 """
 
 from __future__ import annotations
 
-import hashlib
 import logging
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 
-import cv2
 import numpy as np
 
 from houston.sim.pybullet_silence import c_output_silenced
 
-__all__ = [
-    "NEEDLE_CENTRELINE_POINTS",
-    "NEEDLE_COLLISION_SEGMENTS",
-    "TABLE_THICKNESS_M",
-    "SceneSnapshot",
-    "SimOptions",
-    "SimWorld",
-]
+__all__ = ["NEEDLE_CENTRELINE_POINTS", "SceneSnapshot", "SimOptions", "SimWorld"]
 
 with c_output_silenced():
     import pybullet
     from pybullet_utils.bullet_client import BulletClient
-
-import itertools
-import os
 
 from houston.core.bench import ARM_NAMES, BenchConfig, load_bench_config
 from houston.core.calibration_target import CharucoTarget
@@ -44,6 +34,7 @@ from houston.core.safety import CommandLimits
 from houston.core.tool import LND_JAW
 from houston.core.transforms import R_to_quat_xyzw, inv_T, make_T, quat_xyzw_to_R
 from houston.core.urdf import JAW_JOINTS, psm_urdf_path
+from houston.sim.arm_state import ArmState
 from houston.sim.cable_error import CableErrorConfig, CableErrorModel
 from houston.sim.calib_plate import HeldPlate, plate_mesh
 from houston.sim.calibration_error import CameraCalibrationError
@@ -51,18 +42,17 @@ from houston.sim.configurations import StartConfiguration, T_jaw_needle
 from houston.sim.grasp import GraspRule, caught_points, grasp_offset
 from houston.sim.jaw_encoder import JawEncoder, JawEncoderConfig
 from houston.sim.look import Look
-from houston.sim.motion import JointMotion, TrajectoryLimits
+from houston.sim.motion import TrajectoryLimits
 from houston.sim.needle import NeedleSpec, needle_by_id
 from houston.sim.pinhole import CameraModel, camera_from_config, stereo_pair_from_config
-from houston.sim.pybullet_appearance import PybulletAppearance, table_texture
+from houston.sim.pybullet_appearance import PybulletAppearance
 from houston.sim.render_interface import Renderer, RenderResult
 from houston.sim.renderers import make_renderer
+from houston.sim.scene_bodies import load_table_texture, make_distractor, make_needle_body, make_table
 
 log = logging.getLogger(__name__)
 
-TABLE_THICKNESS_M = 0.01
 NEEDLE_CENTRELINE_POINTS = 240
-NEEDLE_COLLISION_SEGMENTS = 12
 
 
 @dataclass(frozen=True)
@@ -100,39 +90,6 @@ class SceneSnapshot:
     plate: HeldPlate | None = None
 
 
-class _ArmState:
-    """Motors, jaw, cable error and pybullet body of one arm."""
-
-    def __init__(self, index: int, mount_T: np.ndarray, home: np.ndarray, uid: int, world: SimWorld) -> None:
-        self.index = index
-        self.T_world_base = mount_T  # where the arm truly is
-        self.T_world_base_believed = mount_T  # where the controller is told it is
-        self.home = home
-        self.uid = uid
-        traj = world.options.trajectory
-        self.motion = JointMotion(home, np.array(traj.velocity), np.array(traj.acceleration))
-        self.jaw = JointMotion(
-            np.array([LND_JAW.open_rad]), np.array([traj.jaw_velocity]), np.array([traj.jaw_acceleration])
-        )
-        self.cable = CableErrorModel(world.options.cable, index, 0)
-        self.encoder = JawEncoder(world.options.jaw_encoder, index, 0)
-        self.held_angle = world.options.grasp.contact_angle_rad
-        self.q_true = home.copy()
-        self.jaw_peak = LND_JAW.open_rad
-        self.joint_index: dict[str, int] = {}
-        for j in range(world.p.getNumJoints(uid)):
-            self.joint_index[world.p.getJointInfo(uid, j)[1].decode()] = j
-        # Link index -> the URDF's RGBA, what a style's tool tint multiplies.
-        self.link_rgba: dict[int, tuple[float, ...]] = {
-            int(shape[1]): tuple(shape[7]) for shape in world.p.getVisualShapeData(uid)
-        }
-
-    @property
-    def jaw_rad(self) -> float:
-        """The jaw angle now (rad): the angle between the two jaws."""
-        return float(self.jaw.q[0])
-
-
 class SimWorld:
     """The bench in pybullet (headless). Use `reset` to start a trial.
 
@@ -157,12 +114,12 @@ class SimWorld:
         self.dt_s = self.bench.world.physics_dt_s
         self.time_s = 0.0
         self.style = PybulletAppearance()
-        self._table = self._make_table()
+        self._table = make_table(self.p, self.bench.world.table_size_m)
         self._texture_cache: dict[int | None, int] = {}
         self._tool_tint = PybulletAppearance().tool_tint  # the URDF's own colours
         urdf = str(psm_urdf_path())
         self.believed_bench = self.options.believed_bench or self.bench
-        self.arms: dict[str, _ArmState] = {}
+        self.arms: dict[str, ArmState] = {}
         for i, name in enumerate(ARM_NAMES):
             mount = self.bench.arm(name)
             T = mount.T_world_base
@@ -171,7 +128,17 @@ class SimWorld:
             )
             for link in range(-1, self.p.getNumJoints(uid)):
                 self.p.setCollisionFilterGroupMask(uid, link, 0, 0)
-            self.arms[name] = _ArmState(i, T, np.array(mount.home_jp), uid, self)
+            self.arms[name] = ArmState(
+                i,
+                T,
+                np.array(mount.home_jp),
+                uid,
+                self.p,
+                self.options.trajectory,
+                self.options.cable,
+                self.options.jaw_encoder,
+                self.options.grasp,
+            )
             self.arms[name].T_world_base_believed = self.believed_bench.arm(name).T_world_base
         left, right = stereo_pair_from_config(self.bench.stereo)
         overhead = camera_from_config(self.bench.overhead)
@@ -206,20 +173,11 @@ class SimWorld:
         self.seed = 0
 
     # ------------------------------------------------------------------ scene building
-    def _make_table(self) -> int:
-        sx, sy = self.bench.world.table_size_m
-        half = [sx / 2, sy / 2, TABLE_THICKNESS_M / 2]
-        col = self.p.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
-        vis = self.p.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=[1, 1, 1, 1])
-        return self.p.createMultiBody(0, col, vis, [0, 0, -TABLE_THICKNESS_M / 2])
-
     def _apply_style(self, style: PybulletAppearance) -> None:
         self.style = style
         key = hash((style.texture_seed, style.table_rgb, style.texture_contrast, style.texture_pattern))
         if key not in self._texture_cache:
-            path = Path(tempfile.gettempdir()) / f"houston-texture-{key & 0xFFFFFFFF:08x}.png"
-            cv2.imwrite(str(path), cv2.cvtColor(table_texture(style), cv2.COLOR_RGB2BGR))
-            self._texture_cache[key] = self.p.loadTexture(str(path))
+            self._texture_cache[key] = load_table_texture(self.p, style, key)
         self.p.changeVisualShape(self._table, -1, textureUniqueId=self._texture_cache[key])
         self._tint_tools(style.tool_tint)
         for uid in self._distractors:
@@ -227,7 +185,7 @@ class SimWorld:
         self._distractors = []
         rng = np.random.default_rng(style.distractor_seed)
         for _ in range(style.distractors):
-            self._distractors.append(self._make_distractor(rng))
+            self._distractors.append(make_distractor(self.p, rng))
 
     def _tint_tools(self, tint: tuple[float, float, float]) -> None:
         """Every arm link's colour: its URDF colour times `tint` (unchanged tints are not sent)."""
@@ -239,67 +197,14 @@ class SimWorld:
                 rgb = np.clip(np.asarray(rgba[:3]) * tint, 0.0, 1.0)
                 self.p.changeVisualShape(arm.uid, link, rgbaColor=[*rgb.tolist(), rgba[3]])
 
-    def _make_distractor(self, rng: np.random.Generator) -> int:
-        size = rng.uniform(0.004, 0.02)
-        grey = rng.random() < 0.4
-        rgba = [*([rng.uniform(0.4, 0.8)] * 3 if grey else rng.uniform(0, 1, 3)), 1.0]
-        kind = rng.integers(3)
-        if kind == 0:
-            vis = self.p.createVisualShape(
-                pybullet.GEOM_BOX, halfExtents=[size, size * 0.6, size * 0.4], rgbaColor=rgba
-            )
-        elif kind == 1:
-            vis = self.p.createVisualShape(
-                pybullet.GEOM_CYLINDER, radius=size * 0.5, length=size * 1.5, rgbaColor=rgba
-            )
-        else:
-            vis = self.p.createVisualShape(pybullet.GEOM_SPHERE, radius=size * 0.6, rgbaColor=rgba)
-        radius, angle = rng.uniform(0.05, 0.15), rng.uniform(0, 2 * np.pi)
-        pos = [radius * np.cos(angle), radius * np.sin(angle), size * 0.5]
-        quat = R_to_quat_xyzw(make_T()[:3, :3] if kind == 2 else _random_rotation(rng)).tolist()
-        return self.p.createMultiBody(0, -1, vis, pos, quat)
-
     def _make_needle(self, needle: NeedleSpec) -> None:
         if self._needle_uid is not None:
             self.p.removeBody(self._needle_uid)
         self.needle = needle
         self._centreline = needle.centreline(NEEDLE_CENTRELINE_POINTS)
-        key = hashlib.sha256(repr(needle).encode()).hexdigest()[:12]
-        obj = Path(tempfile.gettempdir()) / f"houston-needle-{key}.obj"
-        if not obj.exists():
-            tmp = obj.with_suffix(f".{os.getpid()}.tmp.obj")  # workers may export the same needle at once
-            needle.mesh().export(str(tmp))
-            tmp.replace(obj)
         com = self._centreline.mean(axis=0)
         self._needle_com = make_T(p=com)
-        ends = needle.centreline(NEEDLE_COLLISION_SEGMENTS + 1)
-        positions, orientations, lengths = [], [], []
-        for a, b in itertools.pairwise(ends):
-            d = b - a
-            z = d / np.linalg.norm(d)
-            x = np.cross(z, [0.0, 0.0, 1.0])
-            R = np.column_stack([x / np.linalg.norm(x), np.cross(z, x / np.linalg.norm(x)), z])
-            positions.append(((a + b) / 2 - com).tolist())
-            orientations.append(R_to_quat_xyzw(R).tolist())
-            lengths.append(float(np.linalg.norm(d)))
-        r = needle.wire_diameter_m / 2
-        col = self.p.createCollisionShapeArray(
-            [pybullet.GEOM_CAPSULE] * len(lengths),
-            radii=[r] * len(lengths),
-            lengths=lengths,
-            collisionFramePositions=positions,
-            collisionFrameOrientations=orientations,
-        )
-        appearance = needle.appearance
-        vis = self.p.createVisualShape(
-            pybullet.GEOM_MESH,
-            fileName=str(obj),
-            rgbaColor=list(appearance.rgba),
-            specularColor=[appearance.specular] * 3,
-            visualFramePosition=(-com).tolist(),
-        )
-        self._needle_uid = self.p.createMultiBody(needle.mass_kg, col, vis, [0, 0, 0.5])
-        self.p.changeDynamics(self._needle_uid, -1, lateralFriction=0.6, restitution=0.05)
+        self._needle_uid = make_needle_body(self.p, needle, com)
 
     # ------------------------------------------------------------------ trials
     def reset(
@@ -446,7 +351,7 @@ class SimWorld:
                 self.p.stepSimulation()
             self.time_s += self.dt_s
 
-    def _update_grasp(self, name: str, arm: _ArmState, previous: float) -> None:
+    def _update_grasp(self, name: str, arm: ArmState, previous: float) -> None:
         rule = self.options.grasp
         angle = float(arm.jaw.q[0])
         if angle > previous:
@@ -561,8 +466,3 @@ class SimWorld:
     def close(self) -> None:
         """Disconnect from pybullet."""
         self.p.disconnect()
-
-
-def _random_rotation(rng: np.random.Generator) -> np.ndarray:
-    q = rng.normal(size=4)
-    return quat_xyzw_to_R(q / np.linalg.norm(q))

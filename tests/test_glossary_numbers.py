@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 
 from houston.control.grasp_policy import GraspPolicyConfig
-from houston.control.handover import VerifyConfig
+from houston.control.handover_config import VerifyConfig
 from houston.control.presentation import PresentationConfig
 from houston.core.needle_state import MIN_INLIERS
 from houston.core.tool import LND
 from houston.perception.ransac import RansacConfig
 from houston.server.bench.cpu_load import MAX_HOGS
-from houston.server.bus.client import STALE_AFTER_S
+from houston.server.bus.connection import STALE_AFTER_S
 from houston.server.eval.paper import MULTI_N_MAX
 from houston.sim.configurations import N_CONFIGURATIONS
 from houston.sim.look import LAB_A_SEED, LAB_B_SEED

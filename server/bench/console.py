@@ -37,12 +37,13 @@ from houston.server.bench.console_timing import (
 )
 from houston.server.bench.cpu_load import cpu_hogs
 from houston.server.bench.target import Target
-from houston.server.bus.client import BusConnection
+from houston.server.bus.connection import BusConnection
 from houston.server.bus.keys import MEASURED_JS
 from houston.server.bus.local_rig import BusRig, free_local_port, local_sim_rig
 from houston.server.console.app import ConsoleApp
 from houston.server.console.chromium import chromium_path, open_console_page
-from houston.server.console.headless import ConsoleConfig, HeadlessConsole
+from houston.server.console.console_config import ConsoleConfig
+from houston.server.console.headless import HeadlessConsole
 
 __all__ = [
     "CLICK_S",

@@ -26,7 +26,8 @@ from houston.core.interfaces import OperatingState
 from houston.server.bench.cpu_load import cpu_hogs
 from houston.server.bench.processes import alive, descendants, read_until
 from houston.server.bench.target import Target
-from houston.server.bus.client import STALE_AFTER_S, BusConnection, bus_arm
+from houston.server.bus.arm import bus_arm
+from houston.server.bus.connection import STALE_AFTER_S, BusConnection
 from houston.server.bus.local_rig import free_local_port, start_sim_node
 from houston.server.bus.zenoh_session import client_bus, open_session
 from houston.server.console.launch import STOP_WITHIN_S

@@ -16,7 +16,10 @@ from pathlib import Path
 from houston.core.bench import ARM_NAMES, BenchConfig
 from houston.core.errors import BusUnavailable
 from houston.core.rig import Rig
-from houston.server.bus.client import BusCamera, BusConnection, BusDepthCamera, BusSimControl, bus_arm
+from houston.server.bus.arm import bus_arm
+from houston.server.bus.camera import BusCamera, BusDepthCamera
+from houston.server.bus.connection import BusConnection
+from houston.server.bus.sim_control import BusSimControl
 from houston.server.bus.zenoh_session import client_bus, open_session
 from houston.sim.look import Look
 

@@ -20,8 +20,8 @@ from typing import Any
 from houston.core.bench import BenchConfig
 from houston.core.clock import SteppedClock, check_duration
 from houston.core.interfaces import Arm, ArmWrapper, OperatingState
-from houston.server.bus.client import BusSimControl
 from houston.server.bus.local_rig import BusRig, connect_bus_rig, free_local_port, start_sim_node
+from houston.server.bus.sim_control import BusSimControl
 from houston.sim.look import Look
 
 __all__ = ["LockstepArm", "LockstepClock", "LockstepSimControl", "lockstep_sim_rig"]

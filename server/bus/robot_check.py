@@ -6,7 +6,8 @@ import time
 
 from houston.core.bench import ARM_NAMES, BenchConfig
 from houston.core.interfaces import OperatingState
-from houston.server.bus.client import BusConnection, bus_arm
+from houston.server.bus.arm import bus_arm
+from houston.server.bus.connection import BusConnection
 from houston.server.bus.keys import CAMERA_TOPICS, MEASURED_JS, info_key
 from houston.server.bus.zenoh_session import BusConfig, open_session
 

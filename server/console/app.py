@@ -11,10 +11,10 @@ is hidden and share requests refused. A websocket message no viser client sends 
 with one short line on stderr, no traceback (`ws_guard.py`). Brand (title, colour, logo), the
 Help tab's text and its evaluation report page come from `web_assets/` (see `assets.py`).
 
-This module holds the server, theme, control lock, scene and refresh loop, and composes the
-tabs, one module each: `tab_run.py`, `tab_label.py`, `tab_review.py`, `tab_masks.py` (with
-`--pairs`), `tab_help.py`; they act
-through the `Actions` (`actions.py`) the app gives them.
+This module holds the server, theme, scene and refresh loop, and composes the tabs, one module
+each: `tab_run.py`, `tab_label.py`, `tab_review.py`, `tab_masks.py` (with `--pairs`),
+`tab_help.py`; they act through the `Actions` (`actions.py`) the app gives them. Who may act:
+`control_lock.py`; what is drawn over the camera windows: `window_drawing.py`.
 """
 
 from __future__ import annotations
@@ -23,19 +23,17 @@ import logging
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 import viser
 
-from houston.control.crops import CROPS, crop_roi, jaw_point
+from houston.control.crops import CROPS
 from houston.core.errors import HoustonError
-from houston.core.interfaces import CameraInfo, Roi
 from houston.core.needle_state import NeedleState
 from houston.server.console.actions import Actions
 from houston.server.console.assets import load_assets
+from houston.server.console.control_lock import TAKE_CONTROL, ControlLock, ShareRefused, control_label
 from houston.server.console.headless import HeadlessConsole
 from houston.server.console.review import ReviewSession
 from houston.server.console.scene import (
@@ -60,7 +58,6 @@ from houston.server.console.scene import (
     normal_segment,
     panel_image,
     viser_pose,
-    window_pixels,
 )
 from houston.server.console.tab_help import HelpTab
 from houston.server.console.tab_label import LabelTab
@@ -69,76 +66,22 @@ from houston.server.console.tab_review import ReviewTab
 from houston.server.console.tab_run import RunTab
 from houston.server.console.tool_geometry import needle_tube, part_poses, tool_parts
 from houston.server.console.viser_server import notify, open_server, run_telling
+from houston.server.console.window_drawing import draw_circle, draw_crop
 from houston.server.console.ws_guard import install_ws_guard
 from houston.server.datasets.mask_labels import MaskLabelSession
 from houston.server.recordings.reader import Moment
 from houston.sim.needle import needle_by_id
 
-__all__ = [
-    "ARM_REDRAW_TOLERANCE",
-    "FOLLOW_TOLERANCE_M",
-    "STOP_HOTKEY",
-    "TAKE_CONTROL",
-    "ConsoleApp",
-    "ControlLock",
-    "ShareRefused",
-    "control_label",
-    "draw_circle",
-]
+__all__ = ["ARM_REDRAW_TOLERANCE", "FOLLOW_TOLERANCE_M", "STOP_HOTKEY", "ConsoleApp"]
 
 log = logging.getLogger(__name__)
 
 
-class ShareRefused(HoustonError):
-    """The console never opens a public share link."""
-
-
-TAKE_CONTROL = "Take control"
 STOP_HOTKEY = "escape"  # as the Stop button: any browser, with or without control
 # The view redraws an arm when a joint or its jaw moved more than this (rad or m), and moves a
 # follow view when the needle moved more than FOLLOW_TOLERANCE_M (m): still arms cost no traffic.
 ARM_REDRAW_TOLERANCE = 1e-5
 FOLLOW_TOLERANCE_M = 5e-4
-
-
-def control_label(holder: int | None) -> str:
-    """The control button's text: take it while nobody holds control, else who holds it."""
-    return TAKE_CONTROL if holder is None else f"Release control (browser {holder} holds it)"
-
-
-@dataclass
-class ControlLock:
-    """Which browser (client id) may act; None: nobody yet."""
-
-    holder: int | None = None
-
-    def take(self, client_id: int) -> bool:
-        if self.holder in (None, client_id):
-            self.holder = client_id
-            return True
-        return False
-
-    def release(self, client_id: int) -> None:
-        if self.holder == client_id:
-            self.holder = None
-
-    def allows(self, client_id: int | None) -> bool:
-        return client_id is not None and self.holder == client_id
-
-
-def draw_circle(
-    rgb: np.ndarray, points_world: np.ndarray, info: CameraInfo, T_world_camera: np.ndarray, roi: Roi
-) -> np.ndarray:
-    """The (H, W, 3) window image with the fitted circle, points (N, 3) in the world,
-    reprojected into it (green polyline)."""
-    out = np.ascontiguousarray(rgb).copy()
-    if len(points_world) < 2:
-        return out
-    uv = window_pixels(points_world, info, T_world_camera, roi)
-    if uv is None:
-        return out
-    cv2.polylines(out, [np.round(uv).astype(np.int32)], False, (40, 220, 60), 1, cv2.LINE_AA)
-    return out
 
 
 class ConsoleApp:
@@ -493,7 +436,7 @@ class ConsoleApp:
             self._shown_images[name] = id(image)
             camera = self.session.cameras[name]
             shown = draw_circle(image.rgb, ring, camera.info, camera.T_world_camera, image.roi)
-            panels[name] = panel_image(self._draw_crop(shown, name, image.roi))
+            panels[name] = panel_image(draw_crop(shown, self.session, name, image.roi))
             for axis, crop_handle in self.label_tab.crop_images.items():
                 if (image.roi.width, image.roi.height) == (CROPS[axis].width, CROPS[axis].height):
                     receiver = self.session.rig.arms[self.session.receiver]
@@ -502,20 +445,6 @@ class ConsoleApp:
                     )
         if panels:
             self.run_tab.show_cameras(panels)
-
-    def _draw_crop(self, rgb: np.ndarray, camera_name: str, window: Roi) -> np.ndarray:
-        """Outline, on a camera window, the grasp-policy crop of the receiver that uses it."""
-        session = self.session
-        try:
-            arm = session.rig.arms[session.receiver]
-            for spec in CROPS.values():
-                if spec.camera == camera_name:
-                    roi = crop_roi(session.cameras[camera_name], jaw_point(arm), spec)
-                    u, v = roi.u0 - window.u0, roi.v0 - window.v0
-                    cv2.rectangle(rgb, (u, v), (u + roi.width - 1, v + roi.height - 1), (250, 160, 30), 1)
-        except HoustonError:
-            pass
-        return rgb
 
     def close(self) -> None:
         self._running = False

@@ -39,7 +39,7 @@ class ConsoleDriver:
 
     def __init__(self, url: str, timeout_s: float = 10.0) -> None:
         self.url = url.replace("http://", "ws://")
-        self._elements: dict[str, dict[str, Any]] = {}
+        self._elements: dict[str, dict[str, Any]] = {}  # by uuid, in the order they arrived
         self._lock = threading.Lock()
         self._loop = asyncio.new_event_loop()
         self._connected = threading.Event()
@@ -91,30 +91,39 @@ class ConsoleDriver:
 
     def _apply(self, frame: list[dict[str, Any]]) -> None:
         with self._lock:
-            by_uuid = {e["uuid"]: e for e in self._elements.values()}
+            by_uuid = self._elements
             for msg in frame:
                 kind = msg.get("type", "")
                 if kind.startswith("Gui") and kind.endswith("Message") and "props" in msg and "uuid" in msg:
-                    label = msg["props"].get("label") or msg["uuid"]
                     element = {"uuid": msg["uuid"], "type": kind, "value": msg.get("value"), **msg["props"]}
-                    self._elements[label] = element
+                    by_uuid.pop(msg["uuid"], None)
                     by_uuid[msg["uuid"]] = element
                 elif kind == "GuiUpdateMessage" and msg.get("uuid") in by_uuid:
                     by_uuid[msg["uuid"]].update(msg["updates"])
                 elif kind == "GuiRemoveMessage" and msg.get("uuid") in by_uuid:
                     by_uuid[msg["uuid"]]["removed"] = True
 
+    def _labelled(self, label: str) -> dict[str, Any] | None:
+        # By the label an element has now (a button relabelled after this client joined is
+        # found by its new label), the newest of those that share it; the caller holds the lock.
+        found = None
+        for element in self._elements.values():
+            if (element.get("label") or element["uuid"]) == label:
+                found = element
+        return found
+
     def has(self, label: str) -> bool:
         """Whether the page has arrived at an element with this label."""
         with self._lock:
-            return label in self._elements
+            return self._labelled(label) is not None
 
     def element(self, label: str) -> dict[str, Any]:
-        """The current state of a GUI element (uuid, value, props) by label."""
+        """The current state of a GUI element (uuid, value, props) by its current label."""
         with self._lock:
-            if label not in self._elements:
+            element = self._labelled(label)
+            if element is None:
                 raise ConsoleClientError(f"the console has no control labelled {label!r}")
-            return dict(self._elements[label])
+            return dict(element)
 
     def markdown(self) -> list[str]:
         """The text of every markdown element."""
@@ -125,7 +134,7 @@ class ConsoleDriver:
         payload = msgspec.msgpack.encode(message.as_serializable_dict())
         asyncio.run_coroutine_threadsafe(self._ws.send(payload), self._loop).result(5.0)
 
-    def _uuid(self, label: str, timeout_s: float = 10.0) -> str:
+    def _uuid(self, label: str, timeout_s: float = 30.0) -> str:
         self.wait_for(lambda: bool(self.element(label)), f"a control labelled {label!r}", timeout_s)
         return str(self.element(label)["uuid"])
 
@@ -137,7 +146,9 @@ class ConsoleDriver:
         """Set an input (number, dropdown, ...); the server echoes it to the other browsers only."""
         self._send(messages.GuiUpdateMessage(self._uuid(label), {"value": value}))
         with self._lock:
-            self._elements[label]["value"] = value
+            element = self._labelled(label)
+            if element is not None:
+                element["value"] = value
 
     def wait_for(self, predicate: Callable[[], bool], what: str, timeout_s: float = 30.0) -> None:
         """Poll until `predicate()` holds; raises ConsoleClientError naming `what` otherwise."""

@@ -1,6 +1,7 @@
 """The console's headless core: every operator action as a Python call, run on one control
-worker, and a snapshot of what the console shows. The browser's buttons, the arrow keys and
-scripts all call these methods; none of them touches the arms or cameras from its own thread.
+worker, and a snapshot of what the console shows (`status.py`). The browser's buttons, the arrow
+keys and scripts all call these methods; none of them touches the arms or cameras from its own
+thread. Its settings: `console_config.py`.
 """
 
 from __future__ import annotations
@@ -16,9 +17,10 @@ import numpy as np
 from houston.control.calibrate import CAMERA_NAMES, CalibrationConfig, CameraName, register_arms
 from houston.control.crops import AXES, CROPS, crop_roi, jaw_point
 from houston.control.demos import DemoDataset, OperatorLabeller
-from houston.control.grasp_train_config import GraspTrainConfig
-from houston.control.handover import PHASES, HandoverConfig, HandoverController, HandoverEvent
-from houston.control.methods import SHIPPED, WeightSet, build_controller, method
+from houston.control.handover import PHASES, HandoverController
+from houston.control.handover_config import HandoverConfig
+from houston.control.handover_events import HandoverEvent
+from houston.control.methods import WeightSet, build_controller, method
 from houston.control.needle_observer import Observer
 from houston.control.read_listeners import ListenedCamera, ListenedObserver
 from houston.core.bench import read_bench_text
@@ -30,121 +32,18 @@ from houston.core.records import write_atomically
 from houston.core.rig import Rig
 from houston.core.transforms import inv_T
 from houston.perception.pair_folder import GripperFile, next_snapshot_folder, write_pair_folder
+from houston.server.console.console_config import ConsoleConfig
+from houston.server.console.status import CalibrationProgress, ConsoleStatus, ServoSample, Tally
 from houston.server.console.teaching import TrainedPolicies, TrainingProgress, train_receiver
 from houston.server.console.worker import ControlWorker
-from houston.server.data_dir import default_demos_dir, user_data_dir
 from houston.server.datasets.registration import registration_of
-from houston.server.stats import clopper_pearson
 from houston.sim.configurations import N_CONFIGURATIONS
 from houston.sim.needle import needle_by_id
 
-__all__ = [
-    "SERVO_HISTORY",
-    "CalibrationProgress",
-    "ConsoleConfig",
-    "ConsoleStatus",
-    "HeadlessConsole",
-    "ServoSample",
-    "Tally",
-]
+__all__ = ["SERVO_HISTORY", "HeadlessConsole"]
 
 # Servo iterations the console keeps for its plots (the latest job's).
 SERVO_HISTORY = 500
-
-
-@dataclass(frozen=True)
-class ConsoleConfig:
-    """The method first in use (a name of `houston.control.methods.METHODS`), where labelled
-    demonstrations go (default: the per-user data folder, `houston.server.data_dir`), the arrow
-    step (m), N_max, the bench file in use (none: the shipped one; a registration carries its
-    text over), where a registration's bench file goes, the weights first in use, where Train
-    puts new grasp policies (a folder NNNN each) and how it trains them."""
-
-    method: str = "houston"
-    demos: Path = field(default_factory=default_demos_dir)
-    label_step_m: float = 0.001
-    n_max: int = 50
-    bench: Path | None = None
-    registered_bench: Path = field(default_factory=lambda: user_data_dir() / "bench_registered.toml")
-    weights: WeightSet = SHIPPED
-    trained_grasp: Path = field(default_factory=lambda: user_data_dir() / "grasp")
-    training: GraspTrainConfig = field(default_factory=GraspTrainConfig)
-
-    def __post_init__(self) -> None:
-        method(self.method)
-        if not 0 < self.label_step_m <= 0.005:
-            raise ConfigError(f"console.label_step_m: must be in (0, 5 mm], got {self.label_step_m}")
-
-
-@dataclass(frozen=True)
-class ConsoleStatus:
-    """What the status panel shows."""
-
-    job: str | None = None
-    phase: str = "idle"
-    arm: str = ""
-    iteration: int = 0
-    update_size: float = float("nan")
-    inliers: int = 0
-    handovers: int = 0
-    giver: str = "PSM1"
-    method: str = "houston"
-    needle_id: int = 1
-    config_id: int | None = None
-    last_failure: str = ""
-    message: str = ""
-    tally: Tally | None = None
-    calibration: CalibrationProgress | None = None
-    training: TrainingProgress | None = None
-    grasp_weights: str = "shipped"
-
-
-@dataclass(frozen=True)
-class CalibrationProgress:
-    """A registration's progress (poses done of planned, over every arm and camera) and, once
-    done, what it printed (residuals per pose and in total, the change against the bench file)."""
-
-    planned: int
-    done: int = 0
-    lines: tuple[str, ...] = ()
-
-
-@dataclass(frozen=True)
-class Tally:
-    """Progress of a Run N or Run grid job: trials planned and done, successes, and the outcome
-    of each trial as (label, success), in order."""
-
-    planned: int
-    outcomes: tuple[tuple[str, bool], ...] = ()
-
-    @property
-    def done(self) -> int:
-        return len(self.outcomes)
-
-    @property
-    def successes(self) -> int:
-        return sum(ok for _, ok in self.outcomes)
-
-    def rate_with_interval(self) -> tuple[float, float, float]:
-        """Success rate and its 95% Clopper-Pearson interval (fractions; nan before a trial)."""
-        if not self.outcomes:
-            return float("nan"), float("nan"), float("nan")
-        lo, hi = clopper_pearson(self.successes, self.done)
-        return self.successes / self.done, lo, hi
-
-    def plus(self, label: str, success: bool) -> Tally:
-        return replace(self, outcomes=(*self.outcomes, (label, success)))
-
-
-@dataclass(frozen=True)
-class ServoSample:
-    """One servo iteration the controller reported: phase, arm, update size (rad or m) and
-    RANSAC inliers (0 where the phase fits no circle)."""
-
-    phase: str
-    arm: str
-    update_size: float
-    inliers: int
 
 
 @dataclass

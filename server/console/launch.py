@@ -132,7 +132,8 @@ def run_console(launch: ConsoleLaunch) -> None:
     SIGTERM; then stop everything, the node included, within STOP_WITHIN_S."""
     from houston.core.bench import load_bench_config
     from houston.server.console.app import ConsoleApp
-    from houston.server.console.headless import ConsoleConfig, HeadlessConsole
+    from houston.server.console.console_config import ConsoleConfig
+    from houston.server.console.headless import HeadlessConsole
 
     bench = load_bench_config(launch.bench)
     config = ConsoleConfig(launch.method, launch.demos, bench=launch.bench)

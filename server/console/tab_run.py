@@ -15,8 +15,9 @@ from houston.control.methods import METHOD_NAMES, METHODS
 from houston.core.bench import ARM_NAMES
 from houston.perception.hand_eye import MIN_POSES
 from houston.server.console.actions import Actions
-from houston.server.console.headless import CalibrationProgress, HeadlessConsole, ServoSample, Tally
+from houston.server.console.headless import HeadlessConsole
 from houston.server.console.scene import side_by_side, waiting_panel
+from houston.server.console.status import CalibrationProgress, ServoSample, Tally
 
 __all__ = [
     "ACTIONS",

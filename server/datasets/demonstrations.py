@@ -32,7 +32,7 @@ from houston.control.demos import (
     OffsetConfig,
     auto_offsets,
 )
-from houston.control.handover import GRASP_ANGLE_RAD
+from houston.control.handover_config import GRASP_ANGLE_RAD
 from houston.control.methods import SHIPPED, WeightSet, build_controller
 from houston.core.bench import ARM_NAMES, other_arm
 from houston.core.errors import ConfigError

@@ -15,8 +15,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from houston.control.grasp_approach import send_approach
 from houston.control.grasp_geometry import arc_point, top_down_grasp
-from houston.control.handover import GRASP_ANGLE_RAD, HandoverConfig, send_approach
+from houston.control.handover_config import GRASP_ANGLE_RAD, HandoverConfig
 from houston.control.presentation import PresentationConfig, flat_pose_ik, handover_targets
 from houston.core.bench import ARM_NAMES, BenchConfig, other_arm
 from houston.core.errors import ConfigError, HoustonError, IKError

@@ -9,7 +9,7 @@ from collections.abc import Callable, Mapping
 
 import numpy as np
 
-from houston.control.handover import HandoverEvent
+from houston.control.handover_events import HandoverEvent
 from houston.control.methods import METHODS
 from houston.control.needle_observer import Observer
 from houston.core.bench import arm_side, other_arm

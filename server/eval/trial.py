@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from houston.control.grasp_policy import GraspPolicyConfig
-from houston.control.handover import HandoverEvent, HandoverResult
+from houston.control.handover_events import HandoverEvent, HandoverResult
 from houston.control.methods import SHIPPED, WeightSet, build_controller, method
 from houston.core.bench import other_arm
 from houston.core.interfaces import Arm

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from houston.control.handover import HandoverEvent
+from houston.control.handover_events import HandoverEvent
 from houston.control.needle_observer import Observer, needle_frame
 from houston.control.read_listeners import ListenedCamera, ListenedObserver
 from houston.core.interfaces import Arm, Camera, CameraImage

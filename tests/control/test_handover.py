@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from houston.control.handover import HandoverConfig, VerifyConfig, approach_candidates
+from houston.control.grasp_approach import approach_candidates
+from houston.control.handover_config import HandoverConfig, VerifyConfig
 from houston.control.methods import build_controller
 from houston.core.errors import ConfigError
 from houston.core.transforms import make_T, rot_z

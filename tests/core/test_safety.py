@@ -170,7 +170,7 @@ def test_an_accepted_command_reaches_the_arm_clipped_into_the_limits(safe):
 def test_every_arm_the_system_makes_is_behind_the_safety_layer():
     from houston.core.bench import load_bench_config
     from houston.core.safety import SafeArm
-    from houston.server.bus.client import bus_arm
+    from houston.server.bus.arm import bus_arm
     from houston.sim.arm import sim_arms
     from houston.sim.world import SimWorld
 

@@ -70,9 +70,11 @@ def _valid_messages(home: np.ndarray) -> list[bytes]:
 def fuzz_bus(per_key: int, seed: int = 0) -> FaultResult:
     """`per_key` malformed samples on every command and query key of a node."""
     from houston.core.interfaces import OperatingState
-    from houston.server.bus.client import BusConnection, BusSimControl, bus_arm
+    from houston.server.bus.arm import bus_arm
+    from houston.server.bus.connection import BusConnection
     from houston.server.bus.keys import ARM_KEYS, SIM_KEYS, Direction
     from houston.server.bus.local_rig import free_local_port
+    from houston.server.bus.sim_control import BusSimControl
     from houston.server.bus.zenoh_session import client_bus, open_session
 
     endpoint = f"tcp/127.0.0.1:{free_local_port()}"

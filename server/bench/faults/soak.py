@@ -24,7 +24,8 @@ def soak(handovers: int, realtime_factor: float = 1.0) -> FaultResult:
     warm-up, and any failure that is not a scored outcome (an error instead of a verdict)."""
     from houston.server.bus.local_rig import free_local_port, local_sim_rig
     from houston.server.console.app import ConsoleApp
-    from houston.server.console.headless import ConsoleConfig, HeadlessConsole
+    from houston.server.console.console_config import ConsoleConfig
+    from houston.server.console.headless import HeadlessConsole
     from houston.sim.configurations import N_CONFIGURATIONS
 
     bus_rig = local_sim_rig(load_bench_config(), realtime_factor)

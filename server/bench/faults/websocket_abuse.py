@@ -73,9 +73,11 @@ def websocket_abuse(flood: int) -> FaultResult:
     from websockets.typing import Subprotocol
 
     from houston.server.bus.local_rig import free_local_port
-    from houston.server.console.app import ConsoleApp, ShareRefused
+    from houston.server.console.app import ConsoleApp
+    from houston.server.console.console_config import ConsoleConfig
+    from houston.server.console.control_lock import ShareRefused
     from houston.server.console.driver import ConsoleDriver
-    from houston.server.console.headless import ConsoleConfig, HeadlessConsole
+    from houston.server.console.headless import HeadlessConsole
     from houston.sim.rig import sim_rig
     from houston.sim.world import SimWorld
 

@@ -11,7 +11,10 @@ from houston.core.errors import BusUnavailable, HoustonError
 from houston.core.interfaces import Arm, Camera, OperatingState
 from houston.core.rig import Rig
 from houston.core.transforms import make_T
-from houston.server.bus.client import BusCamera, BusConnection, BusSimControl, bus_arm
+from houston.server.bus.arm import bus_arm
+from houston.server.bus.camera import BusCamera
+from houston.server.bus.connection import BusConnection
+from houston.server.bus.sim_control import BusSimControl
 from houston.server.bus.zenoh_session import client_bus, open_session
 from houston.server.datasets.open_loop_handover import open_loop_handover
 from houston.sim.rig import sim_rig
@@ -63,9 +66,10 @@ def test_client_moves_an_arm_and_sees_it_in_measured_cp_and_the_image(sim_node, 
     assert arm.move_cp(target).accepted
     assert arm.wait(10)
     np.testing.assert_allclose(arm.measured_cp()[:3, 3], target[:3, 3], atol=5e-4)
-    after = camera.read().rgb
-    changed = np.any(before != after, axis=-1)
-    assert changed.sum() > 20
+    # A streamed frame may have been rendered while the arm still moved (a loaded machine
+    # publishes it late); one of the next few shows the arm where it stopped.
+    changed = [np.any(before != camera.read().rgb, axis=-1).sum() for _ in range(5)]
+    assert max(changed) > 20
 
 
 def test_killed_node_is_noticed_and_a_restarted_one_picked_up(sim_node, client):
@@ -135,7 +139,7 @@ def test_garbled_state_is_a_fault_not_a_crash():
 @pytest.mark.slow
 def test_the_stereo_cameras_own_depth_reads_as_a_depth_camera(sim_node, client):
     from houston.core.interfaces import DepthCamera, Roi
-    from houston.server.bus.client import BusDepthCamera
+    from houston.server.bus.camera import BusDepthCamera
 
     # full resolution: the matcher's disparity range is set for the real camera's pixels
     connection, _ = client(sim_node("--realtime-factor", "4", "--camera-rate-hz", "5"))

@@ -5,8 +5,8 @@ from types import SimpleNamespace
 
 import pytest
 
-from houston.server.bus import client as client_module
-from houston.server.bus.client import STALE_AFTER_S, BusConnection
+from houston.server.bus import connection as connection_module
+from houston.server.bus.connection import STALE_AFTER_S, BusConnection
 from houston.server.bus.zenoh_session import BusConfig
 
 
@@ -35,7 +35,7 @@ def _sample(kind=None):
 @pytest.fixture
 def clock(monkeypatch):
     now = [100.0]
-    monkeypatch.setattr(client_module.time, "monotonic", lambda: now[0])
+    monkeypatch.setattr(connection_module.time, "monotonic", lambda: now[0])
     return now
 
 

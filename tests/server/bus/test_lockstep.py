@@ -8,7 +8,7 @@ import pytest
 
 from houston.control.methods import build_controller
 from houston.core.bench import load_bench_config
-from houston.server.bus.client import BusConnection
+from houston.server.bus.connection import BusConnection
 from houston.server.bus.keys import image_key
 from houston.server.bus.lockstep import lockstep_sim_rig
 from houston.server.bus.zenoh_session import client_bus, open_session

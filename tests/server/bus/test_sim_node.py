@@ -12,9 +12,11 @@ from houston.core.bench import load_bench_config
 from houston.core.dh import PSM_LND_DH
 from houston.core.errors import ConfigError
 from houston.server.bus import ros_convert as rc
+from houston.server.bus.arm import BusArm
 from houston.server.bus.cdr import decode, msg_class
-from houston.server.bus.client import BusArm, BusConnection, BusSimControl
+from houston.server.bus.connection import BusConnection
 from houston.server.bus.keys import ARM_KEYS, Direction
+from houston.server.bus.sim_control import BusSimControl
 from houston.server.bus.zenoh_session import client_bus, open_session
 
 pytestmark = pytest.mark.bus
@@ -165,7 +167,7 @@ def test_robot_check_reports_both_arms(bus):
 
 def test_the_plate_service_puts_the_plate_in_the_jaws_and_takes_it_away(bus):
     from houston.core.calibration_target import CharucoTarget
-    from houston.server.bus.client import BusCamera
+    from houston.server.bus.camera import BusCamera
 
     _, connection, arms = bus
     sim = BusSimControl(connection, list(arms.values()))

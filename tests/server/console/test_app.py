@@ -3,9 +3,11 @@ buttons that enqueue actions, labelling with the arrows, status text, no share l
 
 import pytest
 
-from houston.server.console.app import ConsoleApp, ShareRefused
+from houston.server.console.app import ConsoleApp
+from houston.server.console.console_config import ConsoleConfig
+from houston.server.console.control_lock import ShareRefused
 from houston.server.console.driver import ConsoleDriver
-from houston.server.console.headless import ConsoleConfig, HeadlessConsole
+from houston.server.console.headless import HeadlessConsole
 from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
 from tests.conftest import free_port

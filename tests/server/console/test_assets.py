@@ -21,8 +21,9 @@ from houston.core.errors import ConfigError
 from houston.server.console import assets
 from houston.server.console.app import ConsoleApp
 from houston.server.console.assets import ConsoleAssets, load_assets, report_page, web_assets_root
+from houston.server.console.console_config import ConsoleConfig
 from houston.server.console.driver import ConsoleDriver
-from houston.server.console.headless import ConsoleConfig, HeadlessConsole
+from houston.server.console.headless import HeadlessConsole
 from houston.server.console.review import ReviewSession
 from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld

@@ -9,7 +9,8 @@ import pytest
 
 from houston.server.console.app import ConsoleApp
 from houston.server.console.chromium import chromium_path, open_console_page, wait_for_visible
-from houston.server.console.headless import ConsoleConfig, HeadlessConsole
+from houston.server.console.console_config import ConsoleConfig
+from houston.server.console.headless import HeadlessConsole
 from tests.conftest import free_port
 
 pytestmark = [

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from houston.core.errors import ConfigError, HoustonError
-from houston.server.console.headless import ConsoleConfig, HeadlessConsole
+from houston.server.console.console_config import ConsoleConfig
+from houston.server.console.headless import HeadlessConsole
 from houston.server.console.worker import Busy
 from houston.sim.rig import sim_rig
 from houston.sim.world import SimWorld
@@ -117,8 +118,8 @@ def test_reset_needs_a_simulator(world, tmp_path):
 
 
 def test_every_registered_method_can_be_picked(session):
+    from houston.control.grasp_correction import OpenLoop
     from houston.control.grasp_policy import LearnedCorrection, SharedCorrection
-    from houston.control.handover import OpenLoop
     from houston.control.methods import METHOD_NAMES
 
     corrections = {"houston": LearnedCorrection, "open_loop": OpenLoop, "shared_xy": SharedCorrection}
@@ -133,7 +134,7 @@ def test_every_registered_method_can_be_picked(session):
 
 
 def test_a_tally_counts_outcomes_with_a_95_percent_interval():
-    from houston.server.console.headless import Tally
+    from houston.server.console.status import Tally
     from houston.server.console.tab_run import tally_markdown
 
     tally = Tally(4)
@@ -148,7 +149,7 @@ def test_a_tally_counts_outcomes_with_a_95_percent_interval():
 
 
 def test_control_button_says_who_holds_control():
-    from houston.server.console.app import TAKE_CONTROL, control_label
+    from houston.server.console.control_lock import TAKE_CONTROL, control_label
 
     assert control_label(None) == TAKE_CONTROL
     assert control_label(3) == "Release control (browser 3 holds it)"

@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 
 from houston.server.console.app import ConsoleApp
+from houston.server.console.console_config import ConsoleConfig
 from houston.server.console.driver import ConsoleDriver
-from houston.server.console.headless import ConsoleConfig, HeadlessConsole
+from houston.server.console.headless import HeadlessConsole
 from houston.server.console.tab_masks import SHOWN_SCALE, overlay
 from houston.server.datasets.mask_labels import DEFAULT_WIRE_DIAMETER_M, MaskLabels, MaskLabelSession
 from houston.server.datasets.pair_estimates import make_estimator

@@ -65,7 +65,7 @@ def _bad_message():
 
 
 def _our_bug():
-    from houston.server.console.headless import ConsoleConfig
+    from houston.server.console.console_config import ConsoleConfig
 
     ConsoleConfig(method="no such method")  # raises inside HOUSTON's code
 

@@ -9,7 +9,7 @@ import pytest
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
-from houston.control.handover import HandoverEvent
+from houston.control.handover_events import HandoverEvent
 from houston.core.errors import ConfigError
 from houston.server.bus import ros_convert as rc
 from houston.server.bus.cdr import decode
