@@ -1,6 +1,7 @@
 """What every HOUSTON page served by viser shares: the server on the asked-for port (a taken one
-is an error, never another), the brand's theme without a share button, notifications to one
-browser, and running an action for a browser with a failure told to it."""
+is an error, never another), guarded against what no viser client sends (`ws_guard`), the brand's
+theme without a share button, notifications to one browser, and running an action for a browser
+with a failure told to it."""
 
 from __future__ import annotations
 
@@ -10,12 +11,15 @@ import viser
 
 from houston.core.errors import HoustonError
 from houston.server.console.assets import ConsoleAssets
+from houston.server.console.ws_guard import install_ws_guard
 
 __all__ = ["notify", "open_server", "run_telling"]
 
 
 def open_server(assets: ConsoleAssets, host: str, port: int, label: str) -> viser.ViserServer:
-    """A viser server on `host`:`port` (0: any free port) in the brand's theme."""
+    """A viser server on `host`:`port` (0: any free port) in the brand's theme, its websocket
+    guarded (`install_ws_guard`: a bad message or a bare TCP connect is one line, no traceback)."""
+    install_ws_guard()
     server = viser.ViserServer(host=host, port=port, label=label, verbose=False)
     if port and server.get_port() != port:  # viser moves to the next free port by itself
         taken = server.get_port()

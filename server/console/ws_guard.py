@@ -5,10 +5,13 @@ frame, a viser message with values of the wrong kind) makes viser raise while it
 message in: its decoding loop fails, and the websockets library logs "connection handler
 failed" with a traceback and closes that connection; or the task that applies a decoded
 message fails, and asyncio logs "Task exception was never retrieved" with a traceback. Either
-way nothing of the console runs and nothing changes but that one connection. The guard, a
-logging filter on those two loggers, drops such records and reports them instead in one short
-line, at most one every REPORT_EVERY_S ("console: ignored N undecodable websocket messages").
-A failure with any of our code on its traceback (a bug in a console callback) is left alone.
+way nothing of the console runs and nothing changes but that one connection. A connection that
+never becomes a websocket (a port check's bare TCP connect, an HTTP request the websockets
+library cannot parse) makes it log "opening handshake failed" with a traceback the same way.
+The guard, a logging filter on those two loggers, drops such records and reports them instead in
+one short line per kind, at most one every REPORT_EVERY_S ("console: ignored N undecodable
+websocket messages", "console: closed N malformed connections"). A failure with any of our code
+on its traceback (a bug in a console callback) is left alone.
 """
 
 from __future__ import annotations
@@ -18,7 +21,10 @@ import math
 import threading
 import time
 import traceback
+from dataclasses import dataclass
 from types import TracebackType
+
+from websockets.exceptions import InvalidHandshake
 
 __all__ = [
     "GUARDED_LOGGERS",
@@ -28,6 +34,7 @@ __all__ = [
     "UndecodableMessages",
     "from_viser_intake",
     "install_ws_guard",
+    "malformed_connection",
 ]
 
 log = logging.getLogger(__name__)
@@ -44,6 +51,12 @@ REPORT_EVERY_S = 10.0
 REASON_CHARS = 80
 
 
+def malformed_connection(error: BaseException | None) -> bool:
+    """Whether `error` is a connection that never became a websocket: the opening handshake
+    failed (no valid HTTP request: a bare TCP connect, garbage, a closed stream)."""
+    return isinstance(error, InvalidHandshake)
+
+
 def from_viser_intake(tb: TracebackType | None) -> bool:
     """Whether a traceback passes through viser taking a client's message in and through none
     of HOUSTON's code (a failure there is a bug of ours, not a bad message)."""
@@ -54,45 +67,74 @@ def from_viser_intake(tb: TracebackType | None) -> bool:
     return intake and not any(m.startswith("houston.") for m, _ in modules)
 
 
+@dataclass
+class _Tally:
+    """Records of one kind dropped since the last report, and the last one's reason."""
+
+    what: str  # the report's words, "%d" for the count: "undecodable websocket message%s"
+    unreported: int = 0
+    reason: str = ""
+    reported_at: float = -math.inf
+
+
 class UndecodableMessages(logging.Filter):
-    """Drops the records of messages viser could not take in; logs their count on this module's
-    logger, at most one line every `every_s` seconds (the first at once). `ignored`: how many
-    were dropped since it was made."""
+    """Drops the records of messages viser could not take in and of connections that never became
+    websockets; logs their count on this module's logger, one line per kind at most every
+    `every_s` seconds (the first at once). `ignored`: messages dropped since it was made,
+    `malformed`: connections."""
 
     def __init__(self, every_s: float = REPORT_EVERY_S) -> None:
         super().__init__()
         self.every_s = every_s
         self.ignored = 0
-        self._unreported = 0
-        self._reason = ""
-        self._reported_at = -math.inf
+        self.malformed = 0
+        self._messages = _Tally("ignored %d undecodable websocket message%s")
+        self._connections = _Tally("closed %d malformed connection%s")
         self._lock = threading.Lock()
 
     def filter(self, record: logging.LogRecord) -> bool:
         exc_info = record.exc_info
-        if not exc_info or exc_info[1] is None or not from_viser_intake(exc_info[2]):
+        if not exc_info or exc_info[1] is None:
             return True
         error = exc_info[1]
+        if from_viser_intake(exc_info[2]):
+            tally = self._messages
+        elif malformed_connection(error) and not _through_houston(exc_info[2]):
+            tally = self._connections
+        else:
+            return True
+        cause = error.__cause__ if isinstance(error, InvalidHandshake) and error.__cause__ else error
         with self._lock:
-            self.ignored += 1
-            self._unreported += 1
-            self._reason = f"{type(error).__name__}: {error}"[:REASON_CHARS]
-            due = time.monotonic() - self._reported_at >= self.every_s
+            if tally is self._messages:
+                self.ignored += 1
+            else:
+                self.malformed += 1
+            tally.unreported += 1
+            tally.reason = f"{type(cause).__name__}: {cause}"[:REASON_CHARS]
+            due = time.monotonic() - tally.reported_at >= self.every_s
         if due:
-            self.report()
+            self._report(tally)
         return False
 
     def report(self) -> None:
-        """Log the count not yet reported, if any (one line)."""
+        """Log the counts not yet reported, if any (one line per kind)."""
+        for tally in (self._messages, self._connections):
+            self._report(tally)
+
+    def _report(self, tally: _Tally) -> None:
         with self._lock:
-            count, reason = self._unreported, self._reason
-            self._unreported = 0
-            self._reported_at = time.monotonic()
+            count, reason = tally.unreported, tally.reason
+            tally.unreported = 0
+            tally.reported_at = time.monotonic()
         if count:
-            plural = "" if count == 1 else "s"
-            log.warning(
-                "console: ignored %d undecodable websocket message%s (last: %s)", count, plural, reason
-            )
+            words = tally.what % (count, "" if count == 1 else "s")
+            log.warning("console: %s (last: %s)", words, reason)
+
+
+def _through_houston(tb: TracebackType | None) -> bool:
+    return any(
+        frame.f_globals.get("__name__", "").startswith("houston.") for frame, _ in traceback.walk_tb(tb)
+    )
 
 
 _installed: UndecodableMessages | None = None

@@ -1,14 +1,16 @@
 """The websocket guard: messages no viser client sends (random bytes, msgpack that is not a viser
-message, a text frame, values of the wrong kind) leave no traceback on the console's stderr,
-only a short line, and the console keeps serving; a failure in our own code keeps its
-traceback."""
+message, a text frame, values of the wrong kind) and connections that never become websockets (a
+bare TCP connect, garbage instead of HTTP) leave no traceback on the console's stderr, only a
+short line, and the console keeps serving; a failure in our own code keeps its traceback."""
 
 import asyncio
 import logging
 import os
 import signal
+import socket
 import subprocess
 import sys
+import time
 
 import pytest
 import viser
@@ -18,7 +20,12 @@ from websockets.typing import Subprotocol
 from houston.core.errors import ConfigError
 from houston.server.bench.faults.websocket_abuse import undecodable_messages
 from houston.server.console.driver import ConsoleDriver
-from houston.server.console.ws_guard import UndecodableMessages, from_viser_intake, install_ws_guard
+from houston.server.console.ws_guard import (
+    UndecodableMessages,
+    from_viser_intake,
+    install_ws_guard,
+    malformed_connection,
+)
 
 
 def _send_each(url: str, messages: list[bytes | str]) -> None:
@@ -110,6 +117,58 @@ def test_bad_messages_are_dropped_and_counted_in_one_line_per_interval(caplog):
     assert len(caplog.records) == 2
     bug = _traceback_through("viser.infra._infra", "_message_consumer", _our_bug)
     assert guard.filter(_record(bug)) and guard.filter(_record(None))  # left alone
+
+
+def _handshake_failure() -> websockets.exceptions.InvalidMessage:
+    try:
+        try:
+            raise EOFError("connection closed while reading HTTP request line")
+        except EOFError as eof:
+            raise websockets.exceptions.InvalidMessage("did not receive a valid HTTP request") from eof
+    except websockets.exceptions.InvalidMessage as error:
+        return error
+
+
+def test_a_connection_that_never_became_a_websocket_is_one_line_per_interval(caplog):
+    error = _handshake_failure()
+    assert malformed_connection(error) and not malformed_connection(ValueError("x"))
+    guard = UndecodableMessages(every_s=3600.0)
+    record = logging.LogRecord(
+        "websockets.server",
+        logging.ERROR,
+        __file__,
+        1,
+        "opening handshake failed",
+        (),
+        (type(error), error, None),
+    )
+    with caplog.at_level(logging.WARNING, logger="houston.server.console.ws_guard"):
+        assert [guard.filter(record) for _ in range(3)] == [False] * 3
+        guard.report()
+    assert guard.malformed == 3 and guard.ignored == 0
+    last = "(last: EOFError: connection closed while reading HTTP request line)"
+    assert [r.getMessage() for r in caplog.records] == [
+        f"console: closed 1 malformed connection {last}",
+        f"console: closed 2 malformed connections {last}",
+    ]
+
+
+def test_a_bare_tcp_connect_to_a_guarded_server_logs_no_traceback(caplog):
+    guard = install_ws_guard()
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    before = guard.malformed
+    try:
+        with caplog.at_level(logging.WARNING):
+            socket.create_connection(("127.0.0.1", server.get_port())).close()
+            with socket.create_connection(("127.0.0.1", server.get_port())) as garbage:
+                garbage.sendall(b"not http\r\n\r\n")
+            end = time.monotonic() + 30
+            while guard.malformed - before < 2 and time.monotonic() < end:
+                time.sleep(0.05)
+    finally:
+        server.stop()
+    assert guard.malformed - before == 2
+    assert not [r for r in caplog.records if r.exc_info], [r.getMessage() for r in caplog.records]
 
 
 @pytest.mark.slow
