@@ -4,17 +4,54 @@ here: the CLI reads this before it imports torch."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Annotated
 
 import tyro
 
 from houston.control.crops import AXES
+from houston.control.demos import DemoDataset
 from houston.core.bench import ARM_NAMES
 from houston.core.errors import ConfigError
 from houston.perception.onnx_session import check_threads
 
-__all__ = ["GraspTrainConfig", "ensemble_jobs"]
+__all__ = [
+    "MIN_TRAINING_SAMPLES",
+    "GraspTrainConfig",
+    "TooFewDemonstrations",
+    "check_enough_samples",
+    "ensemble_jobs",
+]
+
+# Fewest labelled crops (pairs, for the Shared baseline) an ensemble is trained on.
+MIN_TRAINING_SAMPLES = 10
+
+
+class TooFewDemonstrations(ConfigError):
+    """An ensemble has fewer labelled crops than `MIN_TRAINING_SAMPLES`: `arm`, `axis`, how many
+    it has (`have`) and needs (`need`), in the folders named by `where`."""
+
+    def __init__(self, arm: str, axis: str, have: int, need: int, where: str) -> None:
+        self.arm, self.axis, self.have, self.need = arm, axis, have, need
+        super().__init__(
+            f"only {have} demonstrations for {arm} {axis} in {where} (at least {need}); run `houston collect`"
+        )
+
+
+def check_enough_samples(
+    datasets: Sequence[DemoDataset], jobs: Sequence[tuple[str, str]], where: str
+) -> None:
+    """Raise TooFewDemonstrations for the first (arm, axis) of `jobs` whose labelled crops over
+    `datasets` (pairs for axis "xy") are fewer than MIN_TRAINING_SAMPLES; counted from the
+    manifests, no crop read, so a training fails before it starts."""
+    for arm, axis in jobs:
+        if axis == "xy":
+            have = sum(len(d.pairs(arm)) for d in datasets)
+        else:
+            have = sum(1 for d in datasets for e in d.entries() if e["arm"] == arm and e["axis"] == axis)
+        if have < MIN_TRAINING_SAMPLES:
+            raise TooFewDemonstrations(arm, axis, have, MIN_TRAINING_SAMPLES, where)
 
 
 def ensemble_jobs(shared: bool) -> list[tuple[str, str]]:

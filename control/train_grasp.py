@@ -29,7 +29,7 @@ from houston.control.demos import COLLECT_MANIFEST, FAR_OFFSET_MM, DemoDataset
 from houston.control.grasp_export import export_ensemble
 from houston.control.grasp_net import copy_ensemble, policy_path
 from houston.control.grasp_net_torch import NETS, GraspNet, SharedGraspNet, TorchEnsemble
-from houston.control.grasp_train_config import GraspTrainConfig, ensemble_jobs
+from houston.control.grasp_train_config import GraspTrainConfig, check_enough_samples, ensemble_jobs
 from houston.core.errors import ConfigError
 
 FAR_ACCURACY_KEY = f"val_accuracy_offset_ge_{FAR_OFFSET_MM:g}mm"
@@ -249,6 +249,7 @@ def train_grasp(
 
     starts = {(arm, axis): _start_ensemble(start, arm, axis) for _, (arm, axis) in todo if start is not None}
     data_text = " ".join(str(f) for f in folders)
+    check_enough_samples(datasets, [job for _, job in todo], data_text)
     if start is not None:  # OUT a whole set: what is not trained here comes as it was
         Path(out_dir).mkdir(parents=True, exist_ok=True)
         for arm, axis in jobs:
@@ -256,10 +257,6 @@ def train_grasp(
                 copy_ensemble(start, Path(out_dir), arm, axis)
     for j, (arm, axis) in tqdm(todo, desc="train grasp", disable=not progress, unit="ensemble"):
         entries, samples, labels, offsets_mm = _pooled([loaders[axis](d, arm) for d in datasets])
-        if len(samples) < 10:
-            raise ConfigError(
-                f"only {len(samples)} demonstrations for {arm} {axis} in {data_text}; run `houston collect`"
-            )
         ensemble, stats = _fit(
             "shared" if axis == "xy" else "axis",
             samples,

@@ -416,7 +416,8 @@ class ConsoleApp:
             f"iteration {status.iteration} · update {status.update_size:.4f} · inliers {status.inliers}\n\n"
             f"giver {status.giver} · handovers {status.handovers} · "
             f"configuration {'-' if status.config_id is None else status.config_id} · "
-            f"needle {status.needle_id}\n\nlast failure: {status.last_failure or '-'}\n\n{status.message}\n\n"
+            f"needle {status.needle_id}\n\nlast failure: {status.last_failure or '-'}\n\n"
+            f"last job: {status.last_job or '-'}\n\n{status.message}\n\n"
             f"control: {holder}\n\narms: {arms}"
         )
         counts = session.label_counts()

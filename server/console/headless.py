@@ -33,7 +33,15 @@ from houston.core.rig import Rig
 from houston.core.transforms import inv_T
 from houston.perception.pair_folder import GripperFile, next_snapshot_folder, write_pair_folder
 from houston.server.console.console_config import ConsoleConfig
-from houston.server.console.status import CalibrationProgress, ConsoleStatus, ServoSample, Tally
+from houston.server.console.status import (
+    JOB_DONE,
+    JOB_STOPPED,
+    CalibrationProgress,
+    ConsoleStatus,
+    ServoSample,
+    Tally,
+    job_ended,
+)
 from houston.server.console.teaching import TrainedPolicies, TrainingProgress, train_receiver
 from houston.server.console.worker import ControlWorker
 from houston.server.datasets.registration import registration_of
@@ -99,6 +107,10 @@ class HeadlessConsole:
         with self._lock:
             self._status = replace(self._status, **fields)  # type: ignore[arg-type]  # fields are ConsoleStatus's
 
+    def _ended(self, name: str, how: str) -> None:
+        with self._lock:
+            self._status = job_ended(self._status, name, how)
+
     def _job_done(self, name: str, error: BaseException | None) -> None:
         if error is not None:
             self._update(message=f"{name} failed: {error}")
@@ -151,10 +163,19 @@ class HeadlessConsole:
     # ------------------------------------------------------------------ actions
     def _submit(self, name: str, fn: Callable[[], object]) -> None:
         def job() -> None:
-            self.controller.stop.clear()
+            stop = self.controller.stop
+            stop.clear()
             self.seen.servo.clear()
             self._update(message=f"{name} …", tally=None)
-            fn()
+            try:
+                fn()
+            except Stopped:
+                self._ended(name, JOB_STOPPED)
+                return
+            except Exception as exc:
+                self._ended(name, f"failed: {exc}")
+                raise
+            self._ended(name, JOB_STOPPED if stop.requested else JOB_DONE)
 
         self.worker.submit(name, job)
 

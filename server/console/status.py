@@ -1,7 +1,7 @@
 """What the console shows of its work, as frozen snapshots the control worker writes and the
 view reads: the status panel (`ConsoleStatus`), a Run N or Run grid job's tally (`Tally`), a
-registration's progress (`CalibrationProgress`) and the servo iterations the plots draw
-(`ServoSample`)."""
+registration's progress (`CalibrationProgress`), the servo iterations the plots draw
+(`ServoSample`), and how a job ended (`job_ended`: every progress line it left says so)."""
 
 from __future__ import annotations
 
@@ -10,12 +10,26 @@ from dataclasses import dataclass, replace
 from houston.server.console.teaching import TrainingProgress
 from houston.server.stats import clopper_pearson
 
-__all__ = ["CalibrationProgress", "ConsoleStatus", "ServoSample", "Tally"]
+__all__ = [
+    "JOB_DONE",
+    "JOB_STOPPED",
+    "CalibrationProgress",
+    "ConsoleStatus",
+    "ServoSample",
+    "Tally",
+    "job_ended",
+]
+
+# How a job ended, in `ConsoleStatus.last_job` and on the progress lines it left ("failed: REASON"
+# otherwise).
+JOB_DONE = "done"
+JOB_STOPPED = "stopped"
 
 
 @dataclass(frozen=True)
 class ConsoleStatus:
-    """What the status panel shows."""
+    """What the status panel shows; `last_job`: the last job that ended and how ("train: failed:
+    ...")."""
 
     job: str | None = None
     phase: str = "idle"
@@ -34,25 +48,30 @@ class ConsoleStatus:
     calibration: CalibrationProgress | None = None
     training: TrainingProgress | None = None
     grasp_weights: str = "shipped"
+    last_job: str = ""
 
 
 @dataclass(frozen=True)
 class CalibrationProgress:
     """A registration's progress (poses done of planned, over every arm and camera) and, once
-    done, what it printed (residuals per pose and in total, the change against the bench file)."""
+    done, what it printed (residuals per pose and in total, the change against the bench file);
+    `ended`: how it ended when it ended before that ("stopped", "failed: ...")."""
 
     planned: int
     done: int = 0
     lines: tuple[str, ...] = ()
+    ended: str = ""
 
 
 @dataclass(frozen=True)
 class Tally:
     """Progress of a Run N or Run grid job: trials planned and done, successes, and the outcome
-    of each trial as (label, success), in order."""
+    of each trial as (label, success), in order; `ended`: how it ended when it ended before the
+    last trial ("stopped", "failed: ...")."""
 
     planned: int
     outcomes: tuple[tuple[str, bool], ...] = ()
+    ended: str = ""
 
     @property
     def done(self) -> int:
@@ -82,3 +101,17 @@ class ServoSample:
     arm: str
     update_size: float
     inliers: int
+
+
+def job_ended(status: ConsoleStatus, name: str, how: str) -> ConsoleStatus:
+    """`status` once job `name` ended `how` (JOB_DONE, JOB_STOPPED or "failed: REASON"): the last
+    job says so, and so does every progress line still open (a training without its result, a
+    registration without its lines, a tally short of its trials), so none outlives its job."""
+    training, calibration, tally = status.training, status.calibration, status.tally
+    if training is not None and training.result is None and not training.ended:
+        training = replace(training, ended=how)
+    if calibration is not None and not calibration.lines and not calibration.ended:
+        calibration = replace(calibration, ended=how)
+    if tally is not None and tally.done < tally.planned and not tally.ended:
+        tally = replace(tally, ended=how)
+    return replace(status, last_job=f"{name}: {how}", training=training, calibration=calibration, tally=tally)

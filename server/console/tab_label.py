@@ -25,6 +25,14 @@ TRAIN_HINT = (
 )
 
 
+def training_line(progress: TrainingProgress) -> str:
+    """A training's line while it runs, or how it ended before its result."""
+    done = f"{progress.done} of {progress.total} member epochs"
+    if progress.ended:
+        return f"training {progress.arm} {progress.ended} (after {done})"
+    return f"training {progress.arm}: {done}"
+
+
 class LabelTab:
     """The Label tab's controls; an arrow only enqueues a session label (with control)."""
 
@@ -60,16 +68,14 @@ class LabelTab:
 
     def show_training(self, progress: TrainingProgress | None, in_use: str) -> None:
         """A training's progress, then the new policies' held-out accuracy beside the ones in use."""
-        self.training_progress.visible = progress is not None and progress.result is None
+        self.training_progress.visible = (
+            progress is not None and progress.result is None and not progress.ended
+        )
         if progress is None:
             self.training_md.content = f"grasp policies in use: {in_use}"
             return
         self.training_progress.value = 100.0 * progress.done / max(1, progress.total)  # type: ignore[misc]  # viser defines value's setter apart
-        lines = (
-            progress.result.lines()
-            if progress.result is not None
-            else [f"training {progress.arm}: {progress.done} of {progress.total} member epochs"]
-        )
+        lines = progress.result.lines() if progress.result is not None else [training_line(progress)]
         self.training_md.content = "\n\n".join([*lines, f"grasp policies in use: {in_use}"])
 
     def bind_hotkeys(self, gui: viser.GuiApi) -> None:

@@ -45,12 +45,13 @@ def tally_markdown(tally: Tally | None) -> str:
     interval, and each trial's outcome (empty when no such job ran)."""
     if tally is None:
         return ""
+    ended = f"; {tally.ended}" if tally.ended else ""
     if not tally.done:
-        return f"0 of {tally.planned} trials done"
+        return f"0 of {tally.planned} trials done{ended}"
     rate, lo, hi = tally.rate_with_interval()
     marks = " ".join(f"{label} {'✓' if ok else '✗'}" for label, ok in tally.outcomes)
     return (
-        f"**{tally.successes}/{tally.done}** succeeded ({tally.done} of {tally.planned} done): "
+        f"**{tally.successes}/{tally.done}** succeeded ({tally.done} of {tally.planned} done{ended}): "
         f"{100 * rate:.1f}% (95% CI {100 * lo:.1f}–{100 * hi:.1f}%)\n\n{marks}"
     )
 
@@ -58,7 +59,8 @@ def tally_markdown(tally: Tally | None) -> str:
 def calibration_markdown(progress: CalibrationProgress) -> str:
     """A registration's progress, then (once done) its residuals and the bench file written."""
     if not progress.lines:
-        return f"{progress.done} of {progress.planned} poses"
+        ended = f"; {progress.ended}" if progress.ended else ""
+        return f"{progress.done} of {progress.planned} poses{ended}"
     return "\n\n".join(f"`{line}`" if ": pose " in line else line for line in progress.lines)
 
 
@@ -156,11 +158,11 @@ class RunTab:
     ) -> None:
         """The Run N / Run grid progress and tally, the servo plot and a registration's progress
         and residuals (called by the view)."""
-        self.calibration_progress.visible = calibration is not None
+        self.calibration_progress.visible = calibration is not None and not calibration.ended
         if calibration is not None:
             self.calibration_progress.value = 100.0 * calibration.done / calibration.planned  # type: ignore[misc]  # viser defines value's setter apart
             self.calibration_md.content = calibration_markdown(calibration)
-        self.progress.visible = tally is not None
+        self.progress.visible = tally is not None and not tally.ended
         if tally is not None:
             self.progress.value = 100.0 * tally.done / tally.planned  # type: ignore[misc]  # viser defines value's setter apart
         self.tally_md.content = tally_markdown(tally)

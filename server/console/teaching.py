@@ -14,8 +14,14 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from houston.control.crops import AXES
+from houston.control.demos import DemoDataset
 from houston.control.grasp_net import copy_ensemble, ensemble_files
-from houston.control.grasp_train_config import GraspTrainConfig, ensemble_jobs
+from houston.control.grasp_train_config import (
+    GraspTrainConfig,
+    TooFewDemonstrations,
+    check_enough_samples,
+    ensemble_jobs,
+)
 from houston.core.errors import ConfigError
 
 __all__ = [
@@ -23,6 +29,7 @@ __all__ = [
     "TrainingProgress",
     "held_out_accuracy",
     "next_weights_folder",
+    "too_few_labels",
     "train_receiver",
 ]
 
@@ -51,12 +58,25 @@ def _fraction(value: float | None) -> str:
 
 @dataclass(frozen=True)
 class TrainingProgress:
-    """A training's progress: the arm, member epochs done of planned, and (once done) its result."""
+    """A training's progress: the arm, member epochs done of planned, once done its result, and
+    how it ended when it ended otherwise ("stopped ...", "failed: ...")."""
 
     arm: str
     total: int
     done: int = 0
     result: TrainedPolicies | None = None
+    ended: str = ""
+
+
+def too_few_labels(error: TooFewDemonstrations) -> ConfigError:
+    """The training's refusal in the operator's terms: which arm and axis, how many labels it has
+    and how many more to label on the Label tab."""
+    more = error.need - error.have
+    return ConfigError(
+        f"{error.arm}'s pi_{error.axis} has {error.have} labelled crops and Train needs "
+        f"{error.need}: label {more} more along {error.axis} on the Label tab (Position, then the "
+        "arrows), then Train"
+    )
 
 
 def held_out_accuracy(folder: Path | None, arm: str, axis: str) -> float | None:
@@ -91,8 +111,12 @@ def train_receiver(
 ) -> TrainedPolicies:
     """Train `arm`'s pi_x and pi_y on the demonstrations in `demos` into the next folder under
     `root`, which first gets a copy of every ensemble of `current` (the folder in use; none: the
-    shipped); `on_epoch(done, total)` as `train_grasp`'s. ConfigError without torch or with too
-    few demonstrations (the folder is then removed)."""
+    shipped); `on_epoch(done, total)` as `train_grasp`'s. ConfigError without torch or, before
+    anything is written, with too few labelled crops (saying how many more to label)."""
+    try:
+        check_enough_samples([DemoDataset(demos)], [(arm, axis) for axis in AXES], str(demos))
+    except TooFewDemonstrations as exc:
+        raise too_few_labels(exc) from None
     if importlib.util.find_spec("torch") is None:
         raise ConfigError('training needs torch (the train extra): pip install -e ".[train]"')
     from houston.control.train_grasp import train_grasp

@@ -247,3 +247,13 @@ def test_train_then_use_these_weights_then_restore(world, tmp_path, tiny_demos):
         assert session.weights.grasp is None and session.status().grasp_weights == "shipped"
     finally:
         session.close()
+
+
+def test_train_with_too_few_labels_says_why_and_leaves_no_progress_line_running(session):
+    session.train()
+    _idle(session)
+    status = session.status()
+    reason = "PSM2's pi_x has 0 labelled crops and Train needs 10: label 10 more along x"
+    assert status.last_job.startswith(f"train: failed: {reason}"), status.last_job
+    assert status.training is not None and status.training.ended.startswith(f"failed: {reason}")
+    assert session.notes and session.notes[-1][0] == "train failed" and reason in session.notes[-1][1]

@@ -9,6 +9,7 @@ from houston.control.grasp_net import policy_path
 from houston.control.grasp_train_config import GraspTrainConfig
 from houston.core.errors import ConfigError, Stopped
 from houston.server.console.teaching import held_out_accuracy, next_weights_folder, train_receiver
+from tests.server.console.conftest import write_tiny_demos
 
 TINY = GraspTrainConfig(members=2, epochs=1, threads=1)
 
@@ -52,6 +53,17 @@ def test_a_stopped_or_refused_training_leaves_no_folder(tmp_path, tiny_demos):
 
     with pytest.raises(Stopped):
         train_receiver(demos, tmp_path / "grasp", None, "PSM2", TINY, stop)
-    with pytest.raises(ConfigError, match="demonstrations for PSM1"):
+    with pytest.raises(ConfigError, match="PSM1.s pi_x has 0 labelled crops"):
         train_receiver(demos, tmp_path / "grasp", None, "PSM1", TINY)
     assert list((tmp_path / "grasp").iterdir()) == []
+
+
+def test_too_few_labels_is_refused_before_anything_is_written_saying_how_many_more(tmp_path):
+    write_tiny_demos(tmp_path / "demos", "PSM2", demos=3, per_demo=2)  # 6 crops per axis
+    with pytest.raises(ConfigError) as refused:
+        train_receiver(tmp_path / "demos", tmp_path / "grasp", None, "PSM2", TINY)
+    assert str(refused.value) == (
+        "PSM2's pi_x has 6 labelled crops and Train needs 10: label 4 more along x on the Label tab "
+        "(Position, then the arrows), then Train"
+    )
+    assert not (tmp_path / "grasp").exists()
