@@ -9,8 +9,9 @@ DIR/
 
 A line holds `id`, `arm` (PSM1/PSM2), `axis` (x/y), `label` (+1: the arm should move +axis;
 -1: -axis), `source` (`auto`: stepped offsets from a correct grasp position; `operator`: an
-arrow press on a perturbed start), `crop`, and for auto samples `offset_mm` (the true offset
-that the label undoes: along the axis, across the wire where its direction was given),
+arrow press on a perturbed start), `crop`, and for auto samples `offset_mm` (the offset that
+the label undoes: along the axis, across the wire where its direction was given; the true one,
+or with `supervision` `self` the one the robot's own probing of the wire measured),
 `placement` (samples of one placement share it) and the demonstration's `demo` and
 `config_id`. A kill mid-write loses at most the sample being written.
 """
@@ -194,7 +195,7 @@ def auto_offsets(
     dataset: DemoDataset,
     arm: Arm,
     cameras: Mapping[str, Camera],
-    true_offset: Callable[[], np.ndarray],
+    offset_of: Callable[[], np.ndarray],
     rng: np.random.Generator,
     cfg: OffsetConfig | None = None,
     timeout_s: float = 5.0,
@@ -203,9 +204,11 @@ def auto_offsets(
     **meta: Any,
 ) -> int:
     """From a correct grasp position, visit random x/y offsets and label both crops of each
-    placement by the direction along their axis that undoes the offset. `true_offset()` says
-    where the jaws really are relative to the correct position (world, m, (3,)): ground truth in
-    the simulator, the commanded offset when an operator placed the arm on a real robot. With
+    placement by the direction along their axis that undoes the offset. `offset_of()` says
+    where the jaws are relative to the correct position (world, m, (3,)) once the arm stopped at
+    a placement: ground truth in `houston collect`, the offset from the wire that the robot's own
+    jaws found as its encoders see it (`houston.control.wire_probe.WireFix.offset`) in `houston
+    collect --self-supervised`, the commanded offset when an operator placed the arm. With
     the wire's direction at the grasp point (`wire_tangent`, world), only the part of the
     offset across the wire counts: moving along the wire neither helps nor harms the grasp and
     cannot be told from the crop. `arm_error()`, where the simulator knows it, says how far the
@@ -223,7 +226,7 @@ def auto_offsets(
         if not arm.move_cp(make_T(p=offset_mm * 1e-3) @ T_correct @ yaw).accepted:
             continue
         arm.wait(timeout_s)
-        actual = np.asarray(true_offset(), float)
+        actual = np.asarray(offset_of(), float)
         shift = np.append(rng.uniform(-cfg.window_shift_mm, cfg.window_shift_mm, 2), 0.0) * 1e-3
         error = {} if arm_error is None else {"arm_error_mm": [round(1e3 * float(v), 2) for v in arm_error()]}
         centre = jaw_point(arm) + shift

@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import tyro
 
@@ -26,6 +26,9 @@ from houston.server.cli.options import (
 )
 from houston.sim.datagen_config import DatagenConfig
 from houston.sim.look import Look
+
+if TYPE_CHECKING:
+    from houston.sim.world import SimWorld
 
 __all__ = ["Collect", "Datagen", "Estimate"]
 
@@ -70,9 +73,16 @@ class Collect:
     after_handovers: int = 0
     """0..5: start each demonstration after that many HOUSTON handovers, the needle held as a
     chain's grasps left it (K odd: the first from the receiver); 0: from a start configuration"""
+    self_supervised: bool = False
+    """on or off: the robot finds the wire with its own jaws and encoders and labels by it, no
+    truth (the scorer's audit of the labels is printed after)"""
 
     def __post_init__(self) -> None:
         at_least("demos", self.demos, 1)
+        if self.self_supervised and self.after_handovers:
+            raise HoustonError(
+                "--self-supervised starts from a start configuration: leave out --after-handovers"
+            )
         if not 0 <= self.after_handovers <= MAX_AFTER_HANDOVERS:
             raise HoustonError(
                 f"--after-handovers must be within 0..{MAX_AFTER_HANDOVERS}, got {self.after_handovers}"
@@ -89,6 +99,9 @@ class Collect:
 
         set_default_threads(self.threads)
         world = sim_world(self.bench, look=self.look)
+        if self.self_supervised:
+            self._self_supervised(world)
+            return
         counts = collect_demonstrations(
             world,
             self.out,
@@ -101,6 +114,29 @@ class Collect:
         print(
             ", ".join(f"{arm}: {n} labelled crops" for arm, n in sorted(counts.items())) + f" in {self.out}"
         )
+
+    def _self_supervised(self, world: SimWorld) -> None:
+        """The robot's own demonstrations on the in-process simulator, the scorer beside them."""
+        from houston.server.datasets.label_audit import TruthScorer, audit_labels, format_audit
+        from houston.server.datasets.self_demonstrations import collect_self_demonstrations
+        from houston.sim.needle import needle_by_id
+        from houston.sim.rig import sim_rig
+
+        counts = collect_self_demonstrations(
+            sim_rig(world),
+            self.out,
+            needle_by_id(1).radius_m,  # the needle's spec, as a lab knows its needle
+            demos_per_arm=self.demos,
+            seed=self.seed,
+            receivers=self.arms,
+            weights=self.weights,
+            listener=TruthScorer(world, self.out),
+        )
+        print(
+            ", ".join(f"{arm}: {n} self-labelled crops" for arm, n in sorted(counts.items()))
+            + f" in {self.out}"
+        )
+        print("\n".join(format_audit(audit_labels(self.out))))
 
 
 _PAIR_OPTIONS = ("left", "right", "left-info", "right-info")

@@ -53,7 +53,7 @@ def test_a_stopped_or_refused_training_leaves_no_folder(tmp_path, tiny_demos):
 
     with pytest.raises(Stopped):
         train_receiver(demos, tmp_path / "grasp", None, "PSM2", TINY, stop)
-    with pytest.raises(ConfigError, match="PSM1.s pi_x has 0 labelled crops"):
+    with pytest.raises(ConfigError, match="PSM1's pi_x has 0 labelled crops"):
         train_receiver(demos, tmp_path / "grasp", None, "PSM1", TINY)
     assert list((tmp_path / "grasp").iterdir()) == []
 
