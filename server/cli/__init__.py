@@ -36,6 +36,7 @@ from houston.server.cli.bench import (
     BenchLook,
     BenchPerception,
     BenchRegistration,
+    BenchSignIn,
     BenchSim,
 )
 from houston.server.cli.calibrate import Calibrate
@@ -99,8 +100,8 @@ COMMANDS: dict[str, type[Command] | Group] = {
         {"masks": LabelMasks, "status": LabelStatus},
     ),
     "bench": Group(
-        "Print performance figures of the simulator, the bus, perception, the console, a lab look"
-        " or the grasp policies.",
+        "Print performance figures of the simulator, the bus, perception, the console, a lab look,"
+        " the grasp policies or the sign-in gate.",
         {
             "sim": BenchSim,
             "bus": BenchBus,
@@ -111,6 +112,7 @@ COMMANDS: dict[str, type[Command] | Group] = {
             "look": BenchLook,
             "grasp": BenchGrasp,
             "registration": BenchRegistration,
+            "signin": BenchSignIn,
         },
     ),
     "calibrate": Calibrate,

@@ -40,6 +40,7 @@ __all__ = [
     "BenchLook",
     "BenchPerception",
     "BenchRegistration",
+    "BenchSignIn",
     "BenchSim",
 ]
 
@@ -225,6 +226,27 @@ class BenchDeadlines:
         from houston.server.bench.deadlines import bench_deadlines
 
         for line in bench_deadlines(self.hogs).lines():
+            print(line)
+
+
+@dataclass(frozen=True)
+class BenchSignIn:
+    """The sign-in gate off loopback (on 127.0.0.2, the "other machine"): every way in without the
+    credential (HTTP paths, wrong token, cookie or password, websocket upgrades, a press before
+    sign-in) tried TRIES times each and what was served counted; a viewer's presses and what they
+    changed; failed sign-ins logged and locked out. Against issue 44's targets."""
+
+    tries: int = 1000
+    """tries of each kind, 1..100000"""
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.tries <= 100_000:
+            raise HoustonError(f"--tries must be within 1..100000, got {self.tries}")
+
+    def run(self) -> None:
+        from houston.server.bench.signin import bench_signin
+
+        for line in bench_signin(self.tries).lines():
             print(line)
 
 

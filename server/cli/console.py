@@ -16,6 +16,8 @@ from houston.server.cli.options import (
     BenchFile,
     LookOption,
     MethodName,
+    SignIn,
+    SignInOption,
     check_endpoint,
     input_folder,
     output_folder,
@@ -26,23 +28,21 @@ from houston.sim.look import Look
 
 __all__ = ["DRIVE_BUTTONS", "Console", "Drive"]
 
-LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1")
-UNAUTHENTICATED = "anyone who can reach it can move the arms (no authentication)"
-
 
 @dataclass(frozen=True)
 class Console:
     """The operator console in the browser. By default it starts the simulator as a bus node and
     serves http://127.0.0.1:8080; `--robot` connects to a dVRK on the bus (`--connect`) instead.
-    Labelled demonstrations go to DEMOS. There is no authentication: keep `--host` on loopback.
-    Ctrl-C or SIGTERM stops the console and its simulator node within 2 s."""
+    Labelled demonstrations go to DEMOS. Off loopback every browser signs in (printed token URLs or
+    `--password-file`), as operator or viewer. Ctrl-C or SIGTERM stops the console and its
+    simulator node within 2 s."""
 
     robot: bool = False
     """connect to a dVRK on the bus instead of starting the simulator"""
     connect: str = ""
     """bus endpoint, tcp/HOST:PORT; empty: tcp/127.0.0.1:7447 with --robot, else a free local port"""
     host: str = "127.0.0.1"
-    """address to serve on, an IP address or host name (no authentication: keep it loopback)"""
+    """address to serve on, an IP address or host name; not 127.0.0.1, ::1, localhost: browsers sign in"""
     port: int = 8080
     """TCP port to serve on, 0..65535 (0: any free port, printed); a taken port is an error"""
     method: MethodName = "houston"
@@ -56,6 +56,7 @@ class Console:
     """folder of stereo snapshots to label on the Masks tab (with --labels); none: no Masks tab"""
     labels: Path | None = None
     """folder the Masks tab's labels go to (`houston label masks --out`), with --pairs"""
+    sign_in: SignInOption = field(default_factory=SignIn)
 
     def __post_init__(self) -> None:
         if self.connect:
@@ -76,8 +77,6 @@ class Console:
         from houston.server.data_dir import default_demos_dir
 
         port = serving_port(self.host, self.port)
-        if self.host not in LOOPBACK_HOSTS:
-            print(f"warning: listening on {self.host}: {UNAUTHENTICATED}")
         load_bench_config(self.bench)  # a bad bench file is one line before anything starts
         if self.demos is not None:
             output_folder("demos", self.demos)
@@ -94,6 +93,7 @@ class Console:
             self.look,
             self.pairs,
             self.labels,
+            self.sign_in.access(self.host),
         )
         run_console(launch)
 

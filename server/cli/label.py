@@ -4,11 +4,11 @@ images), in the browser (the Masks tab) or with the scripted operator."""
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from houston.core.errors import HoustonError
-from houston.server.cli.options import input_folder, output_folder
+from houston.server.cli.options import SignIn, SignInOption, input_folder, output_folder
 from houston.sim.needle import TRAINING_NEEDLE
 
 __all__ = ["LabelMasks", "LabelStatus"]
@@ -32,13 +32,14 @@ class LabelMasks:
     scripted: bool = False
     """label every pair with the scripted operator instead of a person in the browser"""
     host: str = "127.0.0.1"
-    """address to serve the labelling page on (no authentication: keep it loopback)"""
+    """address to serve on, an IP address or host name; not 127.0.0.1, ::1, localhost: browsers sign in"""
     port: int = 8090
     """TCP port to serve on, 0..65535 (0: any free port, printed); a taken port is an error"""
     radius_m: float | None = None
     """the needle's radius, m in 0.001..0.05; none: each snapshot's gripper.json radius_m"""
     wire_diameter_m: float = TRAINING_NEEDLE.wire_diameter_m
     """the needle wire's diameter, m in 0.0001..0.002 (the width its arc is drawn at)"""
+    sign_in: SignInOption = field(default_factory=SignIn)
 
     def __post_init__(self) -> None:
         input_folder("pairs", self.pairs)
@@ -62,7 +63,7 @@ class LabelMasks:
         if not self.scripted:
             from houston.server.console.label_app import serve_mask_labels
 
-            serve_mask_labels(session, self.host, self.port)
+            serve_mask_labels(session, self.host, self.port, self.sign_in.access(self.host))
             return
         operator = ScriptedOperator()
         t0 = time.perf_counter()

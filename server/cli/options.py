@@ -23,6 +23,7 @@ from houston.sim.look import Look
 from houston.sim.needle import needle_by_id
 
 if TYPE_CHECKING:
+    from houston.server.console.access import Access
     from houston.sim.world import SimWorld
 
 __all__ = [
@@ -35,6 +36,8 @@ __all__ = [
     "NeedleId",
     "Scene",
     "Seed",
+    "SignIn",
+    "SignInOption",
     "at_least",
     "check_cable_scale",
     "check_camera_scale",
@@ -183,3 +186,45 @@ class Scene:
 
     def __post_init__(self) -> None:
         check_scene(self.config, self.needle, self.seed)
+
+
+@dataclass(frozen=True)
+class SignIn:
+    """Who may open a page served off loopback (any --host but 127.0.0.1, ::1, localhost): every
+    request signs in, as operator (acts) or viewer (watches). Without a password file, fresh tokens
+    are printed as two URLs; on loopback, no sign-in unless a password file or TLS is given."""
+
+    password_file: Path | None = None
+    """file of lines `operator: SECRET`, `viewer: SECRET` (12+ chars, no spaces; chmod 600); none: tokens"""
+    tls_cert: Path | None = None
+    """PEM certificate (chain) the lab gives, to serve https with --tls-key; none: http"""
+    tls_key: Path | None = None
+    """PEM private key of --tls-cert"""
+
+    def __post_init__(self) -> None:
+        from houston.server.console.access import TlsFiles
+        from houston.server.console.credentials import load_password_file
+
+        if (self.tls_cert is None) != (self.tls_key is None):
+            raise HoustonError("--tls-cert and --tls-key go together: the certificate and its private key")
+        if self.tls_cert is not None and self.tls_key is not None:
+            TlsFiles(self.tls_cert, self.tls_key)  # one line if missing or not loadable together
+        if self.password_file is not None:
+            load_password_file(self.password_file)  # one line if malformed
+
+    def access(self, host: str) -> Access | None:
+        """The sign-in of a page on `host`: None (open) on loopback with neither a password file nor
+        TLS; else the password file's credentials or fresh tokens, over TLS if given."""
+        from houston.server.console.access import Access, TlsFiles, is_loopback_host
+        from houston.server.console.credentials import Credentials, load_password_file
+
+        tls = TlsFiles(self.tls_cert, self.tls_key) if self.tls_cert and self.tls_key else None
+        if self.password_file is not None:
+            return Access(load_password_file(self.password_file), tls)
+        if tls is None and is_loopback_host(host):
+            return None
+        return Access(Credentials.generate(), tls)
+
+
+# Sign-in options as `--password-file F --tls-cert C --tls-key K`.
+SignInOption = Annotated[SignIn, tyro.conf.arg(name="")]

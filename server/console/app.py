@@ -5,11 +5,12 @@ inliers and outliers coloured, the fitted circle with its normal, the cameras an
 box; panels show what the cameras last gave the controller and the status. Buttons only
 enqueue actions on the session's control worker; the view refreshes on its own thread at
 `update_hz` and never waits for the control loop. One browser holds control at a time
-(take / release); the others watch. Stop works from every browser. There is no
-authentication: the console listens on 127.0.0.1 unless told otherwise, and the Share button
-is hidden and share requests refused. A websocket message no viser client sends is ignored
-with one short line on stderr, no traceback (`ws_guard.py`). Brand (title, colour, logo), the
-Help tab's text and its evaluation report page come from `web_assets/` (see `assets.py`).
+(take / release); the others watch. Stop works from every operator's browser. On 127.0.0.1 there
+is no sign-in; anywhere else (or given credentials) a sign-in gate stands in front of viser
+(`gate.py`): operators act, viewers only watch. The Share button is hidden and share requests
+refused. A websocket message no viser client sends is ignored with one short line on stderr, no
+traceback (`ws_guard.py`). Brand (title, colour, logo), the Help tab's text and its evaluation
+report page come from `web_assets/` (see `assets.py`).
 
 This module holds the server, theme, scene and refresh loop, and composes the tabs, one module
 each: `tab_run.py`, `tab_label.py`, `tab_review.py`, `tab_masks.py` (with `--pairs`),
@@ -31,6 +32,7 @@ import viser
 from houston.control.crops import CROPS
 from houston.core.errors import HoustonError
 from houston.core.needle_state import NeedleState
+from houston.server.console.access import Access
 from houston.server.console.actions import Actions
 from houston.server.console.assets import load_assets
 from houston.server.console.control_lock import TAKE_CONTROL, ControlLock, ShareRefused, control_label
@@ -65,7 +67,7 @@ from houston.server.console.tab_masks import MasksTab
 from houston.server.console.tab_review import ReviewTab
 from houston.server.console.tab_run import RunTab
 from houston.server.console.tool_geometry import needle_tube, part_poses, tool_parts
-from houston.server.console.viser_server import notify, open_server, run_telling
+from houston.server.console.viser_server import notify, run_telling, serve_page
 from houston.server.console.window_drawing import draw_circle, draw_crop
 from houston.server.console.ws_guard import install_ws_guard
 from houston.server.datasets.mask_labels import MaskLabelSession
@@ -77,7 +79,7 @@ __all__ = ["ARM_REDRAW_TOLERANCE", "FOLLOW_TOLERANCE_M", "STOP_HOTKEY", "Console
 log = logging.getLogger(__name__)
 
 
-STOP_HOTKEY = "escape"  # as the Stop button: any browser, with or without control
+STOP_HOTKEY = "escape"  # as the Stop button: any operator's browser, with or without control
 # The view redraws an arm when a joint or its jaw moved more than this (rad or m), and moves a
 # follow view when the needle moved more than FOLLOW_TOLERANCE_M (m): still arms cost no traffic.
 ARM_REDRAW_TOLERANCE = 1e-5
@@ -95,13 +97,15 @@ class ConsoleApp:
         update_hz: float = 12.0,
         review: ReviewSession | None = None,
         masks: MaskLabelSession | None = None,
+        access: Access | None = None,
     ):
         self.session = session
         self.masks = masks
         self.lock = ControlLock()
         self.assets = load_assets()  # web_assets/: brand, logo, help (a bad brand file: ConfigError)
         self.ws_guard = install_ws_guard()  # messages no viser client sends: one line, no traceback
-        self.server = open_server(self.assets, host, port, self.assets.title)
+        # Off loopback (or given credentials) a sign-in gate on host:port, viser behind it.
+        self.server, self.gate = serve_page(self.assets, host, port, self.assets.title, access)
         self.server.request_share_url = self._refuse_share  # type: ignore[method-assign]  # share links stay off
         self.host = host
         self._period_s = 1.0 / update_hz
@@ -118,7 +122,8 @@ class ConsoleApp:
 
     @property
     def url(self) -> str:
-        return f"http://{self.host}:{self.server.get_port()}"
+        """The console's address (the gate's, where browsers sign in)."""
+        return self.gate.url if self.gate is not None else f"http://{self.host}:{self.server.get_port()}"
 
     def _on_disconnect(self, client: viser.ClientHandle) -> None:
         self.lock.release(client.client_id)
@@ -450,5 +455,7 @@ class ConsoleApp:
     def close(self) -> None:
         self._running = False
         self._thread.join(timeout=2.0)
+        if self.gate is not None:
+            self.gate.close()
         self.server.stop()
         self.ws_guard.report()

@@ -38,7 +38,8 @@ class ConsoleDriver:
     """One websocket client; GUI elements are found by their label."""
 
     def __init__(self, url: str, timeout_s: float = 10.0) -> None:
-        self.url = url.replace("http://", "ws://")
+        # ws:// or wss:// (a console behind TLS); a printed sign-in URL's ?token= goes along
+        self.url = url.replace("https://", "wss://", 1).replace("http://", "ws://", 1)
         self._elements: dict[str, dict[str, Any]] = {}  # by uuid, in the order they arrived
         self._lock = threading.Lock()
         self._loop = asyncio.new_event_loop()

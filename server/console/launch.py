@@ -30,6 +30,7 @@ from houston.server.bus.local_rig import (
 from houston.sim.look import Look
 
 if TYPE_CHECKING:
+    from houston.server.console.access import Access
     from houston.server.datasets.mask_labels import MaskLabelSession
 
 __all__ = [
@@ -115,6 +116,7 @@ class ConsoleLaunch:
     look: Look = field(default_factory=Look)
     pairs: Path | None = None  # snapshots for the Masks tab, labelled into `labels`
     labels: Path | None = None
+    access: Access | None = None  # sign-in (required off loopback: `access.needs_gate`)
 
 
 def mask_session(launch: ConsoleLaunch) -> MaskLabelSession | None:
@@ -149,8 +151,12 @@ def run_console(launch: ConsoleLaunch) -> None:
             print(f"connecting to {where} on {launch.endpoint} ...", flush=True)
             bus_rig = connect_bus_rig(launch.endpoint, bench, simulator=not launch.robot, node=node)
             session = HeadlessConsole(bus_rig.rig, config)
-            app = ConsoleApp(session, launch.host, launch.port, masks=mask_session(launch))
+            app = ConsoleApp(
+                session, launch.host, launch.port, masks=mask_session(launch), access=launch.access
+            )
             print(f"HOUSTON console on {app.url} (Ctrl-C to stop)", flush=True)
+            for line in app.gate.sign_in_lines() if app.gate is not None else ():
+                print(line, flush=True)
             print(f"demonstrations go to {config.demos}", flush=True)
             while True:
                 time.sleep(NODE_WATCH_S)

@@ -92,6 +92,13 @@ BAD_INPUTS: tuple[BadInput, ...] = (
     BadInput(("console",), UNKNOWN_NAME, "--method nope", ("--method", "nope"), "--method"),
     BadInput(
         ("console",),
+        MISSING,
+        "--password-file (missing)",
+        ("--host", "127.0.0.2", "--password-file", "{missing}"),
+        "{missing}",
+    ),
+    BadInput(
+        ("console",),
         NO_PERMISSION,
         "--demos (not writable)",
         ("--port", "0", "--demos", "{blocked}"),
@@ -215,6 +222,7 @@ BAD_INPUTS: tuple[BadInput, ...] = (
     BadInput(("bench", "look"), OUT_OF_RANGE, "--look -1", ("--look", "-1"), "--look"),
     BadInput(("bench", "grasp"), MISSING, "--data (missing)", ("--data", "{missing}"), "{missing}"),
     BadInput(("bench", "registration"), OUT_OF_RANGE, "--files 0", ("--files", "0"), "--files"),
+    BadInput(("bench", "signin"), OUT_OF_RANGE, "--tries 0", ("--tries", "0"), "--tries"),
     BadInput(
         ("label", "masks"),
         MISSING,

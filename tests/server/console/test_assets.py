@@ -30,7 +30,7 @@ from houston.sim.world import SimWorld
 from tests.conftest import free_port
 
 ROOT = Path(__file__).resolve().parents[3]
-FILES = ("__init__.py", "brand.toml", "help.md", "logo.svg", "logo_dark.svg")
+FILES = ("__init__.py", "brand.toml", "help.md", "logo.svg", "logo_dark.svg", "signin.html")
 
 
 class RecordingClient(ConsoleDriver):
