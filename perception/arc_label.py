@@ -13,6 +13,7 @@ from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
+from scipy.spatial import cKDTree
 
 from houston.core.errors import HoustonError
 from houston.core.interfaces import CameraInfo
@@ -21,7 +22,8 @@ from houston.core.transforms import so3_exp
 
 __all__ = ["ARC_POINTS", "IMAGES", "ArcLabel", "Stroke", "arc_mask", "label_masks", "mask_iou"]
 
-ARC_POINTS = 96  # points along a drawn arc
+ARC_POINTS = 96  # points along an arc (its polyline)
+ARC_DENSE_POINTS = 400  # points along an arc drawn into a mask, at least
 IMAGES = ("left", "right")  # the pair's images, as strokes name them
 
 
@@ -170,16 +172,33 @@ class Stroke:
 
 def arc_mask(arc: ArcLabel, info: CameraInfo, shape: tuple[int, int]) -> np.ndarray:
     """(H, W) bool: the arc drawn into the image of `info` (its P maps left-frame points, the
-    baseline in), as wide as the wire's nearest point shows it (at least 1 px)."""
-    p = arc.points()
+    baseline in): the pixels whose centre lies within half the wire's width (as its nearest point
+    shows it, at least 1 px in all) of the projected centreline, as a camera's pixels see a wire."""
+    p = arc.points(ARC_DENSE_POINTS)
     h = np.column_stack([p, np.ones(len(p))]) @ info.P.T
-    mask = np.zeros(shape, np.uint8)
+    mask = np.zeros(shape, bool)
     if np.any(h[:, 2] <= 0):
-        return mask.astype(bool)
+        return mask
     uv = h[:, :2] / h[:, 2:3]
-    width_px = max(1, round(info.P[0, 0] * arc.wire_diameter_m / float(p[:, 2].min())))
-    cv2.polylines(mask, [np.round(uv * 16).astype(np.int32)], False, 1, thickness=width_px, shift=4)
-    return mask.astype(bool)
+    half = max(0.5, 0.5 * info.P[0, 0] * arc.wire_diameter_m / float(p[:, 2].min()))
+    # The centreline sampled every ~1/8 px (its chord error is far below a pixel), then each pixel
+    # centre near it tested against the nearest sample.
+    length = float(np.sum(np.linalg.norm(np.diff(uv, axis=0), axis=1)))
+    if length * 8 > len(uv):
+        p = arc.points(min(int(length * 8) + 2, 200_000))
+        h = np.column_stack([p, np.ones(len(p))]) @ info.P.T
+        uv = h[:, :2] / h[:, 2:3]
+    lo = np.maximum(np.floor(uv.min(0) - half), 0).astype(int)
+    hi = np.minimum(np.ceil(uv.max(0) + half), [shape[1] - 1, shape[0] - 1]).astype(int)
+    if np.any(hi < lo):
+        return mask
+    us, vs = np.meshgrid(np.arange(lo[0], hi[0] + 1), np.arange(lo[1], hi[1] + 1))
+    distance, _ = cKDTree(uv).query(
+        np.column_stack([us.ravel(), vs.ravel()]), distance_upper_bound=half + 1e-9
+    )
+    near = np.isfinite(distance).reshape(us.shape)
+    mask[vs[near], us[near]] = True
+    return mask
 
 
 def label_masks(

@@ -18,10 +18,12 @@ __all__ = ["LabelMasks", "LabelStatus"]
 class LabelMasks:
     """Label the needle's mask on each snapshot under PAIRS (`houston snapshot --stereo --count
     N`, or a robot's): the current network proposes the mask and the circle it fits; accept,
-    correct (the arc's ends, move or turn the circle, paint or erase) or reject. Labels go to
+    correct (click points on the wire: the circle of known radius is fitted to them and drawn in
+    both images; paint or erase) or reject. Labels go to
     OUT (labels.jsonl and OUT/in_gripper, what `houston train segmentation --from W.pt --data
-    OUT` reads); run again to resume. `--scripted`: the scripted operator labels every pair
-    (simulated snapshots only: its eyes are their truth masks) and the actions are counted."""
+    OUT` reads); run again to resume. `--scripted`: the scripted operator labels every pair as a
+    person does, clicking on the wire it sees (simulated snapshots only: its eyes are their truth
+    masks), and the actions are counted."""
 
     pairs: Path
     """folder of stereo snapshot folders (left.png, right.png, left.yaml, right.yaml, gripper.json)"""
@@ -54,8 +56,9 @@ class LabelMasks:
             raise HoustonError(f"--weights {self.weights} does not exist")
 
     def run(self) -> None:
-        from houston.server.datasets.mask_labels import MaskLabelSession, ScriptedOperator
+        from houston.server.datasets.mask_labels import MaskLabelSession
         from houston.server.datasets.pair_estimates import make_estimator
+        from houston.server.datasets.scripted_labeller import ScriptedOperator
 
         session = MaskLabelSession(
             self.pairs, self.out, make_estimator(self.weights), self.wire_diameter_m, self.radius_m

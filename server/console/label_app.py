@@ -15,7 +15,10 @@ from houston.server.console.tab_masks import MasksTab
 from houston.server.console.viser_server import notify, run_telling, serve_page
 from houston.server.datasets.mask_labels import MaskLabelSession
 
-__all__ = ["MaskLabelApp", "serve_mask_labels"]
+__all__ = ["PANEL_HEIGHT_PX", "PANEL_WIDTH_PX", "MaskLabelApp", "serve_mask_labels"]
+
+# The controls' floating panel (CSS px), in the canvas's bottom-right corner below the pair.
+PANEL_WIDTH_PX, PANEL_HEIGHT_PX = 560, 300
 
 
 class MaskLabelApp:
@@ -31,7 +34,12 @@ class MaskLabelApp:
         assets = load_assets()
         self.server, self.gate = serve_page(assets, host, port, f"{assets.title}: masks", access)
         self.host = host
-        self.tab = MasksTab(self.server.gui, session, Actions(act=self._act, tell=self._tell))
+        # The pair fills the canvas (side by side across its width); the controls float below it.
+        self.tab = MasksTab(
+            self.server.gui, session, Actions(act=self._act, tell=self._tell), scene=self.server.scene
+        )
+        self.server.gui.main_panel.float(x=-12, y=-12, width=PANEL_WIDTH_PX, height=PANEL_HEIGHT_PX)
+        self.server.on_client_connect(self.tab.frame)
 
     @property
     def url(self) -> str:

@@ -1,35 +1,38 @@
-"""The Masks tab: label the needle's mask on a lab's stereo snapshots (`MaskLabelSession`): the
-pair's windows with the proposed mask over them, the arc's ends, moving and turning the circle,
-a brush, accept, reject and undo. Every control only calls the session through `Actions`."""
+"""The Masks tab: label the needle's mask on a lab's stereo snapshots (`MaskLabelSession`). On the
+labelling page (`houston label masks`) the pair fills the canvas, side by side and enlarged: click
+points on the wire in either window and the circle of known radius is fitted in 3D and drawn in
+both; drag a click to move it; paint or erase (the brush) what the circle cannot draw; accept,
+reject, undo. In the console (no canvas of its own: the 3D view is the robot's) the windows show
+in the panel and a click is given by its pixel. Every control only calls the session through
+`Actions`; what a click or drag means is `mask_canvas.apply_gesture`."""
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 
 import numpy as np
 import viser
 
-from houston.perception.arc_label import IMAGES, Stroke
+from houston.perception.arc_label import IMAGES
 from houston.server.console.actions import Actions
+from houston.server.console.mask_canvas import (
+    CLICK_MODES,
+    DISPLAY_SCALE,
+    FIT_MODE,
+    CanvasLayout,
+    apply_gesture,
+    arc_pixels,
+    canvas_picture,
+    click_pixels,
+    point_on_canvas,
+)
 from houston.server.datasets.mask_labels import MaskLabelSession
 
-__all__ = ["MOVE_STEP_M", "TURN_STEP_DEG", "MasksTab", "overlay"]
+__all__ = ["SHOWN_SCALE", "MasksTab", "overlay"]
 
-MOVE_STEP_M = 0.0005  # one press of a move button
-TURN_STEP_DEG = 2.0  # one press of a turn button
-SHOWN_SCALE = 2  # the windows are shown this many times larger, nearest-neighbour
+SHOWN_SCALE = 2  # in the console's panel the windows are shown this many times larger
 MASK_RGB = (255, 40, 40)
-# Moves in the left camera's frame (x right, y down, z away) and turns about the circle's own
-# in-plane axes, by button.
-MOVES = {
-    "←": (-1, 0, 0),
-    "→": (1, 0, 0),
-    "↑": (0, -1, 0),
-    "↓": (0, 1, 0),
-    "nearer": (0, 0, -1),
-    "farther": (0, 0, 1),
-}
-TURNS = ("tilt +", "tilt −", "roll +", "roll −")
 
 
 def overlay(rgb: np.ndarray, mask: np.ndarray, scale: int = SHOWN_SCALE) -> np.ndarray:
@@ -43,6 +46,88 @@ def _blank() -> np.ndarray:
     return np.full((96, 128, 3), 128, np.uint8)
 
 
+class _Canvas:
+    """The pair on the scene: one image node per window, their clicks and drags turned into
+    gestures for `run(image, path_px)`."""
+
+    def __init__(self, scene: viser.SceneApi, run: Callable[[int, str, list[tuple[float, float]]], None]):
+        self.scene, self.run = scene, run
+        self.layout: CanvasLayout | None = None
+        self.nodes: dict[str, viser.ImageHandle] = {}
+        self.paths: dict[tuple[int, str], list[tuple[float, float]]] = {}
+        self.lock = threading.Lock()
+
+    def show(self, pictures: dict[str, np.ndarray], width_px: int, height_px: int) -> None:
+        layout = CanvasLayout(width_px, height_px)
+        if layout != self.layout:
+            for node in self.nodes.values():
+                node.remove()
+            self.layout, self.nodes = layout, {}
+            for name in IMAGES:
+                node = self.scene.add_image(
+                    f"/masks/{name}",
+                    pictures[name],
+                    *layout.size,
+                    format="jpeg",
+                    jpeg_quality=92,
+                    position=layout.centre(name),
+                    cast_shadow=False,
+                )
+                node.on_click(self._clicked(name))
+                node.on_drag("left")(self._dragged(name))
+                self.nodes[name] = node
+            return
+        for name, node in self.nodes.items():
+            node.image = pictures[name]
+
+    def frame(self, camera: viser.CameraHandle) -> None:
+        """Point a browser's camera so the pair spans its canvas's width."""
+        if self.layout is None or camera.image_height <= 0:
+            return
+        position, look_at, up = self.layout.camera(camera.image_width / camera.image_height, camera.fov)
+        with camera.client.atomic():
+            camera.up_direction = up
+            camera.position = position
+            camera.look_at = look_at
+
+    def _clicked(self, name: str) -> Callable[[viser.SceneNodePointerEvent], None]:
+        def callback(event: viser.SceneNodePointerEvent) -> None:
+            self._on_click(name, event)
+
+        return callback
+
+    def _dragged(self, name: str) -> Callable[[viser.SceneNodeDragEvent], None]:
+        def callback(event: viser.SceneNodeDragEvent) -> None:
+            self._on_drag(name, event)
+
+        return callback
+
+    def _pixel(self, name: str, point: np.ndarray | None) -> tuple[float, float] | None:
+        if point is None or self.layout is None:
+            return None
+        return self.layout.pixel(name, point)
+
+    def _on_click(self, name: str, event: viser.SceneNodePointerEvent) -> None:
+        origin = np.asarray(event.ray_origin)
+        pixel = self._pixel(name, point_on_canvas(origin, origin + np.asarray(event.ray_direction)))
+        if pixel is not None:
+            self.run(event.client_id, name, [pixel])
+
+    def _on_drag(self, name: str, event: viser.SceneNodeDragEvent) -> None:
+        eye = np.asarray(event.client.camera.position)
+        pixel = self._pixel(name, point_on_canvas(eye, np.asarray(event.end_position)))
+        key = (event.client_id, name)
+        with self.lock:
+            if event.phase == "start":
+                start = self._pixel(name, point_on_canvas(eye, np.asarray(event.start_position)))
+                self.paths[key] = [start] if start is not None else []
+            if pixel is not None and key in self.paths:
+                self.paths[key].append(pixel)
+            path = self.paths.pop(key, []) if event.phase == "end" else None
+        if path:
+            self.run(event.client_id, name, path)
+
+
 class MasksTab:
     """The Masks tab's controls and images, bound to one labelling session."""
 
@@ -52,37 +137,40 @@ class MasksTab:
         session: MaskLabelSession,
         actions: Actions,
         snapshot: Callable[[Callable[[object], None]], None] | None = None,
+        scene: viser.SceneApi | None = None,
     ) -> None:
         """`snapshot(then)`, where the page is the console's: save the cameras' pair among the
-        snapshots, then call `then` (the tab lists them again)."""
+        snapshots, then call `then` (the tab lists them again). `scene`, on the labelling page:
+        the pair is drawn there, large, and clicked there."""
         self.session, self.actions = session, actions
         self.status_md = gui.add_markdown("")
         if snapshot is not None:
             take = gui.add_button("Snapshot the stereo pair")
             take.on_click(actions.on(lambda: snapshot(self._saved)))
-        self.images = {name: gui.add_image(_blank(), label=f"{name} window") for name in IMAGES}
+        self.canvas = None if scene is None else _Canvas(scene, self._on_gesture)
+        self.images = (
+            {name: gui.add_image(_blank(), label=f"{name} window") for name in IMAGES}
+            if scene is None
+            else {}
+        )
         decide = gui.add_button_group("Decide", ("Accept", "Reject", "Undo"))
         decide.on_click(self._on_decide)
-        with gui.add_folder("The arc's ends (deg)"):
-            self.start = gui.add_slider("start", -360.0, 360.0, 1.0, 0.0)
-            self.end = gui.add_slider("end", -360.0, 360.0, 1.0, 180.0)
-            ends = gui.add_button("Set the ends")
-            ends.on_click(actions.on(self._set_ends))
-        with gui.add_folder("Move or turn the circle"):
-            self.move_buttons = gui.add_button_group(f"move {MOVE_STEP_M * 1e3:g} mm", tuple(MOVES))
-            self.move_buttons.on_click(self._on_move)
-            self.turn_buttons = gui.add_button_group(f"turn {TURN_STEP_DEG:g}°", TURNS)
-            self.turn_buttons.on_click(self._on_turn)
-        with gui.add_folder("Brush"):
-            self.brush_image = gui.add_dropdown("image", IMAGES, initial_value=IMAGES[0])
-            self.brush_u = gui.add_number("u (px)", 0.0, step=1.0)
-            self.brush_v = gui.add_number("v (px)", 0.0, step=1.0)
-            self.brush_r = gui.add_slider("radius (px)", 0.0, 10.0, 0.5, 1.0)
-            self.brush_buttons = gui.add_button_group("brush", ("Paint", "Erase"))
-            self.brush_buttons.on_click(self._on_brush)
         self.decide = decide
+        self.mode = gui.add_dropdown(
+            "a click does", CLICK_MODES, initial_value=FIT_MODE, hint="fit the circle to clicks, or brush"
+        )
+        self.brush_r = gui.add_slider("brush radius (px)", 0.0, 10.0, 0.5, 1.0)
+        if scene is None:
+            with gui.add_folder("Click at a pixel"):
+                self.click_image = gui.add_dropdown("image", IMAGES, initial_value=IMAGES[0])
+                self.click_u = gui.add_number("u (px)", 0.0, step=0.25)
+                self.click_v = gui.add_number("v (px)", 0.0, step=0.25)
+                here = gui.add_button("Click here")
+                here.on_click(self._on_click_here)
+        self.told = ""
         self.show()
 
+    # ------------------------------------------------------------------ callbacks: enqueue only
     def _on_decide(self, event: viser.GuiEvent) -> None:
         choice = self.decide.value
         action = {"Accept": self.session.accept, "Reject": self.session.reject, "Undo": self.session.undo}[
@@ -90,18 +178,36 @@ class MasksTab:
         ]
         self.actions.act(event.client_id, lambda: self._then_show(action))
 
+    def _on_click_here(self, event: viser.GuiEvent) -> None:
+        point = [(float(self.click_u.value), float(self.click_v.value))]
+        self._on_gesture(event.client_id, str(self.click_image.value), point)
+
+    def _on_gesture(self, client_id: int | None, image: str, path_px: list[tuple[float, float]]) -> None:
+        mode, radius = str(self.mode.value), float(self.brush_r.value)
+
+        def gesture() -> None:
+            self.told = apply_gesture(self.session, mode, image, path_px, radius)
+
+        self.actions.act(client_id, lambda: self._then_show(gesture))
+
+    def frame(self, client: viser.ClientHandle) -> None:
+        """Frame a browser that joined the labelling page on the pair (once its canvas size is
+        known: on its first camera message)."""
+        canvas = self.canvas
+        if canvas is None:
+            return
+        framed: list[bool] = []
+
+        def first(camera: viser.CameraHandle) -> None:
+            if not framed:
+                framed.append(True)
+                canvas.frame(camera)
+
+        client.camera.on_update(first)
+
     def _saved(self, _folder: object) -> None:
         self.session.rescan()
         self.show()
-
-    def _on_move(self, event: viser.GuiEvent) -> None:
-        self.actions.act(event.client_id, lambda: self._move(self.move_buttons.value))
-
-    def _on_turn(self, event: viser.GuiEvent) -> None:
-        self.actions.act(event.client_id, lambda: self._turn(self.turn_buttons.value))
-
-    def _on_brush(self, event: viser.GuiEvent) -> None:
-        self.actions.act(event.client_id, lambda: self._brush(self.brush_buttons.value == "Paint"))
 
     def _then_show(self, action: Callable[[], object]) -> None:
         try:
@@ -109,30 +215,9 @@ class MasksTab:
         finally:
             self.show()
 
-    def _set_ends(self) -> None:
-        self._then_show(
-            lambda: self.session.drag_ends(np.radians(self.start.value), np.radians(self.end.value))
-        )
-
-    def _move(self, button: str) -> None:
-        self._then_show(lambda: self.session.move(np.asarray(MOVES[button], float) * MOVE_STEP_M))
-
-    def _turn(self, button: str) -> None:
-        def turn() -> None:
-            arc = self.session.arc()
-            axis = arc.x_axis if button.startswith("tilt") else np.cross(arc.normal, arc.x_axis)
-            sign = 1.0 if button.endswith("+") else -1.0
-            self.session.turn(axis, sign * np.radians(TURN_STEP_DEG))
-
-        self._then_show(turn)
-
-    def _brush(self, paint: bool) -> None:
-        point = ((float(self.brush_u.value) / SHOWN_SCALE, float(self.brush_v.value) / SHOWN_SCALE),)
-        stroke = Stroke(str(self.brush_image.value), point, float(self.brush_r.value), paint)
-        self._then_show(lambda: self.session.stroke(stroke))
-
+    # ------------------------------------------------------------------ drawing
     def show(self) -> None:
-        """Redraw the images, the ends' sliders and the status from the session."""
+        """Redraw the windows and the status from the session."""
         session = self.session
         tally = session.store.tally()
         if session.done or session.pair is None:
@@ -142,18 +227,32 @@ class MasksTab:
             return
         masks = session.masks()
         rgbs = (session.pair.rgb_left, session.pair.rgb_right)
-        for handle, rgb, mask in zip(self.images.values(), rgbs, masks, strict=True):
-            handle.image = overlay(rgb, mask)
         draft = session.draft
+        if self.canvas is not None:
+            arc = None if draft is None else draft.arc
+            clicks = [] if draft is None else draft.clicks
+            pictures = {
+                name: canvas_picture(
+                    rgb,
+                    mask,
+                    np.zeros((0, 2)) if arc is None else arc_pixels(arc, info),
+                    click_pixels(clicks, name),
+                    DISPLAY_SCALE,
+                )
+                for name, rgb, mask, info in zip(IMAGES, rgbs, masks, session.infos, strict=True)
+            }
+            self.canvas.show(pictures, rgbs[0].shape[1], rgbs[0].shape[0])
+        for handle, rgb, mask in zip(self.images.values(), rgbs, masks, strict=False):  # none on a canvas
+            handle.image = overlay(rgb, mask)
         proposed = (
             "the network's circle"
             if session.proposal and session.proposal.arc
             else "the network's mask (no circle)"
         )
+        clicks_made = len(draft.clicks) if draft else 0
         self.status_md.content = (
             f"**{session.status()}**  \nproposed: {proposed}; "
-            f"{draft.actions if draft else 0} edit(s) on this pair  \n{tally.line()}"
+            f"{draft.actions if draft else 0} edit(s) on this pair, {clicks_made} click(s)"
+            + (f": {self.told}" if self.told and clicks_made else "")
+            + f"  \n{tally.line()}"
         )
-        if draft is not None and draft.arc is not None:
-            self.start.value = float(np.degrees(draft.arc.start_rad))  # type: ignore[misc]  # viser defines value's setter apart
-            self.end.value = float(np.degrees(draft.arc.end_rad))  # type: ignore[misc]  # viser defines value's setter apart

@@ -1,16 +1,17 @@
 """Labelling needle masks on a lab's own stereo snapshots (images without ground truth, as a real
 robot's are): each pair is proposed a mask from the current segmentation network and the
-known-radius circle it fits, drawn into both images; the operator accepts it, corrects it (drags
-the arc's ends, moves or turns the circle, paints or erases) or rejects the pair.
+known-radius circle it fits, drawn into both images; the operator accepts it, corrects it (clicks
+points on the wire in either image, and the circle of known radius in 3D is fitted to them and
+drawn in both: `houston.perception.click_circle`; a click moved is a click made again; the brush
+paints or erases what the circle cannot draw) or rejects the pair.
 
 `MaskLabels` is what is stored, under OUT: `labels.jsonl`, one line per decision (appended with
 fsync, so a kill loses at most the pair being labelled) or per undo, and `in_gripper/`, the
 accepted pairs' windows and masks in the format `houston train segmentation` reads (a decision
 is written to the dataset before its line; an undo takes the sample out of the dataset's
 manifest). `MaskLabelSession` is one operator's pass over a folder of snapshots, resumed where
-the journal stops; the console's Masks tab and `houston label masks` drive it. `ScriptedOperator`
-labels as a person would, looking at the image and the proposal, its eyes the simulator's
-truth masks beside a snapshot (never the proposal's input).
+the journal stops; the console's Masks tab and `houston label masks` drive it (the scripted person
+that stands in for a person is `houston.server.datasets.scripted_labeller`).
 """
 
 from __future__ import annotations
@@ -26,8 +27,15 @@ from houston.core.errors import HoustonError
 from houston.core.interfaces import CameraInfo
 from houston.core.records import JsonlManifest
 from houston.core.segmentation_data import APPEARANCE_FIELD, BENCH_APPEARANCE, IN_GRIPPER_SET
-from houston.perception.arc_label import IMAGES, ArcLabel, Stroke, label_masks, mask_iou
+from houston.perception.arc_label import IMAGES, ArcLabel, Stroke, label_masks
 from houston.perception.calibration_yaml import read_camera_info
+from houston.perception.click_circle import (
+    MIN_CLICKS_WITHOUT_START,
+    ArcPose,
+    PixelClick,
+    check_inside,
+    fit_clicks,
+)
 from houston.perception.dataset import DatasetWriter
 from houston.perception.estimator import StereoNeedleEstimator
 from houston.perception.pair_folder import (
@@ -53,7 +61,6 @@ __all__ = [
     "MaskLabelSession",
     "MaskLabels",
     "Proposal",
-    "ScriptedOperator",
 ]
 
 JOURNAL = "labels.jsonl"
@@ -146,12 +153,14 @@ class Proposal:
 
 @dataclass
 class Draft:
-    """The label being made of the current pair: the arc and the strokes so far, the history of
-    edits (for undo) and the operator's actions on this pair."""
+    """The label being made of the current pair: the arc, the clicks it was fitted to and the
+    strokes so far, the history of edits (for undo: the arc, strokes and clicks before each) and
+    the operator's actions on this pair."""
 
     arc: ArcLabel | None
     strokes: list[Stroke] = field(default_factory=list)
-    history: list[tuple[ArcLabel | None, int]] = field(default_factory=list)
+    clicks: list[PixelClick] = field(default_factory=list)
+    history: list[tuple[ArcLabel | None, int, tuple[PixelClick, ...]]] = field(default_factory=list)
     actions: int = 0
 
 
@@ -163,7 +172,8 @@ def _read_mask(path: Path) -> np.ndarray | None:
 class MaskLabelSession:
     """Labelling the snapshot folders under `pairs` into `out`, proposals from `estimator` on the
     gripper's window of each pair (the whole pair without a gripper.json), for a needle of
-    `radius_m` (none: each snapshot's own) and wire `wire_diameter_m`."""
+    `radius_m` (none: each snapshot's own), wire `wire_diameter_m` and an arc spanning `arc_rad`
+    (the circle clicks are fitted to)."""
 
     def __init__(
         self,
@@ -172,6 +182,7 @@ class MaskLabelSession:
         estimator: StereoNeedleEstimator,
         wire_diameter_m: float,
         radius_m: float | None = None,
+        arc_rad: float = TRAINING_NEEDLE.arc_rad,
     ) -> None:
         self.folders = pair_folders(Path(pairs), "pairs")
         self.pairs_root = Path(pairs)
@@ -179,6 +190,9 @@ class MaskLabelSession:
         self.estimator = estimator
         self.wire_diameter_m = wire_diameter_m
         self.radius_m = radius_m
+        if not (np.isfinite(arc_rad) and 0 < arc_rad <= 2 * np.pi):
+            raise HoustonError(f"the needle's arc must span (0, 2π] rad, got {arc_rad}")
+        self.arc_rad = arc_rad
         self.pair: StereoPair | None = None
         self.proposal: Proposal | None = None
         self.draft: Draft | None = None
@@ -251,12 +265,16 @@ class MaskLabelSession:
         assert self.draft is not None and self.proposal is not None
         return label_masks(self.draft.arc, self.proposal.masks, tuple(self.draft.strokes), self.infos)
 
-    def _edit(self, arc: ArcLabel | None, stroke: Stroke | None = None) -> None:
+    def _edit(
+        self, arc: ArcLabel | None, stroke: Stroke | None = None, clicks: list[PixelClick] | None = None
+    ) -> None:
         draft = self._draft()
-        draft.history.append((draft.arc, len(draft.strokes)))
+        draft.history.append((draft.arc, len(draft.strokes), tuple(draft.clicks)))
         draft.arc = arc
         if stroke is not None:
             draft.strokes.append(stroke)
+        if clicks is not None:
+            draft.clicks = clicks
         draft.actions += 1
 
     def _draft(self) -> Draft:
@@ -264,30 +282,52 @@ class MaskLabelSession:
             raise HoustonError("every pair is labelled; nothing to edit")
         return self.draft
 
-    def arc(self) -> ArcLabel:
-        """The circle being edited (HoustonError if there is none)."""
-        return self._arc()
+    def arc(self) -> ArcLabel | None:
+        """The circle as the draft stands (None: none yet)."""
+        return self._draft().arc
 
-    def _arc(self) -> ArcLabel:
-        arc = self._draft().arc
-        if arc is None:
-            raise HoustonError(
-                "no circle to edit on this pair (the network found none): paint the wire, or place one"
-            )
-        return arc
+    def start_pose(self) -> ArcPose | None:
+        """The circle clicks are fitted from: the network's proposal (None: it found none)."""
+        if self.proposal is None or self.proposal.arc is None:
+            return None
+        return ArcPose.of_arc(self.proposal.arc, self.arc_rad)
 
-    def place_arc(self, arc: ArcLabel) -> None:
-        """Put a circle where none was proposed (or replace the one there)."""
-        self._edit(arc)
+    def click(self, image: str, u: float, v: float) -> str:
+        """A click on the wire at pixel (u, v) of `image` (left or right): the circle fitted
+        again to every click so far; what became of it, in words. Too few clicks to fit (with no
+        proposal to start from) keep the click and say how many more; a click outside its image,
+        or clicks no circle of the needle's fits, are refused (ClickFitError)."""
+        return self._refit([*self._draft().clicks, PixelClick(image, u, v)])
 
-    def drag_ends(self, start_rad: float, end_rad: float) -> None:
-        self._edit(self._arc().with_ends(start_rad, end_rad))
+    def move_click(self, index: int, u: float, v: float) -> str:
+        """Move click `index` (in the order made) to pixel (u, v) of its image and fit again."""
+        clicks = list(self._draft().clicks)
+        if not 0 <= index < len(clicks):
+            raise HoustonError(f"no click {index} on this pair ({len(clicks)} made)")
+        clicks[index] = PixelClick(clicks[index].image, u, v)
+        return self._refit(clicks)
 
-    def move(self, offset_m: np.ndarray) -> None:
-        self._edit(self._arc().moved(offset_m))
+    def nearest_click(self, image: str, u: float, v: float, within_px: float) -> int | None:
+        """The index of the click in `image` nearest pixel (u, v), if within `within_px`."""
+        best, index = within_px, None
+        for k, c in enumerate(self._draft().clicks):
+            distance = float(np.hypot(c.u - u, c.v - v))
+            if c.image == image and distance <= best:
+                best, index = distance, k
+        return index
 
-    def turn(self, axis: np.ndarray, angle_rad: float) -> None:
-        self._edit(self._arc().turned(axis, angle_rad))
+    def _refit(self, clicks: list[PixelClick]) -> str:
+        draft, start = self._draft(), self.start_pose()
+        check_inside(clicks, self.infos)
+        most = max(sum(c.image == name for c in clicks) for name in IMAGES)
+        if start is None and most < MIN_CLICKS_WITHOUT_START:
+            self._edit(draft.arc, clicks=clicks)
+            more = MIN_CLICKS_WITHOUT_START - most
+            return f"no circle to start from: {more} more click(s) along the wire in one image"
+        last = () if draft.arc is None or not draft.clicks else (ArcPose.of_arc(draft.arc, self.arc_rad),)
+        fit = fit_clicks(clicks, self.infos, self.radius_of_pair, self.arc_rad, start, last)
+        self._edit(fit.pose.arc(self.wire_diameter_m), clicks=clicks)
+        return f"circle fitted to {fit.used} of {len(clicks)} clicks, {fit.rms_px:.2f} px rms"
 
     def stroke(self, stroke: Stroke) -> None:
         self._edit(self._draft().arc, stroke)
@@ -313,6 +353,7 @@ class MaskLabelSession:
             "actions": draft.actions + 1,  # the accept or reject itself
             "arc": None if draft.arc is None else draft.arc.to_json(),
             "strokes": [s.to_json() for s in draft.strokes],
+            "clicks": [c.to_json() for c in draft.clicks],
             "proposed_arc": self.proposal is not None and self.proposal.arc is not None,
         }
         sample = entry = None
@@ -336,8 +377,9 @@ class MaskLabelSession:
         pair; what was undone, in words."""
         draft = self.draft
         if draft is not None and draft.history:
-            draft.arc, kept = draft.history.pop()
+            draft.arc, kept, clicks = draft.history.pop()
             del draft.strokes[kept:]
+            draft.clicks = list(clicks)
             draft.actions += 1
             return "the last edit"
         last = self.store.undo()
@@ -365,71 +407,3 @@ class MaskLabelSession:
     @staticmethod
     def _full_infos(folder: Path) -> tuple[CameraInfo, CameraInfo]:
         return read_camera_info(folder / LEFT_INFO), read_camera_info(folder / RIGHT_INFO)
-
-
-@dataclass(frozen=True)
-class ScriptedOperator:
-    """Labels as a person would: accepts a proposal whose masks already overlap the wire it
-    sees (`accept_iou`, each image), else puts the circle where the wire is (move, turn, drag both
-    ends: three actions) and brushes over what still differs (one stroke per group of differing
-    pixels within `group_px` of each other, at least `min_region_px` of them); rejects a pair
-    whose needle shows less than `min_needle_px` in either image. Its eyes are the truth masks
-    beside a simulated snapshot and the truth in its gripper.json."""
-
-    accept_iou: float = 0.7
-    min_region_px: int = 1
-    group_px: int = 3
-    min_needle_px: int = 20
-    brush_px: float = 0.5
-
-    def label(self, session: MaskLabelSession) -> str:
-        """Label the current pair; its verdict."""
-        seen = session.truth_masks()
-        if seen is None:
-            raise HoustonError(
-                "the scripted operator needs the truth masks beside each snapshot (a simulated one)"
-            )
-        if min(int(m.sum()) for m in seen) < self.min_needle_px:
-            session.reject()
-            return REJECTED
-        if min(mask_iou(a, b) for a, b in zip(session.masks(), seen, strict=True)) < self.accept_iou:
-            self._place_true_arc(session)
-            self._brush(session, seen)
-        session.accept()
-        return ACCEPTED
-
-    def _place_true_arc(self, session: MaskLabelSession) -> None:
-        folder = session.folders[session.index]
-        truth = read_gripper_file(folder / GRIPPER_FILE).truth if (folder / GRIPPER_FILE).exists() else None
-        if truth is None:
-            return
-        arc_rad = TRAINING_NEEDLE.arc_rad
-        target = ArcLabel.from_pose(truth.T_left_needle(), truth.radius_m, arc_rad, session.wire_diameter_m)
-        arc = session.draft.arc if session.draft is not None else None
-        if arc is None:
-            session.place_arc(target)
-            return
-        session.move(target.center_m - arc.center_m)
-        axis = np.cross(arc.normal, target.normal)
-        if np.linalg.norm(axis) > 1e-9:
-            session.turn(axis, float(np.arctan2(np.linalg.norm(axis), arc.normal @ target.normal)))
-        turned = session.arc()
-        # The true ends in the circle's own angles, now that it lies in the wire's plane.
-        offset = float(
-            np.arctan2(np.cross(turned.x_axis, target.x_axis) @ turned.normal, turned.x_axis @ target.x_axis)
-        )
-        session.drag_ends(target.start_rad + offset, target.end_rad + offset)
-
-    def _brush(self, session: MaskLabelSession, seen: tuple[np.ndarray, np.ndarray]) -> None:
-        """One stroke over each group of differing pixels (those within `group_px` of each other,
-        as one sweep of a brush covers them)."""
-        near = np.ones((2 * self.group_px + 1,) * 2, np.uint8)
-        for image, drawn, want in zip(IMAGES, session.masks(), seen, strict=True):
-            for paint, region in ((True, want & ~drawn), (False, drawn & ~want)):
-                grouped = cv2.dilate(region.astype(np.uint8), near)
-                count, groups = cv2.connectedComponents(grouped, connectivity=8)
-                for k in range(1, count):
-                    vs, us = np.nonzero(region & (groups == k))
-                    if len(vs) >= self.min_region_px:
-                        points = tuple((float(u), float(v)) for u, v in zip(us, vs, strict=True))
-                        session.stroke(Stroke(image, points, self.brush_px, paint))

@@ -53,8 +53,13 @@ def test_the_mask_lies_where_the_arc_projects_in_each_image_and_as_wide_as_the_w
         masks[info.frame_id] = mask
         assert mask[round(v) - 1 : round(v) + 2, round(u) - 1 : round(u) + 2].any()  # the arc's middle
     # The same arc in both, at the disparity its depth gives less the windows' offset.
-    assert mask_iou(masks["left"], masks["right"]) > 0.3
+    assert mask_iou(masks["left"], masks["right"]) > 0.1
     assert masks["left"].sum() == pytest.approx(masks["right"].sum(), rel=0.2)
+    # As wide as the wire shows: its length in pixels times its width at the nearest point.
+    uv = left.project(arc.points(400))
+    length_px = np.linalg.norm(np.diff(uv, axis=0), axis=1).sum()
+    width_px = FX * 0.0008 / arc.points(400)[:, 2].min()
+    assert masks["left"].sum() == pytest.approx(length_px * width_px, rel=0.15)
     thick = arc_mask(_arc(wire_m=0.002), left, (240, 320))
     assert thick.sum() > 1.8 * masks["left"].sum()
 

@@ -34,7 +34,7 @@ from houston.server.stats import SuccessSummary, summarize_single
 __all__ = ["LAB_REPORT", "OPERATOR_S_PER_ACTION", "lab_summary", "write_lab_report"]
 
 LAB_REPORT = "lab_summary.json"
-# What an operator's action (an accept, a drag, a brush stroke) is taken to cost a person, s.
+# What an operator's action (an accept, a click on the wire, a brush stroke) is taken to cost a person, s.
 OPERATOR_S_PER_ACTION = 3.0
 # Issue 28's targets: HOUSTON's rate on the lab, another lab's within, 50 labels' within,
 # the workflow's machine time and the operator's time.

@@ -1,5 +1,6 @@
-"""Mask labelling on snapshots: proposals from the network and its circle, edits, decisions
-stored crash-safely and resumed, undo, and the scripted operator's labels matching what it sees."""
+"""Mask labelling on snapshots: proposals from the network and its circle, clicks the circle is
+fitted to, edits, decisions stored crash-safely and resumed, undo, and the scripted operator's
+labels matching what it sees."""
 
 import shutil
 
@@ -7,17 +8,17 @@ import numpy as np
 import pytest
 
 from houston.core.errors import HoustonError
-from houston.perception.arc_label import Stroke, mask_iou
-from houston.perception.dataset import load_dataset
+from houston.perception.arc_label import Stroke
 from houston.server.datasets.mask_labels import (
     ACCEPTED,
     JOURNAL,
     REJECTED,
     MaskLabels,
     MaskLabelSession,
-    ScriptedOperator,
+    Proposal,
 )
 from houston.server.datasets.pair_estimates import make_estimator
+from houston.server.datasets.scripted_labeller import ScriptedOperator
 from houston.server.datasets.snapshot import render_stereo_snapshots
 from houston.sim.world import SimWorld
 
@@ -40,28 +41,6 @@ def estimator():
 
 def _session(pairs, out, estimator) -> MaskLabelSession:
     return MaskLabelSession(pairs, out, estimator, WIRE_M)
-
-
-def test_the_scripted_operator_labels_what_it_sees_and_the_dataset_reads_back(pairs, tmp_path, estimator):
-    session = _session(pairs, tmp_path, estimator)
-    assert session.status().startswith("0 accepted, 0 rejected of 3")
-    operator = ScriptedOperator()
-    seen = []
-    while not session.done:
-        seen.append(session.truth_masks())
-        assert operator.label(session) == ACCEPTED
-    samples = load_dataset(tmp_path / "in_gripper")
-    assert len(samples) == 3
-    for sample, (left, right) in zip(samples, seen, strict=True):
-        assert sample.left.shape[:2] == sample.left_mask.shape == left.shape
-        # Accepted as proposed, or corrected to what it sees: at least as good as it accepts.
-        assert (
-            min(mask_iou(sample.left_mask, left), mask_iou(sample.right_mask, right)) >= operator.accept_iou
-        )
-        assert sample.left_info.width == left.shape[1]
-    assert any(d["proposed_arc"] for d in MaskLabels(tmp_path).decisions())  # the network's circle
-    tally = MaskLabels(tmp_path).tally()
-    assert tally.accepted == 3 and tally.actions >= 3 and "per image" in tally.line()
 
 
 def test_edits_undo_one_by_one_then_the_last_decision(pairs, tmp_path, estimator):
@@ -92,11 +71,42 @@ def test_a_killed_labeller_resumes_after_its_last_whole_line(pairs, tmp_path, es
     assert [d["verdict"] for d in MaskLabels(tmp_path).decisions()] == [ACCEPTED, REJECTED]
 
 
-def test_without_a_circle_there_is_nothing_to_turn_and_bad_folders_are_one_line(pairs, tmp_path, estimator):
+def test_clicks_fit_the_circle_in_both_images_and_undo_one_by_one(pairs, tmp_path, estimator):
     session = _session(pairs, tmp_path, estimator)
+    seen = session.truth_masks()
+    wire = np.argwhere(seen[0])[:, ::-1].astype(float)
+    u, v = wire[len(wire) // 2]
+    said = session.click("left", float(u), float(v))
+    assert "fitted to 1 of 1 clicks" in said and session.draft.actions == 1
+    arc = session.arc()
+    assert arc is not None and arc.end_rad - arc.start_rad == pytest.approx(session.arc_rad)
+    masks = session.masks()
+    assert masks[0].any() and masks[1].any()  # one 3D arc drawn in both windows
+    assert (
+        session.nearest_click("left", u + 1, v, 2.0) == 0
+        and session.nearest_click("right", u, v, 2.0) is None
+    )
+    session.move_click(0, float(u) + 0.5, float(v))
+    assert session.draft.clicks[0].u == float(u) + 0.5 and session.draft.actions == 2
+    assert session.undo() == "the last edit" and session.draft.clicks[0].u == float(u)
+    with pytest.raises(HoustonError, match="outside"):
+        session.click("right", -5.0, 10.0)
+    session.accept()
+    assert MaskLabels(tmp_path).decisions()[0]["clicks"] == [{"image": "left", "u": float(u), "v": float(v)}]
+
+
+def test_with_no_proposal_three_clicks_place_the_circle(pairs, tmp_path, estimator):
+    session = _session(pairs, tmp_path, estimator)
+    session.proposal = Proposal(None, session.proposal.masks)
     session.draft.arc = None
-    with pytest.raises(HoustonError, match="no circle"):
-        session.move(np.zeros(3))
+    wire = np.argwhere(session.truth_masks()[0])[:, ::-1].astype(float)
+    picks = wire[[0, len(wire) // 2, -1]]
+    assert "2 more click" in session.click("left", *map(float, picks[0])) and session.arc() is None
+    session.click("left", *map(float, picks[1]))
+    assert "fitted to" in session.click("left", *map(float, picks[2])) and session.arc() is not None
+
+
+def test_bad_folders_are_one_line(pairs, tmp_path, estimator):
     (tmp_path / "nothing").mkdir()
     with pytest.raises(HoustonError, match=r"--pairs .* holds no stereo snapshot"):
         _session(tmp_path / "nothing", tmp_path / "out", estimator)
