@@ -97,6 +97,7 @@ class ConsoleDriver:
                 kind = msg.get("type", "")
                 if kind.startswith("Gui") and kind.endswith("Message") and "props" in msg and "uuid" in msg:
                     element = {"uuid": msg["uuid"], "type": kind, "value": msg.get("value"), **msg["props"]}
+                    element["_first_label"] = element.get("label") or msg["uuid"]
                     by_uuid.pop(msg["uuid"], None)
                     by_uuid[msg["uuid"]] = element
                 elif kind == "GuiUpdateMessage" and msg.get("uuid") in by_uuid:
@@ -106,12 +107,13 @@ class ConsoleDriver:
 
     def _labelled(self, label: str) -> dict[str, Any] | None:
         # By the label an element has now (a button relabelled after this client joined is
-        # found by its new label), the newest of those that share it; the caller holds the lock.
-        found = None
-        for element in self._elements.values():
-            if (element.get("label") or element["uuid"]) == label:
-                found = element
-        return found
+        # found by its new label), else by the one it arrived with (a script presses the button
+        # it saw, as a person would, though it was relabelled since); the newest of those that
+        # share it. The caller holds the lock.
+        now = [e for e in self._elements.values() if (e.get("label") or e["uuid"]) == label]
+        first = [e for e in self._elements.values() if e["_first_label"] == label]
+        found = now or first
+        return found[-1] if found else None
 
     def has(self, label: str) -> bool:
         """Whether the page has arrived at an element with this label."""
