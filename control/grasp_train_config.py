@@ -45,11 +45,12 @@ def check_enough_samples(
     """Raise TooFewDemonstrations for the first (arm, axis) of `jobs` whose labelled crops over
     `datasets` (pairs for axis "xy") are fewer than MIN_TRAINING_SAMPLES; counted from the
     manifests, no crop read, so a training fails before it starts."""
+    entries = [e for d in datasets for e in d.entries()]  # read once: a manifest checks each crop's file
     for arm, axis in jobs:
         if axis == "xy":
             have = sum(len(d.pairs(arm)) for d in datasets)
         else:
-            have = sum(1 for d in datasets for e in d.entries() if e["arm"] == arm and e["axis"] == axis)
+            have = sum(1 for e in entries if e["arm"] == arm and e["axis"] == axis)
         if have < MIN_TRAINING_SAMPLES:
             raise TooFewDemonstrations(arm, axis, have, MIN_TRAINING_SAMPLES, where)
 

@@ -16,6 +16,7 @@ import numpy as np
 from houston.core.errors import CalibrationError
 
 __all__ = [
+    "IN_FRONT_M",
     "Arm",
     "ArmWrapper",
     "Camera",
@@ -30,6 +31,9 @@ __all__ = [
     "Roi",
     "stereo_baseline_m",
 ]
+
+# A point is drawn by a camera only this far (m) or farther in front of it (`CameraInfo.project_left`).
+IN_FRONT_M = 1e-6
 
 
 class OperatingState(Enum):
@@ -70,6 +74,17 @@ class CameraInfo:
     def baseline_m(self) -> float:
         """Stereo baseline (m) carried by P; 0 for a left or monocular camera."""
         return float(-self.P[0, 3] / self.P[0, 0])
+
+    def project_left(self, points_left: np.ndarray) -> np.ndarray:
+        """Pixels (N, 2) of points (N, 3) in the *left* optical frame (m) through P, the baseline
+        in (for the right camera of a rectified pair, where the left frame's points land in its
+        image); NaN for points not in front of the camera (depth ≤ IN_FRONT_M)."""
+        p = np.asarray(points_left, dtype=float).reshape(-1, 3)
+        h = np.column_stack([p, np.ones(len(p))]) @ self.P.T
+        with np.errstate(divide="ignore", invalid="ignore"):
+            uv = h[:, :2] / h[:, 2:3]
+        uv[h[:, 2] <= IN_FRONT_M] = np.nan
+        return uv
 
     def project(self, points_camera: np.ndarray) -> np.ndarray:
         """Pixels (N, 2) (u right, v down) of points (N, 3) in this camera's optical frame (m);

@@ -175,19 +175,16 @@ def arc_mask(arc: ArcLabel, info: CameraInfo, shape: tuple[int, int]) -> np.ndar
     baseline in): the pixels whose centre lies within half the wire's width (as its nearest point
     shows it, at least 1 px in all) of the projected centreline, as a camera's pixels see a wire."""
     p = arc.points(ARC_DENSE_POINTS)
-    h = np.column_stack([p, np.ones(len(p))]) @ info.P.T
+    uv = info.project_left(p)
     mask = np.zeros(shape, bool)
-    if np.any(h[:, 2] <= 0):
+    if np.isnan(uv).any():
         return mask
-    uv = h[:, :2] / h[:, 2:3]
     half = max(0.5, 0.5 * info.P[0, 0] * arc.wire_diameter_m / float(p[:, 2].min()))
     # The centreline sampled every ~1/8 px (its chord error is far below a pixel), then each pixel
     # centre near it tested against the nearest sample.
     length = float(np.sum(np.linalg.norm(np.diff(uv, axis=0), axis=1)))
     if length * 8 > len(uv):
-        p = arc.points(min(int(length * 8) + 2, 200_000))
-        h = np.column_stack([p, np.ones(len(p))]) @ info.P.T
-        uv = h[:, :2] / h[:, 2:3]
+        uv = info.project_left(arc.points(min(int(length * 8) + 2, 200_000)))
     lo = np.maximum(np.floor(uv.min(0) - half), 0).astype(int)
     hi = np.minimum(np.ceil(uv.max(0) + half), [shape[1] - 1, shape[0] - 1]).astype(int)
     if np.any(hi < lo):

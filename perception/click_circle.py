@@ -36,6 +36,7 @@ __all__ = [
     "check_inside",
     "click_rays",
     "fit_clicks",
+    "polyline_distance",
     "projected_arc",
 ]
 
@@ -142,7 +143,7 @@ class ClickFit:
 def projected_arc(pose: ArcPose, info: CameraInfo, samples: int = ARC_SAMPLES) -> np.ndarray:
     """(samples, 2) pixels of the arc's centreline in the image of `info` (its P maps left-frame
     points, the baseline in); NaN where a point is not in front of the camera."""
-    return _project(info.P, _points(pose.T_left_needle[:3, :3], pose.T_left_needle[:3, 3], pose, samples))
+    return info.project_left(_points(pose.T_left_needle[:3, :3], pose.T_left_needle[:3, 3], pose, samples))
 
 
 def click_rays(click: PixelClick, infos: tuple[CameraInfo, CameraInfo]) -> tuple[np.ndarray, np.ndarray]:
@@ -158,15 +159,7 @@ def _points(R: np.ndarray, c: np.ndarray, pose: ArcPose, samples: int) -> np.nda
     return c + pose.radius_m * (np.cos(angles)[:, None] * R[:, 0] + np.sin(angles)[:, None] * R[:, 1])
 
 
-def _project(P: np.ndarray, points: np.ndarray) -> np.ndarray:
-    h = np.column_stack([points, np.ones(len(points))]) @ P.T
-    with np.errstate(divide="ignore", invalid="ignore"):
-        uv = h[:, :2] / h[:, 2:3]
-    uv[h[:, 2] <= 1e-6] = np.nan
-    return uv
-
-
-def _polyline_distance(q: np.ndarray, line: np.ndarray) -> np.ndarray:
+def polyline_distance(q: np.ndarray, line: np.ndarray) -> np.ndarray:
     """(K,) distances of points q (K, 2) to the polyline (N, 2); large where it is not drawn."""
     if np.isnan(line).any():
         return np.full(len(q), 1e4)
@@ -192,7 +185,7 @@ class _Problem:
         self.start, self.anchor = start, anchor
         self.q = [np.array([[c.u, c.v] for c in clicks if c.camera == k]).reshape(-1, 2) for k in (0, 1)]
         self.order = [np.array([i for i, c in enumerate(clicks) if c.camera == k], int) for k in (0, 1)]
-        self.P = (infos[0].P, infos[1].P)
+        self.infos = infos
         self.count = len(clicks)
         seen_by_both = min(len(q) for q in self.q) >= 2
         self.fade = max(0.0 if seen_by_both else PRIOR_KEPT, 1.0 - len(clicks) / PRIOR_FADES_AT)
@@ -210,7 +203,7 @@ class _Problem:
         out = np.zeros(self.count)
         for k in (0, 1):
             if len(self.q[k]):
-                out[self.order[k]] = _polyline_distance(self.q[k], _project(self.P[k], points))
+                out[self.order[k]] = polyline_distance(self.q[k], self.infos[k].project_left(points))
         return out
 
     def residuals(self, x: np.ndarray) -> np.ndarray:

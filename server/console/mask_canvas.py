@@ -103,11 +103,8 @@ def point_on_canvas(origin: np.ndarray, through: np.ndarray) -> np.ndarray | Non
 
 def arc_pixels(arc: ArcLabel, info: CameraInfo) -> np.ndarray:
     """(N, 2) pixels of the arc's centreline in the image of `info` (empty if behind it)."""
-    points = arc.points()
-    h = np.column_stack([points, np.ones(len(points))]) @ info.P.T
-    if np.any(h[:, 2] <= 0):
-        return np.zeros((0, 2))
-    return h[:, :2] / h[:, 2:3]
+    uv = info.project_left(arc.points())
+    return np.zeros((0, 2)) if np.isnan(uv).any() else uv
 
 
 def canvas_picture(

@@ -60,11 +60,11 @@ def malformed_connection(error: BaseException | None) -> bool:
 def from_viser_intake(tb: TracebackType | None) -> bool:
     """Whether a traceback passes through viser taking a client's message in and through none
     of HOUSTON's code (a failure there is a bug of ours, not a bad message)."""
-    modules = [
-        (frame.f_globals.get("__name__", ""), frame.f_code.co_name) for frame, _ in traceback.walk_tb(tb)
-    ]
-    intake = any(m.startswith("viser.") and name in VISER_INTAKE for m, name in modules)
-    return intake and not any(m.startswith("houston.") for m, _ in modules)
+    intake = any(
+        frame.f_globals.get("__name__", "").startswith("viser.") and frame.f_code.co_name in VISER_INTAKE
+        for frame, _ in traceback.walk_tb(tb)
+    )
+    return intake and not _through_houston(tb)
 
 
 @dataclass

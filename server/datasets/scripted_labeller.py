@@ -16,8 +16,8 @@ import cv2
 import numpy as np
 
 from houston.core.errors import HoustonError
-from houston.core.interfaces import CameraInfo
-from houston.perception.arc_label import IMAGES, ArcLabel, Stroke, mask_iou
+from houston.perception.arc_label import IMAGES, Stroke, mask_iou
+from houston.perception.click_circle import polyline_distance
 from houston.server.datasets.mask_labels import ACCEPTED, REJECTED, MaskLabelSession
 
 __all__ = ["CLICK_STEP_PX", "ScriptedOperator"]
@@ -27,20 +27,6 @@ __all__ = ["CLICK_STEP_PX", "ScriptedOperator"]
 CLICK_STEP_PX = 0.25
 # How far (px) about a point it looks to see where the middle of the wire is.
 WIRE_REACH_PX = 2.5
-
-
-def _arc_uv(arc: ArcLabel, info: CameraInfo) -> np.ndarray:
-    """(N, 2) pixels of the arc's centreline in the image of `info`."""
-    h = np.column_stack([arc.points(), np.ones(len(arc.points()))]) @ info.P.T
-    return h[:, :2] / h[:, 2:3]
-
-
-def _distance_to(points: np.ndarray, line: np.ndarray) -> np.ndarray:
-    """(K,) distances (px) of points (K, 2) to the polyline (N, 2)."""
-    a, b = line[:-1], line[1:]
-    ab = b - a
-    t = np.clip(np.einsum("kni,ni->kn", points[:, None] - a, ab) / np.maximum((ab * ab).sum(1), 1e-12), 0, 1)
-    return np.sqrt(((points[:, None] - (a + t[..., None] * ab)) ** 2).sum(-1).min(1))
 
 
 @dataclass(frozen=True)
@@ -114,7 +100,7 @@ class ScriptedOperator:
         best: tuple[float, int, np.ndarray, np.ndarray] | None = None
         for k, (info, mask) in enumerate(zip(session.infos, seen, strict=True)):
             wire = np.argwhere(mask)[:, ::-1].astype(float)
-            miss = _distance_to(wire, _arc_uv(arc, info))
+            miss = polyline_distance(wire, info.project_left(arc.points()))
             if miss.max() <= self.on_wire_px:
                 continue
             earlier = np.array([[c.u, c.v] for c in self._clicks(session) if c.image == IMAGES[k]])
